@@ -1,0 +1,52 @@
+//! The vocabulary of quadplan and the three module traits.
+//!
+//! # Conventions
+//!
+//! Written once here; every other crate links to this section.
+//!
+//! * **World frame**: right-handed, `z` up (`x` east, `y` north); gravity
+//!   acts along `-z`.
+//! * **Body frame**: `x` forward (towards rotor 1), `y` left, `z` up (the
+//!   thrust direction).
+//! * **Rotors**: 1 front (`+x` body), 2 right (`-y`), 3 back (`-x`), 4 left
+//!   (`+y`), each at the arm length `l` from the centre. Actuator values
+//!   `d1..d4 >= 0` are rotor commands; thrust is `k1 * d`.
+//! * **Attitude**: Euler angles roll `φ`, pitch `θ`, yaw `ψ`, radians, with
+//!   `world_from_body = Rz(ψ)·Ry(θ)·Rx(φ)`.
+//! * **State**: 12 numbers in this order: position in world (x, y, z);
+//!   roll, pitch, yaw; body-frame velocity (u, v, w); body angular rate
+//!   (p, q, r). See [`State`].
+//! * Units are SI throughout: metres, seconds, kilograms, radians.
+//!
+//! # Invariants
+//!
+//! This crate knows no solver, no GPU and no sibling crate. Reading files
+//! happens only in [`problem::load_problem`] and [`plan::Plan::load`], which
+//! the front ends call; simulators and planners never touch the file system.
+
+pub mod event;
+pub mod math;
+pub mod params;
+pub mod plan;
+pub mod planner;
+pub mod problem;
+pub mod quadrotor;
+pub mod registry;
+pub mod scene;
+pub mod simulator;
+pub mod state;
+pub mod view;
+
+pub use event::{StepEvent, StepKind, Violations};
+pub use params::{ParamDescriptor, ParamError, ParamKind, ParamValues};
+pub use plan::{Plan, PlanSample, Segment};
+pub use planner::{
+    CancelToken, Capabilities, EventSink, PlanOutcome, PlanStatus, Planner, PlannerError,
+};
+pub use problem::{LoadError, Problem, load_problem};
+pub use quadrotor::{Actuators, Quadrotor};
+pub use registry::{ModuleInfo, Registry};
+pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene};
+pub use simulator::{Sensitivities, SimError, Simulator};
+pub use state::State;
+pub use view::{Canvas, Color, View, ViewInput};

@@ -1,0 +1,522 @@
+//! Planning problems and the problem file format (TOML).
+//!
+//! ```toml
+//! name = "wall between start and goal"
+//! [quadrotor]             # defaults as in crate::Quadrotor
+//! arm_length = 0.15
+//! [start]
+//! position = [6.0, 1.0, 1.0]
+//! rotation = [0.0, 0.0, 0.0]          # roll, pitch, yaw, rad; default 0
+//! velocity = [0.0, 0.0, 0.0]          # body frame; default 0
+//! angular_velocity = [0.0, 0.0, 0.0]  # default 0
+//! [goal]
+//! position = [1.0, 1.0, 1.0]
+//! [scene]
+//! file = "room.obj"                   # relative to this file
+//! boxes = [ { min = [4.0, 0.0, 0.0], max = [4.1, 2.0, 2.0] } ]
+//! bounds = { min = [-1.0, -3.0, 0.0], max = [7.0, 7.0, 3.0] }
+//! ```
+
+use crate::math::Vec3;
+use crate::params::nearest;
+use crate::quadrotor::Quadrotor;
+use crate::scene::{Bounds, Obstacle, Scene};
+use crate::state::State;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// Padding of the default workspace around the scene, start and goal, m.
+pub const DEFAULT_BOUNDS_PADDING: f64 = 1.0;
+
+/// A file could not be used: which file, where in it, and what is wrong.
+/// Holds every problem found, not only the first.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LoadError {
+    /// The file.
+    pub file: PathBuf,
+    /// Each problem: its place (line and column, from 1) where known, and
+    /// what is wrong.
+    pub errors: Vec<(Option<(usize, usize)>, String)>,
+}
+
+impl LoadError {
+    /// One problem at one place.
+    pub fn at(file: &Path, place: Option<(usize, usize)>, message: impl Into<String>) -> Self {
+        Self {
+            file: file.to_path_buf(),
+            errors: vec![(place, message.into())],
+        }
+    }
+}
+
+impl fmt::Display for LoadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, (place, message)) in self.errors.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{}", self.file.display())?;
+            if let Some((line, column)) = place {
+                write!(f, ":{line}:{column}")?;
+            }
+            write!(f, ": {message}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for LoadError {}
+
+/// A planning problem: go from `start` to `goal` through `scene` inside
+/// `bounds`, with this quadrotor.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    /// A one-line name.
+    pub name: String,
+    /// Physical properties.
+    pub quadrotor: Quadrotor,
+    /// Start state.
+    pub start: State,
+    /// Goal state.
+    pub goal: State,
+    /// Obstacles.
+    pub scene: Scene,
+    /// The workspace: positions must stay inside.
+    pub bounds: Bounds,
+    /// How the scene was written, so the problem can be saved again.
+    pub source: SceneSource,
+}
+
+/// How a problem's scene was given.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneSource {
+    /// The OBJ file as written in the problem (relative to it).
+    pub file: Option<PathBuf>,
+    /// The directory relative paths start from.
+    pub base_dir: PathBuf,
+    /// Inline boxes.
+    pub boxes: Vec<Bounds>,
+    /// Bounds as written, if they were.
+    pub bounds: Option<Bounds>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawProblem {
+    name: Option<String>,
+    quadrotor: Option<Spanned<Quadrotor>>,
+    start: Spanned<RawState>,
+    goal: Spanned<RawState>,
+    scene: Option<RawScene>,
+}
+
+#[derive(Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawState {
+    position: [f64; 3],
+    #[serde(default)]
+    rotation: [f64; 3],
+    #[serde(default)]
+    velocity: [f64; 3],
+    #[serde(default)]
+    angular_velocity: [f64; 3],
+}
+
+impl RawState {
+    fn to_state(&self) -> State {
+        State {
+            pos_in_world: Vec3::from(self.position),
+            rotation: Vec3::from(self.rotation),
+            vel_in_body: Vec3::from(self.velocity),
+            ang_vel_in_body: Vec3::from(self.angular_velocity),
+        }
+    }
+
+    fn from_state(s: &State) -> Self {
+        let a = |v: &Vec3| [v.x, v.y, v.z];
+        Self {
+            position: a(&s.pos_in_world),
+            rotation: a(&s.rotation),
+            velocity: a(&s.vel_in_body),
+            angular_velocity: a(&s.ang_vel_in_body),
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    file: Option<Spanned<String>>,
+    #[serde(default)]
+    boxes: Vec<Spanned<Bounds>>,
+    bounds: Option<Spanned<Bounds>>,
+}
+
+/// Line and column (from 1) of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
+
+/// serde's "unknown field `x`, expected one of `a`, `b`" with a hint.
+fn with_suggestion(message: &str) -> String {
+    let message = message.trim_end();
+    let Some(rest) = message.strip_prefix("unknown field `") else {
+        return message.to_string();
+    };
+    let Some((field, expected)) = rest.split_once('`') else {
+        return message.to_string();
+    };
+    let valid: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    match nearest(field, &valid) {
+        Some(n) => format!(
+            "unknown key `{field}`; did you mean `{n}`? (valid: {})",
+            valid.join(", ")
+        ),
+        None => format!("unknown key `{field}` (valid: {})", valid.join(", ")),
+    }
+}
+
+impl Problem {
+    /// A problem built in code. `bounds: None` takes the scene, start and
+    /// goal padded by [`DEFAULT_BOUNDS_PADDING`]. Fails with every problem
+    /// found (see [`Problem::validate`]).
+    pub fn new(
+        name: impl Into<String>,
+        quadrotor: Quadrotor,
+        start: State,
+        goal: State,
+        boxes: Vec<Bounds>,
+        bounds: Option<Bounds>,
+    ) -> Result<Self, Vec<String>> {
+        let obstacles = boxes
+            .iter()
+            .enumerate()
+            .map(|(i, b)| Obstacle::new_box(format!("scene.boxes[{i}]"), *b))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| vec![e])?;
+        let source = SceneSource {
+            boxes,
+            bounds,
+            ..SceneSource::default()
+        };
+        let problem = Self::assemble(
+            name.into(),
+            quadrotor,
+            start,
+            goal,
+            Scene::new(obstacles),
+            source,
+        );
+        let errors = problem.validate();
+        if errors.is_empty() {
+            Ok(problem)
+        } else {
+            Err(errors)
+        }
+    }
+
+    fn assemble(
+        name: String,
+        quadrotor: Quadrotor,
+        start: State,
+        goal: State,
+        scene: Scene,
+        source: SceneSource,
+    ) -> Self {
+        let bounds = source.bounds.unwrap_or_else(|| {
+            let ends = Bounds::point(&start.pos_in_world).union(&Bounds::point(&goal.pos_in_world));
+            scene
+                .bounds()
+                .map_or(ends, |b| b.union(&ends))
+                .padded(DEFAULT_BOUNDS_PADDING)
+        });
+        Self {
+            name,
+            quadrotor,
+            start,
+            goal,
+            scene,
+            bounds,
+            source,
+        }
+    }
+
+    /// Every reason this problem cannot be planned: bad quadrotor
+    /// properties, non-finite start or goal, start or goal outside the
+    /// bounds or touching an obstacle.
+    pub fn validate(&self) -> Vec<String> {
+        let mut errors = self.quadrotor.validate().err().unwrap_or_default();
+        if self
+            .bounds
+            .min
+            .iter()
+            .chain(&self.bounds.max)
+            .any(|v| !v.is_finite())
+            || (0..3).any(|i| self.bounds.max[i] <= self.bounds.min[i])
+        {
+            errors.push(format!(
+                "scene.bounds {:?}–{:?} must be finite with max above min on every axis",
+                self.bounds.min, self.bounds.max
+            ));
+        }
+        for (which, s) in [("start", &self.start), ("goal", &self.goal)] {
+            errors.extend(self.check_state(which, s));
+        }
+        errors
+    }
+
+    fn check_state(&self, which: &str, s: &State) -> Vec<String> {
+        if !s.is_finite() {
+            return vec![format!("{which} has a number that is NaN or infinite")];
+        }
+        let p = s.pos_in_world;
+        let mut errors = Vec::new();
+        if !self.bounds.contains(&p) {
+            errors.push(format!(
+                "{which} position [{}, {}, {}] is outside the bounds {:?}–{:?}",
+                p.x, p.y, p.z, self.bounds.min, self.bounds.max
+            ));
+        }
+        if s.rotation.y.abs() >= std::f64::consts::FRAC_PI_2 {
+            errors.push(format!(
+                "{which} pitch must lie strictly between -π/2 and π/2"
+            ));
+        }
+        if self.quadrotor.validate().is_ok() && self.scene.touches(&self.quadrotor, s, 0.0) {
+            errors.push(format!(
+                "{which} at [{}, {}, {}]: the body touches an obstacle",
+                p.x, p.y, p.z
+            ));
+        }
+        errors
+    }
+
+    /// Parses a problem from TOML text. `file` names it in errors;
+    /// relative OBJ paths start from `file`'s directory.
+    pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, LoadError> {
+        let err = |span: Option<Range<usize>>, message: String| LoadError {
+            file: file.to_path_buf(),
+            errors: vec![(span.map(|s| line_col(text, s.start)), message)],
+        };
+        let raw: RawProblem =
+            toml::from_str(text).map_err(|e| err(e.span(), with_suggestion(e.message())))?;
+
+        let mut errors: Vec<(Option<(usize, usize)>, String)> = Vec::new();
+        let place = |span: Range<usize>| Some(line_col(text, span.start));
+        for (which, s) in [("start", &raw.start), ("goal", &raw.goal)] {
+            let r = s.get_ref();
+            for (key, v) in [
+                ("position", r.position),
+                ("rotation", r.rotation),
+                ("velocity", r.velocity),
+                ("angular_velocity", r.angular_velocity),
+            ] {
+                if v.iter().any(|x| !x.is_finite()) {
+                    errors.push((
+                        place(s.span()),
+                        format!("{which}.{key} {v:?} holds a NaN or infinite number"),
+                    ));
+                }
+            }
+        }
+        let quadrotor = raw
+            .quadrotor
+            .as_ref()
+            .map(|q| *q.get_ref())
+            .unwrap_or_default();
+        if let (Some(q), Err(list)) = (&raw.quadrotor, quadrotor.validate()) {
+            errors.extend(list.into_iter().map(|m| (place(q.span()), m)));
+        }
+
+        let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+        let mut source = SceneSource {
+            base_dir: base_dir.clone(),
+            ..SceneSource::default()
+        };
+        let mut obstacles = Vec::new();
+        if let Some(scene) = &raw.scene {
+            if let Some(f) = &scene.file {
+                let rel = PathBuf::from(f.get_ref());
+                match load_obj(&base_dir.join(&rel)) {
+                    Ok(mut list) => obstacles.append(&mut list),
+                    Err(message) => {
+                        errors.push((place(f.span()), format!("scene.file: {message}")))
+                    }
+                }
+                source.file = Some(rel);
+            }
+            for (i, b) in scene.boxes.iter().enumerate() {
+                match Obstacle::new_box(format!("scene.boxes[{i}]"), *b.get_ref()) {
+                    Ok(o) => obstacles.push(o),
+                    Err(message) => errors.push((place(b.span()), message)),
+                }
+                source.boxes.push(*b.get_ref());
+            }
+            if let Some(b) = &scene.bounds {
+                let v = b.get_ref();
+                if v.min.iter().chain(&v.max).any(|x| !x.is_finite())
+                    || (0..3).any(|i| v.max[i] <= v.min[i])
+                {
+                    errors.push((place(b.span()), format!(
+                        "scene.bounds {:?}–{:?} must be finite with max above min on every axis",
+                        v.min, v.max
+                    )));
+                }
+                source.bounds = Some(*v);
+            }
+        }
+        if !errors.is_empty() {
+            return Err(LoadError {
+                file: file.to_path_buf(),
+                errors,
+            });
+        }
+
+        let name = raw.name.clone().unwrap_or_else(|| {
+            file.file_stem()
+                .map_or("problem".into(), |s| s.to_string_lossy().into_owned())
+        });
+        let problem = Self::assemble(
+            name,
+            quadrotor,
+            raw.start.get_ref().to_state(),
+            raw.goal.get_ref().to_state(),
+            Scene::new(obstacles),
+            source,
+        );
+        for (which, s) in [("start", &raw.start), ("goal", &raw.goal)] {
+            for m in problem.check_state(which, &problem.start_or_goal(which)) {
+                errors.push((place(s.span()), m));
+            }
+        }
+        if errors.is_empty() {
+            Ok(problem)
+        } else {
+            Err(LoadError {
+                file: file.to_path_buf(),
+                errors,
+            })
+        }
+    }
+
+    fn start_or_goal(&self, which: &str) -> State {
+        if which == "start" {
+            self.start
+        } else {
+            self.goal
+        }
+    }
+
+    /// The problem as TOML, in the format [`Problem::from_toml_str`] reads.
+    /// The OBJ path is written as it was read (relative to the problem).
+    pub fn to_toml(&self) -> String {
+        #[derive(Serialize)]
+        struct OutScene<'a> {
+            #[serde(skip_serializing_if = "Option::is_none")]
+            file: Option<String>,
+            boxes: &'a [Bounds],
+            #[serde(skip_serializing_if = "Option::is_none")]
+            bounds: Option<Bounds>,
+        }
+        #[derive(Serialize)]
+        struct Out<'a> {
+            name: &'a str,
+            quadrotor: &'a Quadrotor,
+            start: RawState,
+            goal: RawState,
+            scene: OutScene<'a>,
+        }
+        let out = Out {
+            name: &self.name,
+            quadrotor: &self.quadrotor,
+            start: RawState::from_state(&self.start),
+            goal: RawState::from_state(&self.goal),
+            scene: OutScene {
+                file: self
+                    .source
+                    .file
+                    .as_ref()
+                    .map(|p| p.to_string_lossy().into_owned()),
+                boxes: &self.source.boxes,
+                bounds: self.source.bounds,
+            },
+        };
+        toml::to_string(&out).expect("a problem always serialises")
+    }
+
+    /// Reloads the scene after `source` changed (a new OBJ file or boxes),
+    /// keeping everything else. Errors name the problem's place by key.
+    pub fn rebuild_scene(&mut self) -> Result<(), String> {
+        let mut obstacles = Vec::new();
+        if let Some(f) = &self.source.file {
+            obstacles = load_obj(&self.source.base_dir.join(f))?;
+        }
+        for (i, b) in self.source.boxes.iter().enumerate() {
+            obstacles.push(Obstacle::new_box(format!("scene.boxes[{i}]"), *b)?);
+        }
+        let rebuilt = Self::assemble(
+            self.name.clone(),
+            self.quadrotor,
+            self.start,
+            self.goal,
+            Scene::new(obstacles),
+            self.source.clone(),
+        );
+        *self = rebuilt;
+        Ok(())
+    }
+}
+
+/// Reads a problem file.
+pub fn load_problem(path: &Path) -> Result<Problem, LoadError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| LoadError::at(path, None, format!("cannot read: {e}")))?;
+    Problem::from_toml_str(&text, path)
+}
+
+/// Reads a Wavefront OBJ file as one mesh obstacle per object.
+pub fn load_obj(path: &Path) -> Result<Vec<Obstacle>, String> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..tobj::LoadOptions::default()
+    };
+    let (models, _materials) = tobj::load_obj(path, &options)
+        .map_err(|e| format!("cannot load OBJ file {}: {e}", path.display()))?;
+    let file = path
+        .file_name()
+        .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+    let mut obstacles = Vec::new();
+    for m in models {
+        let vertices: Vec<[f64; 3]> = m
+            .mesh
+            .positions
+            .chunks_exact(3)
+            .map(|c| [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])])
+            .collect();
+        let triangles: Vec<[u32; 3]> = m
+            .mesh
+            .indices
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        if triangles.is_empty() {
+            continue;
+        }
+        obstacles.push(Obstacle::new_mesh(
+            format!("{file}: {}", m.name),
+            vertices,
+            triangles,
+        )?);
+    }
+    if obstacles.is_empty() {
+        return Err(format!("OBJ file {} has no triangles", path.display()));
+    }
+    Ok(obstacles)
+}

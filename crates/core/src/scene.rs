@@ -1,0 +1,486 @@
+//! Obstacles and collision queries against the quadrotor's body.
+//!
+//! The body is SPEC's box of `2l × 2l × h` centred on the position and
+//! turned with the attitude, grown on every side by an optional safety
+//! margin. Obstacles are boxes and triangle meshes, with their real
+//! geometry (no bounding box of a whole mesh). All obstacles sit in one
+//! bounding-volume hierarchy; meshes carry their own hierarchy inside.
+
+use crate::math::{Vec3, from_parry, to_parry};
+use crate::quadrotor::Quadrotor;
+use crate::state::State;
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::glamx::{DQuat, EulerRot};
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d_f64::query;
+use parry3d_f64::shape::{Cuboid, SharedShape, TriMesh, TriMeshFlags};
+use serde::{Deserialize, Serialize};
+
+/// An axis-aligned box, given by its min and max corners, m.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Min corner.
+    pub min: [f64; 3],
+    /// Max corner.
+    pub max: [f64; 3],
+}
+
+impl Bounds {
+    /// Whether `p` lies inside (boundary included).
+    pub fn contains(&self, p: &Vec3) -> bool {
+        (0..3).all(|i| p[i] >= self.min[i] && p[i] <= self.max[i])
+    }
+
+    /// The smallest box holding both.
+    pub fn union(&self, other: &Bounds) -> Bounds {
+        Bounds {
+            min: std::array::from_fn(|i| self.min[i].min(other.min[i])),
+            max: std::array::from_fn(|i| self.max[i].max(other.max[i])),
+        }
+    }
+
+    /// Grown by `pad` on every side.
+    pub fn padded(&self, pad: f64) -> Bounds {
+        Bounds {
+            min: self.min.map(|v| v - pad),
+            max: self.max.map(|v| v + pad),
+        }
+    }
+
+    /// Volume, m³.
+    pub fn volume(&self) -> f64 {
+        (0..3)
+            .map(|i| (self.max[i] - self.min[i]).max(0.0))
+            .product()
+    }
+
+    /// A box around one point.
+    pub fn point(p: &Vec3) -> Bounds {
+        Bounds {
+            min: [p.x, p.y, p.z],
+            max: [p.x, p.y, p.z],
+        }
+    }
+}
+
+/// The geometry of one obstacle, in world coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObstacleShape {
+    /// An axis-aligned box.
+    Box(Bounds),
+    /// A triangle mesh.
+    Mesh {
+        /// Vertex positions, m.
+        vertices: Vec<[f64; 3]>,
+        /// Vertex indices, three per triangle.
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+/// An obstacle: where it came from, and its geometry.
+#[derive(Clone)]
+pub struct Obstacle {
+    /// Where it came from, e.g. `"boxes[2]"` or `"room.obj: walls"`.
+    pub name: String,
+    /// Its geometry.
+    pub shape: ObstacleShape,
+    collider: SharedShape,
+    pose: Pose,
+    /// Whether a mesh is closed, so its inside is solid.
+    closed: bool,
+}
+
+impl std::fmt::Debug for Obstacle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Obstacle")
+            .field("name", &self.name)
+            .field("closed", &self.closed)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Obstacle {
+    /// A box obstacle. Fails on a non-finite or inverted box.
+    pub fn new_box(name: impl Into<String>, b: Bounds) -> Result<Self, String> {
+        let name = name.into();
+        if b.min.iter().chain(&b.max).any(|v| !v.is_finite()) {
+            return Err(format!("{name}: corners must be finite numbers"));
+        }
+        if (0..3).any(|i| b.max[i] <= b.min[i]) {
+            return Err(format!(
+                "{name}: max {:?} must exceed min {:?} on every axis",
+                b.max, b.min
+            ));
+        }
+        let half = Vector::new(
+            (b.max[0] - b.min[0]) / 2.0,
+            (b.max[1] - b.min[1]) / 2.0,
+            (b.max[2] - b.min[2]) / 2.0,
+        );
+        let centre = Vector::new(
+            (b.max[0] + b.min[0]) / 2.0,
+            (b.max[1] + b.min[1]) / 2.0,
+            (b.max[2] + b.min[2]) / 2.0,
+        );
+        Ok(Self {
+            name,
+            shape: ObstacleShape::Box(b),
+            collider: SharedShape::new(Cuboid::new(half)),
+            pose: Pose::from_translation(centre),
+            closed: true,
+        })
+    }
+
+    /// A mesh obstacle. Fails on no triangles, non-finite vertices or bad
+    /// indices.
+    pub fn new_mesh(
+        name: impl Into<String>,
+        vertices: Vec<[f64; 3]>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<Self, String> {
+        let name = name.into();
+        if triangles.is_empty() {
+            return Err(format!("{name}: the mesh has no triangles"));
+        }
+        if vertices.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(format!("{name}: a vertex is not finite"));
+        }
+        if let Some(t) = triangles
+            .iter()
+            .find(|t| t.iter().any(|&i| i as usize >= vertices.len()))
+        {
+            return Err(format!(
+                "{name}: triangle {t:?} refers to a vertex beyond the {} given",
+                vertices.len()
+            ));
+        }
+        let closed = is_closed(&weld(&vertices, &triangles));
+        let points = vertices
+            .iter()
+            .map(|v| Vector::new(v[0], v[1], v[2]))
+            .collect();
+        let flags = if closed {
+            TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES
+        } else {
+            TriMeshFlags::empty()
+        };
+        let mesh = TriMesh::with_flags(points, triangles.clone(), flags)
+            .map_err(|e| format!("{name}: {e}"))?;
+        Ok(Self {
+            name,
+            shape: ObstacleShape::Mesh {
+                vertices,
+                triangles,
+            },
+            collider: SharedShape::new(mesh),
+            pose: Pose::IDENTITY,
+            closed,
+        })
+    }
+
+    /// Its bounding box.
+    pub fn bounds(&self) -> Bounds {
+        let a = self.collider.compute_aabb(&self.pose);
+        Bounds {
+            min: [a.mins.x, a.mins.y, a.mins.z],
+            max: [a.maxs.x, a.maxs.y, a.maxs.z],
+        }
+    }
+
+    /// Its surface as triangles in world coordinates (for drawing).
+    pub fn triangles(&self) -> Vec<[[f64; 3]; 3]> {
+        match &self.shape {
+            ObstacleShape::Box(b) => box_triangles(b),
+            ObstacleShape::Mesh {
+                vertices,
+                triangles,
+            } => triangles
+                .iter()
+                .map(|t| t.map(|i| vertices[i as usize]))
+                .collect(),
+        }
+    }
+
+    fn contains_point(&self, p: Vector) -> bool {
+        self.closed && self.collider.contains_point(&self.pose, p)
+    }
+}
+
+/// The triangles with vertices at the same position given one index
+/// (OBJ files often repeat vertices per face).
+fn weld(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    let mut first = std::collections::HashMap::new();
+    let canon: Vec<u32> = vertices
+        .iter()
+        .enumerate()
+        .map(|(i, v)| *first.entry(v.map(f64::to_bits)).or_insert(i as u32))
+        .collect();
+    triangles
+        .iter()
+        .map(|t| t.map(|i| canon[i as usize]))
+        .collect()
+}
+
+/// Whether every edge is shared by exactly two triangles.
+fn is_closed(triangles: &[[u32; 3]]) -> bool {
+    let mut edges = std::collections::HashMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0u32) += 1;
+        }
+    }
+    edges.values().all(|&n| n == 2)
+}
+
+/// The 12 triangles of a box, outward-facing.
+pub fn box_triangles(b: &Bounds) -> Vec<[[f64; 3]; 3]> {
+    let c = |i: usize| -> [f64; 3] {
+        [
+            if i & 1 == 0 { b.min[0] } else { b.max[0] },
+            if i & 2 == 0 { b.min[1] } else { b.max[1] },
+            if i & 4 == 0 { b.min[2] } else { b.max[2] },
+        ]
+    };
+    const QUADS: [[usize; 4]; 6] = [
+        [0, 2, 3, 1], // z min
+        [4, 5, 7, 6], // z max
+        [0, 1, 5, 4], // y min
+        [2, 6, 7, 3], // y max
+        [0, 4, 6, 2], // x min
+        [1, 3, 7, 5], // x max
+    ];
+    QUADS
+        .iter()
+        .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+        .collect()
+}
+
+/// Distance and direction from the body to the nearest obstacle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearance {
+    /// Signed distance, m: positive apart, negative = penetration depth.
+    pub distance: f64,
+    /// Unit direction, in world, in which moving the body increases the
+    /// distance (from the obstacle towards the body).
+    pub normal: Vec3,
+    /// The closest point on the body, in world.
+    pub point_on_body: Vec3,
+    /// The closest point on the obstacle, in world.
+    pub point_on_obstacle: Vec3,
+    /// Index of the obstacle in [`Scene::obstacles`].
+    pub obstacle: usize,
+}
+
+/// The obstacles of a problem in one acceleration structure.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    obstacles: Vec<Obstacle>,
+    bvh: Bvh,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self::new(Vec::new())
+    }
+}
+
+impl Scene {
+    /// A scene of these obstacles.
+    pub fn new(obstacles: Vec<Obstacle>) -> Self {
+        let aabbs: Vec<Aabb> = obstacles
+            .iter()
+            .map(|o| o.collider.compute_aabb(&o.pose))
+            .collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &aabbs);
+        Self { obstacles, bvh }
+    }
+
+    /// The obstacles.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// The bounding box of all obstacles, if there are any.
+    pub fn bounds(&self) -> Option<Bounds> {
+        self.obstacles
+            .iter()
+            .map(Obstacle::bounds)
+            .reduce(|a, b| a.union(&b))
+    }
+
+    /// Number of triangles to draw (boxes count 12).
+    pub fn triangle_count(&self) -> usize {
+        self.obstacles
+            .iter()
+            .map(|o| match &o.shape {
+                ObstacleShape::Box(_) => 12,
+                ObstacleShape::Mesh { triangles, .. } => triangles.len(),
+            })
+            .sum()
+    }
+
+    fn candidates(&self, centre: &Vec3, radius: f64) -> impl Iterator<Item = usize> + '_ {
+        let r = Vector::splat(radius);
+        let p = to_parry(centre);
+        let aabb = Aabb::new(p - r, p + r);
+        self.bvh
+            .intersect_aabb(&aabb)
+            .map(|i| i as usize)
+            .collect::<Vec<_>>()
+            .into_iter()
+    }
+
+    /// Whether the body at `state`, grown by `margin` metres, touches an
+    /// obstacle (surfaces meeting, or the body inside a closed one).
+    pub fn touches(&self, quad: &Quadrotor, state: &State, margin: f64) -> bool {
+        let (body, pose) = body_shape(quad, state, margin);
+        let radius = body.half_extents.length();
+        self.candidates(&state.pos_in_world, radius).any(|i| {
+            let o = &self.obstacles[i];
+            query::intersection_test(&pose, &body, &o.pose, o.collider.as_ref())
+                .map_or(true, |r| r.intersecting)
+                || o.contains_point(pose.translation)
+        })
+    }
+
+    /// The nearest obstacle within `max_distance` of the body at `state`
+    /// (grown by `margin`), with distance and direction; `None` when there
+    /// is none that close.
+    pub fn clearance(
+        &self,
+        quad: &Quadrotor,
+        state: &State,
+        margin: f64,
+        max_distance: f64,
+    ) -> Option<Clearance> {
+        let (body, pose) = body_shape(quad, state, margin);
+        let radius = body.half_extents.length() + max_distance;
+        let mut best: Option<Clearance> = None;
+        for i in self.candidates(&state.pos_in_world, radius) {
+            let o = &self.obstacles[i];
+            let Ok(Some(c)) =
+                query::contact(&pose, &body, &o.pose, o.collider.as_ref(), max_distance)
+            else {
+                continue;
+            };
+            let mut distance = c.dist;
+            let mut normal = -from_parry(c.normal1);
+            if o.contains_point(pose.translation) && distance > 0.0 {
+                // Inside a closed mesh: the surface is `distance` away, but
+                // the body is buried; point out through the nearest surface.
+                distance = -distance;
+                normal = -normal;
+            }
+            if best.is_none_or(|b| distance < b.distance) {
+                best = Some(Clearance {
+                    distance,
+                    normal,
+                    point_on_body: from_parry(c.point1),
+                    point_on_obstacle: from_parry(c.point2),
+                    obstacle: i,
+                });
+            }
+        }
+        best
+    }
+}
+
+/// The body's collision box and its pose in world.
+pub fn body_shape(quad: &Quadrotor, state: &State, margin: f64) -> (Cuboid, Pose) {
+    let l = quad.arm_length + margin;
+    let half = Vector::new(l, l, quad.height / 2.0 + margin);
+    let r = &state.rotation;
+    let rotation = DQuat::from_euler(EulerRot::ZYX, r.z, r.y, r.x);
+    (
+        Cuboid::new(half),
+        Pose::from_parts(to_parry(&state.pos_in_world), rotation),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::world_from_body;
+
+    fn wall() -> Scene {
+        Scene::new(vec![
+            Obstacle::new_box(
+                "wall",
+                Bounds {
+                    min: [4.0, 0.0, 0.0],
+                    max: [4.1, 2.0, 2.0],
+                },
+            )
+            .unwrap(),
+        ])
+    }
+
+    #[test]
+    fn body_rotation_matches_the_model_convention() {
+        let state = State {
+            rotation: Vec3::new(0.3, -0.5, 1.2),
+            ..State::default()
+        };
+        let (_, pose) = body_shape(&Quadrotor::default(), &state, 0.0);
+        let forward = pose.rotation * Vector::X;
+        let expected = world_from_body(&state.rotation) * Vec3::x();
+        assert!((from_parry(forward) - expected).norm() < 1e-12);
+    }
+
+    #[test]
+    fn arm_reaching_the_wall_touches_and_centre_alone_would_not() {
+        let q = Quadrotor::default();
+        // Centre 0.1 m from the wall face, arms 0.15 m long.
+        let s = State::at_rest(Vec3::new(3.9, 1.0, 1.0));
+        assert!(wall().touches(&q, &s, 0.0));
+        let s = State::at_rest(Vec3::new(3.8, 1.0, 1.0));
+        assert!(!wall().touches(&q, &s, 0.0));
+        assert!(wall().touches(&q, &s, 0.06), "a margin grows the body");
+    }
+
+    #[test]
+    fn clearance_gives_distance_and_outward_direction() {
+        let q = Quadrotor::default();
+        let s = State::at_rest(Vec3::new(3.0, 1.0, 1.0));
+        let c = wall().clearance(&q, &s, 0.0, 5.0).unwrap();
+        assert!((c.distance - 0.85).abs() < 1e-9, "{c:?}");
+        assert!(
+            (c.normal - Vec3::new(-1.0, 0.0, 0.0)).norm() < 1e-9,
+            "{c:?}"
+        );
+        assert!(wall().clearance(&q, &s, 0.0, 0.5).is_none());
+        let inside = State::at_rest(Vec3::new(3.95, 1.0, 1.0));
+        assert!(wall().clearance(&q, &inside, 0.0, 1.0).unwrap().distance < 0.0);
+    }
+
+    #[test]
+    fn l_shaped_mesh_is_not_its_bounding_box() {
+        // An L of two boxes as one closed mesh would need care; two boxes
+        // as mesh obstacles show the point: the empty corner of the L is free.
+        let l1 = Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [4.0, 1.0, 2.0],
+        };
+        let l2 = Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [1.0, 4.0, 2.0],
+        };
+        let mesh = |b: &Bounds, name: &str| {
+            let tris = box_triangles(b);
+            let vertices: Vec<[f64; 3]> = tris.iter().flatten().copied().collect();
+            let triangles = (0..tris.len() as u32)
+                .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+                .collect();
+            Obstacle::new_mesh(name, vertices, triangles).unwrap()
+        };
+        let scene = Scene::new(vec![mesh(&l1, "a"), mesh(&l2, "b")]);
+        let q = Quadrotor::default();
+        assert!(!scene.touches(&q, &State::at_rest(Vec3::new(3.0, 3.0, 1.0)), 0.0));
+        assert!(scene.touches(&q, &State::at_rest(Vec3::new(3.0, 0.5, 1.0)), 0.0));
+        // Deep inside the solid: no surface near, still touching.
+        assert!(scene.touches(&q, &State::at_rest(Vec3::new(2.0, 0.5, 1.0)), 0.0));
+    }
+}

@@ -1,0 +1,258 @@
+//! The [`View`] trait: what a view shows of a problem and a plan, drawn
+//! through a renderer-agnostic [`Canvas`] that front ends implement (the app
+//! with wgpu and egui_plot; a test with a recorder).
+//!
+//! Two views are built in: [`Scene3dView`] (scene, poses, trajectory, gaps,
+//! the quadrotor at the playback time) and [`PlotView`] (state variables and
+//! actuators against time).
+
+use crate::math::{Vec3, world_from_body};
+use crate::params::ParamDescriptor;
+use crate::plan::{Plan, PlanSample};
+use crate::problem::Problem;
+use crate::quadrotor::Quadrotor;
+use crate::state::{STATE_NAMES, State};
+
+/// An RGBA colour, components in `0..=1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Color(pub [f32; 4]);
+
+impl Color {
+    /// Obstacles: grey-blue.
+    pub const OBSTACLE: Color = Color([0.55, 0.6, 0.7, 1.0]);
+    /// The quadrotor model: dark orange.
+    pub const QUADROTOR: Color = Color([0.95, 0.45, 0.1, 1.0]);
+    /// The start pose: green.
+    pub const START: Color = Color([0.2, 0.75, 0.3, 1.0]);
+    /// The goal pose: blue.
+    pub const GOAL: Color = Color([0.2, 0.45, 0.95, 1.0]);
+    /// The trajectory: magenta, distinct from the quadrotor's orange.
+    pub const TRAJECTORY: Color = Color([0.85, 0.15, 0.85, 1.0]);
+    /// Gaps between segments of a candidate: red.
+    pub const GAP: Color = Color([0.95, 0.1, 0.1, 1.0]);
+    /// Ground grid: light grey.
+    pub const GRID: Color = Color([0.7, 0.7, 0.7, 1.0]);
+}
+
+/// Where a view draws. Only [`Canvas::line`] is required.
+pub trait Canvas {
+    /// A straight line in world coordinates.
+    fn line(&mut self, a: Vec3, b: Vec3, color: Color);
+
+    /// A dashed line (default: ten dashes of [`Canvas::line`]).
+    fn dashed_line(&mut self, a: Vec3, b: Vec3, color: Color) {
+        for k in 0..10 {
+            let t0 = f64::from(k) / 10.0;
+            let t1 = t0 + 0.05;
+            self.line(a + (b - a) * t0, a + (b - a) * t1, color);
+        }
+    }
+
+    /// Filled triangles in world coordinates (default: their edges).
+    fn triangles(&mut self, triangles: &[[[f64; 3]; 3]], color: Color) {
+        for t in triangles {
+            for k in 0..3 {
+                self.line(Vec3::from(t[k]), Vec3::from(t[(k + 1) % 3]), color);
+            }
+        }
+    }
+
+    /// A 2D series `(time, value)` in a named panel (default: ignored by
+    /// 3D canvases).
+    fn series(&mut self, _panel: &str, _name: &str, _points: &[[f64; 2]]) {}
+
+    /// A vertical cursor at `time_secs` in every panel (default: ignored).
+    fn cursor(&mut self, _time_secs: f64) {}
+}
+
+/// What a view is given to draw.
+#[derive(Clone, Copy)]
+pub struct ViewInput<'a> {
+    /// The problem.
+    pub problem: &'a Problem,
+    /// The plan being shown, if any.
+    pub plan: Option<&'a Plan>,
+    /// Samples of that plan with times from the plan's start, and each
+    /// segment's simulated end state (for gaps), if computed.
+    pub samples: &'a [PlanSample],
+    /// Each segment's simulated end state.
+    pub segment_ends: &'a [State],
+    /// The playback time, s from the plan's start.
+    pub time_secs: f64,
+}
+
+/// A view module. Object-safe.
+pub trait View: Send + Sync {
+    /// Registry name.
+    fn name(&self) -> &str;
+    /// A paragraph for the "?" button.
+    fn description(&self) -> &str;
+    /// Its parameters.
+    fn parameters(&self) -> Vec<ParamDescriptor> {
+        Vec::new()
+    }
+    /// Draws `input` on `canvas`.
+    fn draw(&self, input: &ViewInput<'_>, canvas: &mut dyn Canvas);
+}
+
+/// The sample at or just before `time_secs` (the last one after the end).
+pub fn sample_at(samples: &[PlanSample], time_secs: f64) -> Option<&PlanSample> {
+    let i = samples.partition_point(|s| s.time_secs <= time_secs);
+    samples.get(i.saturating_sub(1))
+}
+
+/// Lines of a quadrotor model at `state`: four arms, a ring per rotor, and a
+/// mark on the front arm.
+pub fn quadrotor_lines(quad: &Quadrotor, state: &State) -> Vec<(Vec3, Vec3)> {
+    let r = world_from_body(&state.rotation);
+    let c = state.pos_in_world;
+    let l = quad.arm_length;
+    let to_world = |b: Vec3| c + r * b;
+    let mut lines = Vec::new();
+    let rotors = [Vec3::x(), -Vec3::y(), -Vec3::x(), Vec3::y()];
+    for dir in rotors {
+        let hub = dir * l;
+        lines.push((c, to_world(hub)));
+        let ring = 0.45 * l;
+        let n = 12;
+        for k in 0..n {
+            let a0 = f64::from(k) / f64::from(n) * std::f64::consts::TAU;
+            let a1 = f64::from(k + 1) / f64::from(n) * std::f64::consts::TAU;
+            let p = |a: f64| to_world(hub + Vec3::new(a.cos(), a.sin(), 0.0) * ring);
+            lines.push((p(a0), p(a1)));
+        }
+    }
+    // Front mark: a small upright tick on rotor 1, and the thrust axis.
+    lines.push((
+        to_world(Vec3::x() * l),
+        to_world(Vec3::new(l, 0.0, 0.5 * l)),
+    ));
+    lines.push((c, to_world(Vec3::new(0.0, 0.0, 0.5 * l))));
+    lines
+}
+
+/// The 3D view: obstacles, a ground grid and axes, start and goal poses,
+/// the trajectory, red dashed gaps between segments, and the quadrotor at
+/// the playback time.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Scene3dView;
+
+impl View for Scene3dView {
+    fn name(&self) -> &str {
+        "scene-3d"
+    }
+
+    fn description(&self) -> &str {
+        "The scene in 3D: obstacles, start (green) and goal (blue) poses, the plan's trajectory (magenta), gaps between its segments (red dashes) and the quadrotor (orange) at the playback time."
+    }
+
+    fn draw(&self, input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
+        let p = input.problem;
+        let b = &p.bounds;
+        // Ground grid at the bounds' floor, 1 m spacing, and axes at the origin.
+        let z = b.min[2];
+        let (x0, x1) = (b.min[0].floor(), b.max[0].ceil());
+        let (y0, y1) = (b.min[1].floor(), b.max[1].ceil());
+        let mut x = x0;
+        while x <= x1 {
+            canvas.line(Vec3::new(x, y0, z), Vec3::new(x, y1, z), Color::GRID);
+            x += 1.0;
+        }
+        let mut y = y0;
+        while y <= y1 {
+            canvas.line(Vec3::new(x0, y, z), Vec3::new(x1, y, z), Color::GRID);
+            y += 1.0;
+        }
+        let axes = [
+            (Vec3::x(), Color([0.9, 0.1, 0.1, 1.0])),
+            (Vec3::y(), Color([0.1, 0.8, 0.1, 1.0])),
+            (Vec3::z(), Color([0.1, 0.2, 0.9, 1.0])),
+        ];
+        for (axis, color) in axes {
+            canvas.line(Vec3::new(0.0, 0.0, z), Vec3::new(0.0, 0.0, z) + axis, color);
+        }
+        for o in p.scene.obstacles() {
+            canvas.triangles(&o.triangles(), Color::OBSTACLE);
+        }
+        for (s, color) in [(&p.start, Color::START), (&p.goal, Color::GOAL)] {
+            for (a, b) in quadrotor_lines(&p.quadrotor, s) {
+                canvas.line(a, b, color);
+            }
+        }
+        for w in input.samples.windows(2) {
+            if w[0].segment == w[1].segment {
+                canvas.line(
+                    w[0].state.pos_in_world,
+                    w[1].state.pos_in_world,
+                    Color::TRAJECTORY,
+                );
+            }
+        }
+        if let Some(plan) = input.plan {
+            let mut gaps = Vec::new();
+            if let Some(first) = plan.segments.first() {
+                gaps.push((p.start.pos_in_world, first.start.pos_in_world));
+            }
+            for (end, next) in input.segment_ends.iter().zip(plan.segments.iter().skip(1)) {
+                gaps.push((end.pos_in_world, next.start.pos_in_world));
+            }
+            if let (Some(end), true) = (
+                input.segment_ends.last(),
+                input.segment_ends.len() == plan.segments.len(),
+            ) {
+                gaps.push((end.pos_in_world, p.goal.pos_in_world));
+            }
+            for (a, b) in gaps {
+                if (a - b).norm() > 1e-3 {
+                    canvas.dashed_line(a, b, Color::GAP);
+                }
+            }
+        }
+        if let Some(s) = sample_at(input.samples, input.time_secs) {
+            for (a, b) in quadrotor_lines(&p.quadrotor, &s.state) {
+                canvas.line(a, b, Color::QUADROTOR);
+            }
+        }
+    }
+}
+
+/// The plot view: the 12 state variables and the 4 actuators against time,
+/// with the playback cursor.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PlotView;
+
+impl View for PlotView {
+    fn name(&self) -> &str {
+        "plot"
+    }
+
+    fn description(&self) -> &str {
+        "Plots of the plan being played: position, attitude, body velocity, body rates and the four actuators against time, with the playback cursor."
+    }
+
+    fn draw(&self, input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
+        const PANELS: [&str; 4] = [
+            "position (m)",
+            "attitude (rad)",
+            "body velocity (m/s)",
+            "body rate (rad/s)",
+        ];
+        for (i, name) in STATE_NAMES.iter().enumerate() {
+            let points: Vec<[f64; 2]> = input
+                .samples
+                .iter()
+                .map(|s| [s.time_secs, s.state.to_array()[i]])
+                .collect();
+            canvas.series(PANELS[i / 3], name, &points);
+        }
+        for k in 0..4 {
+            let points: Vec<[f64; 2]> = input
+                .samples
+                .iter()
+                .map(|s| [s.time_secs, s.actuators.0[k]])
+                .collect();
+            canvas.series("actuators", &format!("d{}", k + 1), &points);
+        }
+        canvas.cursor(input.time_secs);
+    }
+}
