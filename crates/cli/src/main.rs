@@ -1,1 +1,248 @@
-fn main() {}
+//! `quadplan-cli`: plan, simulate, check and list from the command line.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use quadplan_core::check::check_plan;
+use quadplan_core::{Actuators, ParamValues, Plan, Registry, Segment, load_problem};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+mod plan;
+
+/// Exit code for bad input.
+const EXIT_BAD_INPUT: u8 = 2;
+
+#[derive(Parser)]
+#[command(name = "quadplan-cli", version, about = "Plan, simulate and check quadcopter motions.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulates one segment from the problem's start state and prints CSV.
+    Simulate {
+        /// Problem file (TOML).
+        problem: PathBuf,
+        /// Rotor commands d1,d2,d3,d4 (front, right, back, left).
+        #[arg(long, value_delimiter = ',', num_args = 4, required = true)]
+        actuators: Vec<f64>,
+        /// Duration, s.
+        #[arg(long)]
+        duration: f64,
+        /// Time between rows, s.
+        #[arg(long, default_value_t = 0.01)]
+        step: f64,
+        /// Simulator.
+        #[arg(long, default_value = "rk45")]
+        simulator: String,
+        /// Write the CSV here instead of stdout.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Re-simulates a plan against a problem; reports gaps, goal error and collisions.
+    Check {
+        /// Plan file (JSON).
+        plan: PathBuf,
+        /// Problem file (TOML).
+        problem: PathBuf,
+        /// Largest allowed gap (max norm over the 12 state variables).
+        #[arg(long, default_value_t = 1e-6)]
+        tolerance: f64,
+        /// Simulator.
+        #[arg(long, default_value = "rk45")]
+        simulator: String,
+    },
+    /// Plans from the problem's start to its goal; writes the plan and the step log.
+    Plan {
+        /// Problem file (TOML).
+        problem: PathBuf,
+        /// Planner (see `list`).
+        #[arg(long, default_value = "global-local")]
+        planner: String,
+        /// Simulator (see `list`).
+        #[arg(long, default_value = "rk45")]
+        simulator: String,
+        /// Seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Wall-clock limit, s.
+        #[arg(long = "time-limit")]
+        time_limit: Option<f64>,
+        /// Largest allowed gap (max norm over the 12 state variables).
+        #[arg(long, default_value_t = 1e-6)]
+        tolerance: f64,
+        /// Worker threads (0 = one per core).
+        #[arg(long)]
+        threads: Option<u64>,
+        /// A planner parameter, NAME=VALUE (repeatable; see `list`).
+        #[arg(long = "param", value_name = "NAME=VALUE")]
+        params: Vec<String>,
+        /// Write the plan (JSON) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write the step log (one JSON event per line) here.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// No progress on stderr.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Lists the modules (simulators, planners, views) and their parameters.
+    List,
+}
+
+/// An error that exits with code 2 (bad input) rather than 1.
+#[derive(Debug)]
+pub(crate) struct BadInput(pub(crate) String);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+pub(crate) fn bad(message: impl Into<String>) -> anyhow::Error {
+    BadInput(message.into()).into()
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            if let Some(b) = e.downcast_ref::<BadInput>() {
+                eprintln!("error: {b}");
+                ExitCode::from(EXIT_BAD_INPUT)
+            } else {
+                eprintln!("error: {e:#}");
+                ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    let registry = quadplan_planner::builtin_registry();
+    match cli.command {
+        Command::Simulate { problem, actuators, duration, step, simulator, out } => {
+            simulate(&registry, &problem, &actuators, duration, step, &simulator, out.as_deref())
+        }
+        Command::Check { plan, problem, tolerance, simulator } => {
+            check(&registry, &plan, &problem, tolerance, &simulator)
+        }
+        Command::Plan { problem, planner, simulator, seed, time_limit, tolerance, threads, params, out, log, quiet } => {
+            let opts = plan::PlanOptions { planner, simulator, seed, time_limit, tolerance, threads, params, out, log, quiet };
+            plan::run(&registry, &problem, &opts)
+        }
+        Command::List => {
+            list(&registry);
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+pub(crate) fn build_simulator(registry: &Registry, name: &str) -> Result<Box<dyn quadplan_core::Simulator>> {
+    registry.simulator(name, &ParamValues::default()).map_err(|errors| {
+        bad(errors.iter().map(|e| e.message.clone()).collect::<Vec<_>>().join("\n"))
+    })
+}
+
+fn simulate(
+    registry: &Registry,
+    problem_path: &Path,
+    actuators: &[f64],
+    duration: f64,
+    step: f64,
+    simulator: &str,
+    out: Option<&Path>,
+) -> Result<ExitCode> {
+    let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
+    let sim = build_simulator(registry, simulator)?;
+    if actuators.iter().any(|d| !d.is_finite() || *d < 0.0) {
+        return Err(bad(format!("--actuators {actuators:?}: each must be a finite number >= 0")));
+    }
+    if !duration.is_finite() || duration < 0.0 {
+        return Err(bad(format!("--duration {duration}: must be a finite number >= 0")));
+    }
+    if !step.is_finite() || step <= 0.0 {
+        return Err(bad(format!("--step {step}: must be a finite number > 0")));
+    }
+    let segment = Segment {
+        start: problem.start,
+        actuators: Actuators([actuators[0], actuators[1], actuators[2], actuators[3]]),
+        duration,
+    };
+    let samples = sim
+        .sample(&problem.quadrotor, &segment, step)
+        .with_context(|| format!("simulating from the start of {}", problem_path.display()))?;
+    let mut csv = String::from("t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r\n");
+    for s in &samples {
+        csv.push_str(&s.time_secs.to_string());
+        for v in s.state.to_array() {
+            csv.push(',');
+            csv.push_str(&v.to_string());
+        }
+        csv.push('\n');
+    }
+    match out {
+        Some(path) => std::fs::write(path, csv).with_context(|| format!("writing {}", path.display()))?,
+        None => std::io::stdout().write_all(csv.as_bytes())?,
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn check(registry: &Registry, plan_path: &Path, problem_path: &Path, tolerance: f64, simulator: &str) -> Result<ExitCode> {
+    if !tolerance.is_finite() || tolerance < 0.0 {
+        return Err(bad(format!("--tolerance {tolerance}: must be a finite number >= 0")));
+    }
+    let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
+    let plan = Plan::load(plan_path).map_err(|e| bad(e.to_string()))?;
+    if plan.segments.is_empty() {
+        return Err(bad(format!("{}: the plan has no segments", plan_path.display())));
+    }
+    let sim = build_simulator(registry, simulator)?;
+    let c = match check_plan(&problem, sim.as_ref(), &plan) {
+        Ok(c) => c,
+        Err(e) => bail!("{}: re-simulating the plan failed: {e}", plan_path.display()),
+    };
+    let v = &c.violations;
+    println!("segments           {}", plan.segments.len());
+    println!("duration           {} s", c.duration_secs);
+    println!("start gap          {:e}", v.start);
+    println!("largest joint gap  {:e}", v.max_joint());
+    println!("goal gap           {:e}", v.goal);
+    println!("touching samples   {} of {}", c.touching_samples, c.samples_checked);
+    println!("outside bounds     {} of {}", c.outside_samples, c.samples_checked);
+    let ok = c.passes(tolerance);
+    println!("verdict            {}", if ok { format!("ok (tolerance {tolerance:e})") } else { format!("FAIL (tolerance {tolerance:e})") });
+    Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}
+
+fn list(registry: &Registry) {
+    let print_params = |params: &[quadplan_core::ParamDescriptor]| {
+        for p in params {
+            let unit = if p.unit.is_empty() { String::new() } else { format!(" {}", p.unit) };
+            println!("    {:<28} {:>12}{unit:<6} [{}, {}]  {}", p.name, p.default, p.min, p.max, p.description);
+        }
+    };
+    println!("simulators:");
+    for s in registry.simulators() {
+        println!("  {}: {}", s.name, s.description);
+        print_params(&s.parameters);
+    }
+    println!("planners:");
+    for p in registry.planners() {
+        println!("  {}: {}", p.name(), p.description());
+        print_params(&p.parameters());
+    }
+    println!("views:");
+    for v in registry.views() {
+        println!("  {}: {}", v.name(), v.description());
+        print_params(&v.parameters());
+    }
+}

@@ -24,6 +24,7 @@
 //! happens only in [`problem::load_problem`] and [`plan::Plan::load`], which
 //! the front ends call; simulators and planners never touch the file system.
 
+pub mod check;
 pub mod event;
 pub mod math;
 pub mod params;

@@ -1,1 +1,291 @@
-pub fn x() {}
+//! Simulators of the quadrotor model (SPEC, "The model").
+//!
+//! * [`model`]: the right-hand side and its analytic Jacobians, behind the
+//!   [`Dynamics`] trait.
+//! * [`rk45`]: adaptive Dormand–Prince 5(4) with dense output and the
+//!   variational equations, generic over any [`Dynamics`].
+//! * [`Rk45Simulator`]: the [`Simulator`] of the registry (name `"rk45"`),
+//!   configured by [`Rk45Settings`].
+//! * [`hover_actuator_by_bisection`]: SPEC planner step 1 for any simulator.
+//!
+//! Frames, units and the state order are the
+//! [core conventions](quadplan_core#conventions).
+
+pub mod hover;
+pub mod model;
+pub mod rk45;
+pub mod settings;
+
+pub use hover::hover_actuator_by_bisection;
+pub use model::{Dynamics, QuadrotorModel};
+pub use rk45::Stats;
+pub use settings::Rk45Settings;
+
+use quadplan_core::registry::SimulatorFactory;
+use quadplan_core::simulator::check_segment;
+use quadplan_core::{
+    ModuleInfo, ParamDescriptor, ParamError, ParamValues, PlanSample, Quadrotor, Segment,
+    Sensitivities, SimError, Simulator, State,
+};
+use rk45::{DenseStep, IntegrationError, OdeSystem, Solution, StateSystem, VariationalSystem};
+use std::sync::Arc;
+
+/// Registry name of [`Rk45Simulator`].
+pub const NAME: &str = "rk45";
+
+/// Most samples one call of [`Simulator::sample`] returns; a smaller step is
+/// refused as invalid input.
+pub const MAX_SAMPLES: usize = 10_000_000;
+
+/// The model integrated by adaptive Dormand–Prince 5(4), with the
+/// sensitivities from the variational equations in the same steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Rk45Simulator {
+    settings: Rk45Settings,
+}
+
+/// Everything one integration of a segment can give at once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// The end state `Φ(duration, start, actuators)`.
+    pub end: State,
+    /// Its sensitivities, when asked for.
+    pub sensitivities: Option<Sensitivities>,
+    /// Samples at `0, step, 2·step, …` and `duration`, when asked for
+    /// (times relative to the segment start, `segment` 0).
+    pub samples: Vec<PlanSample>,
+    /// Step and evaluation counts.
+    pub stats: Stats,
+}
+
+impl Rk45Simulator {
+    /// A simulator with these settings, if they are valid.
+    pub fn new(settings: Rk45Settings) -> Result<Self, Vec<ParamError>> {
+        settings.validate()?;
+        Ok(Self { settings })
+    }
+
+    /// A simulator from parameter values (see [`Rk45Settings::parameters`]).
+    pub fn from_params(values: &ParamValues) -> Result<Self, Vec<ParamError>> {
+        Rk45Settings::from_params(values).map(|settings| Self { settings })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &Rk45Settings {
+        &self.settings
+    }
+
+    /// Integrates `segment` once, returning the end state, the
+    /// sensitivities if `with_sensitivities`, and samples every
+    /// `sample_step_secs` if given (dense output, no shorter steps).
+    pub fn simulate(
+        &self,
+        quad: &Quadrotor,
+        segment: &Segment,
+        with_sensitivities: bool,
+        sample_step_secs: Option<f64>,
+    ) -> Result<Trajectory, SimError> {
+        check_segment(segment)?;
+        if let Err(errors) = quad.validate() {
+            return Err(SimError::InvalidInput(errors.join("; ")));
+        }
+        let mut sampler = match sample_step_secs {
+            Some(step) => Some(Sampler::new(segment, step)?),
+            None => None,
+        };
+        let model = QuadrotorModel::new(quad);
+        let x0 = segment.start.to_array();
+        let d = segment.actuators.0;
+        let control = self.settings.control(with_sensitivities);
+        let t_end = segment.duration;
+        let (end, sensitivities, stats) = if with_sensitivities {
+            let sys = VariationalSystem {
+                dynamics: &model,
+                actuators: d,
+            };
+            let sol = run(
+                &sys,
+                &rk45::augmented_start(&x0),
+                t_end,
+                &control,
+                sampler.as_mut(),
+            )?;
+            let (x, s) = rk45::split_augmented(&sol.y);
+            let sens = Sensitivities {
+                wrt_start: std::array::from_fn(|i| std::array::from_fn(|j| s[i][j])),
+                wrt_actuators: std::array::from_fn(|i| {
+                    std::array::from_fn(|j| s[i][model::STATE_DIM + j])
+                }),
+                wrt_duration: std::array::from_fn(|i| sol.dy[i]),
+            };
+            (x, Some(sens), sol.stats)
+        } else {
+            let sys = StateSystem {
+                dynamics: &model,
+                actuators: d,
+            };
+            let sol = run(&sys, &x0, t_end, &control, sampler.as_mut())?;
+            (sol.y, None, sol.stats)
+        };
+        let end = State::from_array(end);
+        let samples = sampler.map(|s| s.finish(end)).unwrap_or_default();
+        Ok(Trajectory {
+            end,
+            sensitivities,
+            samples,
+            stats,
+        })
+    }
+}
+
+/// Runs the integrator, feeding the sampler, and maps its errors.
+fn run<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    y0: &[f64; N],
+    t_end: f64,
+    control: &rk45::Control,
+    sampler: Option<&mut Sampler>,
+) -> Result<Solution<N>, SimError> {
+    let result = match sampler {
+        Some(sampler) => rk45::integrate(sys, y0, t_end, control, |step| sampler.observe(step)),
+        None => rk45::integrate(sys, y0, t_end, control, |_| {}),
+    };
+    result.map_err(|e| match e {
+        IntegrationError::Diverged(time_secs) => SimError::Diverged { time_secs },
+        // Core has no "too many steps" error; the average step was too small.
+        IntegrationError::StepUnderflow(time_secs) | IntegrationError::TooManySteps(time_secs) => {
+            SimError::StepUnderflow { time_secs }
+        }
+    })
+}
+
+/// Collects dense-output samples at `k·step` while the integrator runs.
+struct Sampler {
+    step: f64,
+    duration: f64,
+    next: usize,
+    /// Regular samples are the `k·step` below this (so that none lands a
+    /// rounding error before `duration`, which comes last anyway).
+    cutoff: f64,
+    actuators: quadplan_core::Actuators,
+    samples: Vec<PlanSample>,
+}
+
+impl Sampler {
+    fn new(segment: &Segment, step: f64) -> Result<Self, SimError> {
+        if !step.is_finite() || step <= 0.0 {
+            return Err(SimError::InvalidInput(format!(
+                "sample step {step} is not a finite number > 0"
+            )));
+        }
+        let count = segment.duration / step + 2.0;
+        if count > MAX_SAMPLES as f64 {
+            return Err(SimError::InvalidInput(format!(
+                "sample step {step} s gives more than {MAX_SAMPLES} samples over {} s",
+                segment.duration
+            )));
+        }
+        let mut samples = Vec::with_capacity(count as usize);
+        samples.push(PlanSample {
+            time_secs: 0.0,
+            segment: 0,
+            state: segment.start,
+            actuators: segment.actuators,
+        });
+        Ok(Self {
+            step,
+            duration: segment.duration,
+            next: 1,
+            cutoff: segment.duration - 1e-9 * step,
+            actuators: segment.actuators,
+            samples,
+        })
+    }
+
+    fn time(&self, k: usize) -> f64 {
+        k as f64 * self.step
+    }
+
+    fn observe<const N: usize>(&mut self, s: &DenseStep<'_, N>) {
+        let t1 = s.t0 + s.h;
+        while self.time(self.next) < self.cutoff && self.time(self.next) <= t1 {
+            let t = self.time(self.next);
+            let theta = ((t - s.t0) / s.h).clamp(0.0, 1.0);
+            self.samples.push(PlanSample {
+                time_secs: t,
+                segment: 0,
+                state: State::from_array(s.interpolate::<{ model::STATE_DIM }>(theta)),
+                actuators: self.actuators,
+            });
+            self.next += 1;
+        }
+    }
+
+    fn finish(mut self, end: State) -> Vec<PlanSample> {
+        if self.duration > 0.0 {
+            self.samples.push(PlanSample {
+                time_secs: self.duration,
+                segment: 0,
+                state: end,
+                actuators: self.actuators,
+            });
+        }
+        self.samples
+    }
+}
+
+impl Simulator for Rk45Simulator {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn end_state(&self, quad: &Quadrotor, segment: &Segment) -> Result<State, SimError> {
+        self.simulate(quad, segment, false, None).map(|t| t.end)
+    }
+
+    fn sample(
+        &self,
+        quad: &Quadrotor,
+        segment: &Segment,
+        step_secs: f64,
+    ) -> Result<Vec<PlanSample>, SimError> {
+        self.simulate(quad, segment, false, Some(step_secs))
+            .map(|t| t.samples)
+    }
+
+    fn end_state_with_sensitivities(
+        &self,
+        quad: &Quadrotor,
+        segment: &Segment,
+    ) -> Result<(State, Sensitivities), SimError> {
+        let t = self.simulate(quad, segment, true, None)?;
+        let sens = t
+            .sensitivities
+            .ok_or_else(|| SimError::InvalidInput("sensitivities were not computed".into()))?;
+        Ok((t.end, sens))
+    }
+
+    fn parameters(&self) -> Vec<ParamDescriptor> {
+        self.settings.described()
+    }
+}
+
+/// Name, description and parameters of [`Rk45Simulator`] for the registry.
+pub fn module_info() -> ModuleInfo {
+    ModuleInfo {
+        name: NAME.into(),
+        description: "Adaptive Dormand–Prince 5(4) integration of the quadrotor model, with dense output \
+                      for sampling and the variational equations integrated in the same steps for exact \
+                      sensitivities of the end state to the start state, the actuators and the duration."
+            .into(),
+        parameters: Rk45Settings::parameters(),
+    }
+}
+
+/// Builds an [`Rk45Simulator`] from parameter values the registry has
+/// validated (values that still fail validation fall back to the defaults).
+pub fn factory() -> SimulatorFactory {
+    Arc::new(|values: &ParamValues| -> Box<dyn Simulator> {
+        Box::new(Rk45Simulator::from_params(values).unwrap_or_default())
+    })
+}

@@ -1,0 +1,142 @@
+//! `quadplan-cli plan`.
+
+use crate::{bad, build_simulator};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use quadplan_core::{CancelToken, ParamValues, Registry, StepEvent, load_problem};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Options of `plan`.
+pub struct PlanOptions {
+    pub planner: String,
+    pub simulator: String,
+    pub seed: Option<u64>,
+    pub time_limit: Option<f64>,
+    pub tolerance: f64,
+    pub threads: Option<u64>,
+    pub params: Vec<String>,
+    pub out: Option<PathBuf>,
+    pub log: Option<PathBuf>,
+    pub quiet: bool,
+}
+
+/// Parses `NAME=VALUE` pairs against `descriptors`; every error at once.
+pub fn parse_params(pairs: &[String], descriptors: &[quadplan_core::ParamDescriptor]) -> Result<ParamValues, Vec<String>> {
+    let mut values = ParamValues::default();
+    let mut errors = Vec::new();
+    for pair in pairs {
+        let Some((name, text)) = pair.split_once('=') else {
+            errors.push(format!("--param {pair:?}: expected NAME=VALUE"));
+            continue;
+        };
+        let name = name.trim();
+        match descriptors.iter().find(|d| d.name == name) {
+            Some(d) => match d.parse(text) {
+                Ok(v) => {
+                    values.set(name, v);
+                }
+                Err(e) => errors.push(format!("--param {e}")),
+            },
+            None => {
+                let names: Vec<&str> = descriptors.iter().map(|d| d.name.as_str()).collect();
+                let hint = quadplan_core::params::nearest(name, &names).map(|n| format!("; did you mean {n:?}?")).unwrap_or_default();
+                errors.push(format!("--param: unknown parameter {name:?}{hint} (see `quadplan-cli list`)"));
+            }
+        }
+    }
+    if errors.is_empty() { Ok(values) } else { Err(errors) }
+}
+
+pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<ExitCode> {
+    let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
+    let planner = registry.planner(&o.planner).ok_or_else(|| {
+        let names: Vec<&str> = registry.planners().iter().map(|p| p.name()).collect();
+        bad(format!("--planner {:?}: unknown planner (available: {})", o.planner, names.join(", ")))
+    })?;
+    let sim = build_simulator(registry, &o.simulator)?;
+    let descriptors = planner.parameters();
+    let mut errors = Vec::new();
+    let mut values = parse_params(&o.params, &descriptors).unwrap_or_else(|e| {
+        errors.extend(e);
+        ParamValues::default()
+    });
+    let has = |n: &str| descriptors.iter().any(|d| d.name == n);
+    let mut flag = |name: &str, flag: &str, v: Option<f64>| {
+        if let Some(v) = v {
+            if has(name) {
+                values.set(name, v);
+            } else {
+                errors.push(format!("{flag}: planner {:?} has no parameter {name:?}", o.planner));
+            }
+        }
+    };
+    flag("seed", "--seed", o.seed.map(|s| s as f64));
+    flag("time_limit", "--time-limit", o.time_limit);
+    flag("threads", "--threads", o.threads.map(|t| t as f64));
+    flag("tolerance", "--tolerance", Some(o.tolerance));
+    if let Err(list) = values.validate(&descriptors) {
+        errors.extend(list.into_iter().map(|e| e.message));
+    }
+    if !errors.is_empty() {
+        return Err(bad(errors.join("\n")));
+    }
+    let mut log = match &o.log {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path).with_context(|| format!("creating the step log {}", path.display()))?,
+        )),
+        None => None,
+    };
+    let bar = if o.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new_spinner();
+        b.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}").expect("valid template"));
+        b.enable_steady_tick(Duration::from_millis(100));
+        b
+    };
+    let mut log_error = None;
+    let mut sink = |e: StepEvent| {
+        bar.set_message(e.description.clone());
+        if !o.quiet {
+            bar.suspend(|| eprintln!("{:>8.3} s  {}", e.elapsed_secs, e.description));
+        }
+        if let Some(w) = log.as_mut() {
+            if let Err(err) = writeln!(w, "{}", e.to_json_line()) {
+                log_error.get_or_insert(err);
+            }
+        }
+    };
+    let outcome = planner
+        .solve(&problem, sim.as_ref(), &values, &CancelToken::new(), &mut sink)
+        .map_err(|e| bad(format!("{}: {e}", problem_path.display())))?;
+    bar.finish_and_clear();
+    if let Some(err) = log_error {
+        return Err(err).context("writing the step log");
+    }
+    if let Some(mut w) = log {
+        w.flush().context("writing the step log")?;
+    }
+    let solved = outcome.status.is_solved();
+    match &outcome.plan {
+        Some(plan) => {
+            let json = plan.to_json();
+            match &o.out {
+                Some(path) => std::fs::write(path, json).with_context(|| format!("writing {}", path.display()))?,
+                None if o.quiet => {}
+                None => println!("{json}"),
+            }
+            eprintln!(
+                "{:?}: {} segments, {:.3} s long{}",
+                outcome.status,
+                plan.segments.len(),
+                plan.duration_secs(),
+                if solved { String::new() } else { " (best candidate, NOT within tolerance)".into() }
+            );
+        }
+        None => eprintln!("{:?}: no plan", outcome.status),
+    }
+    Ok(if solved { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}

@@ -1,0 +1,226 @@
+//! Global search: random short segments around hover, and the graph whose
+//! cheapest path from start to goal is the candidate.
+//!
+//! **State metric.** Nodes are compared by a weighted Euclidean distance
+//! over the 12 state variables with weights [`METRIC_WEIGHTS`]: 1 per metre
+//! of position, 0.3 per radian of attitude, 0.3 per m/s of velocity, 0.1 per
+//! rad/s of body rate. Position dominates because a position gap costs
+//! flight time, while the local search closes attitude and velocity gaps
+//! almost for free; the other weights keep wildly spinning or fast states
+//! from looking near a resting one. The k-d tree holds the scaled states.
+
+use crate::kdtree::KdTree;
+use crate::rng::Rng;
+use quadplan_core::math::Vec3;
+use quadplan_core::{Actuators, Problem, Segment, Simulator, State};
+use rayon::prelude::*;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Weights of the state metric (see the module docs).
+pub const METRIC_WEIGHTS: [f64; 12] = [1.0, 1.0, 1.0, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.1, 0.1, 0.1];
+
+/// A state scaled by [`METRIC_WEIGHTS`].
+pub fn scaled(s: &State) -> [f64; 12] {
+    let a = s.to_array();
+    std::array::from_fn(|i| a[i] * METRIC_WEIGHTS[i])
+}
+
+/// The weighted state distance.
+pub fn distance(a: &State, b: &State) -> f64 {
+    let (a, b) = (scaled(a), scaled(b));
+    (0..12).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// A generated segment that stayed clear, with its end state.
+#[derive(Clone, Copy, Debug)]
+pub struct PoolSegment {
+    /// The segment.
+    pub segment: Segment,
+    /// Its simulated end.
+    pub end: State,
+}
+
+/// The six actuator patterns around hover: all high, all low, and each pair
+/// of neighbouring rotors high (front+right, right+back, back+left,
+/// left+front) with the others at hover.
+pub fn pattern(index: usize, hover: f64, variation: f64) -> Actuators {
+    let hi = hover * (1.0 + variation);
+    let lo = hover * (1.0 - variation);
+    let h = hover;
+    Actuators(match index % 6 {
+        0 => [hi; 4],
+        1 => [lo; 4],
+        2 => [hi, hi, h, h],
+        3 => [h, hi, hi, h],
+        4 => [h, h, hi, hi],
+        _ => [hi, h, h, hi],
+    })
+}
+
+/// Whether the straight move of the body from `a` to `b` (level, sampled
+/// every `step` metres) stays clear by `margin` and inside the bounds.
+pub fn straight_is_clear(problem: &Problem, a: &Vec3, b: &Vec3, margin: f64, step: f64) -> bool {
+    let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
+    (0..=n).all(|k| {
+        let p = a + (b - a) * (k as f64 / n as f64);
+        problem.bounds.contains(&p) && !problem.scene.touches(&problem.quadrotor, &State::at_rest(p), margin)
+    })
+}
+
+/// Generates segments `first..first + count` of the run seeded `seed`:
+/// random start positions in the bounds, at rest, level, random yaw; one of
+/// the six patterns; `duration` seconds. Drops those that touch an obstacle
+/// (grown by `margin`), leave the bounds or diverge. Item `i` depends only
+/// on `(seed, i)`, so the pool does not depend on the number of threads.
+pub fn generate(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    hover: f64,
+    variation: f64,
+    duration: f64,
+    margin: f64,
+    seed: u64,
+    first: usize,
+    count: usize,
+) -> Vec<PoolSegment> {
+    let b = problem.bounds;
+    (first..first + count)
+        .into_par_iter()
+        .filter_map(|i| {
+            let mut rng = Rng::for_item(seed, 1, i as u64);
+            let p = Vec3::new(rng.range(b.min[0], b.max[0]), rng.range(b.min[1], b.max[1]), rng.range(b.min[2], b.max[2]));
+            let mut start = State::at_rest(p);
+            start.rotation.z = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
+            let segment = Segment { start, actuators: pattern(rng.below(6), hover, variation), duration };
+            let samples = sim.sample(&problem.quadrotor, &segment, (duration / 20.0).max(0.01)).ok()?;
+            let clear = samples.iter().all(|s| {
+                problem.bounds.contains(&s.state.pos_in_world) && !problem.scene.touches(&problem.quadrotor, &s.state, margin)
+            });
+            clear.then(|| PoolSegment { segment, end: samples.last().expect("sample ends at duration").state })
+        })
+        .collect()
+}
+
+/// The graph of SPEC step 3: nodes are the start (0), the goal (1) and each
+/// pool segment's start (`2 + 2j`) and end (`3 + 2j`); a segment is a
+/// directed edge of weight 0; other edges join each node to its `k` nearest
+/// neighbours (both ways), weighted by [`distance`].
+pub struct Graph {
+    nodes: Vec<State>,
+    /// Adjacency: `(to, weight, is_segment)`.
+    adj: Vec<Vec<(usize, f64, bool)>>,
+}
+
+/// A step of a path through the graph.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PathStep {
+    /// Follow pool segment `j`.
+    Segment(usize),
+    /// Jump (a gap for the local search to close) from node `a` to node `b`.
+    Gap(usize, usize),
+}
+
+impl Graph {
+    /// Builds the graph.
+    pub fn new(problem: &Problem, pool: &[PoolSegment], k: usize) -> Self {
+        let mut nodes = vec![problem.start, problem.goal];
+        for p in pool {
+            nodes.push(p.segment.start);
+            nodes.push(p.end);
+        }
+        let tree = KdTree::new(nodes.iter().map(scaled).collect());
+        let neighbours: Vec<Vec<(usize, f64)>> = nodes
+            .par_iter()
+            .map(|s| tree.nearest(&scaled(s), k + 1))
+            .collect();
+        let mut adj = vec![Vec::new(); nodes.len()];
+        for (a, list) in neighbours.iter().enumerate() {
+            for &(b, d2) in list {
+                if a != b {
+                    adj[a].push((b, d2.sqrt(), false));
+                    adj[b].push((a, d2.sqrt(), false));
+                }
+            }
+        }
+        for j in 0..pool.len() {
+            adj[2 + 2 * j].push((3 + 2 * j, 0.0, true));
+        }
+        for list in &mut adj {
+            list.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
+            list.dedup_by_key(|x| (x.0, x.2));
+        }
+        Self { nodes, adj }
+    }
+
+    /// Number of nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Number of edges.
+    pub fn edge_count(&self) -> usize {
+        self.adj.iter().map(Vec::len).sum()
+    }
+
+    /// The state of node `i`.
+    pub fn node(&self, i: usize) -> &State {
+        &self.nodes[i]
+    }
+
+    /// Multiplies the weight of the gap edge `a`–`b` (both ways) by `factor`
+    /// (`f64::INFINITY` removes it).
+    pub fn penalise(&mut self, a: usize, b: usize, factor: f64) {
+        for (x, y) in [(a, b), (b, a)] {
+            for e in self.adj[x].iter_mut().filter(|e| e.0 == y && !e.2) {
+                e.1 *= factor;
+            }
+        }
+    }
+
+    /// Dijkstra's cheapest path from the start to the goal.
+    pub fn shortest_path(&self) -> Option<(Vec<PathStep>, f64)> {
+        let n = self.nodes.len();
+        let mut dist = vec![f64::INFINITY; n];
+        let mut prev: Vec<Option<(usize, bool)>> = vec![None; n];
+        let mut heap = BinaryHeap::new();
+        dist[0] = 0.0;
+        heap.push(Reverse((OrdF64(0.0), 0usize)));
+        while let Some(Reverse((OrdF64(d), u))) = heap.pop() {
+            if u == 1 {
+                break;
+            }
+            if d > dist[u] {
+                continue;
+            }
+            for &(v, w, seg) in &self.adj[u] {
+                let nd = d + w;
+                if nd < dist[v] {
+                    dist[v] = nd;
+                    prev[v] = Some((u, seg));
+                    heap.push(Reverse((OrdF64(nd), v)));
+                }
+            }
+        }
+        if !dist[1].is_finite() {
+            return None;
+        }
+        let mut steps = Vec::new();
+        let mut v = 1;
+        while let Some((u, seg)) = prev[v] {
+            steps.push(if seg { PathStep::Segment((u - 2) / 2) } else { PathStep::Gap(u, v) });
+            v = u;
+        }
+        steps.reverse();
+        Some((steps, dist[1]))
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, PartialOrd)]
+struct OrdF64(f64);
+impl Eq for OrdF64 {}
+impl Ord for OrdF64 {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}

@@ -1,0 +1,636 @@
+//! Local search: SQP on the multiple-shooting formulation of a candidate.
+//!
+//! Variables: every segment's start state `x0` (12), actuators `d` (4) and
+//! duration `t` (1). Constraints: the first start equals the problem's
+//! start; each segment's end `Φ(t, x0, d)` equals the next start; the last
+//! end equals the goal (12 equations each); bounds on actuators, durations,
+//! attitude and positions; and clearance `≥ margin` at sample points along
+//! every segment (obstacles and the workspace bounds). Objective: `½ Σ t²`.
+//!
+//! Each iteration linearises the gaps with the simulator's exact
+//! sensitivities and the clearances with the scene's distance and normal
+//! (`∂clearance/∂z = nᵀ ∂p/∂z`), and solves one sparse QP with Clarabel:
+//!
+//! ```text
+//! min  ½ Δᵀ(λI + w·E_t)Δ + w·tᵀΔt + ρ_e Σ(e⁺ + e⁻) + ρ_c Σ σ
+//! s.t. J Δ + e⁺ − e⁻ = −c            (elastic gaps: always feasible)
+//!      clearance + nᵀSΔ + σ ≥ margin (soft clearance)
+//!      lo ≤ Δ ≤ hi                   (variable bounds ∩ trust region)
+//!      e⁺, e⁻, σ ≥ 0
+//! ```
+//!
+//! The step is accepted by backtracking on the exact-penalty merit
+//! `w·½Σt² + ρ(‖c‖₁ + Σ max(0, margin − clearance))`; the trust region
+//! grows after full steps and shrinks when no step is accepted. The time
+//! term `w` acts while the largest gap is above [`LocalSettings::polish_below`];
+//! below it `w = 0` and the steps are minimum-norm Gauss–Newton steps,
+//! which close the gaps quadratically.
+//!
+//! **Splitting rule.** Long segments make the gaps hard to close: the
+//! open-loop dynamics are unstable and sensitivities grow fast with the
+//! duration. Before the first iteration, and after every accepted step, a
+//! segment is split in two (at its simulated midpoint, so the chain stays
+//! exactly joined) when its duration exceeds
+//! [`LocalSettings::max_segment_duration`] or its largest sensitivity
+//! `max |∂Φ/∂x0|` exceeds [`LocalSettings::max_sensitivity`], up to
+//! [`LocalSettings::max_segments`] segments.
+
+use quadplan_core::check::check_plan;
+use quadplan_core::event::Violations;
+use quadplan_core::math::Vec3;
+use quadplan_core::{CancelToken, Plan, Problem, Segment, Sensitivities, Simulator, State};
+use rayon::prelude::*;
+use std::time::Instant;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+/// Variables per segment: start state, actuators, duration.
+const NV: usize = 17;
+
+/// Settings of the local search.
+#[derive(Clone, Debug)]
+pub struct LocalSettings {
+    /// Largest allowed gap, max norm over the 12 state variables (default: `1e-6`).
+    pub tolerance: f64,
+    /// SQP iterations at most (default: `60`).
+    pub max_iterations: usize,
+    /// Stop at this instant.
+    pub deadline: Instant,
+    /// Clearance kept from obstacles and the bounds at sample points, m (default: `0.05`).
+    pub clearance_margin: f64,
+    /// Samples with clearance below this get a linearised constraint, m (default: `1.0`).
+    pub activation_distance: f64,
+    /// Sample points per segment for clearance (default: `6`).
+    pub samples_per_segment: usize,
+    /// Shortest segment duration, s (default: `0.01`).
+    pub min_duration: f64,
+    /// Longest segment duration in the QP, s (default: `1.0`).
+    pub max_duration: f64,
+    /// Largest actuator value (default: 2 × hover).
+    pub max_actuator: f64,
+    /// Largest |roll| and |pitch| of segment starts, rad (default: `1.2`).
+    pub max_tilt: f64,
+    /// Weight `w` of `½ Σ t²` (default: `1.0`).
+    pub duration_weight: f64,
+    /// Below this largest gap, the time term is dropped (default: `1e-3`).
+    pub polish_below: f64,
+    /// Split segments longer than this, s (default: `0.4`).
+    pub max_segment_duration: f64,
+    /// Split segments whose `max |∂Φ/∂x0|` exceeds this (default: `50`).
+    pub max_sensitivity: f64,
+    /// Never split beyond this many segments (default: `80`).
+    pub max_segments: usize,
+}
+
+impl LocalSettings {
+    /// Defaults for a quadrotor with hover actuator `hover`.
+    pub fn new(hover: f64, deadline: Instant) -> Self {
+        Self {
+            tolerance: 1e-6,
+            max_iterations: 60,
+            deadline,
+            clearance_margin: 0.05,
+            activation_distance: 1.0,
+            samples_per_segment: 6,
+            min_duration: 0.01,
+            max_duration: 1.0,
+            max_actuator: 2.0 * hover,
+            max_tilt: 1.2,
+            duration_weight: 1.0,
+            polish_below: 1e-3,
+            max_segment_duration: 0.4,
+            max_sensitivity: 50.0,
+            max_segments: 80,
+        }
+    }
+}
+
+/// How a local search ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LocalStatus {
+    /// Gaps within tolerance and the plan passes the fine collision check.
+    Converged,
+    /// Iteration limit reached.
+    IterationLimit,
+    /// The deadline passed.
+    TimeLimit,
+    /// Cancelled.
+    Cancelled,
+    /// No step could be accepted (trust region collapsed) or the QP failed.
+    Stalled,
+    /// A simulation failed (diverged).
+    SimulationFailed,
+}
+
+/// What a local search returns.
+#[derive(Clone, Debug)]
+pub struct LocalResult {
+    /// The final segments.
+    pub segments: Vec<Segment>,
+    /// Their gaps.
+    pub violations: Violations,
+    /// SQP iterations done.
+    pub iterations: usize,
+    /// How it ended.
+    pub status: LocalStatus,
+    /// Smallest clearance at the sample points, m.
+    pub min_clearance: f64,
+    /// Time spent simulating with sensitivities, s.
+    pub sensitivity_secs: f64,
+    /// Time spent in QP solves, s.
+    pub qp_secs: f64,
+}
+
+/// One segment evaluated: end state and clearance samples.
+struct Eval {
+    end: State,
+    /// `(fraction of duration, state, clearance, normal)` for j = 0..M.
+    samples: Vec<(f64, State, f64, Vec3)>,
+}
+
+/// Clearance of the body at `state` from obstacles and from the bounds'
+/// faces (position only), with the direction that increases it.
+pub fn clearance(problem: &Problem, state: &State, cap: f64) -> (f64, Vec3) {
+    let p = state.pos_in_world;
+    let b = &problem.bounds;
+    let mut best = (cap, Vec3::zeros());
+    for k in 0..3 {
+        let lo = p[k] - b.min[k];
+        let hi = b.max[k] - p[k];
+        let mut e = Vec3::zeros();
+        if lo < best.0 {
+            e[k] = 1.0;
+            best = (lo, e);
+        }
+        if hi < best.0 {
+            let mut e = Vec3::zeros();
+            e[k] = -1.0;
+            best = (hi, e);
+        }
+    }
+    if let Some(c) = problem.scene.clearance(&problem.quadrotor, state, 0.0, cap) {
+        if c.distance < best.0 {
+            best = (c.distance, c.normal);
+        }
+    }
+    best
+}
+
+fn evaluate(problem: &Problem, sim: &dyn Simulator, seg: &Segment, m: usize, cap: f64) -> Option<Eval> {
+    let step = (seg.duration / m as f64).max(1e-9);
+    let samples = sim.sample(&problem.quadrotor, seg, step).ok()?;
+    let end = samples.last()?.state;
+    let mut out = Vec::with_capacity(m);
+    for (j, s) in samples.iter().take(m).enumerate() {
+        let (d, n) = clearance(problem, &s.state, cap);
+        out.push((j as f64 / m as f64, s.state, d, n));
+    }
+    Some(Eval { end, samples: out })
+}
+
+fn gaps(problem: &Problem, segs: &[Segment], evals: &[Eval]) -> Vec<[f64; 12]> {
+    let k = segs.len();
+    let mut c = Vec::with_capacity(k + 1);
+    let diff = |a: &State, b: &State| -> [f64; 12] {
+        let (a, b) = (a.to_array(), b.to_array());
+        std::array::from_fn(|i| a[i] - b[i])
+    };
+    c.push(diff(&segs[0].start, &problem.start));
+    for i in 0..k - 1 {
+        c.push(diff(&evals[i].end, &segs[i + 1].start));
+    }
+    c.push(diff(&evals[k - 1].end, &problem.goal));
+    c
+}
+
+fn violations_of(c: &[[f64; 12]]) -> Violations {
+    let norm = |r: &[f64; 12]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    Violations {
+        start: norm(&c[0]),
+        joints: c[1..c.len() - 1].iter().map(norm).collect(),
+        goal: norm(&c[c.len() - 1]),
+    }
+}
+
+struct Merit {
+    value: f64,
+    theta: f64,
+    min_clearance: f64,
+}
+
+fn merit(segs: &[Segment], c: &[[f64; 12]], evals: &[Eval], s: &LocalSettings, w: f64, rho: f64) -> Merit {
+    let l1: f64 = c.iter().flatten().map(|v| v.abs()).sum();
+    let mut pen = 0.0;
+    let mut min_clearance = f64::INFINITY;
+    for e in evals {
+        for (_, _, d, _) in &e.samples {
+            pen += (s.clearance_margin - d).max(0.0);
+            min_clearance = min_clearance.min(*d);
+        }
+    }
+    let time: f64 = segs.iter().map(|g| 0.5 * g.duration * g.duration).sum();
+    Merit {
+        value: w * time + rho * (l1 + pen),
+        theta: c.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())),
+        min_clearance,
+    }
+}
+
+/// Splits segments per the splitting rule; returns whether any was split.
+fn split_long(problem: &Problem, sim: &dyn Simulator, segs: &mut Vec<Segment>, sens: Option<&[Sensitivities]>, s: &LocalSettings) -> bool {
+    let mut out = Vec::with_capacity(segs.len());
+    let mut changed = false;
+    for (i, seg) in segs.iter().enumerate() {
+        let stiff = sens.is_some_and(|all| {
+            all[i].wrt_start.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())) > s.max_sensitivity
+        });
+        let long = seg.duration > s.max_segment_duration;
+        if (long || stiff) && segs.len() + (out.len() - i) < s.max_segments && seg.duration > 2.0 * s.min_duration {
+            let half = Segment { duration: seg.duration / 2.0, ..*seg };
+            if let Ok(mid) = sim.end_state(&problem.quadrotor, &half) {
+                out.push(half);
+                out.push(Segment { start: mid, ..half });
+                changed = true;
+                continue;
+            }
+        }
+        out.push(*seg);
+    }
+    *segs = out;
+    changed
+}
+
+/// Per-variable scale of the trust region: position m, angle rad, velocity
+/// m/s, rate rad/s, actuator, duration s.
+fn tr_scale(k: usize, hover: f64) -> f64 {
+    match k {
+        0..=2 => 2.0,
+        3..=5 => 1.0,
+        6..=8 => 4.0,
+        9..=11 => 4.0,
+        12..=15 => hover,
+        _ => 0.5,
+    }
+}
+
+/// Sparse matrix built from triplets in a fixed order, so the pattern is
+/// the same from one iteration to the next for the same sizes.
+struct Triplets {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+impl Triplets {
+    fn new() -> Self {
+        Self { rows: Vec::new(), cols: Vec::new(), vals: Vec::new() }
+    }
+    fn push(&mut self, r: usize, c: usize, v: f64) {
+        self.rows.push(r);
+        self.cols.push(c);
+        self.vals.push(v);
+    }
+    fn into_csc(self, m: usize, n: usize) -> CscMatrix<f64> {
+        CscMatrix::new_from_triplets(m, n, self.rows, self.cols, self.vals)
+    }
+}
+
+/// Runs the local search from `segments` (a chain from near the start to
+/// near the goal).
+pub fn local_search(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    segments: Vec<Segment>,
+    s: &LocalSettings,
+    cancel: &CancelToken,
+) -> LocalResult {
+    let quad = problem.quadrotor;
+    let hover = quad.hover_actuator();
+    let m = s.samples_per_segment.max(1);
+    let cap = s.activation_distance.max(s.clearance_margin * 2.0);
+    let rho = 100.0;
+    let mut segs = segments;
+    split_long(problem, sim, &mut segs, None, s);
+    let mut trust = 1.0;
+    let mut sens_secs = 0.0;
+    let mut qp_secs = 0.0;
+    let mut iterations = 0;
+    let mut solver_cache: Option<((usize, usize), DefaultSolver<f64>)> = None;
+
+    let eval_all = |segs: &[Segment], m: usize| -> Option<Vec<Eval>> {
+        segs.par_iter().map(|g| evaluate(problem, sim, g, m, cap)).collect()
+    };
+    let Some(mut evals) = eval_all(&segs, m) else {
+        return finish(problem, segs, None, 0, LocalStatus::SimulationFailed, f64::NAN, 0.0, 0.0);
+    };
+    let mut samples_m = m;
+    loop {
+        let c = gaps(problem, &segs, &evals);
+        let w_now = |theta: f64| if theta > s.polish_below { s.duration_weight } else { 0.0 };
+        let cur = merit(&segs, &c, &evals, s, w_now(violations_of(&c).max()), rho);
+        if cur.theta <= s.tolerance && cur.min_clearance >= 0.0 {
+            // Verify with the fine check; refine the sampling if it fails.
+            let plan = Plan::from_segments(segs.clone());
+            match check_plan(problem, sim, &plan) {
+                Ok(chk) if chk.touching_samples == 0 && chk.outside_samples == 0 => {
+                    return finish(problem, segs, Some(&evals), iterations, LocalStatus::Converged, cur.min_clearance, sens_secs, qp_secs);
+                }
+                _ if samples_m < 48 => {
+                    samples_m *= 2;
+                    solver_cache = None;
+                    match eval_all(&segs, samples_m) {
+                        Some(e) => evals = e,
+                        None => return finish(problem, segs, None, iterations, LocalStatus::SimulationFailed, f64::NAN, sens_secs, qp_secs),
+                    }
+                    continue;
+                }
+                _ => {}
+            }
+        }
+        let status = if cancel.is_cancelled() {
+            Some(LocalStatus::Cancelled)
+        } else if Instant::now() >= s.deadline {
+            Some(LocalStatus::TimeLimit)
+        } else if iterations >= s.max_iterations {
+            Some(LocalStatus::IterationLimit)
+        } else {
+            None
+        };
+        if let Some(st) = status {
+            return finish(problem, segs, Some(&evals), iterations, st, cur.min_clearance, sens_secs, qp_secs);
+        }
+        iterations += 1;
+        let w = w_now(cur.theta);
+
+        // Sensitivities: of each segment's end, and of active samples.
+        let t0 = Instant::now();
+        let sens: Option<Vec<(Sensitivities, Vec<Option<Sensitivities>>)>> = segs
+            .par_iter()
+            .zip(evals.par_iter())
+            .map(|(g, e)| {
+                let (_, end) = sim.end_state_with_sensitivities(&quad, g).ok()?;
+                let mut inner = Vec::with_capacity(e.samples.len());
+                for (frac, _, d, _) in &e.samples {
+                    if *frac == 0.0 || *d >= cap {
+                        inner.push(None);
+                    } else {
+                        let sub = Segment { duration: g.duration * frac, ..*g };
+                        let (_, mut se) = sim.end_state_with_sensitivities(&quad, &sub).ok()?;
+                        // ∂/∂t of the sample at fraction τ of t is τ·f.
+                        for v in se.wrt_duration.iter_mut() {
+                            *v *= frac;
+                        }
+                        inner.push(Some(se));
+                    }
+                }
+                Some((end, inner))
+            })
+            .collect();
+        sens_secs += t0.elapsed().as_secs_f64();
+        let Some(sens) = sens else {
+            return finish(problem, segs, Some(&evals), iterations, LocalStatus::SimulationFailed, cur.min_clearance, sens_secs, qp_secs);
+        };
+
+        let k = segs.len();
+        let nz = NV * k;
+        let me = 12 * (k + 1);
+        let mc = k * samples_m;
+        let n = nz + 2 * me + mc;
+
+        // Objective.
+        let mut p = Triplets::new();
+        let mut q = vec![0.0; n];
+        for i in 0..k {
+            for v in 0..NV {
+                let col = NV * i + v;
+                let extra = if v == 16 { w } else { 0.0 };
+                p.push(col, col, 1.0 / tr_scale(v, hover).powi(2) + extra);
+            }
+            q[NV * i + 16] = w * segs[i].duration;
+        }
+        for qv in q.iter_mut().skip(nz).take(2 * me) {
+            *qv = rho;
+        }
+        for qv in q.iter_mut().skip(nz + 2 * me) {
+            *qv = rho;
+        }
+
+        // Constraints: equalities first (zero cone), then inequalities.
+        let mut a = Triplets::new();
+        let mut b = Vec::new();
+        let mut row = 0;
+        let ep = |r: usize| nz + r;
+        let em = |r: usize| nz + me + r;
+        // start: Δx0_1 + e⁺ − e⁻ = −c0
+        for v in 0..12 {
+            a.push(row, v, 1.0);
+            a.push(row, ep(row), 1.0);
+            a.push(row, em(row), -1.0);
+            b.push(-c[0][v]);
+            row += 1;
+        }
+        for i in 0..k {
+            let se = &sens[i].0;
+            for v in 0..12 {
+                let base = NV * i;
+                for j in 0..12 {
+                    a.push(row, base + j, se.wrt_start[v][j]);
+                }
+                for j in 0..4 {
+                    a.push(row, base + 12 + j, se.wrt_actuators[v][j]);
+                }
+                a.push(row, base + 16, se.wrt_duration[v]);
+                if i + 1 < k {
+                    a.push(row, NV * (i + 1) + v, -1.0);
+                }
+                a.push(row, ep(row), 1.0);
+                a.push(row, em(row), -1.0);
+                b.push(-c[i + 1][v]);
+                row += 1;
+            }
+        }
+        debug_assert_eq!(row, me);
+        // e ≥ 0, σ ≥ 0
+        for r in 0..2 * me + mc {
+            a.push(row, nz + r, -1.0);
+            b.push(0.0);
+            row += 1;
+        }
+        // clearance: −nᵀSΔ − σ ≤ d − margin
+        for i in 0..k {
+            for j in 0..samples_m {
+                let sigma = nz + 2 * me + i * samples_m + j;
+                let (frac, _, d, nrm) = evals[i].samples[j];
+                let base = NV * i;
+                let grad: [f64; NV] = if frac == 0.0 {
+                    let mut g = [0.0; NV];
+                    g[..3].copy_from_slice(nrm.as_slice());
+                    g
+                } else if let Some(se) = &sens[i].1[j] {
+                    std::array::from_fn(|col| {
+                        (0..3)
+                            .map(|r| {
+                                nrm[r]
+                                    * match col {
+                                        0..=11 => se.wrt_start[r][col],
+                                        12..=15 => se.wrt_actuators[r][col - 12],
+                                        _ => se.wrt_duration[r],
+                                    }
+                            })
+                            .sum()
+                    })
+                } else {
+                    [0.0; NV]
+                };
+                for (col, gv) in grad.iter().enumerate() {
+                    a.push(row, base + col, -gv);
+                }
+                a.push(row, sigma, -1.0);
+                b.push(d.min(cap) - s.clearance_margin);
+                row += 1;
+            }
+        }
+        // Variable bounds ∩ trust region: Δ ≤ hi, −Δ ≤ −lo.
+        let bounds = &problem.bounds;
+        for i in 0..k {
+            let x = segs[i].start.to_array();
+            for v in 0..NV {
+                let col = NV * i + v;
+                let r = trust * tr_scale(v, hover);
+                let (cur_v, lo, hi) = match v {
+                    0..=2 => (x[v], bounds.min[v], bounds.max[v]),
+                    3 | 4 => (x[v], -s.max_tilt, s.max_tilt),
+                    5..=11 => (x[v], f64::NEG_INFINITY, f64::INFINITY),
+                    12..=15 => (segs[i].actuators.0[v - 12], 0.0, s.max_actuator),
+                    _ => (segs[i].duration, s.min_duration, s.max_duration),
+                };
+                let hi_d = (hi - cur_v).min(r).max(0.0);
+                let lo_d = (lo - cur_v).max(-r).min(0.0);
+                a.push(row, col, 1.0);
+                b.push(hi_d);
+                row += 1;
+                a.push(row, col, -1.0);
+                b.push(-lo_d);
+                row += 1;
+            }
+        }
+        let rows = row;
+        let pm = p.into_csc(n, n);
+        let am = a.into_csc(rows, n);
+        let cones = [SupportedConeT::ZeroConeT(me), SupportedConeT::NonnegativeConeT(rows - me)];
+
+        let t1 = Instant::now();
+        let key = (k, samples_m);
+        let solved = {
+            let reuse = matches!(&solver_cache, Some((kk, _)) if *kk == key);
+            if reuse {
+                let (_, solver) = solver_cache.as_mut().expect("checked");
+                if solver.update_data(&pm, &q, &am, &b).is_err() {
+                    solver_cache = None;
+                }
+            }
+            if solver_cache.is_none() {
+                let settings = DefaultSettings {
+                    verbose: false,
+                    presolve_enable: false,
+                    max_iter: 200,
+                    ..DefaultSettings::default()
+                };
+                match DefaultSolver::new(&pm, &q, &am, &b, &cones, settings) {
+                    Ok(sv) => solver_cache = Some((key, sv)),
+                    Err(_) => {
+                        return finish(problem, segs, Some(&evals), iterations, LocalStatus::Stalled, cur.min_clearance, sens_secs, qp_secs);
+                    }
+                }
+            }
+            let (_, solver) = solver_cache.as_mut().expect("set above");
+            solver.solve();
+            let st = solver.solution.status;
+            matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved).then(|| solver.solution.x[..nz].to_vec())
+        };
+        qp_secs += t1.elapsed().as_secs_f64();
+        let Some(delta) = solved else {
+            trust *= 0.25;
+            if trust < 1e-8 {
+                return finish(problem, segs, Some(&evals), iterations, LocalStatus::Stalled, cur.min_clearance, sens_secs, qp_secs);
+            }
+            continue;
+        };
+
+        // Backtracking on the merit.
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        for _ in 0..8 {
+            let trial: Vec<Segment> = segs
+                .iter()
+                .enumerate()
+                .map(|(i, g)| {
+                    let dz = &delta[NV * i..NV * (i + 1)];
+                    let x = g.start.to_array();
+                    Segment {
+                        start: State::from_array(std::array::from_fn(|v| x[v] + alpha * dz[v])),
+                        actuators: quadplan_core::Actuators(std::array::from_fn(|j| {
+                            (g.actuators.0[j] + alpha * dz[12 + j]).clamp(0.0, s.max_actuator)
+                        })),
+                        duration: (g.duration + alpha * dz[16]).clamp(s.min_duration, s.max_duration),
+                    }
+                })
+                .collect();
+            if let Some(te) = eval_all(&trial, samples_m) {
+                let tc = gaps(problem, &trial, &te);
+                let tm = merit(&trial, &tc, &te, s, w, rho);
+                if tm.value < cur.value {
+                    accepted = Some((trial, te));
+                    break;
+                }
+            }
+            alpha *= 0.5;
+        }
+        match accepted {
+            Some((trial, te)) => {
+                if alpha == 1.0 {
+                    trust = (trust * 2.0).min(4.0);
+                } else if alpha < 0.25 {
+                    trust *= 0.5;
+                }
+                segs = trial;
+                evals = te;
+                let all: Vec<Sensitivities> = sens.iter().map(|x| x.0.clone()).collect();
+                // Splitting uses the old sensitivities only as an indicator.
+                if segs.len() == all.len() && split_long(problem, sim, &mut segs, Some(&all), s) {
+                    solver_cache = None;
+                    match eval_all(&segs, samples_m) {
+                        Some(e) => evals = e,
+                        None => return finish(problem, segs, None, iterations, LocalStatus::SimulationFailed, f64::NAN, sens_secs, qp_secs),
+                    }
+                }
+            }
+            None => {
+                trust *= 0.25;
+                if trust < 1e-8 {
+                    return finish(problem, segs, Some(&evals), iterations, LocalStatus::Stalled, cur.min_clearance, sens_secs, qp_secs);
+                }
+            }
+        }
+    }
+}
+
+fn finish(
+    problem: &Problem,
+    segs: Vec<Segment>,
+    evals: Option<&[Eval]>,
+    iterations: usize,
+    status: LocalStatus,
+    min_clearance: f64,
+    sensitivity_secs: f64,
+    qp_secs: f64,
+) -> LocalResult {
+    let violations = match evals {
+        Some(e) => violations_of(&gaps(problem, &segs, e)),
+        None => Violations { start: f64::INFINITY, joints: Vec::new(), goal: f64::INFINITY },
+    };
+    LocalResult { segments: segs, violations, iterations, status, min_clearance, sensitivity_secs, qp_secs }
+}

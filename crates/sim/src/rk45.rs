@@ -1,0 +1,513 @@
+//! Adaptive Dormand–Prince 5(4) (DOPRI5) with FSAL, dense output and the
+//! variational equations.
+//!
+//! The core, [`integrate`], is written once against [`OdeSystem`] over
+//! fixed-size arrays `[f64; N]`: [`StateSystem`] adapts any [`Dynamics`] to
+//! the 12 states, [`VariationalSystem`] to the 12 states plus the 12×16
+//! sensitivity matrix `S = [∂x/∂x0 | ∂x/∂d]` (N = [`AUGMENTED_DIM`]), so
+//! the sensitivities are integrated in the same adaptive steps as the state.
+//! Nothing allocates per step.
+//!
+//! Step-size control follows Hairer, Nørsett & Wanner, *Solving Ordinary
+//! Differential Equations I*, §II.4 and their `dopri5` code: mixed
+//! absolute/relative RMS error norm, `h_new = h · clamp(safety · err^(−α) ·
+//! err_old^β, min_factor, max_factor)` with `α = 1/5 − 0.75 β`, and their
+//! initial step selection.
+
+use crate::model::{ActuatorVec, Dynamics, SENS_COLS, STATE_DIM, SensMatrix, StateVec};
+
+/// Length of the augmented state: 12 states and the 12 × 16 sensitivities,
+/// row-major after them.
+pub const AUGMENTED_DIM: usize = STATE_DIM + STATE_DIM * SENS_COLS;
+
+/// An autonomous ODE `y' = F(y)` on `[f64; N]`.
+pub trait OdeSystem<const N: usize> {
+    /// Writes `F(y)` into `dy`.
+    fn eval(&self, y: &[f64; N], dy: &mut [f64; N]);
+
+    /// Whether `y` is a state where the system is defined (see
+    /// [`Dynamics::is_admissible`]). Default: always.
+    fn is_admissible(&self, _y: &[f64; N]) -> bool {
+        true
+    }
+}
+
+/// The state equations `x' = f(x, d)` of a [`Dynamics`] with constant `d`.
+#[derive(Clone, Copy, Debug)]
+pub struct StateSystem<'a, D> {
+    /// The model.
+    pub dynamics: &'a D,
+    /// The constant actuators.
+    pub actuators: ActuatorVec,
+}
+
+impl<D: Dynamics> OdeSystem<STATE_DIM> for StateSystem<'_, D> {
+    #[inline]
+    fn eval(&self, y: &StateVec, dy: &mut StateVec) {
+        *dy = self.dynamics.rhs(y, &self.actuators);
+    }
+
+    fn is_admissible(&self, y: &StateVec) -> bool {
+        self.dynamics.is_admissible(y)
+    }
+}
+
+/// The state with its variational equations:
+/// `x' = f(x, d)`, `S' = A(x, d)·S + [0 | B(x, d)]`.
+#[derive(Clone, Copy, Debug)]
+pub struct VariationalSystem<'a, D> {
+    /// The model.
+    pub dynamics: &'a D,
+    /// The constant actuators.
+    pub actuators: ActuatorVec,
+}
+
+/// Splits an augmented vector into the state and `S`.
+fn split(y: &[f64; AUGMENTED_DIM]) -> (&StateVec, &SensMatrix) {
+    let (x, rest) = y
+        .split_first_chunk::<STATE_DIM>()
+        .expect("AUGMENTED_DIM > STATE_DIM");
+    let s = rest
+        .as_chunks::<SENS_COLS>()
+        .0
+        .try_into()
+        .expect("12 rows of 16 follow the state");
+    (x, s)
+}
+
+/// Splits an augmented vector into the state and `S`, mutably.
+fn split_mut(y: &mut [f64; AUGMENTED_DIM]) -> (&mut StateVec, &mut SensMatrix) {
+    let (x, rest) = y
+        .split_first_chunk_mut::<STATE_DIM>()
+        .expect("AUGMENTED_DIM > STATE_DIM");
+    let s = rest
+        .as_chunks_mut::<SENS_COLS>()
+        .0
+        .try_into()
+        .expect("12 rows of 16 follow the state");
+    (x, s)
+}
+
+impl<D: Dynamics> OdeSystem<AUGMENTED_DIM> for VariationalSystem<'_, D> {
+    #[inline]
+    fn eval(&self, y: &[f64; AUGMENTED_DIM], dy: &mut [f64; AUGMENTED_DIM]) {
+        let (x, s) = split(y);
+        let (dx, ds) = split_mut(dy);
+        *dx = self.dynamics.variational_rhs(x, &self.actuators, s, ds);
+    }
+
+    fn is_admissible(&self, y: &[f64; AUGMENTED_DIM]) -> bool {
+        let (x, s) = split(y);
+        self.dynamics.is_admissible(x) && s.iter().flatten().all(|v| v.is_finite())
+    }
+}
+
+/// `[x0, I | 0]`: the augmented start of the variational equations.
+pub fn augmented_start(x0: &StateVec) -> [f64; AUGMENTED_DIM] {
+    let mut y = [0.0; AUGMENTED_DIM];
+    let (x, s) = split_mut(&mut y);
+    *x = *x0;
+    for (i, row) in s.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    y
+}
+
+/// The state and `S` of an augmented vector.
+pub fn split_augmented(y: &[f64; AUGMENTED_DIM]) -> (StateVec, SensMatrix) {
+    let (x, s) = split(y);
+    (*x, *s)
+}
+
+/// Step-size control of [`integrate`]; see
+/// [`Rk45Settings`](crate::Rk45Settings) for the meaning and defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Control {
+    /// Relative tolerance.
+    pub rel_tol: f64,
+    /// Absolute tolerance.
+    pub abs_tol: f64,
+    /// Most steps (accepted and rejected) before giving up.
+    pub max_steps: u64,
+    /// Smallest step, s.
+    pub min_step: f64,
+    /// Largest step, s (`f64::INFINITY`: none).
+    pub max_step: f64,
+    /// First step, s (`0`: chosen automatically).
+    pub initial_step: f64,
+    /// Safety factor.
+    pub safety: f64,
+    /// Smallest step-size ratio.
+    pub min_factor: f64,
+    /// Largest step-size ratio.
+    pub max_factor: f64,
+    /// Step-size stabilisation exponent β.
+    pub beta: f64,
+    /// Number of leading components of `y` in the error norm.
+    pub error_dim: usize,
+}
+
+/// Why [`integrate`] stopped early.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IntegrationError {
+    /// The system left its admissible states at this time, s.
+    Diverged(f64),
+    /// The step size fell below the minimum at this time, s.
+    StepUnderflow(f64),
+    /// `max_steps` were taken by this time, s.
+    TooManySteps(f64),
+}
+
+/// Counters of one integration.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Evaluations of the right-hand side.
+    pub evaluations: u64,
+}
+
+/// The result of [`integrate`].
+#[derive(Clone, Copy, Debug)]
+pub struct Solution<const N: usize> {
+    /// `y(t_end)`.
+    pub y: [f64; N],
+    /// `F(y(t_end))` (the FSAL stage of the last step, or `F(y0)`).
+    pub dy: [f64; N],
+    /// Counters.
+    pub stats: Stats,
+}
+
+/// One accepted step, with what dense output needs.
+#[derive(Debug)]
+pub struct DenseStep<'a, const N: usize> {
+    /// Start time of the step, s.
+    pub t0: f64,
+    /// Step size, s (`t0 + h` is the end, exactly the final time on the
+    /// last step).
+    pub h: f64,
+    /// State at `t0`.
+    pub y0: &'a [f64; N],
+    /// State at `t0 + h`.
+    pub y1: &'a [f64; N],
+    k: &'a [[f64; N]; 7],
+}
+
+impl<const N: usize> DenseStep<'_, N> {
+    /// The 4th-order continuous extension of DOPRI5 at `t0 + θ·h`,
+    /// `θ ∈ [0, 1]`, for the first `M` components (`M ≤ N`).
+    pub fn interpolate<const M: usize>(&self, theta: f64) -> [f64; M] {
+        const { assert!(M <= N, "interpolate at most N components") };
+        let (k, h) = (self.k, self.h);
+        let th1 = 1.0 - theta;
+        std::array::from_fn(|i| {
+            let y0 = self.y0[i];
+            let dy = self.y1[i] - y0;
+            let bspl = h * k[0][i] - dy;
+            let c4 = dy - h * k[6][i] - bspl;
+            let c5 = h
+                * (D1 * k[0][i]
+                    + D3 * k[2][i]
+                    + D4 * k[3][i]
+                    + D5 * k[4][i]
+                    + D6 * k[5][i]
+                    + D7 * k[6][i]);
+            y0 + theta * (dy + th1 * (bspl + theta * (c4 + th1 * c5)))
+        })
+    }
+}
+
+// Dormand–Prince 5(4) coefficients (the nodes c_i are not needed: the
+// systems are autonomous).
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+// Error estimate: 5th-order minus embedded 4th-order weights.
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+// Dense output (Hairer's dopri5 `d` coefficients).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// `Σ_k (y_k / sk_k)²` over the first `dim` components, with `sk` from `y0`.
+#[inline]
+fn weighted_sum_sq<const N: usize>(v: &[f64; N], y0: &[f64; N], c: &Control) -> f64 {
+    let mut sum = 0.0;
+    for (vi, yi) in v.iter().zip(y0).take(c.error_dim) {
+        let sk = c.abs_tol + c.rel_tol * yi.abs();
+        sum += (vi / sk).powi(2);
+    }
+    sum
+}
+
+/// Hairer's initial step: from the sizes of `y0`, `F(y0)` and an estimate
+/// of the second derivative, `h` with `h⁵·‖y''‖ ≈ 0.01`.
+fn initial_step<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    y0: &[f64; N],
+    f0: &[f64; N],
+    t_end: f64,
+    c: &Control,
+    stats: &mut Stats,
+) -> f64 {
+    let n = c.error_dim as f64;
+    let dnf = weighted_sum_sq(f0, y0, c) / n;
+    let dny = weighted_sum_sq(y0, y0, c) / n;
+    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+        1e-6
+    } else {
+        (dny / dnf).sqrt() * 0.01
+    };
+    h = h.min(c.max_step).min(t_end);
+    let mut y1 = [0.0; N];
+    for i in 0..N {
+        y1[i] = y0[i] + h * f0[i];
+    }
+    let mut f1 = [0.0; N];
+    sys.eval(&y1, &mut f1);
+    stats.evaluations += 1;
+    let mut diff = [0.0; N];
+    for i in 0..N {
+        diff[i] = f1[i] - f0[i];
+    }
+    let der2 = (weighted_sum_sq(&diff, y0, c) / n).sqrt() / h;
+    let der12 = der2.max(dnf.sqrt());
+    let h1 = if der12 <= 1e-15 || !der12.is_finite() {
+        (h * 1e-3).max(1e-6)
+    } else {
+        (0.01 / der12).powf(0.2)
+    };
+    (100.0 * h).min(h1).min(c.max_step)
+}
+
+/// Integrates `y' = F(y)` from `y(0) = y0` to `t_end ≥ 0`, landing exactly on
+/// `t_end`. `observer` sees every accepted step (for dense output).
+///
+/// The caller checks `y0`, `t_end` and `control` for sanity; this returns
+/// an error, never panics, if the integration itself fails.
+#[allow(clippy::needless_range_loop)] // Index loops over several arrays of length N read as the formulas and vectorise.
+pub fn integrate<const N: usize, S, O>(
+    sys: &S,
+    y0: &[f64; N],
+    t_end: f64,
+    c: &Control,
+    mut observer: O,
+) -> Result<Solution<N>, IntegrationError>
+where
+    S: OdeSystem<N>,
+    O: FnMut(&DenseStep<'_, N>),
+{
+    let mut stats = Stats::default();
+    if !sys.is_admissible(y0) {
+        return Err(IntegrationError::Diverged(0.0));
+    }
+    let mut y = *y0;
+    let mut k = [[0.0; N]; 7];
+    sys.eval(&y, &mut k[0]);
+    stats.evaluations += 1;
+    if t_end <= 0.0 {
+        return Ok(Solution { y, dy: k[0], stats });
+    }
+    let mut h = if c.initial_step > 0.0 {
+        c.initial_step.min(c.max_step)
+    } else {
+        initial_step(sys, &y, &k[0], t_end, c, &mut stats)
+    };
+    if h.is_nan() || h <= 0.0 {
+        h = c.min_step.max(1e-6 * t_end);
+    }
+    let expo = 0.2 - 0.75 * c.beta;
+    let mut err_old: f64 = 1e-4;
+    let mut rejected_last = false;
+    let mut t = 0.0;
+    let mut yt = [0.0; N];
+    let mut y_new = [0.0; N];
+    loop {
+        if stats.accepted + stats.rejected >= c.max_steps {
+            return Err(IntegrationError::TooManySteps(t));
+        }
+        let remaining = t_end - t;
+        // Stretch the step by up to 1% rather than leave a sliver at the end.
+        let last = 1.01 * h >= remaining;
+        if last {
+            h = remaining;
+        } else if h < c.min_step.max(16.0 * f64::EPSILON * t) {
+            return Err(IntegrationError::StepUnderflow(t));
+        }
+
+        let [k1, k2, k3, k4, k5, k6, k7] = &mut k;
+        for i in 0..N {
+            yt[i] = y[i] + h * A21 * k1[i];
+        }
+        sys.eval(&yt, k2);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        sys.eval(&yt, k3);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        sys.eval(&yt, k4);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        sys.eval(&yt, k5);
+        for i in 0..N {
+            yt[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        sys.eval(&yt, k6);
+        for i in 0..N {
+            y_new[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        sys.eval(&y_new, k7);
+        stats.evaluations += 6;
+
+        let mut sum = 0.0;
+        for i in 0..c.error_dim.min(N) {
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let sk = c.abs_tol + c.rel_tol * y[i].abs().max(y_new[i].abs());
+            sum += (e / sk).powi(2);
+        }
+        let err = (sum / c.error_dim as f64).sqrt();
+
+        if err <= 1.0 {
+            if !sys.is_admissible(&y_new) {
+                return Err(IntegrationError::Diverged(t + h));
+            }
+            stats.accepted += 1;
+            observer(&DenseStep {
+                t0: t,
+                h,
+                y0: &y,
+                y1: &y_new,
+                k: &k,
+            });
+            y = y_new;
+            k[0] = k[6];
+            if last {
+                return Ok(Solution { y, dy: k[0], stats });
+            }
+            t += h;
+            let mut factor = c.safety * err.max(1e-300).powf(-expo) * err_old.powf(c.beta);
+            factor = factor.clamp(c.min_factor, c.max_factor);
+            if rejected_last {
+                factor = factor.min(1.0);
+            }
+            h = (h * factor).min(c.max_step);
+            err_old = err.max(1e-4);
+            rejected_last = false;
+        } else {
+            stats.rejected += 1;
+            // NaN or inf error (a stage left the model's domain): shrink hard.
+            let factor = if err.is_finite() {
+                (c.safety * err.powf(-expo)).clamp(c.min_factor, 1.0)
+            } else {
+                c.min_factor
+            };
+            h *= factor;
+            rejected_last = true;
+            if h < c.min_step.max(16.0 * f64::EPSILON * t) {
+                return Err(IntegrationError::StepUnderflow(t));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `y' = λ y` in two components with different rates.
+    struct Exp;
+    impl OdeSystem<2> for Exp {
+        fn eval(&self, y: &[f64; 2], dy: &mut [f64; 2]) {
+            *dy = [-y[0], 2.0 * y[1]];
+        }
+    }
+
+    fn control(tol: f64) -> Control {
+        Control {
+            rel_tol: tol,
+            abs_tol: tol,
+            max_steps: 100_000,
+            min_step: 1e-12,
+            max_step: f64::INFINITY,
+            initial_step: 0.0,
+            safety: 0.9,
+            min_factor: 0.2,
+            max_factor: 10.0,
+            beta: 0.04,
+            error_dim: 2,
+        }
+    }
+
+    /// Global error of an exponential shrinks with the tolerance.
+    #[test]
+    fn exponential_is_accurate_to_tolerance() {
+        let sol = integrate(&Exp, &[1.0, 1.0], 2.0, &control(1e-10), |_| {}).unwrap();
+        assert!((sol.y[0] - (-2.0f64).exp()).abs() < 1e-9);
+        assert!((sol.y[1] / 4.0f64.exp() - 1.0).abs() < 1e-9);
+        assert_eq!(sol.dy, [-sol.y[0], 2.0 * sol.y[1]]);
+    }
+
+    /// The dense output is 4th order: midpoints agree to about the tolerance.
+    #[test]
+    fn dense_output_between_steps_is_accurate() {
+        let mut worst: f64 = 0.0;
+        let mut last_end = 0.0;
+        integrate(&Exp, &[1.0, 1.0], 2.0, &control(1e-10), |s| {
+            for theta in [0.0, 0.25, 0.5, 0.9, 1.0] {
+                let t = s.t0 + theta * s.h;
+                let y: [f64; 2] = s.interpolate(theta);
+                worst = worst.max((y[0] - (-t).exp()).abs());
+            }
+            last_end = s.t0 + s.h;
+        })
+        .unwrap();
+        assert!(worst < 1e-8, "{worst}");
+        assert_eq!(last_end, 2.0);
+    }
+
+    /// Hitting the step limit is an error, not a hang.
+    #[test]
+    fn too_many_steps_is_reported() {
+        let c = Control {
+            max_steps: 3,
+            ..control(1e-12)
+        };
+        assert!(matches!(
+            integrate(&Exp, &[1.0, 1.0], 10.0, &c, |_| {}),
+            Err(IntegrationError::TooManySteps(_))
+        ));
+    }
+}
