@@ -27,7 +27,7 @@ enum Command {
         /// Problem file (TOML).
         problem: PathBuf,
         /// Rotor commands d1,d2,d3,d4 (front, right, back, left).
-        #[arg(long, value_delimiter = ',', num_args = 4, required = true)]
+        #[arg(long, value_delimiter = ',', required = true, value_name = "D1,D2,D3,D4", allow_negative_numbers = true)]
         actuators: Vec<f64>,
         /// Duration, s.
         #[arg(long)]
@@ -163,6 +163,9 @@ fn simulate(
 ) -> Result<ExitCode> {
     let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
     let sim = build_simulator(registry, simulator)?;
+    if actuators.len() != 4 {
+        return Err(bad(format!("--actuators: expected 4 numbers D1,D2,D3,D4, got {}", actuators.len())));
+    }
     if actuators.iter().any(|d| !d.is_finite() || *d < 0.0) {
         return Err(bad(format!("--actuators {actuators:?}: each must be a finite number >= 0")));
     }

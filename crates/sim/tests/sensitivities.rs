@@ -1,27 +1,34 @@
 //! The variational equations against central finite differences of the
 //! end state, on random segments.
 //!
-//! The finite differences must be more accurate than what they check. Plain
-//! central differences are not: their truncation error `δ²/6 · ∂³Φ` reaches
-//! 1e-5 relative at `δ = 1e-4` (near hover, `∂x/∂d1` bends that much), and a
-//! smaller `δ` amplifies the integrator's error `ε/δ`. So they are
-//! Richardson-extrapolated, `(4 D(δ/2) − D(δ)) / 3`, which cancels the `δ²`
-//! term, with `δ = 1e-3` and a tolerance of 1e-13: truncation `O(δ⁴)` ≈
-//! 1e-11 and noise ≈ 1e-12 / 5e-4 ≈ 2e-9. The variational equations of the
-//! default simulator are accurate to about its own relative error (≈ 1e-9
-//! on these short segments). Each of the 12 × 17 entries must agree within
-//! `TOL · max(1, |entry|)`, `TOL = 1e-7`: above both errors with margin,
-//! three orders below the reference test's 1e-4.
+//! The finite differences must be much more accurate than what they check.
+//! Plain central differences are not: their truncation error `δ²/6 · ∂³Φ`
+//! reaches 1e-5 relative at `δ = 1e-4` (near hover, `∂x/∂d1` bends that
+//! much), and a smaller `δ` amplifies the integrator's error `ε/δ`. So they
+//! are Richardson-extrapolated, `(4 D(δ/2) − D(δ)) / 3`, which cancels the
+//! `δ²` term, with `δ = 1e-4` and the integrator at tolerance 1e-13.
+//! Measured on 300 random segments against the variational equations at
+//! that tolerance, they agree to 3e-8 (relative, scaled by
+//! `max(1, |entry|)`; the `δ⁴` term still dominates: 4e-7 at `δ = 2e-4`).
+//!
+//! The default simulator (tolerance 3e-10, steps chosen by the state alone)
+//! gives sensitivities within 3e-7 of the tight ones on the same 300
+//! segments (typically 1e-8 to 1e-7). Each of the 12 × 17 entries must
+//! agree within `TOL · max(1, |entry|)`, `TOL = 1e-6`: three times the
+//! worst measured error, thirty times the finite differences' own, a
+//! hundred times below the reference test's 1e-4. The seed is fixed so the
+//! 16 cases are the same on every run.
 
 mod common;
 
 use common::segment;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use quadplan_core::{Quadrotor, Segment, Simulator, State};
 use quadplan_sim::{Rk45Settings, Rk45Simulator};
 
-const TOL: f64 = 1e-7;
-const DELTA: f64 = 1e-3;
+const TOL: f64 = 1e-6;
+const DELTA: f64 = 1e-4;
 
 fn fd_simulator() -> Rk45Simulator {
     Rk45Simulator::new(Rk45Settings {
@@ -40,7 +47,13 @@ fn fd_column(sim: &Rk45Simulator, quad: &Quadrotor, seg: &Segment, j: usize) -> 
 }
 
 /// Column `j` by central differences with step `delta`.
-fn central_difference(sim: &Rk45Simulator, quad: &Quadrotor, seg: &Segment, j: usize, delta: f64) -> [f64; 12] {
+fn central_difference(
+    sim: &Rk45Simulator,
+    quad: &Quadrotor,
+    seg: &Segment,
+    j: usize,
+    delta: f64,
+) -> [f64; 12] {
     let shifted = |sign: f64| {
         let mut s = *seg;
         match j {
@@ -103,7 +116,12 @@ fn near_hover() -> impl Strategy<Value = [f64; 4]> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 16, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: 16,
+        rng_seed: RngSeed::Fixed(0x5eed_0f_5e45),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     /// ∂Φ/∂x0, ∂Φ/∂d and ∂Φ/∂t from the variational equations equal
     /// central differences of the end state.
