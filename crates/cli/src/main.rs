@@ -8,13 +8,19 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod bench;
 mod plan;
+mod plot;
 
 /// Exit code for bad input.
 const EXIT_BAD_INPUT: u8 = 2;
 
 #[derive(Parser)]
-#[command(name = "quadplan-cli", version, about = "Plan, simulate and check quadcopter motions.")]
+#[command(
+    name = "quadplan-cli",
+    version,
+    about = "Plan, simulate and check quadcopter motions."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -27,7 +33,13 @@ enum Command {
         /// Problem file (TOML).
         problem: PathBuf,
         /// Rotor commands d1,d2,d3,d4 (front, right, back, left).
-        #[arg(long, value_delimiter = ',', required = true, value_name = "D1,D2,D3,D4", allow_negative_numbers = true)]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            required = true,
+            value_name = "D1,D2,D3,D4",
+            allow_negative_numbers = true
+        )]
         actuators: Vec<f64>,
         /// Duration, s.
         #[arg(long)]
@@ -90,8 +102,65 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Runs planners × simulators × problems × seeds and reports (results.csv, summary.md, plots).
+    Bench(BenchArgs),
     /// Lists the modules (simulators, planners, views) and their parameters.
     List,
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct BenchArgs {
+    #[command(subcommand)]
+    merge: Option<BenchCommand>,
+    /// Problem files (TOML).
+    problems: Vec<PathBuf>,
+    /// Planners, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "global-local")]
+    planners: Vec<String>,
+    /// Simulators, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "rk45")]
+    simulators: Vec<String>,
+    /// Seeds 0..N per planner and problem.
+    #[arg(long, default_value_t = 10)]
+    seeds: u64,
+    /// Time limit of each run, s.
+    #[arg(long = "time-limit", default_value_t = 10.0)]
+    time_limit: f64,
+    /// Gap tolerance of success.
+    #[arg(long, default_value_t = 1e-6)]
+    tolerance: f64,
+    /// Threads per run (0 = one per core).
+    #[arg(long, default_value_t = 2)]
+    threads: u64,
+    /// Output directory.
+    #[arg(long, default_value = "bench-out")]
+    out: PathBuf,
+    /// Run only the K-th of N slices of the runs (1-based), e.g. 3/8.
+    #[arg(long)]
+    shard: Option<String>,
+    /// A planner parameter NAME=VALUE for every planner that has it (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
+    /// No progress bar or summary on stderr.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Combines the results of several bench directories (e.g. shards).
+    Merge {
+        /// Directories holding results.csv.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "bench-out")]
+        out: PathBuf,
+        /// Gap tolerance of success.
+        #[arg(long, default_value_t = 1e-6)]
+        tolerance: f64,
+    },
 }
 
 /// An error that exits with code 2 (bad input) rather than 1.
@@ -129,16 +198,87 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<ExitCode> {
     let registry = quadplan_planner::builtin_registry();
     match cli.command {
-        Command::Simulate { problem, actuators, duration, step, simulator, out } => {
-            simulate(&registry, &problem, &actuators, duration, step, &simulator, out.as_deref())
-        }
-        Command::Check { plan, problem, tolerance, simulator } => {
-            check(&registry, &plan, &problem, tolerance, &simulator)
-        }
-        Command::Plan { problem, planner, simulator, seed, time_limit, tolerance, threads, params, out, log, quiet } => {
-            let opts = plan::PlanOptions { planner, simulator, seed, time_limit, tolerance, threads, params, out, log, quiet };
+        Command::Simulate {
+            problem,
+            actuators,
+            duration,
+            step,
+            simulator,
+            out,
+        } => simulate(
+            &registry,
+            &problem,
+            &actuators,
+            duration,
+            step,
+            &simulator,
+            out.as_deref(),
+        ),
+        Command::Check {
+            plan,
+            problem,
+            tolerance,
+            simulator,
+        } => check(&registry, &plan, &problem, tolerance, &simulator),
+        Command::Plan {
+            problem,
+            planner,
+            simulator,
+            seed,
+            time_limit,
+            tolerance,
+            threads,
+            params,
+            out,
+            log,
+            quiet,
+        } => {
+            let opts = plan::PlanOptions {
+                planner,
+                simulator,
+                seed,
+                time_limit,
+                tolerance,
+                threads,
+                params,
+                out,
+                log,
+                quiet,
+            };
             plan::run(&registry, &problem, &opts)
         }
+        Command::Bench(b) => match b.merge {
+            Some(BenchCommand::Merge {
+                dirs,
+                out,
+                tolerance,
+            }) => bench::merge(&dirs, &out, tolerance),
+            None => {
+                if b.problems.is_empty() {
+                    return Err(bad("bench: give at least one problem file"));
+                }
+                let shard = b
+                    .shard
+                    .as_deref()
+                    .map(bench::parse_shard)
+                    .transpose()
+                    .map_err(bad)?;
+                let o = bench::BenchOptions {
+                    problems: b.problems,
+                    planners: b.planners,
+                    simulators: b.simulators,
+                    seeds: b.seeds,
+                    time_limit: b.time_limit,
+                    tolerance: b.tolerance,
+                    threads: b.threads,
+                    out: b.out,
+                    shard,
+                    params: b.params,
+                    quiet: b.quiet,
+                };
+                bench::run(&registry, &o)
+            }
+        },
         Command::List => {
             list(&registry);
             Ok(ExitCode::SUCCESS)
@@ -146,10 +286,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
     }
 }
 
-pub(crate) fn build_simulator(registry: &Registry, name: &str) -> Result<Box<dyn quadplan_core::Simulator>> {
-    registry.simulator(name, &ParamValues::default()).map_err(|errors| {
-        bad(errors.iter().map(|e| e.message.clone()).collect::<Vec<_>>().join("\n"))
-    })
+pub(crate) fn build_simulator(
+    registry: &Registry,
+    name: &str,
+) -> Result<Box<dyn quadplan_core::Simulator>> {
+    registry
+        .simulator(name, &ParamValues::default())
+        .map_err(|errors| {
+            bad(errors
+                .iter()
+                .map(|e| e.message.clone())
+                .collect::<Vec<_>>()
+                .join("\n"))
+        })
 }
 
 fn simulate(
@@ -164,13 +313,20 @@ fn simulate(
     let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
     let sim = build_simulator(registry, simulator)?;
     if actuators.len() != 4 {
-        return Err(bad(format!("--actuators: expected 4 numbers D1,D2,D3,D4, got {}", actuators.len())));
+        return Err(bad(format!(
+            "--actuators: expected 4 numbers D1,D2,D3,D4, got {}",
+            actuators.len()
+        )));
     }
     if actuators.iter().any(|d| !d.is_finite() || *d < 0.0) {
-        return Err(bad(format!("--actuators {actuators:?}: each must be a finite number >= 0")));
+        return Err(bad(format!(
+            "--actuators {actuators:?}: each must be a finite number >= 0"
+        )));
     }
     if !duration.is_finite() || duration < 0.0 {
-        return Err(bad(format!("--duration {duration}: must be a finite number >= 0")));
+        return Err(bad(format!(
+            "--duration {duration}: must be a finite number >= 0"
+        )));
     }
     if !step.is_finite() || step <= 0.0 {
         return Err(bad(format!("--step {step}: must be a finite number > 0")));
@@ -193,25 +349,41 @@ fn simulate(
         csv.push('\n');
     }
     match out {
-        Some(path) => std::fs::write(path, csv).with_context(|| format!("writing {}", path.display()))?,
+        Some(path) => {
+            std::fs::write(path, csv).with_context(|| format!("writing {}", path.display()))?
+        }
         None => std::io::stdout().write_all(csv.as_bytes())?,
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn check(registry: &Registry, plan_path: &Path, problem_path: &Path, tolerance: f64, simulator: &str) -> Result<ExitCode> {
+fn check(
+    registry: &Registry,
+    plan_path: &Path,
+    problem_path: &Path,
+    tolerance: f64,
+    simulator: &str,
+) -> Result<ExitCode> {
     if !tolerance.is_finite() || tolerance < 0.0 {
-        return Err(bad(format!("--tolerance {tolerance}: must be a finite number >= 0")));
+        return Err(bad(format!(
+            "--tolerance {tolerance}: must be a finite number >= 0"
+        )));
     }
     let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
     let plan = Plan::load(plan_path).map_err(|e| bad(e.to_string()))?;
     if plan.segments.is_empty() {
-        return Err(bad(format!("{}: the plan has no segments", plan_path.display())));
+        return Err(bad(format!(
+            "{}: the plan has no segments",
+            plan_path.display()
+        )));
     }
     let sim = build_simulator(registry, simulator)?;
     let c = match check_plan(&problem, sim.as_ref(), &plan) {
         Ok(c) => c,
-        Err(e) => bail!("{}: re-simulating the plan failed: {e}", plan_path.display()),
+        Err(e) => bail!(
+            "{}: re-simulating the plan failed: {e}",
+            plan_path.display()
+        ),
     };
     let v = &c.violations;
     println!("segments           {}", plan.segments.len());
@@ -219,18 +391,42 @@ fn check(registry: &Registry, plan_path: &Path, problem_path: &Path, tolerance: 
     println!("start gap          {:e}", v.start);
     println!("largest joint gap  {:e}", v.max_joint());
     println!("goal gap           {:e}", v.goal);
-    println!("touching samples   {} of {}", c.touching_samples, c.samples_checked);
-    println!("outside bounds     {} of {}", c.outside_samples, c.samples_checked);
+    println!(
+        "touching samples   {} of {}",
+        c.touching_samples, c.samples_checked
+    );
+    println!(
+        "outside bounds     {} of {}",
+        c.outside_samples, c.samples_checked
+    );
     let ok = c.passes(tolerance);
-    println!("verdict            {}", if ok { format!("ok (tolerance {tolerance:e})") } else { format!("FAIL (tolerance {tolerance:e})") });
-    Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    println!(
+        "verdict            {}",
+        if ok {
+            format!("ok (tolerance {tolerance:e})")
+        } else {
+            format!("FAIL (tolerance {tolerance:e})")
+        }
+    );
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
 fn list(registry: &Registry) {
     let print_params = |params: &[quadplan_core::ParamDescriptor]| {
         for p in params {
-            let unit = if p.unit.is_empty() { String::new() } else { format!(" {}", p.unit) };
-            println!("    {:<28} {:>12}{unit:<6} [{}, {}]  {}", p.name, p.default, p.min, p.max, p.description);
+            let unit = if p.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", p.unit)
+            };
+            println!(
+                "    {:<28} {:>12}{unit:<6} [{}, {}]  {}",
+                p.name, p.default, p.min, p.max, p.description
+            );
         }
     };
     println!("simulators:");

@@ -24,7 +24,10 @@ pub struct PlanOptions {
 }
 
 /// Parses `NAME=VALUE` pairs against `descriptors`; every error at once.
-pub fn parse_params(pairs: &[String], descriptors: &[quadplan_core::ParamDescriptor]) -> Result<ParamValues, Vec<String>> {
+pub fn parse_params(
+    pairs: &[String],
+    descriptors: &[quadplan_core::ParamDescriptor],
+) -> Result<ParamValues, Vec<String>> {
     let mut values = ParamValues::default();
     let mut errors = Vec::new();
     for pair in pairs {
@@ -42,19 +45,31 @@ pub fn parse_params(pairs: &[String], descriptors: &[quadplan_core::ParamDescrip
             },
             None => {
                 let names: Vec<&str> = descriptors.iter().map(|d| d.name.as_str()).collect();
-                let hint = quadplan_core::params::nearest(name, &names).map(|n| format!("; did you mean {n:?}?")).unwrap_or_default();
-                errors.push(format!("--param: unknown parameter {name:?}{hint} (see `quadplan-cli list`)"));
+                let hint = quadplan_core::params::nearest(name, &names)
+                    .map(|n| format!("; did you mean {n:?}?"))
+                    .unwrap_or_default();
+                errors.push(format!(
+                    "--param: unknown parameter {name:?}{hint} (see `quadplan-cli list`)"
+                ));
             }
         }
     }
-    if errors.is_empty() { Ok(values) } else { Err(errors) }
+    if errors.is_empty() {
+        Ok(values)
+    } else {
+        Err(errors)
+    }
 }
 
 pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<ExitCode> {
     let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
     let planner = registry.planner(&o.planner).ok_or_else(|| {
         let names: Vec<&str> = registry.planners().iter().map(|p| p.name()).collect();
-        bad(format!("--planner {:?}: unknown planner (available: {})", o.planner, names.join(", ")))
+        bad(format!(
+            "--planner {:?}: unknown planner (available: {})",
+            o.planner,
+            names.join(", ")
+        ))
     })?;
     let sim = build_simulator(registry, &o.simulator)?;
     let descriptors = planner.parameters();
@@ -69,7 +84,10 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
             if has(name) {
                 values.set(name, v);
             } else {
-                errors.push(format!("{flag}: planner {:?} has no parameter {name:?}", o.planner));
+                errors.push(format!(
+                    "{flag}: planner {:?} has no parameter {name:?}",
+                    o.planner
+                ));
             }
         }
     };
@@ -85,7 +103,8 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
     }
     let mut log = match &o.log {
         Some(path) => Some(std::io::BufWriter::new(
-            std::fs::File::create(path).with_context(|| format!("creating the step log {}", path.display()))?,
+            std::fs::File::create(path)
+                .with_context(|| format!("creating the step log {}", path.display()))?,
         )),
         None => None,
     };
@@ -93,7 +112,10 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         ProgressBar::hidden()
     } else {
         let b = ProgressBar::new_spinner();
-        b.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}").expect("valid template"));
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
+                .expect("valid template"),
+        );
         b.enable_steady_tick(Duration::from_millis(100));
         b
     };
@@ -110,7 +132,13 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         }
     };
     let outcome = planner
-        .solve(&problem, sim.as_ref(), &values, &CancelToken::new(), &mut sink)
+        .solve(
+            &problem,
+            sim.as_ref(),
+            &values,
+            &CancelToken::new(),
+            &mut sink,
+        )
         .map_err(|e| bad(format!("{}: {e}", problem_path.display())))?;
     bar.finish_and_clear();
     if let Some(err) = log_error {
@@ -124,7 +152,8 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         Some(plan) => {
             let json = plan.to_json();
             match &o.out {
-                Some(path) => std::fs::write(path, json).with_context(|| format!("writing {}", path.display()))?,
+                Some(path) => std::fs::write(path, json)
+                    .with_context(|| format!("writing {}", path.display()))?,
                 None if o.quiet => {}
                 None => println!("{json}"),
             }
@@ -133,10 +162,18 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
                 outcome.status,
                 plan.segments.len(),
                 plan.duration_secs(),
-                if solved { String::new() } else { " (best candidate, NOT within tolerance)".into() }
+                if solved {
+                    String::new()
+                } else {
+                    " (best candidate, NOT within tolerance)".into()
+                }
             );
         }
         None => eprintln!("{:?}: no plan", outcome.status),
     }
-    Ok(if solved { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    Ok(if solved {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }

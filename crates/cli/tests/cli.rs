@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn cli(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadplan-cli")).args(args).output().expect("runs")
+    Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
+        .args(args)
+        .output()
+        .expect("runs")
 }
 
 fn asset(name: &str) -> String {
@@ -27,7 +30,16 @@ fn stderr(o: &Output) -> String {
 
 #[test]
 fn simulate_writes_exact_csv_ending_at_the_duration() {
-    let o = cli(&["simulate", &asset("wall.toml"), "--actuators", "2.20725,2.20725,2.20725,2.20725", "--duration", "0.25", "--step", "0.1"]);
+    let o = cli(&[
+        "simulate",
+        &asset("wall.toml"),
+        "--actuators",
+        "2.20725,2.20725,2.20725,2.20725",
+        "--duration",
+        "0.25",
+        "--step",
+        "0.1",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8(o.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
@@ -36,13 +48,26 @@ fn simulate_writes_exact_csv_ending_at_the_duration() {
     let last: Vec<f64> = lines[4].split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!(last[0], 0.25);
     // Hover from (6, 1, 1): stays put.
-    assert!((last[1] - 6.0).abs() < 1e-9 && (last[3] - 1.0).abs() < 1e-9, "{}", lines[4]);
+    assert!(
+        (last[1] - 6.0).abs() < 1e-9 && (last[3] - 1.0).abs() < 1e-9,
+        "{}",
+        lines[4]
+    );
 }
 
 #[test]
 fn simulate_to_a_file_reads_back_exactly() {
     let out = tmp("sim.csv");
-    let o = cli(&["simulate", &asset("clear.toml"), "--actuators", "2.21,2.2,2.2,2.205", "--duration", "1", "--out", out.to_str().unwrap()]);
+    let o = cli(&[
+        "simulate",
+        &asset("clear.toml"),
+        "--actuators",
+        "2.21,2.2,2.2,2.205",
+        "--duration",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&out).unwrap();
     let last = text.lines().last().unwrap();
@@ -56,18 +81,36 @@ fn simulate_to_a_file_reads_back_exactly() {
 #[test]
 fn bad_problem_exits_2_naming_file_line_and_key() {
     let bad = tmp("typo.toml");
-    std::fs::write(&bad, "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\npositon = [1.0, 0.0, 1.0]\n").unwrap();
-    let o = cli(&["simulate", bad.to_str().unwrap(), "--actuators", "1,1,1,1", "--duration", "1"]);
+    std::fs::write(
+        &bad,
+        "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\npositon = [1.0, 0.0, 1.0]\n",
+    )
+    .unwrap();
+    let o = cli(&[
+        "simulate",
+        bad.to_str().unwrap(),
+        "--actuators",
+        "1,1,1,1",
+        "--duration",
+        "1",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("typo.toml:4:") && e.contains("did you mean `position`"), "{e}");
+    assert!(
+        e.contains("typo.toml:4:") && e.contains("did you mean `position`"),
+        "{e}"
+    );
     assert!(!e.contains("panicked"));
 }
 
 #[test]
 fn nan_and_start_in_obstacle_are_refused() {
     let bad = tmp("nan.toml");
-    std::fs::write(&bad, "[start]\nposition = [nan, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n").unwrap();
+    std::fs::write(
+        &bad,
+        "[start]\nposition = [nan, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n",
+    )
+    .unwrap();
     let o = cli(&["plan", bad.to_str().unwrap(), "--quiet"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("NaN"), "{}", stderr(&o));
@@ -81,14 +124,27 @@ fn nan_and_start_in_obstacle_are_refused() {
     let o = cli(&["plan", inside.to_str().unwrap(), "--quiet"]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("inside.toml:1:") && e.contains("start") && e.contains("touches an obstacle"), "{e}");
+    assert!(
+        e.contains("inside.toml:1:") && e.contains("start") && e.contains("touches an obstacle"),
+        "{e}"
+    );
 }
 
 #[test]
 fn plan_then_check_passes_at_1e_6() {
     let plan = tmp("wall-plan.json");
     let log = tmp("wall-steps.jsonl");
-    let o = cli(&["plan", &asset("wall.toml"), "--seed", "2", "--quiet", "--out", plan.to_str().unwrap(), "--log", log.to_str().unwrap()]);
+    let o = cli(&[
+        "plan",
+        &asset("wall.toml"),
+        "--seed",
+        "2",
+        "--quiet",
+        "--out",
+        plan.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let steps = std::fs::read_to_string(&log).unwrap();
     assert!(steps.lines().count() >= 3);
@@ -97,7 +153,12 @@ fn plan_then_check_passes_at_1e_6() {
         assert!(v["kind"].is_string() && v["elapsed_secs"].is_number());
     }
     let o = cli(&["check", plan.to_str().unwrap(), &asset("wall.toml")]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("touching samples   0"), "{out}");
 }
@@ -118,10 +179,23 @@ fn check_fails_a_plan_with_a_gap() {
 
 #[test]
 fn unknown_and_out_of_range_parameters_are_all_listed_with_exit_2() {
-    let o = cli(&["plan", &asset("wall.toml"), "--quiet", "--param", "neighbors=3", "--param", "clearance_margin=7", "--threads", "1"]);
+    let o = cli(&[
+        "plan",
+        &asset("wall.toml"),
+        "--quiet",
+        "--param",
+        "neighbors=3",
+        "--param",
+        "clearance_margin=7",
+        "--threads",
+        "1",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("did you mean \"neighbours\"") && e.contains("clearance_margin = 7 is outside"), "{e}");
+    assert!(
+        e.contains("did you mean \"neighbours\"") && e.contains("clearance_margin = 7 is outside"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -129,7 +203,14 @@ fn list_shows_every_module_with_parameters() {
     let o = cli(&["list"]);
     assert!(o.status.success());
     let out = String::from_utf8_lossy(&o.stdout);
-    for needle in ["rk45", "global-local", "scene-3d", "plot", "segments_per_cubic_metre", "rel_tol"] {
+    for needle in [
+        "rk45",
+        "global-local",
+        "scene-3d",
+        "plot",
+        "segments_per_cubic_metre",
+        "rel_tol",
+    ] {
         assert!(out.contains(needle), "{needle} missing from:\n{out}");
     }
 }

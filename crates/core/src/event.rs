@@ -3,6 +3,7 @@
 
 use crate::plan::Plan;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// What kind of step an event reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -72,6 +73,10 @@ pub struct StepEvent {
     /// The candidate plan, where the step produced one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plan: Option<Plan>,
+    /// Where the time went so far, s by activity (e.g. `"qp"`), for planners
+    /// that measure it; usually only on the `Finished` event.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub timings: BTreeMap<String, f64>,
 }
 
 impl StepEvent {
@@ -86,6 +91,7 @@ impl StepEvent {
             plan_duration_secs: None,
             within_tolerance: false,
             plan: None,
+            timings: BTreeMap::new(),
         }
     }
 

@@ -1,0 +1,573 @@
+//! `quadplan-cli bench`: planners × simulators × problems × seeds, every plan
+//! checked the way `check` does, into `results.csv`, `summary.md` and plots.
+
+use crate::{bad, plot};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use quadplan_core::check::check_plan;
+use quadplan_core::plan::PlanSample;
+use quadplan_core::simulator::Sensitivities;
+use quadplan_core::{
+    CancelToken, ParamValues, Plan, PlanStatus, Problem, Quadrotor, Registry, Segment, SimError,
+    Simulator, State, StepEvent, StepKind, load_problem,
+};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// Options of `bench`.
+pub struct BenchOptions {
+    pub problems: Vec<PathBuf>,
+    pub planners: Vec<String>,
+    pub simulators: Vec<String>,
+    pub seeds: u64,
+    pub time_limit: f64,
+    pub tolerance: f64,
+    pub threads: u64,
+    pub out: PathBuf,
+    pub shard: Option<(usize, usize)>,
+    pub params: Vec<String>,
+    pub quiet: bool,
+}
+
+/// One row of `results.csv`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunResult {
+    pub planner: String,
+    pub simulator: String,
+    pub problem: String,
+    pub seed: u64,
+    /// The planner's status, or `panicked` / `hung` / `error: ...`.
+    pub status: String,
+    /// Planner solved and the check found no collision and joints within tolerance.
+    pub success: bool,
+    pub wall_secs: f64,
+    /// Time to the first plan the planner returned (not a raw candidate), s.
+    pub first_plan_secs: Option<f64>,
+    /// Time to the first plan within tolerance, s.
+    pub solved_secs: Option<f64>,
+    pub plan_duration_secs: Option<f64>,
+    /// Max-norm distance of the plan's end from the goal state.
+    pub goal_error: Option<f64>,
+    /// Largest gap at the start and the joints.
+    pub max_gap: Option<f64>,
+    /// Sampled states touching an obstacle or outside the bounds.
+    pub touching_samples: Option<usize>,
+    /// Simulator calls (segments simulated, with or without sensitivities).
+    pub simulations: u64,
+    /// Peak resident memory of the bench process after the run, MiB.
+    pub peak_memory_mib: Option<f64>,
+    /// Where the time went, as `name=secs;...` where the planner reports it.
+    pub timings: String,
+}
+
+/// Counts calls to the simulator it wraps.
+struct Counting {
+    inner: Box<dyn Simulator>,
+    calls: Arc<AtomicU64>,
+}
+
+impl Simulator for Counting {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn end_state(&self, quad: &Quadrotor, segment: &Segment) -> Result<State, SimError> {
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        self.inner.end_state(quad, segment)
+    }
+    fn sample(
+        &self,
+        quad: &Quadrotor,
+        segment: &Segment,
+        step_secs: f64,
+    ) -> Result<Vec<PlanSample>, SimError> {
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        self.inner.sample(quad, segment, step_secs)
+    }
+    fn end_state_with_sensitivities(
+        &self,
+        quad: &Quadrotor,
+        segment: &Segment,
+    ) -> Result<(State, Sensitivities), SimError> {
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        self.inner.end_state_with_sensitivities(quad, segment)
+    }
+}
+
+fn peak_memory_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+/// Parses `K/N` (1-based K).
+pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
+    let (k, n) = text
+        .split_once('/')
+        .ok_or_else(|| format!("--shard {text:?}: expected K/N, e.g. 2/8"))?;
+    let (k, n): (usize, usize) = (
+        k.trim()
+            .parse()
+            .map_err(|_| format!("--shard {text:?}: K is not a whole number"))?,
+        n.trim()
+            .parse()
+            .map_err(|_| format!("--shard {text:?}: N is not a whole number"))?,
+    );
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("--shard {text:?}: need 1 <= K <= N"));
+    }
+    Ok((k, n))
+}
+
+struct Job {
+    planner: String,
+    simulator: String,
+    problem_index: usize,
+    seed: u64,
+}
+
+pub fn run(registry: &Registry, o: &BenchOptions) -> Result<ExitCode> {
+    // Validate everything first, all errors at once.
+    let mut errors = Vec::new();
+    let mut problems: Vec<(String, Problem)> = Vec::new();
+    for path in &o.problems {
+        match load_problem(path) {
+            Ok(p) => problems.push((
+                path.file_stem().map_or_else(
+                    || path.display().to_string(),
+                    |s| s.to_string_lossy().into_owned(),
+                ),
+                p,
+            )),
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    for name in &o.planners {
+        match registry.planner(name) {
+            None => errors.push(format!("--planners: unknown planner {name:?}")),
+            Some(p) => {
+                if let Err(list) = crate::plan::parse_params(&o.params, &p.parameters()) {
+                    errors.extend(list.into_iter().map(|e| format!("{name}: {e}")));
+                }
+            }
+        }
+    }
+    for name in &o.simulators {
+        if registry.simulator_info(name).is_none() {
+            errors.push(format!("--simulators: unknown simulator {name:?}"));
+        }
+    }
+    if !(o.time_limit.is_finite() && o.time_limit > 0.0) {
+        errors.push(format!(
+            "--time-limit {}: must be a positive number",
+            o.time_limit
+        ));
+    }
+    if !errors.is_empty() {
+        return Err(bad(errors.join("\n")));
+    }
+    std::fs::create_dir_all(&o.out).with_context(|| format!("creating {}", o.out.display()))?;
+
+    let mut jobs = Vec::new();
+    for planner in &o.planners {
+        for simulator in &o.simulators {
+            for problem_index in 0..problems.len() {
+                for seed in 0..o.seeds {
+                    jobs.push(Job {
+                        planner: planner.clone(),
+                        simulator: simulator.clone(),
+                        problem_index,
+                        seed,
+                    });
+                }
+            }
+        }
+    }
+    let jobs: Vec<Job> = match o.shard {
+        Some((k, n)) => jobs
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % n == k - 1)
+            .map(|(_, j)| j)
+            .collect(),
+        None => jobs,
+    };
+    let bar = if o.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(jobs.len() as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} [{elapsed_precise}<{eta_precise}] {msg}",
+        )
+        .expect("valid template"),
+    );
+    let check_sim: Arc<dyn Simulator> = Arc::from(
+        registry
+            .simulator("rk45", &ParamValues::default())
+            .map_err(|_| bad("the rk45 simulator is missing"))?,
+    );
+    let problems: Vec<(String, Arc<Problem>)> = problems
+        .into_iter()
+        .map(|(n, p)| (n, Arc::new(p)))
+        .collect();
+    let mut results = Vec::new();
+    for job in &jobs {
+        let (pname, problem) = &problems[job.problem_index];
+        bar.set_message(format!("{} on {pname}, seed {}", job.planner, job.seed));
+        let r = run_one(registry, o, job, pname, problem.clone(), check_sim.clone());
+        results.push(r);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    write_results(&o.out, &results)?;
+    write_reports(&o.out, &results, o.tolerance)?;
+    if !o.quiet {
+        eprintln!(
+            "{}",
+            std::fs::read_to_string(o.out.join("summary.md")).unwrap_or_default()
+        );
+        eprintln!("wrote {}", o.out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_one(
+    registry: &Registry,
+    o: &BenchOptions,
+    job: &Job,
+    pname: &str,
+    problem: Arc<Problem>,
+    check_sim: Arc<dyn Simulator>,
+) -> RunResult {
+    let planner = registry.planner(&job.planner).expect("validated");
+    let calls = Arc::new(AtomicU64::new(0));
+    let sim = Counting {
+        inner: registry
+            .simulator(&job.simulator, &ParamValues::default())
+            .expect("validated"),
+        calls: calls.clone(),
+    };
+    let mut values =
+        crate::plan::parse_params(&o.params, &planner.parameters()).expect("validated");
+    let has = |n: &str| planner.parameters().iter().any(|d| d.name == n);
+    for (k, v) in [
+        ("seed", job.seed as f64),
+        ("time_limit", o.time_limit),
+        ("tolerance", o.tolerance),
+        ("threads", o.threads as f64),
+    ] {
+        if has(k) {
+            values.set(k, v);
+        }
+    }
+    let mut row = RunResult {
+        planner: job.planner.clone(),
+        simulator: job.simulator.clone(),
+        problem: pname.to_string(),
+        seed: job.seed,
+        status: String::new(),
+        success: false,
+        wall_secs: 0.0,
+        first_plan_secs: None,
+        solved_secs: None,
+        plan_duration_secs: None,
+        goal_error: None,
+        max_gap: None,
+        touching_samples: None,
+        simulations: 0,
+        peak_memory_mib: None,
+        timings: String::new(),
+    };
+    let cancel = CancelToken::new();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let started = Instant::now();
+    {
+        let (cancel, problem) = (cancel.clone(), problem.clone());
+        std::thread::Builder::new()
+            .name(format!("bench-{}", job.planner))
+            .spawn(move || {
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    let mut events: Vec<StepEvent> = Vec::new();
+                    let out = planner.solve(&problem, &sim, &values, &cancel, &mut events);
+                    (out, events)
+                }));
+                let _ = tx.send(result);
+            })
+            .expect("spawn a bench thread");
+    }
+    let grace = Duration::from_secs_f64(o.time_limit * 1.5 + 5.0);
+    let received = rx.recv_timeout(grace).or_else(|_| {
+        cancel.cancel();
+        rx.recv_timeout(Duration::from_secs(5))
+    });
+    row.wall_secs = started.elapsed().as_secs_f64();
+    row.simulations = calls.load(Ordering::Relaxed);
+    row.peak_memory_mib = peak_memory_mib();
+    let (outcome, events) = match received {
+        Err(_) => {
+            row.status = "hung".into();
+            return row;
+        }
+        Ok(Err(_)) => {
+            row.status = "panicked".into();
+            return row;
+        }
+        Ok(Ok((Err(e), _))) => {
+            row.status = format!("error: {e}");
+            return row;
+        }
+        Ok(Ok((Ok(out), events))) => (out, events),
+    };
+    row.status = format!("{:?}", outcome.status);
+    row.first_plan_secs = events
+        .iter()
+        .find(|e| e.plan.is_some() && e.kind != StepKind::ShortestPath)
+        .map(|e| e.elapsed_secs);
+    row.solved_secs = events
+        .iter()
+        .find(|e| e.within_tolerance)
+        .map(|e| e.elapsed_secs);
+    if let Some(last) = events.iter().rev().find(|e| !e.timings.is_empty()) {
+        row.timings = last
+            .timings
+            .iter()
+            .map(|(k, v)| format!("{k}={v:.4}"))
+            .collect::<Vec<_>>()
+            .join(";");
+    }
+    if let Some(plan) = &outcome.plan {
+        fill_check(
+            &mut row,
+            &problem,
+            check_sim.as_ref(),
+            plan,
+            outcome.status,
+            o.tolerance,
+        );
+    }
+    row
+}
+
+fn fill_check(
+    row: &mut RunResult,
+    problem: &Problem,
+    sim: &dyn Simulator,
+    plan: &Plan,
+    status: PlanStatus,
+    tolerance: f64,
+) {
+    row.plan_duration_secs = Some(plan.duration_secs());
+    if let Ok(c) = check_plan(problem, sim, plan) {
+        let v = &c.violations;
+        row.goal_error = Some(v.goal);
+        row.max_gap = Some(v.start.max(v.max_joint()));
+        let touching = c.touching_samples + c.outside_samples;
+        row.touching_samples = Some(touching);
+        row.success =
+            status.is_solved() && touching == 0 && v.start.max(v.max_joint()) <= tolerance;
+    }
+}
+
+fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
+    let path = dir.join("results.csv");
+    let mut csv = String::from(
+        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings\n",
+    );
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    for r in results {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.planner,
+            r.simulator,
+            r.problem,
+            r.seed,
+            r.status.replace(',', ";"),
+            r.success,
+            r.wall_secs,
+            opt(r.first_plan_secs),
+            opt(r.solved_secs),
+            opt(r.plan_duration_secs),
+            opt(r.goal_error),
+            opt(r.max_gap),
+            r.touching_samples.map_or(String::new(), |x| x.to_string()),
+            r.simulations,
+            opt(r.peak_memory_mib),
+            r.timings
+        );
+    }
+    std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Reads a `results.csv` written by [`write_results`].
+pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad(format!("{}: cannot read: {e}", path.display())))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let err = || {
+            bad(format!(
+                "{}:{}: malformed results row",
+                path.display(),
+                i + 1
+            ))
+        };
+        if f.len() != 16 {
+            return Err(err());
+        }
+        let of = |s: &str| {
+            if s.is_empty() {
+                Ok(None)
+            } else {
+                s.parse::<f64>().map(Some)
+            }
+        };
+        out.push(RunResult {
+            planner: f[0].into(),
+            simulator: f[1].into(),
+            problem: f[2].into(),
+            seed: f[3].parse().map_err(|_| err())?,
+            status: f[4].into(),
+            success: f[5].parse().map_err(|_| err())?,
+            wall_secs: f[6].parse().map_err(|_| err())?,
+            first_plan_secs: of(f[7]).map_err(|_| err())?,
+            solved_secs: of(f[8]).map_err(|_| err())?,
+            plan_duration_secs: of(f[9]).map_err(|_| err())?,
+            goal_error: of(f[10]).map_err(|_| err())?,
+            max_gap: of(f[11]).map_err(|_| err())?,
+            touching_samples: if f[12].is_empty() {
+                None
+            } else {
+                Some(f[12].parse().map_err(|_| err())?)
+            },
+            simulations: f[13].parse().map_err(|_| err())?,
+            peak_memory_mib: of(f[14]).map_err(|_| err())?,
+            timings: f[15].into(),
+        });
+    }
+    Ok(out)
+}
+
+/// `bench merge DIR... --out DIR`.
+pub fn merge(dirs: &[PathBuf], out: &Path, tolerance: f64) -> Result<ExitCode> {
+    let mut all = Vec::new();
+    for d in dirs {
+        all.extend(read_results(&d.join("results.csv"))?);
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    write_results(out, &all)?;
+    write_reports(out, &all, tolerance)?;
+    println!(
+        "{}",
+        std::fs::read_to_string(out.join("summary.md")).unwrap_or_default()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let pos = q * (sorted.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    Some(sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64))
+}
+
+fn sorted(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// Groups by (planner, simulator, problem), in first-seen order.
+pub fn groups(results: &[RunResult]) -> Vec<((String, String, String), Vec<&RunResult>)> {
+    let mut order: Vec<(String, String, String)> = Vec::new();
+    let mut map: BTreeMap<(String, String, String), Vec<&RunResult>> = BTreeMap::new();
+    for r in results {
+        let key = (r.planner.clone(), r.simulator.clone(), r.problem.clone());
+        if !map.contains_key(&key) {
+            order.push(key.clone());
+        }
+        map.entry(key).or_default().push(r);
+    }
+    order
+        .into_iter()
+        .map(|k| {
+            let v = map.remove(&k).unwrap_or_default();
+            (k, v)
+        })
+        .collect()
+}
+
+fn write_reports(dir: &Path, results: &[RunResult], tolerance: f64) -> Result<()> {
+    let fmt = |v: Option<f64>, unit: &str| v.map_or("–".to_string(), |x| format!("{x:.3}{unit}"));
+    let fmt_e = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{x:.1e}"));
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "| planner | simulator | problem | runs | success | median time | p90 time | worst time | median plan duration | median goal error | median largest gap | median simulations |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for ((planner, simulator, problem), rows) in groups(results) {
+        let ok: Vec<&&RunResult> = rows.iter().filter(|r| r.success).collect();
+        let times = sorted(ok.iter().filter_map(|r| r.solved_secs).collect());
+        let durations = sorted(ok.iter().filter_map(|r| r.plan_duration_secs).collect());
+        let goals = sorted(rows.iter().filter_map(|r| r.goal_error).collect());
+        let gaps = sorted(rows.iter().filter_map(|r| r.max_gap).collect());
+        let sims = sorted(rows.iter().map(|r| r.simulations as f64).collect());
+        let _ = writeln!(
+            md,
+            "| {planner} | {simulator} | {problem} | {} | {:.0}% | {} | {} | {} | {} | {} | {} | {} |",
+            rows.len(),
+            100.0 * ok.len() as f64 / rows.len() as f64,
+            fmt(quantile(&times, 0.5), " s"),
+            fmt(quantile(&times, 0.9), " s"),
+            fmt(times.last().copied(), " s"),
+            fmt(quantile(&durations, 0.5), " s"),
+            fmt_e(quantile(&goals, 0.5)),
+            fmt_e(quantile(&gaps, 0.5)),
+            quantile(&sims, 0.5).map_or("–".into(), |x| format!("{x:.0}")),
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nSuccess: the planner reported a plan within tolerance ({tolerance:e}) and re-simulation with rk45 found no sample touching an obstacle or leaving the bounds, and every start and joint gap within tolerance. Times are to the first plan within tolerance, over successful runs."
+    );
+    // Where the time goes, for planners that report it.
+    let mut breakdown: BTreeMap<String, BTreeMap<String, Vec<f64>>> = BTreeMap::new();
+    for r in results.iter().filter(|r| !r.timings.is_empty()) {
+        for kv in r.timings.split(';') {
+            if let Some((k, v)) = kv.split_once('=') {
+                if let Ok(x) = v.parse::<f64>() {
+                    breakdown
+                        .entry(r.planner.clone())
+                        .or_default()
+                        .entry(k.to_string())
+                        .or_default()
+                        .push(x);
+                }
+            }
+        }
+    }
+    if !breakdown.is_empty() {
+        let _ = writeln!(md, "\nWhere the time goes (median over runs, s):\n");
+        for (planner, parts) in breakdown {
+            let cells: Vec<String> = parts
+                .into_iter()
+                .map(|(k, v)| format!("{k} {:.4}", quantile(&sorted(v), 0.5).unwrap_or(0.0)))
+                .collect();
+            let _ = writeln!(md, "- {planner}: {}", cells.join(", "));
+        }
+    }
+    let path = dir.join("summary.md");
+    std::fs::write(&path, md).with_context(|| format!("writing {}", path.display()))?;
+    plot::write_plots(dir, results)
+}
