@@ -38,13 +38,19 @@ impl PlanCheck {
     /// Whether every gap is within `tolerance` and no sample touches an
     /// obstacle or leaves the bounds.
     pub fn passes(&self, tolerance: f64) -> bool {
-        self.violations.max() <= tolerance && self.touching_samples == 0 && self.outside_samples == 0
+        self.violations.max() <= tolerance
+            && self.touching_samples == 0
+            && self.outside_samples == 0
     }
 }
 
 /// Samples every segment from its own start state (times from the plan's
 /// start), finely enough for collision checks.
-pub fn sample_plan(problem: &Problem, simulator: &dyn Simulator, plan: &Plan) -> Result<(Vec<PlanSample>, Vec<State>), SimError> {
+pub fn sample_plan(
+    problem: &Problem,
+    simulator: &dyn Simulator,
+    plan: &Plan,
+) -> Result<(Vec<PlanSample>, Vec<State>), SimError> {
     let mut samples = Vec::new();
     let mut ends = Vec::with_capacity(plan.segments.len());
     let mut t0 = 0.0;
@@ -86,12 +92,18 @@ pub fn violations(problem: &Problem, plan: &Plan, ends: &[State]) -> Violations 
             .zip(plan.segments.iter().skip(1))
             .map(|(e, next)| e.max_abs_diff(&next.start))
             .collect(),
-        goal: ends.last().map_or(f64::INFINITY, |e| e.max_abs_diff(&problem.goal)),
+        goal: ends
+            .last()
+            .map_or(f64::INFINITY, |e| e.max_abs_diff(&problem.goal)),
     }
 }
 
 /// Re-simulates `plan` against `problem`.
-pub fn check_plan(problem: &Problem, simulator: &dyn Simulator, plan: &Plan) -> Result<PlanCheck, SimError> {
+pub fn check_plan(
+    problem: &Problem,
+    simulator: &dyn Simulator,
+    plan: &Plan,
+) -> Result<PlanCheck, SimError> {
     let (samples, segment_ends) = sample_plan(problem, simulator, plan)?;
     let touching_samples = samples
         .iter()

@@ -50,4 +50,4 @@ pub use registry::{ModuleInfo, Registry};
 pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene};
 pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;
-pub use view::{Canvas, Color, View, ViewInput};
+pub use view::{Canvas, Color, Layer, View, ViewInput};

@@ -34,6 +34,20 @@ impl Color {
     pub const GRID: Color = Color([0.7, 0.7, 0.7, 1.0]);
 }
 
+/// What a part of a drawing depends on, so that a canvas can keep it between
+/// frames instead of asking for it again (a scene of a million triangles
+/// need not be re-emitted while a plan plays).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Layer {
+    /// Depends on the problem only (scene, grid, start and goal).
+    Problem,
+    /// Depends on the problem and the plan shown (trajectory, gaps).
+    Plan,
+    /// Depends on the playback time too (the quadrotor now). A drawing
+    /// starts in this layer.
+    Moment,
+}
+
 /// Where a view draws. Only [`Canvas::line`] is required.
 pub trait Canvas {
     /// A straight line in world coordinates.
@@ -63,6 +77,23 @@ pub trait Canvas {
 
     /// A vertical cursor at `time_secs` in every panel (default: ignored).
     fn cursor(&mut self, _time_secs: f64) {}
+
+    /// Starts drawing `layer`: what follows, up to the next call, depends
+    /// only on what `layer` says. Returns `false` when the canvas still
+    /// holds that layer from an earlier frame; the view may then skip it
+    /// (the canvas ignores what is drawn into a layer it holds). Default:
+    /// `true`, every layer is drawn every time.
+    fn layer(&mut self, _layer: Layer) -> bool {
+        true
+    }
+
+    /// The quadrotor model at `state` (default: the lines of
+    /// [`quadrotor_lines`]; a 3D canvas may draw it filled).
+    fn quadrotor(&mut self, quad: &Quadrotor, state: &State, color: Color) {
+        for (a, b) in quadrotor_lines(quad, state) {
+            self.line(a, b, color);
+        }
+    }
 }
 
 /// What a view is given to draw.
@@ -148,72 +179,83 @@ impl View for Scene3dView {
 
     fn draw(&self, input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
         let p = input.problem;
-        let b = &p.bounds;
-        // Ground grid at the bounds' floor, 1 m spacing, and axes at the origin.
-        let z = b.min[2];
-        let (x0, x1) = (b.min[0].floor(), b.max[0].ceil());
-        let (y0, y1) = (b.min[1].floor(), b.max[1].ceil());
-        let mut x = x0;
-        while x <= x1 {
-            canvas.line(Vec3::new(x, y0, z), Vec3::new(x, y1, z), Color::GRID);
-            x += 1.0;
+        if canvas.layer(Layer::Problem) {
+            draw_problem(p, canvas);
         }
-        let mut y = y0;
-        while y <= y1 {
-            canvas.line(Vec3::new(x0, y, z), Vec3::new(x1, y, z), Color::GRID);
-            y += 1.0;
-        }
-        let axes = [
-            (Vec3::x(), Color([0.9, 0.1, 0.1, 1.0])),
-            (Vec3::y(), Color([0.1, 0.8, 0.1, 1.0])),
-            (Vec3::z(), Color([0.1, 0.2, 0.9, 1.0])),
-        ];
-        for (axis, color) in axes {
-            canvas.line(Vec3::new(0.0, 0.0, z), Vec3::new(0.0, 0.0, z) + axis, color);
-        }
-        for o in p.scene.obstacles() {
-            canvas.triangles(&o.triangles(), Color::OBSTACLE);
-        }
-        for (s, color) in [(&p.start, Color::START), (&p.goal, Color::GOAL)] {
-            for (a, b) in quadrotor_lines(&p.quadrotor, s) {
-                canvas.line(a, b, color);
+        if canvas.layer(Layer::Plan) {
+            for w in input.samples.windows(2) {
+                if w[0].segment == w[1].segment {
+                    canvas.line(
+                        w[0].state.pos_in_world,
+                        w[1].state.pos_in_world,
+                        Color::TRAJECTORY,
+                    );
+                }
             }
-        }
-        for w in input.samples.windows(2) {
-            if w[0].segment == w[1].segment {
-                canvas.line(
-                    w[0].state.pos_in_world,
-                    w[1].state.pos_in_world,
-                    Color::TRAJECTORY,
-                );
-            }
-        }
-        if let Some(plan) = input.plan {
-            let mut gaps = Vec::new();
-            if let Some(first) = plan.segments.first() {
-                gaps.push((p.start.pos_in_world, first.start.pos_in_world));
-            }
-            for (end, next) in input.segment_ends.iter().zip(plan.segments.iter().skip(1)) {
-                gaps.push((end.pos_in_world, next.start.pos_in_world));
-            }
-            if let (Some(end), true) = (
-                input.segment_ends.last(),
-                input.segment_ends.len() == plan.segments.len(),
-            ) {
-                gaps.push((end.pos_in_world, p.goal.pos_in_world));
-            }
-            for (a, b) in gaps {
-                if (a - b).norm() > 1e-3 {
+            if let Some(plan) = input.plan {
+                for (a, b) in gaps(p, plan, input.segment_ends) {
                     canvas.dashed_line(a, b, Color::GAP);
                 }
             }
         }
+        canvas.layer(Layer::Moment);
         if let Some(s) = sample_at(input.samples, input.time_secs) {
-            for (a, b) in quadrotor_lines(&p.quadrotor, &s.state) {
-                canvas.line(a, b, Color::QUADROTOR);
-            }
+            canvas.quadrotor(&p.quadrotor, &s.state, Color::QUADROTOR);
         }
     }
+}
+
+/// Ground grid (1 m spacing, at the bounds' floor), axes at the origin,
+/// obstacles, and the start and goal poses.
+fn draw_problem(p: &Problem, canvas: &mut dyn Canvas) {
+    let b = &p.bounds;
+    let z = b.min[2];
+    let (x0, x1) = (b.min[0].floor(), b.max[0].ceil());
+    let (y0, y1) = (b.min[1].floor(), b.max[1].ceil());
+    let mut x = x0;
+    while x <= x1 {
+        canvas.line(Vec3::new(x, y0, z), Vec3::new(x, y1, z), Color::GRID);
+        x += 1.0;
+    }
+    let mut y = y0;
+    while y <= y1 {
+        canvas.line(Vec3::new(x0, y, z), Vec3::new(x1, y, z), Color::GRID);
+        y += 1.0;
+    }
+    let axes = [
+        (Vec3::x(), Color([0.9, 0.1, 0.1, 1.0])),
+        (Vec3::y(), Color([0.1, 0.8, 0.1, 1.0])),
+        (Vec3::z(), Color([0.1, 0.2, 0.9, 1.0])),
+    ];
+    for (axis, color) in axes {
+        canvas.line(Vec3::new(0.0, 0.0, z), Vec3::new(0.0, 0.0, z) + axis, color);
+    }
+    for o in p.scene.obstacles() {
+        canvas.triangles(&o.triangles(), Color::OBSTACLE);
+    }
+    canvas.quadrotor(&p.quadrotor, &p.start, Color::START);
+    canvas.quadrotor(&p.quadrotor, &p.goal, Color::GOAL);
+}
+
+/// The gaps of a candidate, as position pairs: problem start to the first
+/// segment's start, each segment's simulated end to the next start, the
+/// last end to the goal; only those longer than 1 mm.
+pub fn gaps(p: &Problem, plan: &Plan, segment_ends: &[State]) -> Vec<(Vec3, Vec3)> {
+    let mut gaps = Vec::new();
+    if let Some(first) = plan.segments.first() {
+        gaps.push((p.start.pos_in_world, first.start.pos_in_world));
+    }
+    for (end, next) in segment_ends.iter().zip(plan.segments.iter().skip(1)) {
+        gaps.push((end.pos_in_world, next.start.pos_in_world));
+    }
+    if let (Some(end), true) = (
+        segment_ends.last(),
+        segment_ends.len() == plan.segments.len(),
+    ) {
+        gaps.push((end.pos_in_world, p.goal.pos_in_world));
+    }
+    gaps.retain(|(a, b)| (a - b).norm() > 1e-3);
+    gaps
 }
 
 /// The plot view: the 12 state variables and the 4 actuators against time,
@@ -237,22 +279,25 @@ impl View for PlotView {
             "body velocity (m/s)",
             "body rate (rad/s)",
         ];
-        for (i, name) in STATE_NAMES.iter().enumerate() {
-            let points: Vec<[f64; 2]> = input
-                .samples
-                .iter()
-                .map(|s| [s.time_secs, s.state.to_array()[i]])
-                .collect();
-            canvas.series(PANELS[i / 3], name, &points);
+        if canvas.layer(Layer::Plan) {
+            for (i, name) in STATE_NAMES.iter().enumerate() {
+                let points: Vec<[f64; 2]> = input
+                    .samples
+                    .iter()
+                    .map(|s| [s.time_secs, s.state.to_array()[i]])
+                    .collect();
+                canvas.series(PANELS[i / 3], name, &points);
+            }
+            for k in 0..4 {
+                let points: Vec<[f64; 2]> = input
+                    .samples
+                    .iter()
+                    .map(|s| [s.time_secs, s.actuators.0[k]])
+                    .collect();
+                canvas.series("actuators", &format!("d{}", k + 1), &points);
+            }
         }
-        for k in 0..4 {
-            let points: Vec<[f64; 2]> = input
-                .samples
-                .iter()
-                .map(|s| [s.time_secs, s.actuators.0[k]])
-                .collect();
-            canvas.series("actuators", &format!("d{}", k + 1), &points);
-        }
+        canvas.layer(Layer::Moment);
         canvas.cursor(input.time_secs);
     }
 }

@@ -64,7 +64,10 @@ pub fn straight_is_clear(problem: &Problem, a: &Vec3, b: &Vec3, margin: f64, ste
     let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
     (0..=n).all(|k| {
         let p = a + (b - a) * (k as f64 / n as f64);
-        problem.bounds.contains(&p) && !problem.scene.touches(&problem.quadrotor, &State::at_rest(p), margin)
+        problem.bounds.contains(&p)
+            && !problem
+                .scene
+                .touches(&problem.quadrotor, &State::at_rest(p), margin)
     })
 }
 
@@ -89,15 +92,29 @@ pub fn generate(
         .into_par_iter()
         .filter_map(|i| {
             let mut rng = Rng::for_item(seed, 1, i as u64);
-            let p = Vec3::new(rng.range(b.min[0], b.max[0]), rng.range(b.min[1], b.max[1]), rng.range(b.min[2], b.max[2]));
+            let p = Vec3::new(
+                rng.range(b.min[0], b.max[0]),
+                rng.range(b.min[1], b.max[1]),
+                rng.range(b.min[2], b.max[2]),
+            );
             let mut start = State::at_rest(p);
             start.rotation.z = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
-            let segment = Segment { start, actuators: pattern(rng.below(6), hover, variation), duration };
-            let samples = sim.sample(&problem.quadrotor, &segment, (duration / 20.0).max(0.01)).ok()?;
+            let segment = Segment {
+                start,
+                actuators: pattern(rng.below(6), hover, variation),
+                duration,
+            };
+            let samples = sim
+                .sample(&problem.quadrotor, &segment, (duration / 20.0).max(0.01))
+                .ok()?;
             let clear = samples.iter().all(|s| {
-                problem.bounds.contains(&s.state.pos_in_world) && !problem.scene.touches(&problem.quadrotor, &s.state, margin)
+                problem.bounds.contains(&s.state.pos_in_world)
+                    && !problem.scene.touches(&problem.quadrotor, &s.state, margin)
             });
-            clear.then(|| PoolSegment { segment, end: samples.last().expect("sample ends at duration").state })
+            clear.then(|| PoolSegment {
+                segment,
+                end: samples.last().expect("sample ends at duration").state,
+            })
         })
         .collect()
 }
@@ -208,7 +225,11 @@ impl Graph {
         let mut steps = Vec::new();
         let mut v = 1;
         while let Some((u, seg)) = prev[v] {
-            steps.push(if seg { PathStep::Segment((u - 2) / 2) } else { PathStep::Gap(u, v) });
+            steps.push(if seg {
+                PathStep::Segment((u - 2) / 2)
+            } else {
+                PathStep::Gap(u, v)
+            });
             v = u;
         }
         steps.reverse();

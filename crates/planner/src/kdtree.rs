@@ -25,7 +25,14 @@ impl<const D: usize> KdTree<D> {
         best
     }
 
-    fn search(&self, q: &[f64; D], k: usize, slice: &[usize], depth: usize, best: &mut Vec<(usize, f64)>) {
+    fn search(
+        &self,
+        q: &[f64; D],
+        k: usize,
+        slice: &[usize],
+        depth: usize,
+        best: &mut Vec<(usize, f64)>,
+    ) {
         if slice.is_empty() {
             return;
         }
@@ -72,7 +79,9 @@ mod tests {
     #[test]
     fn matches_brute_force() {
         let mut r = Rng::new(11);
-        let pts: Vec<[f64; 4]> = (0..500).map(|_| std::array::from_fn(|_| r.unit())).collect();
+        let pts: Vec<[f64; 4]> = (0..500)
+            .map(|_| std::array::from_fn(|_| r.unit()))
+            .collect();
         let tree = KdTree::new(pts.clone());
         for _ in 0..50 {
             let q: [f64; 4] = std::array::from_fn(|_| r.unit());

@@ -43,9 +43,7 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// Variables per segment: start state, actuators, duration.
 const NV: usize = 17;
@@ -179,7 +177,13 @@ pub fn clearance(problem: &Problem, state: &State, cap: f64) -> (f64, Vec3) {
     best
 }
 
-fn evaluate(problem: &Problem, sim: &dyn Simulator, seg: &Segment, m: usize, cap: f64) -> Option<Eval> {
+fn evaluate(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    seg: &Segment,
+    m: usize,
+    cap: f64,
+) -> Option<Eval> {
     let step = (seg.duration / m as f64).max(1e-9);
     let samples = sim.sample(&problem.quadrotor, seg, step).ok()?;
     let end = samples.last()?.state;
@@ -221,7 +225,14 @@ struct Merit {
     min_clearance: f64,
 }
 
-fn merit(segs: &[Segment], c: &[[f64; 12]], evals: &[Eval], s: &LocalSettings, w: f64, rho: f64) -> Merit {
+fn merit(
+    segs: &[Segment],
+    c: &[[f64; 12]],
+    evals: &[Eval],
+    s: &LocalSettings,
+    w: f64,
+    rho: f64,
+) -> Merit {
     let l1: f64 = c.iter().flatten().map(|v| v.abs()).sum();
     let mut pen = 0.0;
     let mut min_clearance = f64::INFINITY;
@@ -240,16 +251,33 @@ fn merit(segs: &[Segment], c: &[[f64; 12]], evals: &[Eval], s: &LocalSettings, w
 }
 
 /// Splits segments per the splitting rule; returns whether any was split.
-fn split_long(problem: &Problem, sim: &dyn Simulator, segs: &mut Vec<Segment>, sens: Option<&[Sensitivities]>, s: &LocalSettings) -> bool {
+fn split_long(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    segs: &mut Vec<Segment>,
+    sens: Option<&[Sensitivities]>,
+    s: &LocalSettings,
+) -> bool {
     let mut out = Vec::with_capacity(segs.len());
     let mut changed = false;
     for (i, seg) in segs.iter().enumerate() {
         let stiff = sens.is_some_and(|all| {
-            all[i].wrt_start.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())) > s.max_sensitivity
+            all[i]
+                .wrt_start
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+                > s.max_sensitivity
         });
         let long = seg.duration > s.max_segment_duration;
-        if (long || stiff) && segs.len() + (out.len() - i) < s.max_segments && seg.duration > 2.0 * s.min_duration {
-            let half = Segment { duration: seg.duration / 2.0, ..*seg };
+        if (long || stiff)
+            && segs.len() + (out.len() - i) < s.max_segments
+            && seg.duration > 2.0 * s.min_duration
+        {
+            let half = Segment {
+                duration: seg.duration / 2.0,
+                ..*seg
+            };
             if let Ok(mid) = sim.end_state(&problem.quadrotor, &half) {
                 out.push(half);
                 out.push(Segment { start: mid, ..half });
@@ -286,7 +314,11 @@ struct Triplets {
 
 impl Triplets {
     fn new() -> Self {
-        Self { rows: Vec::new(), cols: Vec::new(), vals: Vec::new() }
+        Self {
+            rows: Vec::new(),
+            cols: Vec::new(),
+            vals: Vec::new(),
+        }
     }
     fn push(&mut self, r: usize, c: usize, v: f64) {
         self.rows.push(r);
@@ -321,29 +353,66 @@ pub fn local_search(
     let mut solver_cache: Option<((usize, usize), DefaultSolver<f64>)> = None;
 
     let eval_all = |segs: &[Segment], m: usize| -> Option<Vec<Eval>> {
-        segs.par_iter().map(|g| evaluate(problem, sim, g, m, cap)).collect()
+        segs.par_iter()
+            .map(|g| evaluate(problem, sim, g, m, cap))
+            .collect()
     };
     let Some(mut evals) = eval_all(&segs, m) else {
-        return finish(problem, segs, None, 0, LocalStatus::SimulationFailed, f64::NAN, 0.0, 0.0);
+        return finish(
+            problem,
+            segs,
+            None,
+            0,
+            LocalStatus::SimulationFailed,
+            f64::NAN,
+            0.0,
+            0.0,
+        );
     };
     let mut samples_m = m;
     loop {
         let c = gaps(problem, &segs, &evals);
-        let w_now = |theta: f64| if theta > s.polish_below { s.duration_weight } else { 0.0 };
+        let w_now = |theta: f64| {
+            if theta > s.polish_below {
+                s.duration_weight
+            } else {
+                0.0
+            }
+        };
         let cur = merit(&segs, &c, &evals, s, w_now(violations_of(&c).max()), rho);
         if cur.theta <= s.tolerance && cur.min_clearance >= 0.0 {
             // Verify with the fine check; refine the sampling if it fails.
             let plan = Plan::from_segments(segs.clone());
             match check_plan(problem, sim, &plan) {
                 Ok(chk) if chk.touching_samples == 0 && chk.outside_samples == 0 => {
-                    return finish(problem, segs, Some(&evals), iterations, LocalStatus::Converged, cur.min_clearance, sens_secs, qp_secs);
+                    return finish(
+                        problem,
+                        segs,
+                        Some(&evals),
+                        iterations,
+                        LocalStatus::Converged,
+                        cur.min_clearance,
+                        sens_secs,
+                        qp_secs,
+                    );
                 }
                 _ if samples_m < 48 => {
                     samples_m *= 2;
                     solver_cache = None;
                     match eval_all(&segs, samples_m) {
                         Some(e) => evals = e,
-                        None => return finish(problem, segs, None, iterations, LocalStatus::SimulationFailed, f64::NAN, sens_secs, qp_secs),
+                        None => {
+                            return finish(
+                                problem,
+                                segs,
+                                None,
+                                iterations,
+                                LocalStatus::SimulationFailed,
+                                f64::NAN,
+                                sens_secs,
+                                qp_secs,
+                            );
+                        }
                     }
                     continue;
                 }
@@ -360,7 +429,16 @@ pub fn local_search(
             None
         };
         if let Some(st) = status {
-            return finish(problem, segs, Some(&evals), iterations, st, cur.min_clearance, sens_secs, qp_secs);
+            return finish(
+                problem,
+                segs,
+                Some(&evals),
+                iterations,
+                st,
+                cur.min_clearance,
+                sens_secs,
+                qp_secs,
+            );
         }
         iterations += 1;
         let w = w_now(cur.theta);
@@ -377,7 +455,10 @@ pub fn local_search(
                     if *frac == 0.0 || *d >= cap {
                         inner.push(None);
                     } else {
-                        let sub = Segment { duration: g.duration * frac, ..*g };
+                        let sub = Segment {
+                            duration: g.duration * frac,
+                            ..*g
+                        };
                         let (_, mut se) = sim.end_state_with_sensitivities(&quad, &sub).ok()?;
                         // ∂/∂t of the sample at fraction τ of t is τ·f.
                         for v in se.wrt_duration.iter_mut() {
@@ -391,7 +472,16 @@ pub fn local_search(
             .collect();
         sens_secs += t0.elapsed().as_secs_f64();
         let Some(sens) = sens else {
-            return finish(problem, segs, Some(&evals), iterations, LocalStatus::SimulationFailed, cur.min_clearance, sens_secs, qp_secs);
+            return finish(
+                problem,
+                segs,
+                Some(&evals),
+                iterations,
+                LocalStatus::SimulationFailed,
+                cur.min_clearance,
+                sens_secs,
+                qp_secs,
+            );
         };
 
         let k = segs.len();
@@ -520,7 +610,10 @@ pub fn local_search(
         let rows = row;
         let pm = p.into_csc(n, n);
         let am = a.into_csc(rows, n);
-        let cones = [SupportedConeT::ZeroConeT(me), SupportedConeT::NonnegativeConeT(rows - me)];
+        let cones = [
+            SupportedConeT::ZeroConeT(me),
+            SupportedConeT::NonnegativeConeT(rows - me),
+        ];
 
         let t1 = Instant::now();
         let key = (k, samples_m);
@@ -542,20 +635,39 @@ pub fn local_search(
                 match DefaultSolver::new(&pm, &q, &am, &b, &cones, settings) {
                     Ok(sv) => solver_cache = Some((key, sv)),
                     Err(_) => {
-                        return finish(problem, segs, Some(&evals), iterations, LocalStatus::Stalled, cur.min_clearance, sens_secs, qp_secs);
+                        return finish(
+                            problem,
+                            segs,
+                            Some(&evals),
+                            iterations,
+                            LocalStatus::Stalled,
+                            cur.min_clearance,
+                            sens_secs,
+                            qp_secs,
+                        );
                     }
                 }
             }
             let (_, solver) = solver_cache.as_mut().expect("set above");
             solver.solve();
             let st = solver.solution.status;
-            matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved).then(|| solver.solution.x[..nz].to_vec())
+            matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
+                .then(|| solver.solution.x[..nz].to_vec())
         };
         qp_secs += t1.elapsed().as_secs_f64();
         let Some(delta) = solved else {
             trust *= 0.25;
             if trust < 1e-8 {
-                return finish(problem, segs, Some(&evals), iterations, LocalStatus::Stalled, cur.min_clearance, sens_secs, qp_secs);
+                return finish(
+                    problem,
+                    segs,
+                    Some(&evals),
+                    iterations,
+                    LocalStatus::Stalled,
+                    cur.min_clearance,
+                    sens_secs,
+                    qp_secs,
+                );
             }
             continue;
         };
@@ -575,7 +687,8 @@ pub fn local_search(
                         actuators: quadplan_core::Actuators(std::array::from_fn(|j| {
                             (g.actuators.0[j] + alpha * dz[12 + j]).clamp(0.0, s.max_actuator)
                         })),
-                        duration: (g.duration + alpha * dz[16]).clamp(s.min_duration, s.max_duration),
+                        duration: (g.duration + alpha * dz[16])
+                            .clamp(s.min_duration, s.max_duration),
                     }
                 })
                 .collect();
@@ -604,14 +717,34 @@ pub fn local_search(
                     solver_cache = None;
                     match eval_all(&segs, samples_m) {
                         Some(e) => evals = e,
-                        None => return finish(problem, segs, None, iterations, LocalStatus::SimulationFailed, f64::NAN, sens_secs, qp_secs),
+                        None => {
+                            return finish(
+                                problem,
+                                segs,
+                                None,
+                                iterations,
+                                LocalStatus::SimulationFailed,
+                                f64::NAN,
+                                sens_secs,
+                                qp_secs,
+                            );
+                        }
                     }
                 }
             }
             None => {
                 trust *= 0.25;
                 if trust < 1e-8 {
-                    return finish(problem, segs, Some(&evals), iterations, LocalStatus::Stalled, cur.min_clearance, sens_secs, qp_secs);
+                    return finish(
+                        problem,
+                        segs,
+                        Some(&evals),
+                        iterations,
+                        LocalStatus::Stalled,
+                        cur.min_clearance,
+                        sens_secs,
+                        qp_secs,
+                    );
                 }
             }
         }
@@ -630,7 +763,19 @@ fn finish(
 ) -> LocalResult {
     let violations = match evals {
         Some(e) => violations_of(&gaps(problem, &segs, e)),
-        None => Violations { start: f64::INFINITY, joints: Vec::new(), goal: f64::INFINITY },
+        None => Violations {
+            start: f64::INFINITY,
+            joints: Vec::new(),
+            goal: f64::INFINITY,
+        },
     };
-    LocalResult { segments: segs, violations, iterations, status, min_clearance, sensitivity_secs, qp_secs }
+    LocalResult {
+        segments: segs,
+        violations,
+        iterations,
+        status,
+        min_clearance,
+        sensitivity_secs,
+        qp_secs,
+    }
 }

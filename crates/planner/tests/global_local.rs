@@ -3,15 +3,17 @@
 use quadplan_core::check::check_plan;
 use quadplan_core::math::Vec3;
 use quadplan_core::{
-    Bounds, CancelToken, ParamValues, Planner, PlannerError, Problem, Quadrotor, State, StepEvent, StepKind,
-    load_problem,
+    Bounds, CancelToken, ParamValues, Planner, PlannerError, Problem, Quadrotor, State, StepEvent,
+    StepKind, load_problem,
 };
 use quadplan_planner::GlobalLocal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 fn asset(name: &str) -> Problem {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/problems").join(name);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/problems")
+        .join(name);
     load_problem(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -24,7 +26,9 @@ fn params(pairs: &[(&str, f64)]) -> ParamValues {
 }
 
 fn sim() -> Box<dyn quadplan_core::Simulator> {
-    quadplan_planner::builtin_registry().simulator("rk45", &ParamValues::default()).unwrap()
+    quadplan_planner::builtin_registry()
+        .simulator("rk45", &ParamValues::default())
+        .unwrap()
 }
 
 #[test]
@@ -32,7 +36,13 @@ fn same_seed_gives_the_same_plan_bit_for_bit_on_one_and_two_threads() {
     let problem = asset("wall.toml");
     let run = |threads: f64| {
         let outcome = GlobalLocal
-            .solve(&problem, sim().as_ref(), &params(&[("seed", 5.0), ("threads", threads)]), &CancelToken::new(), &mut Vec::new())
+            .solve(
+                &problem,
+                sim().as_ref(),
+                &params(&[("seed", 5.0), ("threads", threads)]),
+                &CancelToken::new(),
+                &mut Vec::new(),
+            )
             .unwrap();
         assert!(outcome.status.is_solved());
         outcome.plan.unwrap().to_json()
@@ -44,18 +54,36 @@ fn same_seed_gives_the_same_plan_bit_for_bit_on_one_and_two_threads() {
 fn every_step_streams_an_event_with_violations_and_the_end_carries_the_plan() {
     let problem = asset("clear.toml");
     let mut events: Vec<StepEvent> = Vec::new();
-    let outcome = GlobalLocal.solve(&problem, sim().as_ref(), &ParamValues::default(), &CancelToken::new(), &mut events).unwrap();
+    let outcome = GlobalLocal
+        .solve(
+            &problem,
+            sim().as_ref(),
+            &ParamValues::default(),
+            &CancelToken::new(),
+            &mut events,
+        )
+        .unwrap();
     assert!(outcome.status.is_solved());
     let kinds: Vec<StepKind> = events.iter().map(|e| e.kind).collect();
     assert_eq!(kinds.first(), Some(&StepKind::Generation));
     assert!(kinds.contains(&StepKind::ShortestPath));
     assert_eq!(kinds.last(), Some(&StepKind::Finished));
-    let local = events.iter().find(|e| e.kind == StepKind::LocalSearch).unwrap();
+    let local = events
+        .iter()
+        .find(|e| e.kind == StepKind::LocalSearch)
+        .unwrap();
     let v = local.violations.as_ref().unwrap();
-    assert_eq!(v.joints.len() + 1, local.plan.as_ref().unwrap().segments.len());
+    assert_eq!(
+        v.joints.len() + 1,
+        local.plan.as_ref().unwrap().segments.len()
+    );
     assert!(local.within_tolerance && v.max() <= 1e-6);
     assert!(local.iterations.unwrap() > 0);
-    assert!(events.windows(2).all(|w| w[0].elapsed_secs <= w[1].elapsed_secs));
+    assert!(
+        events
+            .windows(2)
+            .all(|w| w[0].elapsed_secs <= w[1].elapsed_secs)
+    );
     let last = events.last().unwrap();
     assert!(last.within_tolerance && !last.plan.as_ref().unwrap().samples.is_empty());
 }
@@ -63,7 +91,15 @@ fn every_step_streams_an_event_with_violations_and_the_end_carries_the_plan() {
 #[test]
 fn the_final_plan_joins_all_twelve_variables_and_stays_clear() {
     let problem = asset("room.toml");
-    let outcome = GlobalLocal.solve(&problem, sim().as_ref(), &ParamValues::default(), &CancelToken::new(), &mut Vec::new()).unwrap();
+    let outcome = GlobalLocal
+        .solve(
+            &problem,
+            sim().as_ref(),
+            &ParamValues::default(),
+            &CancelToken::new(),
+            &mut Vec::new(),
+        )
+        .unwrap();
     let plan = outcome.plan.unwrap();
     let check = check_plan(&problem, sim().as_ref(), &plan).unwrap();
     assert!(check.passes(1e-6), "{:?}", check.violations);
@@ -92,7 +128,10 @@ fn sealed() -> Problem {
         State::at_rest(Vec3::new(0.5, 0.5, 1.0)),
         State::at_rest(Vec3::new(3.0, 3.0, 1.5)),
         boxes,
-        Some(Bounds { min: [0.0, 0.0, 0.0], max: [5.0, 5.0, 3.0] }),
+        Some(Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [5.0, 5.0, 3.0],
+        }),
     )
     .unwrap()
 }
@@ -102,10 +141,19 @@ fn sealed_goal_ends_not_found_at_the_time_limit_without_panic() {
     let problem = sealed();
     let start = Instant::now();
     let outcome = GlobalLocal
-        .solve(&problem, sim().as_ref(), &params(&[("time_limit", 1.0)]), &CancelToken::new(), &mut Vec::new())
+        .solve(
+            &problem,
+            sim().as_ref(),
+            &params(&[("time_limit", 1.0)]),
+            &CancelToken::new(),
+            &mut Vec::new(),
+        )
         .unwrap();
     assert!(!outcome.status.is_solved(), "{:?}", outcome.status);
-    assert!(start.elapsed() < Duration::from_secs(20), "the time limit was not honoured");
+    assert!(
+        start.elapsed() < Duration::from_secs(20),
+        "the time limit was not honoured"
+    );
     if let Some(plan) = outcome.plan {
         assert_eq!(plan.within_tolerance, Some(false));
     }
@@ -117,7 +165,13 @@ fn cancel_returns_promptly_with_cancelled_status() {
     let cancel = CancelToken::new();
     let c2 = cancel.clone();
     let handle = std::thread::spawn(move || {
-        let out = GlobalLocal.solve(&problem, sim().as_ref(), &params(&[("time_limit", 600.0)]), &c2, &mut Vec::new());
+        let out = GlobalLocal.solve(
+            &problem,
+            sim().as_ref(),
+            &params(&[("time_limit", 600.0)]),
+            &c2,
+            &mut Vec::new(),
+        );
         (out, Instant::now())
     });
     std::thread::sleep(Duration::from_millis(300));
@@ -133,9 +187,21 @@ fn cancel_returns_promptly_with_cancelled_status() {
 fn start_touching_an_obstacle_is_refused_with_a_clear_error() {
     let mut problem = asset("wall.toml");
     problem.start = State::at_rest(Vec3::new(4.05, 1.0, 1.0));
-    let err = GlobalLocal.solve(&problem, sim().as_ref(), &ParamValues::default(), &CancelToken::new(), &mut Vec::new()).unwrap_err();
+    let err = GlobalLocal
+        .solve(
+            &problem,
+            sim().as_ref(),
+            &ParamValues::default(),
+            &CancelToken::new(),
+            &mut Vec::new(),
+        )
+        .unwrap_err();
     match err {
-        PlannerError::Problem(list) => assert!(list.iter().any(|m| m.contains("start") && m.contains("touches")), "{list:?}"),
+        PlannerError::Problem(list) => assert!(
+            list.iter()
+                .any(|m| m.contains("start") && m.contains("touches")),
+            "{list:?}"
+        ),
         other => panic!("{other:?}"),
     }
 }
@@ -144,9 +210,20 @@ fn start_touching_an_obstacle_is_refused_with_a_clear_error() {
 fn bad_parameters_are_all_reported_before_running() {
     let problem = asset("wall.toml");
     let err = GlobalLocal
-        .solve(&problem, sim().as_ref(), &params(&[("tolerance", -1.0), ("neighbors", 3.0), ("threads", 1.5)]), &CancelToken::new(), &mut Vec::new())
+        .solve(
+            &problem,
+            sim().as_ref(),
+            &params(&[("tolerance", -1.0), ("neighbors", 3.0), ("threads", 1.5)]),
+            &CancelToken::new(),
+            &mut Vec::new(),
+        )
         .unwrap_err();
-    let PlannerError::Params(list) = err else { panic!("{err:?}") };
+    let PlannerError::Params(list) = err else {
+        panic!("{err:?}")
+    };
     assert_eq!(list.len(), 3, "{list:?}");
-    assert!(list.iter().any(|e| e.message.contains("did you mean \"neighbours\"")));
+    assert!(
+        list.iter()
+            .any(|e| e.message.contains("did you mean \"neighbours\""))
+    );
 }
