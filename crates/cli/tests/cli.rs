@@ -222,3 +222,121 @@ fn missing_plan_file_is_bad_input() {
     assert!(stderr(&o).contains("/nonexistent/plan.json"));
     let _ = Path::new("");
 }
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn bench_shards_cover_every_run_once_and_merge_into_one_table_and_plots() {
+    let dirs = [tmp("bench-1"), tmp("bench-2")];
+    for (k, dir) in dirs.iter().enumerate() {
+        let shard = format!("{}/2", k + 1);
+        let o = cli(&[
+            "bench",
+            &asset("clear.toml"),
+            &asset("wall.toml"),
+            "--seeds",
+            "2",
+            "--time-limit",
+            "20",
+            "--threads",
+            "1",
+            "--quiet",
+            "--shard",
+            &shard,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    // Two problems x two seeds: four runs, split across the shards.
+    let rows = |dir: &Path| read(&dir.join("results.csv")).lines().count() - 1;
+    assert_eq!(rows(&dirs[0]) + rows(&dirs[1]), 4);
+    assert!(rows(&dirs[0]) >= 1 && rows(&dirs[1]) >= 1);
+
+    let merged = tmp("bench-merged");
+    let o = cli(&[
+        "bench",
+        "merge",
+        dirs[0].to_str().unwrap(),
+        dirs[1].to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let csv = read(&merged.join("results.csv"));
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    for column in [
+        "planner",
+        "problem",
+        "seed",
+        "status",
+        "first_plan_secs",
+        "solved_secs",
+        "plan_duration_secs",
+        "goal_error",
+        "max_gap",
+        "touching_samples",
+        "simulations",
+        "peak_memory_mib",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == column),
+            "{column} in {header}"
+        );
+    }
+    let body: Vec<&str> = lines.collect();
+    assert_eq!(body.len(), 4);
+    let success = header.split(',').position(|c| c == "success").unwrap();
+    for row in &body {
+        // The earlier tool's tasks are solved and pass the re-simulation check.
+        assert_eq!(row.split(',').nth(success), Some("true"), "{row}");
+    }
+    let summary = read(&merged.join("summary.md"));
+    assert!(
+        summary.contains("| global-local | rk45 | clear | 2 | 100% |"),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("| global-local | rk45 | wall | 2 | 100% |"),
+        "{summary}"
+    );
+    for plot in ["time_to_solution", "success_vs_time"] {
+        for ext in ["png", "svg"] {
+            let f = merged.join(format!("{plot}.{ext}"));
+            assert!(
+                std::fs::metadata(&f)
+                    .map(|m| m.len() > 1000)
+                    .unwrap_or(false),
+                "{}",
+                f.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn bench_refuses_an_unknown_planner_and_a_bad_shard() {
+    let o = cli(&[
+        "bench",
+        &asset("clear.toml"),
+        "--planners",
+        "nope",
+        "--out",
+        tmp("b-bad").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("nope"), "{}", stderr(&o));
+    let o = cli(&[
+        "bench",
+        &asset("clear.toml"),
+        "--shard",
+        "3/2",
+        "--out",
+        tmp("b-bad2").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("shard"), "{}", stderr(&o));
+}
