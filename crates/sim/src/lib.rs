@@ -6,6 +6,8 @@
 //!   variational equations, generic over any [`Dynamics`].
 //! * [`Rk45Simulator`]: the [`Simulator`] of the registry (name `"rk45"`),
 //!   configured by [`Rk45Settings`].
+//! * [`rk4`]: fixed-step classical Runge–Kutta, [`Rk4Simulator`] (name
+//!   `"rk4"`), with the sensitivities of the discrete map.
 //! * [`hover_actuator_by_bisection`]: SPEC planner step 1 for any simulator.
 //!
 //! Frames, units and the state order are the
@@ -13,11 +15,13 @@
 
 pub mod hover;
 pub mod model;
+pub mod rk4;
 pub mod rk45;
 pub mod settings;
 
 pub use hover::hover_actuator_by_bisection;
 pub use model::{Dynamics, QuadrotorModel};
+pub use rk4::{Rk4Settings, Rk4Simulator};
 pub use rk45::Stats;
 pub use settings::Rk45Settings;
 
