@@ -169,10 +169,10 @@ pub fn clearance(problem: &Problem, state: &State, cap: f64) -> (f64, Vec3) {
             best = (hi, e);
         }
     }
-    if let Some(c) = problem.scene.clearance(&problem.quadrotor, state, 0.0, cap) {
-        if c.distance < best.0 {
-            best = (c.distance, c.normal);
-        }
+    if let Some(c) = problem.scene.clearance(&problem.quadrotor, state, 0.0, cap)
+        && c.distance < best.0
+    {
+        best = (c.distance, c.normal);
     }
     best
 }

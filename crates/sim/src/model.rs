@@ -302,9 +302,9 @@ impl Dynamics for QuadrotorModel {
         let f = self.rhs_with(x, d, &att);
         let pd = self.partials(x, &att, [f[0], f[1], f[2]]);
         *a = [[0.0; STATE_DIM]; STATE_DIM];
-        for i in 0..3 {
-            a[i][3..6].copy_from_slice(&pd.pos_att[i]);
-            a[i][6..9].copy_from_slice(&pd.pos_vel[i]);
+        for (row, (att_row, vel_row)) in a.iter_mut().zip(pd.pos_att.iter().zip(&pd.pos_vel)) {
+            row[3..6].copy_from_slice(att_row);
+            row[6..9].copy_from_slice(vel_row);
         }
         // φ'
         a[3][3] = pd.roll_att[0];
@@ -372,10 +372,10 @@ impl Dynamics for QuadrotorModel {
         let [s_roll, s_pitch, s_yaw] = [&s[3], &s[4], &s[5]];
         let [s_u, s_v, s_w] = [&s[6], &s[7], &s[8]];
         let [s_p, s_q, s_r] = [&s[9], &s[10], &s[11]];
-        for i in 0..3 {
-            let [da, db, dc] = pd.pos_att[i];
-            let [ra, rb, rc] = pd.pos_vel[i];
-            ds[i] = combine([
+        for (ds_i, (&[da, db, dc], &[ra, rb, rc])) in
+            ds.iter_mut().zip(pd.pos_att.iter().zip(&pd.pos_vel))
+        {
+            *ds_i = combine([
                 (da, s_roll),
                 (db, s_pitch),
                 (dc, s_yaw),
