@@ -1,0 +1,502 @@
+//! The wgpu side of the 3D view: GPU resources kept in egui_wgpu's callback
+//! resources, and the paint callback that draws a [`LayerCache`].
+//!
+//! The scene is rendered off screen (4× MSAA, its own depth buffer) in
+//! [`CallbackTrait::prepare`], then blitted into egui's render pass in
+//! [`CallbackTrait::paint`], so it works whatever egui's pass has (eframe
+//! and egui_kittest differ in depth and sample count). Each layer's vertex
+//! buffer is uploaded only when its version changed: a large scene is sent
+//! to the GPU once, not every frame.
+
+use crate::canvas3d::{LayerCache, LayerGeometry, LineInstance, TriVertex};
+use bytemuck::{Pod, Zeroable};
+use eframe::egui;
+use eframe::egui_wgpu::{self, CallbackResources, CallbackTrait, ScreenDescriptor, wgpu};
+use std::sync::Arc;
+
+const MSAA_SAMPLES: u32 = 4;
+const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Background of the 3D view (sRGB).
+pub const BACKGROUND: [f64; 4] = [0.11, 0.12, 0.14, 1.0];
+
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+#[repr(C)]
+struct Uniforms {
+    clip_from_world: [[f32; 4]; 4],
+    eye: [f32; 4],
+    viewport: [f32; 4],
+}
+
+struct GpuLayer {
+    version: u64,
+    triangles: Option<wgpu::Buffer>,
+    triangle_vertices: u32,
+    lines: Option<wgpu::Buffer>,
+    line_count: u32,
+}
+
+struct Target {
+    size: [u32; 2],
+    msaa: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    blit_group: wgpu::BindGroup,
+}
+
+/// Everything the 3D view keeps on the GPU.
+pub struct SceneGpu {
+    tri_pipeline: wgpu::RenderPipeline,
+    line_pipeline: wgpu::RenderPipeline,
+    blit_pipeline: wgpu::RenderPipeline,
+    blit_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    uniforms: wgpu::Buffer,
+    uniform_group: wgpu::BindGroup,
+    layers: Vec<GpuLayer>,
+    target: Option<Target>,
+    resolved: Option<wgpu::TextureView>,
+}
+
+/// Creates the 3D view's GPU resources in `render_state`'s callback
+/// resources. Call once when the app starts.
+pub fn install(render_state: &egui_wgpu::RenderState) {
+    let gpu = SceneGpu::new(&render_state.device, render_state.target_format);
+    render_state.renderer.write().callback_resources.insert(gpu);
+}
+
+impl SceneGpu {
+    fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
+        let scene = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("quadplan scene shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/scene.wgsl").into()),
+        });
+        let blit = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("quadplan blit shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/blit.wgsl").into()),
+        });
+        let uniform_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("quadplan uniforms"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("quadplan uniforms"),
+            size: std::mem::size_of::<Uniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let uniform_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("quadplan uniforms"),
+            layout: &uniform_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
+        });
+        let scene_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("quadplan scene"),
+            bind_group_layouts: &[Some(&uniform_layout)],
+            immediate_size: 0,
+        });
+        let depth = |write: bool| {
+            Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(write),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            })
+        };
+        let scene_target = [Some(wgpu::ColorTargetState {
+            format: COLOR_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let msaa = wgpu::MultisampleState {
+            count: MSAA_SAMPLES,
+            mask: !0,
+            alpha_to_coverage_enabled: false,
+        };
+        let tri_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("quadplan triangles"),
+            layout: Some(&scene_layout),
+            vertex: wgpu::VertexState {
+                module: &scene,
+                entry_point: Some("vs_tri"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<TriVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
+                })],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: depth(true),
+            multisample: msaa,
+            fragment: Some(wgpu::FragmentState {
+                module: &scene,
+                entry_point: Some("fs_tri"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                targets: &scene_target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("quadplan lines"),
+            layout: Some(&scene_layout),
+            vertex: wgpu::VertexState {
+                module: &scene,
+                entry_point: Some("vs_line"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<LineInstance>() as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &wgpu::vertex_attr_array![
+                        0 => Float32x3, 1 => Float32, 2 => Float32x3, 3 => Uint32
+                    ],
+                })],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: depth(true),
+            multisample: msaa,
+            fragment: Some(wgpu::FragmentState {
+                module: &scene,
+                entry_point: Some("fs_line"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                targets: &scene_target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("quadplan blit"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let blit_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("quadplan blit"),
+            bind_group_layouts: &[Some(&blit_layout)],
+            immediate_size: 0,
+        });
+        let blit_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("quadplan blit"),
+            layout: Some(&blit_pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &blit,
+                entry_point: Some("vs_blit"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &blit,
+                entry_point: Some(if target_format.is_srgb() {
+                    "fs_blit_decode"
+                } else {
+                    "fs_blit"
+                }),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: target_format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("quadplan blit"),
+            mag_filter: wgpu::FilterMode::Nearest,
+            min_filter: wgpu::FilterMode::Nearest,
+            ..wgpu::SamplerDescriptor::default()
+        });
+        Self {
+            tri_pipeline,
+            line_pipeline,
+            blit_pipeline,
+            blit_layout,
+            sampler,
+            uniforms,
+            uniform_group,
+            layers: (0..3)
+                .map(|_| GpuLayer {
+                    version: 0,
+                    triangles: None,
+                    triangle_vertices: 0,
+                    lines: None,
+                    line_count: 0,
+                })
+                .collect(),
+            target: None,
+            resolved: None,
+        }
+    }
+
+    fn ensure_target(&mut self, device: &wgpu::Device, size: [u32; 2]) {
+        if self.target.as_ref().is_some_and(|t| t.size == size) {
+            return;
+        }
+        let extent = wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, samples, usage| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: extent,
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+                .create_view(&wgpu::TextureViewDescriptor::default())
+        };
+        let msaa = texture(
+            "quadplan msaa",
+            COLOR_FORMAT,
+            MSAA_SAMPLES,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let depth = texture(
+            "quadplan depth",
+            DEPTH_FORMAT,
+            MSAA_SAMPLES,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        let resolved = texture(
+            "quadplan resolved",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        let blit_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("quadplan blit"),
+            layout: &self.blit_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&resolved),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+            ],
+        });
+        self.target = Some(Target {
+            size,
+            msaa,
+            depth,
+            blit_group,
+        });
+        self.resolved = Some(resolved);
+    }
+
+    fn upload(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        i: usize,
+        geometry: &LayerGeometry,
+        version: u64,
+    ) {
+        let layer = &mut self.layers[i];
+        if layer.version == version {
+            return;
+        }
+        layer.version = version;
+        layer.triangle_vertices = geometry.triangles.len() as u32;
+        layer.line_count = geometry.lines.len() as u32;
+        upload_into(
+            device,
+            queue,
+            &mut layer.triangles,
+            bytemuck::cast_slice(&geometry.triangles),
+            "quadplan triangles",
+        );
+        upload_into(
+            device,
+            queue,
+            &mut layer.lines,
+            bytemuck::cast_slice(&geometry.lines),
+            "quadplan lines",
+        );
+    }
+}
+
+/// Writes `bytes` into `buffer`, growing it when too small.
+fn upload_into(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    buffer: &mut Option<wgpu::Buffer>,
+    bytes: &[u8],
+    label: &str,
+) {
+    if bytes.is_empty() {
+        return;
+    }
+    let size = bytes.len() as u64;
+    if buffer.as_ref().is_none_or(|b| b.size() < size) {
+        *buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.next_power_of_two().max(256),
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        }));
+    }
+    if let Some(b) = buffer {
+        queue.write_buffer(b, 0, bytes);
+    }
+}
+
+/// The paint callback of one frame of the 3D view.
+pub struct SceneCallback {
+    /// The layers to draw and their versions.
+    pub layers: [Arc<LayerGeometry>; 3],
+    /// Their versions.
+    pub versions: [u64; 3],
+    /// `clip_from_world`, column-major.
+    pub clip_from_world: [[f32; 4]; 4],
+    /// Eye position, world.
+    pub eye: [f32; 3],
+    /// Where the view is on screen, points.
+    pub rect: egui::Rect,
+}
+
+impl SceneCallback {
+    /// The callback for `cache` seen through `clip_from_world` from `eye`.
+    pub fn new(
+        cache: &LayerCache,
+        clip_from_world: [[f32; 4]; 4],
+        eye: [f32; 3],
+        rect: egui::Rect,
+    ) -> Self {
+        Self {
+            layers: cache.layers.clone(),
+            versions: cache.versions,
+            clip_from_world,
+            eye,
+            rect,
+        }
+    }
+}
+
+impl CallbackTrait for SceneCallback {
+    fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        screen: &ScreenDescriptor,
+        encoder: &mut wgpu::CommandEncoder,
+        resources: &mut CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        let Some(gpu) = resources.get_mut::<SceneGpu>() else {
+            return Vec::new();
+        };
+        let ppp = screen.pixels_per_point;
+        let size = [
+            ((self.rect.width() * ppp).round() as u32).clamp(1, 8192),
+            ((self.rect.height() * ppp).round() as u32).clamp(1, 8192),
+        ];
+        gpu.ensure_target(device, size);
+        for i in 0..3 {
+            gpu.upload(device, queue, i, &self.layers[i], self.versions[i]);
+        }
+        let uniforms = Uniforms {
+            clip_from_world: self.clip_from_world,
+            eye: [self.eye[0], self.eye[1], self.eye[2], 1.0],
+            viewport: [size[0] as f32, size[1] as f32, ppp, 0.0],
+        };
+        queue.write_buffer(&gpu.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        let (Some(target), Some(resolved)) = (&gpu.target, &gpu.resolved) else {
+            return Vec::new();
+        };
+        let [r, g, b, a] = BACKGROUND;
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("quadplan scene"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &target.msaa,
+                depth_slice: None,
+                resolve_target: Some(resolved),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
+                    store: wgpu::StoreOp::Discard,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &target.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            ..Default::default()
+        });
+        pass.set_bind_group(0, &gpu.uniform_group, &[]);
+        pass.set_pipeline(&gpu.tri_pipeline);
+        for layer in &gpu.layers {
+            if let (Some(buf), n @ 1..) = (&layer.triangles, layer.triangle_vertices) {
+                pass.set_vertex_buffer(0, buf.slice(..));
+                pass.draw(0..n, 0..1);
+            }
+        }
+        pass.set_pipeline(&gpu.line_pipeline);
+        for layer in &gpu.layers {
+            if let (Some(buf), n @ 1..) = (&layer.lines, layer.line_count) {
+                pass.set_vertex_buffer(0, buf.slice(..));
+                pass.draw(0..6, 0..n);
+            }
+        }
+        Vec::new()
+    }
+
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        render_pass: &mut wgpu::RenderPass<'static>,
+        resources: &CallbackResources,
+    ) {
+        let Some(gpu) = resources.get::<SceneGpu>() else {
+            return;
+        };
+        let Some(target) = &gpu.target else {
+            return;
+        };
+        render_pass.set_pipeline(&gpu.blit_pipeline);
+        render_pass.set_bind_group(0, &target.blit_group, &[]);
+        render_pass.draw(0..3, 0..1);
+    }
+}

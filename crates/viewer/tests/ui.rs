@@ -1,0 +1,307 @@
+//! UI tests of the app with egui_kittest on the wgpu renderer (Mesa's
+//! software Vulkan driver without a GPU: Debian `libvulkan1
+//! mesa-vulkan-drivers`). The backend is pinned to Vulkan here (override
+//! with `WGPU_BACKEND`), because GL and Vulkan differ by a few anti-aliased
+//! pixels in snapshots.
+//!
+//! Snapshots live in `tests/snapshots`; `UPDATE_SNAPSHOTS=1 cargo test`
+//! writes them again.
+
+use eframe::egui;
+use eframe::egui::accesskit::Role;
+use eframe::egui_wgpu::wgpu;
+use egui_kittest::kittest::{NodeT, Queryable};
+use egui_kittest::{Harness, SnapshotOptions};
+use quadplan_viewer::QuadplanApp;
+use quadplan_viewer::app::{GEAR, PLAY, SHOW, START, Tab};
+use quadplan_viewer::view3d::RESET_CAMERA;
+use std::time::{Duration, Instant};
+
+const SIZE: egui::Vec2 = egui::vec2(1280.0, 800.0);
+
+fn harness() -> Harness<'static, QuadplanApp> {
+    let mut setup = egui_kittest::wgpu::default_wgpu_setup();
+    if let eframe::egui_wgpu::WgpuSetup::CreateNew(s) = &mut setup {
+        s.instance_descriptor.backends =
+            wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN);
+    }
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .with_step_dt(1.0 / 30.0)
+        .wgpu_setup(setup)
+        .build_eframe(|cc| QuadplanApp::new(cc));
+    h.run_steps(3);
+    h
+}
+
+/// Steps the UI until `done` holds or `timeout` passes (the planner runs
+/// on its own thread in real time).
+fn step_until(
+    h: &mut Harness<'_, QuadplanApp>,
+    timeout: Duration,
+    mut done: impl FnMut(&QuadplanApp) -> bool,
+) -> bool {
+    let t = Instant::now();
+    while t.elapsed() < timeout {
+        h.step();
+        if done(h.state()) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    false
+}
+
+/// An RGBA8 frame: width, height, pixels row by row.
+struct Frame(u32, u32, Vec<u8>);
+
+fn render(h: &mut Harness<'_, QuadplanApp>) -> Frame {
+    let image = h.render().expect("render");
+    let (w, ht) = image.dimensions();
+    Frame(w, ht, image.into_raw())
+}
+
+/// Pixels of `frame` inside `rect` for which `pred(r, g, b)` holds.
+fn count_pixels(frame: &Frame, rect: egui::Rect, pred: impl Fn(i32, i32, i32) -> bool) -> usize {
+    let Frame(w, ht, data) = frame;
+    let mut n = 0;
+    for y in rect.top() as u32..(rect.bottom() as u32).min(*ht) {
+        for x in rect.left() as u32..(rect.right() as u32).min(*w) {
+            let i = ((y * w + x) * 4) as usize;
+            let p = &data[i..i + 4];
+            if pred(i32::from(p[0]), i32::from(p[1]), i32::from(p[2])) {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// The 3D view's area: right of the left panel, above the timeline.
+fn view_rect() -> egui::Rect {
+    egui::Rect::from_min_max(egui::pos2(480.0, 40.0), egui::pos2(1270.0, 650.0))
+}
+
+fn is_green(r: i32, g: i32, b: i32) -> bool {
+    g > r + 50 && g > b + 40
+}
+fn is_blue(r: i32, g: i32, b: i32) -> bool {
+    b > r + 70 && b > g + 30
+}
+fn is_magenta(r: i32, g: i32, b: i32) -> bool {
+    r > g + 80 && b > g + 80
+}
+
+fn planned() -> Harness<'static, QuadplanApp> {
+    let mut h = harness();
+    h.get_by_role_and_label(Role::Button, START).click();
+    let finished = step_until(&mut h, Duration::from_secs(120), |a| {
+        !a.is_running() && a.run_status().is_some()
+    });
+    assert!(finished, "the planner did not finish in 120 s");
+    h
+}
+
+#[test]
+fn app_opens_on_the_demo_problem_with_a_3d_view_of_it() {
+    let mut h = harness();
+    h.get_by_label_contains("wall between start and goal");
+    let planner = h.get_by_label("Planner");
+    assert_eq!(
+        planner.value().as_deref(),
+        Some("global-local"),
+        "{planner:?}"
+    );
+    let simulator = h.get_by_label("Simulator");
+    assert_eq!(simulator.value().as_deref(), Some("rk45"), "{simulator:?}");
+    h.get_by_label("Start & goal");
+    h.get_by_label("Quadrotor");
+    h.get_by_label("Steps (0)");
+    assert!(
+        !h.get_by_role_and_label(Role::Button, START)
+            .accesskit_node()
+            .is_disabled()
+    );
+    assert!(
+        h.get_all_by_label("?").count() >= 3,
+        "a help button per module"
+    );
+    assert!(h.get_all_by_label(GEAR).count() >= 3, "a gear per module");
+    h.get_by_label(RESET_CAMERA);
+
+    h.snapshot_options(
+        "demo_problem",
+        &SnapshotOptions::new().threshold(1.0).max_failed_pixels(800),
+    );
+    let image = render(&mut h);
+    let rect = view_rect();
+    assert!(
+        count_pixels(&image, rect, is_green) > 30,
+        "start pose (green) drawn"
+    );
+    assert!(
+        count_pixels(&image, rect, is_blue) > 30,
+        "goal pose (blue) drawn"
+    );
+    let grey_blue = count_pixels(&image, rect, |r, g, b| {
+        b > r + 5 && b < r + 60 && r > 60 && (g - r).abs() < 40
+    });
+    assert!(grey_blue > 5000, "obstacles drawn: {grey_blue}");
+}
+
+#[test]
+fn start_runs_the_planner_on_a_worker_and_the_steps_tab_fills() {
+    let mut h = harness();
+    h.get_by_role_and_label(Role::Button, START).click();
+    h.step();
+    h.step();
+    if h.state().is_running() {
+        assert!(
+            h.get_by_role_and_label(Role::Button, START)
+                .accesskit_node()
+                .is_disabled(),
+            "Start disables itself while running"
+        );
+    }
+    let finished = step_until(&mut h, Duration::from_secs(120), |a| {
+        !a.is_running() && a.run_status().is_some()
+    });
+    assert!(finished);
+    let app = h.state();
+    assert!(app.steps().len() >= 3, "{} steps", app.steps().len());
+    let status = app.run_status().unwrap_or_default().to_string();
+    assert!(status.starts_with("Solved"), "{status}");
+    h.run_steps(2);
+    h.get_by_label("#1");
+    h.get_by_label(&format!("Steps ({})", h.state().steps().len()));
+    assert!(h.get_all_by_label(PLAY).count() >= 1);
+    assert!(h.get_all_by_label(SHOW).count() >= 1);
+    assert!(h.get_all_by_label_contains("within tolerance").count() >= 1);
+    assert!(
+        h.state().shown().is_some(),
+        "the result is shown in the view"
+    );
+}
+
+#[test]
+fn play_animates_the_plan_and_the_timeline_scrubs() {
+    let mut h = planned();
+    h.state_mut().select_tab(Tab::Steps);
+    h.run_steps(2);
+    h.get_all_by_label(PLAY)
+        .last()
+        .expect("a step with a plan")
+        .click();
+    h.run_steps(2);
+    let t0 = h.state().playback().time_secs;
+    assert!(h.state().playback().playing);
+    let p0 = h
+        .state()
+        .shown()
+        .and_then(|s| s.sample_at(t0))
+        .map(|s| s.state.pos_in_world)
+        .unwrap();
+    h.run_steps(30);
+    let app = h.state();
+    let t1 = app.playback().time_secs;
+    assert!(t1 > t0 + 0.2, "playback advanced: {t0} -> {t1}");
+    let p1 = app
+        .shown()
+        .and_then(|s| s.sample_at(t1))
+        .map(|s| s.state.pos_in_world)
+        .unwrap();
+    assert!((p1 - p0).norm() > 1e-3, "the quadrotor moved");
+    h.get_by_label_contains("elapsed");
+    h.get_by_label_contains("remaining");
+    let image = render(&mut h);
+    assert!(
+        count_pixels(&image, view_rect(), is_magenta) > 100,
+        "the trajectory (magenta) is drawn"
+    );
+    let orange = count_pixels(&image, view_rect(), |r, g, b| {
+        r > 180 && g > 70 && g < 160 && b < 80
+    });
+    assert!(
+        orange > 30,
+        "the animated quadrotor (orange) is drawn: {orange}"
+    );
+}
+
+#[test]
+fn show_opens_the_plan_as_a_table_grouped_by_segment() {
+    let mut h = planned();
+    h.state_mut().select_tab(Tab::Steps);
+    h.run_steps(2);
+    h.get_all_by_label(SHOW)
+        .last()
+        .expect("a step with a plan")
+        .click();
+    h.run_steps(3);
+    h.get_by_label_contains("Plan table:");
+    h.get_by_label_contains("Segment 1:");
+    h.get_by_label("Export CSV…");
+    let table = h.state().tables().next().expect("a table window");
+    assert!(
+        table.groups().len() >= 2,
+        "{} segments",
+        table.groups().len()
+    );
+    let csv = quadplan_viewer::table::to_csv(table.groups());
+    assert!(csv.starts_with("segment,time_s,x,y,z"));
+}
+
+#[test]
+fn an_invalid_parameter_shows_its_error_and_start_is_refused() {
+    let mut h = harness();
+    h.get_all_by_label(GEAR)
+        .next()
+        .expect("planner gear")
+        .click();
+    h.run_steps(2);
+    h.get_by_label_contains("global-local: parameters");
+    h.get_by_label("tolerance").focus();
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.step();
+    h.get_by_label("tolerance").type_text("abc");
+    h.run_steps(2);
+    h.get_by_label("tolerance = \"abc\" is not a number");
+    h.get_by_label_contains("Start refused");
+    let start = h.get_by_role_and_label(Role::Button, START);
+    assert!(start.accesskit_node().is_disabled());
+    start.click();
+    h.run_steps(2);
+    assert!(!h.state().is_running(), "Start is refused");
+    let ctx = egui::Context::default();
+    let err = h.state_mut().start(&ctx).unwrap_err();
+    assert!(err.iter().any(|e| e.contains("tolerance")), "{err:?}");
+}
+
+#[test]
+fn the_camera_orbits_with_the_mouse_and_resets() {
+    let mut h = harness();
+    let home = h.state().scene3d().home;
+    let c = view_rect().center();
+    h.drag_at(c);
+    h.step();
+    h.hover_at(c + egui::vec2(80.0, 30.0));
+    h.step();
+    h.drop_at(c + egui::vec2(80.0, 30.0));
+    h.run_steps(2);
+    assert_ne!(h.state().scene3d().camera, home, "dragging orbits");
+    h.get_by_label(RESET_CAMERA).click();
+    h.run_steps(2);
+    assert_eq!(h.state().scene3d().camera, home);
+}
+
+#[test]
+fn the_views_drop_down_switches_to_the_plot_view() {
+    let mut h = planned();
+    h.get_by_label("View").click();
+    h.run_steps(2);
+    h.get_by_label("plot").click();
+    h.run_steps(3);
+    h.get_by_label("position (m)");
+    h.get_by_label("actuators");
+}
