@@ -545,9 +545,7 @@ impl GlobalLocal {
                 times.total, times.generation, times.graph, times.sensitivities, times.qp
             ),
             iterations: None,
-            violations: plan.as_ref().and_then(|p| {
-                Some(Violations { start: p.metrics.start_gap?, joints: vec![p.metrics.max_joint_gap?], goal: p.metrics.goal_gap? })
-            }),
+            violations: plan.as_ref().and_then(metrics_violations),
             plan_duration_secs: plan.as_ref().map(Plan::duration_secs),
             within_tolerance: status.is_solved(),
             plan: plan.clone(),
@@ -573,30 +571,7 @@ impl GlobalLocal {
         s: &GlobalLocalSettings,
         solved: bool,
     ) -> Plan {
-        let mut plan = Plan::from_segments(segments);
-        plan.planner = Some(self.name().to_string());
-        plan.seed = Some(s.seed);
-        plan.problem = Some(problem.name.clone());
-        plan.within_tolerance = Some(solved);
-        if let Ok(check) = quadplan_core::check::check_plan(problem, sim, &plan) {
-            plan.metrics = PlanMetrics {
-                start_gap: Some(check.violations.start),
-                max_joint_gap: Some(check.violations.max_joint()),
-                goal_gap: Some(check.violations.goal),
-                touching_samples: Some(check.touching_samples + check.outside_samples),
-            };
-            // Keep the samples for display at about 50 per second.
-            let every = ((0.02 / quadplan_core::check::CHECK_STEP_SECS) as usize).max(1);
-            let n = check.samples.len();
-            plan.samples = check
-                .samples
-                .into_iter()
-                .enumerate()
-                .filter(|(i, s)| i % every == 0 || *i + 1 == n || s.time_secs == 0.0)
-                .map(|(_, s)| s)
-                .collect();
-        }
-        plan
+        finished_plan(problem, sim, segments, self.name(), s.seed, solved)
     }
 
     /// Runs with settings and returns where the time went too (for benches).
@@ -629,6 +604,55 @@ impl GlobalLocal {
 }
 
 use quadplan_core::Violations;
+
+/// The final plan of a run: `segments` with the planner's name, the seed,
+/// the problem's name and whether it is within tolerance; re-simulated by
+/// [`check_plan`](quadplan_core::check::check_plan) for its metrics (gaps,
+/// goal error, touching samples), with samples for display at about 50 per
+/// second. Shared by every planner of this crate.
+pub(crate) fn finished_plan(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    segments: Vec<Segment>,
+    planner: &str,
+    seed: u64,
+    solved: bool,
+) -> Plan {
+    let mut plan = Plan::from_segments(segments);
+    plan.planner = Some(planner.to_string());
+    plan.seed = Some(seed);
+    plan.problem = Some(problem.name.clone());
+    plan.within_tolerance = Some(solved);
+    if let Ok(check) = quadplan_core::check::check_plan(problem, sim, &plan) {
+        plan.metrics = PlanMetrics {
+            start_gap: Some(check.violations.start),
+            max_joint_gap: Some(check.violations.max_joint()),
+            goal_gap: Some(check.violations.goal),
+            touching_samples: Some(check.touching_samples + check.outside_samples),
+        };
+        // Keep the samples for display at about 50 per second.
+        let every = ((0.02 / quadplan_core::check::CHECK_STEP_SECS) as usize).max(1);
+        let n = check.samples.len();
+        plan.samples = check
+            .samples
+            .into_iter()
+            .enumerate()
+            .filter(|(i, s)| i % every == 0 || *i + 1 == n || s.time_secs == 0.0)
+            .map(|(_, s)| s)
+            .collect();
+    }
+    plan
+}
+
+/// The violations a finished plan's metrics report (the joints as one
+/// entry, the largest), for the `Finished` event.
+pub(crate) fn metrics_violations(p: &Plan) -> Option<Violations> {
+    Some(Violations {
+        start: p.metrics.start_gap?,
+        joints: vec![p.metrics.max_joint_gap?],
+        goal: p.metrics.goal_gap?,
+    })
+}
 
 impl Planner for GlobalLocal {
     fn name(&self) -> &str {

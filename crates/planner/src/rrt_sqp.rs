@@ -1,0 +1,261 @@
+//! `rrt+sqp`: a kinodynamic RRT plan handed to the local search of
+//! `global-local` ([`local_search`]) as its first candidate, every segment
+//! a variable, to snap it to the exact goal state (all 12 variables within
+//! `tolerance`, default 1e-6).
+//!
+//! The RRT runs for at most [`RrtSqpSettings::rrt_time_limit`] (and half
+//! the time limit). When it reaches the goal region, its plan is the
+//! candidate; when it does not, the path to its node nearest the goal is:
+//! the local search closed the rest on every seed of `clear.toml` and
+//! `wall.toml` tried. The plan is deterministic for a seed when the RRT
+//! reaches the goal region before its time limit. When the local search does not converge, the run
+//! reports the RRT plan: status `Approximate` (within the goal region but
+//! not at the exact goal) or the RRT's own status when it did not reach the
+//! region.
+
+use crate::global_local::finished_plan;
+use crate::local::{LocalSettings, LocalStatus, local_search};
+use crate::rrt::{
+    SamplingSettings, Space, deadline_after, finish, grow_rrt, prepare, validate_params,
+};
+use quadplan_core::{
+    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome,
+    PlanStatus, Planner, PlannerError, Problem, Simulator, StepEvent, StepKind,
+};
+use std::time::Instant;
+
+/// Settings of [`RrtSqp`]: the RRT's, and the local search's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RrtSqpSettings {
+    /// The RRT (every parameter of `rrt`, same names and defaults).
+    pub rrt: SamplingSettings,
+    /// Longest the RRT may run, s; it gets at most half of `time_limit`
+    /// (default: `2`).
+    pub rrt_time_limit: f64,
+    /// Largest allowed gap at start, joints and goal after the local search,
+    /// max norm over the 12 variables (default: `1e-6`).
+    pub tolerance: f64,
+    /// SQP iterations of the local search at most (default: `60`).
+    pub sqp_max_iterations: usize,
+    /// Segments longer than this are split in the local search, s
+    /// (default: `0.4`).
+    pub max_segment_duration: f64,
+    /// Clearance the local search keeps from obstacles and the bounds, m
+    /// (default: `0.05`).
+    pub local_clearance_margin: f64,
+    /// Largest actuator value in the local search, as a multiple of hover
+    /// (default: `2.0`).
+    pub max_actuator_ratio: f64,
+    /// Weight of the time objective `½ Σ t²` in the local search
+    /// (default: `1.0`).
+    pub duration_weight: f64,
+}
+
+impl Default for RrtSqpSettings {
+    fn default() -> Self {
+        Self::from_params(&ParamValues::default())
+    }
+}
+
+impl RrtSqpSettings {
+    /// The parameter descriptors: `rrt`'s and the local search's.
+    pub fn parameters() -> Vec<ParamDescriptor> {
+        use ParamDescriptor as P;
+        let mut v = SamplingSettings::parameters();
+        v.extend([
+            P::real("rrt_time_limit", "Longest the RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time limit.", "s", 2.0, 0.001, 1e6),
+            P::real("tolerance", "Largest allowed gap at start, joints and goal after the local search (max over the 12 state variables).", "", 1e-6, 1e-12, 1.0),
+            P::integer("sqp_max_iterations", "SQP iterations of the local search at most.", 60, 1, 10_000),
+            P::real("max_segment_duration", "Segments longer than this are split in the local search.", "s", 0.4, 0.01, 10.0),
+            P::real("local_clearance_margin", "Clearance the local search keeps from obstacles and the bounds.", "m", 0.05, 0.0, 1.0),
+            P::real("max_actuator_ratio", "Largest actuator value in the local search, as a multiple of hover.", "", 2.0, 1.0, 100.0),
+            P::real("duration_weight", "Weight of the time objective ½Σt² in the local search.", "", 1.0, 0.0, 1e3),
+        ]);
+        v
+    }
+
+    /// Settings from (validated) values; missing ones take defaults.
+    pub fn from_params(v: &ParamValues) -> Self {
+        let d = Self::parameters();
+        let g = |n: &str| v.get(&d, n);
+        Self {
+            rrt: SamplingSettings::from_params(v),
+            rrt_time_limit: g("rrt_time_limit"),
+            tolerance: g("tolerance"),
+            sqp_max_iterations: g("sqp_max_iterations") as usize,
+            max_segment_duration: g("max_segment_duration"),
+            local_clearance_margin: g("local_clearance_margin"),
+            max_actuator_ratio: g("max_actuator_ratio"),
+            duration_weight: g("duration_weight"),
+        }
+    }
+}
+
+/// RRT, then the local search of `global-local` (registry name `rrt+sqp`);
+/// see the [module docs](self).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RrtSqp;
+
+impl RrtSqp {
+    /// Runs with settings.
+    pub fn solve_with(
+        &self,
+        problem: &Problem,
+        sim: &dyn Simulator,
+        s: &RrtSqpSettings,
+        cancel: &CancelToken,
+        events: &mut dyn EventSink,
+    ) -> Result<PlanOutcome, PlannerError> {
+        let t_start = Instant::now();
+        let elapsed = || t_start.elapsed().as_secs_f64();
+        let hover = match prepare(problem, sim)? {
+            Ok(h) => h,
+            Err(e) => {
+                let d = format!("finished: NotFound; no hover actuator value: {e}");
+                return Ok(finish(events, t_start, PlanStatus::NotFound, None, d, &[]));
+            }
+        };
+        let seed = s.rrt.seed;
+        let space = Space::new(problem, sim, &s.rrt, hover);
+        let deadline = deadline_after(t_start, s.rrt.time_limit);
+        let rrt_deadline = deadline_after(t_start, s.rrt_time_limit.min(0.5 * s.rrt.time_limit));
+        let r = grow_rrt(&space, rrt_deadline, t_start, cancel, events);
+        let rrt_secs = elapsed();
+        let rrt_plan = (!r.segments.is_empty())
+            .then(|| finished_plan(problem, sim, r.segments.clone(), self.name(), seed, false));
+        let mut e = StepEvent::note(
+            StepKind::Progress,
+            elapsed(),
+            format!(
+                "rrt {}: {} iterations, tree of {} nodes, plan of {} segments{}",
+                if r.reached {
+                    "reached the goal region"
+                } else {
+                    "did not reach the goal region"
+                },
+                r.iterations,
+                r.nodes,
+                r.segments.len(),
+                rrt_plan.as_ref().map_or(String::new(), |p| format!(
+                    ", goal error {:.3e}",
+                    p.metrics.goal_gap.unwrap_or(f64::NAN)
+                )),
+            ),
+        );
+        e.iterations = Some(r.iterations);
+        e.plan_duration_secs = rrt_plan.as_ref().map(Plan::duration_secs);
+        e.plan = rrt_plan.clone();
+        events.event(e);
+        let timings = |local: f64| [("rrt", rrt_secs), ("local", local), ("total", elapsed())];
+        if r.status == PlanStatus::Cancelled || rrt_plan.is_none() {
+            let status = if r.status == PlanStatus::Solved {
+                PlanStatus::NotFound
+            } else {
+                r.status
+            };
+            let d = format!(
+                "finished: {status:?} in {:.3} s; no candidate for the local search",
+                elapsed()
+            );
+            return Ok(finish(events, t_start, status, rrt_plan, d, &timings(0.0)));
+        }
+
+        let t_local = Instant::now();
+        let mut ls = LocalSettings::new(hover, deadline);
+        ls.tolerance = s.tolerance;
+        ls.max_iterations = s.sqp_max_iterations;
+        ls.clearance_margin = s.local_clearance_margin;
+        ls.max_actuator = s.max_actuator_ratio * hover;
+        ls.duration_weight = s.duration_weight;
+        ls.max_segment_duration = s.max_segment_duration;
+        let local = local_search(problem, sim, r.segments, &ls, cancel);
+        let local_secs = t_local.elapsed().as_secs_f64();
+        let ok = local.status == LocalStatus::Converged;
+        let mut e = StepEvent::note(
+            StepKind::LocalSearch,
+            elapsed(),
+            format!(
+                "local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
+                local.status,
+                local.iterations,
+                local.violations.max(),
+                local.segments.len(),
+                local.min_clearance
+            ),
+        );
+        e.iterations = Some(local.iterations);
+        e.violations = Some(local.violations.clone());
+        e.within_tolerance = ok;
+        let local_plan = Plan::from_segments(local.segments.clone());
+        e.plan_duration_secs = Some(local_plan.duration_secs());
+        e.plan = Some(local_plan);
+        events.event(e);
+
+        let (status, plan) = if ok {
+            (
+                PlanStatus::Solved,
+                finished_plan(problem, sim, local.segments, self.name(), seed, true),
+            )
+        } else {
+            let status = match local.status {
+                LocalStatus::Cancelled => PlanStatus::Cancelled,
+                _ if r.reached => PlanStatus::Approximate,
+                _ => r.status,
+            };
+            (status, rrt_plan.expect("checked above"))
+        };
+        let d = format!(
+            "finished: {status:?} in {:.3} s (rrt {rrt_secs:.3} s, local search {local_secs:.3} s); {}",
+            elapsed(),
+            if ok {
+                "snapped to the exact goal".to_string()
+            } else {
+                "the RRT plan, not at the exact goal".to_string()
+            }
+        );
+        Ok(finish(
+            events,
+            t_start,
+            status,
+            Some(plan),
+            d,
+            &timings(local_secs),
+        ))
+    }
+}
+
+impl Planner for RrtSqp {
+    fn name(&self) -> &str {
+        "rrt+sqp"
+    }
+
+    fn description(&self) -> &str {
+        "A kinodynamic RRT plan (as planner rrt; the path to the nearest node when the goal region is not reached in its share of the time) handed to the SQP local search of global-local as its first candidate, every segment a variable, to join all 12 state variables at the exact goal state within the tolerance while keeping clear of obstacles. Falls back to the RRT plan when the local search fails."
+    }
+
+    fn parameters(&self) -> Vec<ParamDescriptor> {
+        RrtSqpSettings::parameters()
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            exact_goal: true,
+            approximate_solutions: true,
+            optimizing: false,
+            multithreaded: true,
+        }
+    }
+
+    fn solve(
+        &self,
+        problem: &Problem,
+        simulator: &dyn Simulator,
+        params: &ParamValues,
+        cancel: &CancelToken,
+        events: &mut dyn EventSink,
+    ) -> Result<PlanOutcome, PlannerError> {
+        validate_params(params, &self.parameters())?;
+        let s = RrtSqpSettings::from_params(params);
+        self.solve_with(problem, simulator, &s, cancel, events)
+    }
+}

@@ -1,0 +1,412 @@
+//! The sampling planners `rrt`, `sst` and `rrt+sqp` on the earlier tool's
+//! tasks and on bad input: plans join exactly and stay clear, reach the
+//! goal region (or the exact goal for `rrt+sqp`), are deterministic for a
+//! seed, and runs cancel promptly.
+
+use quadplan_core::check::check_plan;
+use quadplan_core::math::Vec3;
+use quadplan_core::{
+    Bounds, CancelToken, ParamValues, PlanOutcome, PlanStatus, Planner, PlannerError, Problem,
+    Quadrotor, State, StepEvent, StepKind, load_problem,
+};
+use quadplan_planner::{GoalRegion, Rrt, RrtSqp, SamplingSettings, Sst};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+fn asset(name: &str) -> Problem {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/problems")
+        .join(name);
+    load_problem(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn params(pairs: &[(&str, f64)]) -> ParamValues {
+    let mut v = ParamValues::default();
+    for (k, x) in pairs {
+        v.set(k, *x);
+    }
+    v
+}
+
+fn sim() -> Box<dyn quadplan_core::Simulator> {
+    quadplan_planner::builtin_registry()
+        .simulator("rk45", &ParamValues::default())
+        .unwrap()
+}
+
+fn solve(
+    planner: &dyn Planner,
+    problem: &Problem,
+    p: &ParamValues,
+) -> (PlanOutcome, Vec<StepEvent>) {
+    let mut events = Vec::new();
+    let outcome = planner
+        .solve(problem, sim().as_ref(), p, &CancelToken::new(), &mut events)
+        .unwrap();
+    (outcome, events)
+}
+
+/// Re-simulates the plan: start and joints exactly joined (the node states
+/// are the simulated ends), no sample touching or outside, and the end in
+/// `region`.
+fn assert_region_plan(problem: &Problem, outcome: &PlanOutcome, region: GoalRegion, what: &str) {
+    assert_eq!(outcome.status, PlanStatus::Solved, "{what}");
+    let plan = outcome.plan.as_ref().unwrap();
+    let check = check_plan(problem, sim().as_ref(), plan).unwrap();
+    assert_eq!(check.violations.start, 0.0, "{what}");
+    assert_eq!(
+        check.violations.max_joint(),
+        0.0,
+        "{what}: {:?}",
+        check.violations
+    );
+    assert_eq!(
+        (check.touching_samples, check.outside_samples),
+        (0, 0),
+        "{what}"
+    );
+    let end = check.segment_ends.last().unwrap();
+    assert!(region.contains(&problem.goal, end), "{what}: end {end:?}");
+    assert_eq!(plan.metrics.goal_gap, Some(check.violations.goal), "{what}");
+    assert_eq!(plan.metrics.touching_samples, Some(0), "{what}");
+    assert_eq!(plan.within_tolerance, Some(true), "{what}");
+}
+
+/// At the default goal region (0.5 m, 1 m/s, 0.5 rad) `rrt` reaches the
+/// region of `wall.toml` on 3 of 4 seeds in 10 s, of `clear.toml` (a 2 m
+/// climb) on 1 of 4; these seeds reach it in about a second (and, being
+/// deterministic, always do), `clear.toml` with a 1 m goal radius.
+#[test]
+fn rrt_reaches_the_goal_region_on_wall_and_clear() {
+    let wall = asset("wall.toml");
+    let clear = asset("clear.toml");
+    let runs = [(&wall, 1.0, 0.5), (&wall, 3.0, 0.5), (&clear, 0.0, 1.0)];
+    for (problem, seed, radius) in runs {
+        let p = params(&[
+            ("seed", seed),
+            ("time_limit", 30.0),
+            ("goal_radius", radius),
+        ]);
+        let (outcome, events) = solve(&Rrt, problem, &p);
+        let what = format!("{} seed {seed}", problem.name);
+        let region = GoalRegion {
+            radius,
+            ..SamplingSettings::default().goal
+        };
+        assert_region_plan(problem, &outcome, region, &what);
+        let last = events.last().unwrap();
+        assert_eq!(last.kind, StepKind::Finished);
+        assert!(last.within_tolerance && last.plan.is_some());
+        assert!(
+            events[..events.len() - 1]
+                .iter()
+                .all(|e| e.kind == StepKind::Progress)
+        );
+    }
+}
+
+/// `sst` on `wall.toml` (deterministic: the iteration limit ends the run):
+/// a plan in the goal region, then shorter ones, each reported.
+#[test]
+fn sst_finds_and_improves_a_plan() {
+    let problem = asset("wall.toml");
+    let p = params(&[
+        ("seed", 3.0),
+        ("time_limit", 60.0),
+        ("max_iterations", SST_ITERATIONS),
+    ]);
+    let (outcome, events) = solve(&Sst, &problem, &p);
+    assert_region_plan(&problem, &outcome, SamplingSettings::default().goal, "sst");
+    let better: Vec<f64> = events
+        .iter()
+        .filter(|e| e.kind == StepKind::Progress && e.plan.is_some())
+        .map(|e| e.plan_duration_secs.unwrap())
+        .collect();
+    assert!(better.len() >= 2, "{better:?}");
+    assert!(better.windows(2).all(|w| w[1] < w[0]), "{better:?}");
+    let plan = outcome.plan.unwrap();
+    assert!((plan.duration_secs() - better.last().unwrap()).abs() < 1e-9);
+}
+
+/// Iterations of the `sst` test run.
+const SST_ITERATIONS: f64 = 60_000.0;
+
+#[test]
+fn rrt_sqp_snaps_to_the_exact_goal() {
+    let problem = asset("clear.toml");
+    for seed in 0..2 {
+        let (outcome, events) = solve(
+            &RrtSqp,
+            &problem,
+            &params(&[("seed", seed as f64), ("time_limit", 20.0)]),
+        );
+        assert_eq!(outcome.status, PlanStatus::Solved, "seed {seed}");
+        let plan = outcome.plan.unwrap();
+        let check = check_plan(&problem, sim().as_ref(), &plan).unwrap();
+        assert!(check.passes(1e-6), "seed {seed}: {:?}", check.violations);
+        assert!(
+            events
+                .iter()
+                .any(|e| e.kind == StepKind::LocalSearch && e.within_tolerance)
+        );
+        assert_eq!(plan.planner.as_deref(), Some("rrt+sqp"));
+        assert_eq!(plan.within_tolerance, Some(true));
+    }
+}
+
+#[test]
+fn same_seed_gives_the_same_plan_bit_for_bit() {
+    let problem = asset("wall.toml");
+    let run = |planner: &dyn Planner, p: &ParamValues| {
+        solve(planner, &problem, p).0.plan.unwrap().to_json()
+    };
+    let p = params(&[("seed", 3.0), ("time_limit", 60.0)]);
+    assert_eq!(run(&Rrt, &p), run(&Rrt, &p));
+    let p = params(&[
+        ("seed", 7.0),
+        ("time_limit", 60.0),
+        ("max_iterations", 3000.0),
+    ]);
+    assert_eq!(run(&Sst, &p), run(&Sst, &p));
+    let other = params(&[
+        ("seed", 4.0),
+        ("time_limit", 60.0),
+        ("max_iterations", 3000.0),
+    ]);
+    assert_ne!(run(&Sst, &p), run(&Sst, &other));
+}
+
+/// A goal inside a closed box of walls.
+fn sealed() -> Problem {
+    let (c, r, t) = ([3.0, 3.0, 1.5], 0.6, 0.1);
+    let mut boxes = Vec::new();
+    for axis in 0..3 {
+        for side in [-1.0, 1.0] {
+            let mut min = [c[0] - r - t, c[1] - r - t, c[2] - r - t];
+            let mut max = [c[0] + r + t, c[1] + r + t, c[2] + r + t];
+            if side < 0.0 {
+                max[axis] = c[axis] - r;
+            } else {
+                min[axis] = c[axis] + r;
+            }
+            boxes.push(Bounds { min, max });
+        }
+    }
+    Problem::new(
+        "sealed goal",
+        Quadrotor::default(),
+        State::at_rest(Vec3::new(0.5, 0.5, 1.0)),
+        State::at_rest(Vec3::new(3.0, 3.0, 1.5)),
+        boxes,
+        Some(Bounds {
+            min: [0.0, 0.0, 0.0],
+            max: [5.0, 5.0, 3.0],
+        }),
+    )
+    .unwrap()
+}
+
+#[test]
+fn cancel_returns_promptly_with_cancelled_status() {
+    let planners: [std::sync::Arc<dyn Planner>; 3] = [
+        std::sync::Arc::new(Rrt),
+        std::sync::Arc::new(Sst),
+        std::sync::Arc::new(RrtSqp),
+    ];
+    for planner in planners {
+        let problem = sealed();
+        let cancel = CancelToken::new();
+        let c2 = cancel.clone();
+        let p2 = planner.clone();
+        let handle = std::thread::spawn(move || {
+            let out = p2.solve(
+                &problem,
+                sim().as_ref(),
+                &params(&[("time_limit", 600.0)]),
+                &c2,
+                &mut Vec::new(),
+            );
+            (out, Instant::now())
+        });
+        std::thread::sleep(Duration::from_millis(300));
+        let asked = Instant::now();
+        cancel.cancel();
+        let (out, done) = handle.join().unwrap();
+        let out = out.unwrap();
+        assert_eq!(out.status, PlanStatus::Cancelled, "{}", planner.name());
+        assert!(
+            done.duration_since(asked) < Duration::from_secs(2),
+            "{}",
+            planner.name()
+        );
+        if let Some(plan) = out.plan {
+            assert_eq!(plan.within_tolerance, Some(false));
+        }
+    }
+}
+
+#[test]
+fn sealed_goal_ends_at_the_time_limit_with_the_nearest_node() {
+    let problem = sealed();
+    let start = Instant::now();
+    let (outcome, events) = solve(&Rrt, &problem, &params(&[("time_limit", 0.5)]));
+    assert_eq!(outcome.status, PlanStatus::TimeLimit);
+    assert!(start.elapsed() < Duration::from_secs(5));
+    let plan = outcome.plan.unwrap();
+    assert_eq!(plan.within_tolerance, Some(false));
+    assert_eq!(plan.metrics.touching_samples, Some(0));
+    assert!(!events.last().unwrap().within_tolerance);
+}
+
+#[test]
+fn bad_parameters_are_all_reported_before_running() {
+    let problem = asset("wall.toml");
+    let bad = params(&[
+        ("goal_radius", -1.0),
+        ("goal_bais", 0.1),
+        ("seed", 1.5),
+        ("min_duration", 2.0),
+        ("max_duration", 1.0),
+    ]);
+    for planner in [&Rrt as &dyn Planner, &Sst, &RrtSqp] {
+        let err = planner
+            .solve(
+                &problem,
+                sim().as_ref(),
+                &bad,
+                &CancelToken::new(),
+                &mut Vec::new(),
+            )
+            .unwrap_err();
+        let PlannerError::Params(list) = err else {
+            panic!("{err:?}")
+        };
+        assert_eq!(list.len(), 4, "{}: {list:?}", planner.name());
+        assert!(
+            list.iter()
+                .any(|e| e.message.contains("did you mean \"goal_bias\"")),
+            "{list:?}"
+        );
+        assert!(
+            list.iter()
+                .any(|e| e.message.contains("above max_duration")),
+            "{list:?}"
+        );
+    }
+    let err = Sst.solve(
+        &problem,
+        sim().as_ref(),
+        &params(&[("witness_radius", f64::NAN)]),
+        &CancelToken::new(),
+        &mut Vec::new(),
+    );
+    assert!(matches!(err, Err(PlannerError::Params(l)) if l.len() == 1));
+}
+
+#[test]
+fn start_touching_an_obstacle_is_refused() {
+    let mut problem = asset("wall.toml");
+    problem.start = State::at_rest(Vec3::new(4.05, 1.0, 1.0));
+    for planner in [&Rrt as &dyn Planner, &Sst, &RrtSqp] {
+        let err = planner.solve(
+            &problem,
+            sim().as_ref(),
+            &ParamValues::default(),
+            &CancelToken::new(),
+            &mut Vec::new(),
+        );
+        assert!(
+            matches!(err, Err(PlannerError::Problem(_))),
+            "{}",
+            planner.name()
+        );
+    }
+}
+
+#[test]
+fn the_registry_offers_every_planner_and_both_simulators() {
+    let r = quadplan_planner::builtin_registry();
+    for name in ["global-local", "rrt", "sst", "rrt+sqp"] {
+        let p = r.planner(name).unwrap_or_else(|| panic!("{name} missing"));
+        assert!(
+            ParamValues::defaults(&p.parameters())
+                .validate(&p.parameters())
+                .is_ok()
+        );
+    }
+    assert!(r.planner("sst").unwrap().capabilities().optimizing);
+    assert!(r.planner("rrt+sqp").unwrap().capabilities().exact_goal);
+    assert!(r.simulator("rk4", &params(&[("step", 0.005)])).is_ok());
+    assert!(r.simulator("rk4", &params(&[("step", 0.0)])).is_err());
+}
+
+/// A plan found with RK4 (step 0.01 s) re-simulated by RK45: its joints no
+/// longer meet exactly, but within RK4's accuracy at its step.
+#[test]
+fn rrt_plan_with_rk4_joins_within_rk4_accuracy_under_rk45() {
+    let problem = asset("wall.toml");
+    let r = quadplan_planner::builtin_registry();
+    let rk4 = r.simulator("rk4", &ParamValues::default()).unwrap();
+    let p = params(&[("seed", 3.0), ("time_limit", 30.0)]);
+    let outcome = Rrt
+        .solve(
+            &problem,
+            rk4.as_ref(),
+            &p,
+            &CancelToken::new(),
+            &mut Vec::new(),
+        )
+        .unwrap();
+    assert_eq!(outcome.status, PlanStatus::Solved);
+    let plan = outcome.plan.unwrap();
+    let exact = check_plan(&problem, rk4.as_ref(), &plan).unwrap();
+    assert_eq!(exact.violations.max_joint(), 0.0);
+    let other = check_plan(&problem, sim().as_ref(), &plan).unwrap();
+    let gap = other.violations.max_joint();
+    assert!(gap > 0.0 && gap < 1e-4, "{:?}", other.violations);
+}
+
+/// Timings on the earlier tool's tasks; run with `--ignored --nocapture`
+/// (in release for meaningful figures). Environment: `SEEDS` (default 5),
+/// `PLANNERS` (comma-separated, default the three sampling planners),
+/// `PROBLEMS` (default `clear.toml,wall.toml`), `PARAMS`
+/// (`name=value,...`, default `time_limit=20`).
+#[test]
+#[ignore]
+fn measure_solve_times() {
+    let env = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
+    let seeds: u64 = env("SEEDS", "5").parse().unwrap();
+    let mut p = params(&[("time_limit", 20.0)]);
+    for kv in env("PARAMS", "").split(',').filter(|s| !s.is_empty()) {
+        let (k, v) = kv.split_once('=').unwrap();
+        p.set(k, v.parse().unwrap());
+    }
+    let registry = quadplan_planner::builtin_registry();
+    for name in env("PLANNERS", "rrt,sst,rrt+sqp").split(',') {
+        let planner = registry.planner(name).unwrap();
+        for problem_name in env("PROBLEMS", "clear.toml,wall.toml").split(',') {
+            let problem = asset(problem_name);
+            let (mut solved, mut times) = (0, Vec::new());
+            for seed in 0..seeds {
+                let mut p = p.clone();
+                p.set("seed", seed as f64);
+                let t = Instant::now();
+                let (outcome, events) = solve(planner.as_ref(), &problem, &p);
+                let secs = t.elapsed().as_secs_f64();
+                if outcome.status.is_solved() {
+                    solved += 1;
+                    times.push(secs);
+                }
+                println!(
+                    "{name:8} {problem_name:11} seed {seed}: {secs:.3} s; {}",
+                    events.last().unwrap().description
+                );
+            }
+            times.sort_by(f64::total_cmp);
+            println!(
+                "{name:8} {problem_name:11}: solved {solved}/{seeds}, median time {:?}",
+                times.get(times.len() / 2)
+            );
+        }
+    }
+}
