@@ -366,6 +366,13 @@ impl QuadplanApp {
 
     // ---- problem ----
 
+    /// Edits the problem as the tabs do: the view follows, the problem is
+    /// validated again and marked as edited.
+    pub fn edit_problem(&mut self, edit: impl FnOnce(&mut Problem)) {
+        edit(&mut self.problem);
+        self.problem_edited();
+    }
+
     /// Opens a problem file, asking first when there are unsaved edits.
     pub fn open_problem_file(&mut self, path: &Path) {
         if self.dirty {
@@ -774,7 +781,6 @@ impl QuadplanApp {
             && discard
         {
             let quit = action == Discarding::Quit;
-            self.dirty = false;
             self.do_discarding(action);
             if quit {
                 ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -1360,7 +1366,7 @@ impl QuadplanApp {
             egui::Window::new(format!("{name}: parameters"))
                 .id(egui::Id::unique(("params", kind as u8)))
                 .open(&mut open)
-                .default_width(420.0)
+                .auto_sized()
                 .show(ctx, |ui| {
                     let before = editor.texts.clone();
                     editor.ui(ui);
@@ -1649,7 +1655,10 @@ impl eframe::App for QuadplanApp {
         egui::Panel::bottom("timeline")
             .resizable(false)
             .show(ui, |ui| self.timeline_ui(ui));
-        egui::CentralPanel::no_frame().show(ui, |ui| self.view_ui(ui));
+        let fill = ui.visuals().panel_fill;
+        egui::CentralPanel::no_frame()
+            .frame(egui::Frame::new().fill(fill))
+            .show(ui, |ui| self.view_ui(ui));
         self.windows_ui(&ctx);
         if let Some(bench) = &mut self.bench {
             self.scene3d.camera.orbit(2.0, 0.0);

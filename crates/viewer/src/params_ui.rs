@@ -95,11 +95,19 @@ impl ParamEditor {
         }
         let errors = self.field_errors();
         egui::Grid::new(ui.scope_id().with("params"))
-            .num_columns(4)
+            .num_columns(3)
             .striped(true)
             .show(ui, |ui| {
                 for (i, d) in self.descriptors.iter().enumerate() {
-                    let name = ui.label(&d.name);
+                    let name = if d.unit.is_empty() {
+                        ui.label(&d.name)
+                    } else {
+                        ui.label(format!("{} ({})", d.name, d.unit))
+                    };
+                    let help = ui.small_button("?").on_hover_text(&d.description);
+                    if help.clicked() {
+                        self.help = if self.help == Some(i) { None } else { Some(i) };
+                    }
                     match d.kind {
                         ParamKind::Bool => {
                             let mut on = d.parse(&self.texts[i]).unwrap_or(d.default) != 0.0;
@@ -116,18 +124,15 @@ impl ParamEditor {
                             ui.add(edit).labelled_by(name.id);
                         }
                     }
-                    ui.label(&d.unit);
-                    let help = ui.small_button("?").on_hover_text(&d.description);
-                    if help.clicked() {
-                        self.help = if self.help == Some(i) { None } else { Some(i) };
-                    }
                     ui.end_row();
                     if let Some(e) = &errors[i] {
+                        ui.label("");
                         ui.label("");
                         ui.colored_label(ui.visuals().error_fg_color, e.as_str());
                         ui.end_row();
                     }
                     if self.help == Some(i) {
+                        ui.label("");
                         ui.label("");
                         ui.label(
                             egui::RichText::new(format!(

@@ -25,11 +25,12 @@ pub fn plots_ui(ui: &mut egui::Ui, cache: &LayerCache) -> Option<f64> {
         return None;
     }
     let cursor = cache.cursor();
-    let height = (ui.available_height() / panels.len() as f32 - 8.0).max(60.0);
+    let height = (ui.available_height() / panels.len() as f32 - 12.0).max(60.0);
     let link = ui.scope_id().with("plot-x");
     let mut clicked = None;
     egui::ScrollArea::vertical().show(ui, |ui| {
         for (panel, list) in &panels {
+            ui.add_space(4.0);
             ui.label(egui::RichText::new(*panel).strong());
             let response = Plot::new(("plot", *panel))
                 .height(height - 18.0)

@@ -305,3 +305,44 @@ fn the_views_drop_down_switches_to_the_plot_view() {
     h.get_by_label("position (m)");
     h.get_by_label("actuators");
 }
+
+#[test]
+fn unsaved_edits_are_confirmed_and_a_bad_problem_file_shows_the_cli_error() {
+    let dir = std::env::temp_dir().join(format!("quadplan-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[start]\nposition = [1, 2, 3]\n[goal]\nposition = [0, 0, 0]\nspeed = 3\n",
+    )
+    .unwrap();
+    let expected = quadplan_core::load_problem(&bad).unwrap_err().to_string();
+
+    let mut h = harness();
+    h.state_mut().edit_problem(|p| p.start.pos_in_world.z = 1.4);
+    h.run_steps(2);
+    h.get_by_label("(edited)");
+    h.get_by_label("Open problem…").click();
+    h.run_steps(2);
+    h.get_by_label("Unsaved changes");
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    assert!(h.state().confirming().is_none());
+    assert!(h.state().is_dirty(), "the edits are kept");
+
+    h.state_mut().open_problem_file(&bad);
+    h.run_steps(2);
+    h.get_by_label("Discard changes").click();
+    h.run_steps(2);
+    h.get_by_label(&expected);
+    assert!(
+        expected.starts_with(&bad.display().to_string()),
+        "{expected}"
+    );
+    assert_eq!(
+        h.state().problem().start.pos_in_world.z,
+        1.4,
+        "a file that fails to load changes nothing"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
