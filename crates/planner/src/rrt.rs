@@ -675,8 +675,11 @@ pub(crate) struct TreeResult {
 
 /// The RRT loop; `deadline` bounds it (the caller's time limit, or a share
 /// of it).
+/// `round` picks the random stream (0 for `rrt`; `rrt+sqp` grows a fresh
+/// tree each round).
 pub(crate) fn grow_rrt(
     space: &Space<'_>,
+    round: u64,
     deadline: Instant,
     t_start: Instant,
     cancel: &CancelToken,
@@ -684,7 +687,7 @@ pub(crate) fn grow_rrt(
 ) -> TreeResult {
     let s = space.s;
     let problem = space.problem;
-    let mut rng = Rng::for_item(s.seed, 3, 0);
+    let mut rng = Rng::for_item(s.seed, 3, round);
     let root = Node {
         state: problem.start,
         parent: None,
@@ -850,7 +853,7 @@ impl Rrt {
         };
         let space = Space::new(problem, sim, s, hover);
         let deadline = deadline_after(t_start, s.time_limit);
-        let r = grow_rrt(&space, deadline, t_start, cancel, events);
+        let r = grow_rrt(&space, 0, deadline, t_start, cancel, events);
         let total = t_start.elapsed().as_secs_f64();
         let plan = (!r.segments.is_empty())
             .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, r.reached));

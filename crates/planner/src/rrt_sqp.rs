@@ -5,13 +5,16 @@
 //!
 //! The RRT runs for at most [`RrtSqpSettings::rrt_time_limit`] (and half
 //! the time limit). When it reaches the goal region, its plan is the
-//! candidate; when it does not, the path to its node nearest the goal is:
-//! the local search closed the rest on every seed of `clear.toml` and
-//! `wall.toml` tried. The plan is deterministic for a seed when the RRT
-//! reaches the goal region before its time limit. When the local search does not converge, the run
-//! reports the RRT plan: status `Approximate` (within the goal region but
-//! not at the exact goal) or the RRT's own status when it did not reach the
-//! region.
+//! candidate; when it does not, the path to its node nearest the goal is
+//! (the local search closed the rest on most seeds of `clear.toml` and
+//! `wall.toml` tried). When the local search fails, a new round grows a
+//! fresh tree (the next random stream of the seed) and tries again, until
+//! the time limit. The plan is deterministic for a seed when every RRT
+//! round reaches the goal region before its time limit.
+//!
+//! At the time limit without a snapped plan, the run reports the best RRT
+//! plan: status `Approximate` when it lies in the goal region (but not at
+//! the exact goal), else `TimeLimit`.
 
 use crate::global_local::finished_plan;
 use crate::local::{LocalSettings, LocalStatus, local_search};
@@ -29,8 +32,8 @@ use std::time::Instant;
 pub struct RrtSqpSettings {
     /// The RRT (every parameter of `rrt`, same names and defaults).
     pub rrt: SamplingSettings,
-    /// Longest the RRT may run, s; it gets at most half of `time_limit`
-    /// (default: `2`).
+    /// Longest one round's RRT may run, s; it gets at most half of the time
+    /// left (default: `2`).
     pub rrt_time_limit: f64,
     /// Largest allowed gap at start, joints and goal after the local search,
     /// max norm over the 12 variables (default: `1e-6`).
@@ -63,7 +66,7 @@ impl RrtSqpSettings {
         use ParamDescriptor as P;
         let mut v = SamplingSettings::parameters();
         v.extend([
-            P::real("rrt_time_limit", "Longest the RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time limit.", "s", 2.0, 0.001, 1e6),
+            P::real("rrt_time_limit", "Longest one round's RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time left.", "s", 2.0, 0.001, 1e6),
             P::real("tolerance", "Largest allowed gap at start, joints and goal after the local search (max over the 12 state variables).", "", 1e-6, 1e-12, 1.0),
             P::integer("sqp_max_iterations", "SQP iterations of the local search at most.", 60, 1, 10_000),
             P::real("max_segment_duration", "Segments longer than this are split in the local search.", "s", 0.4, 0.01, 10.0),
@@ -118,109 +121,141 @@ impl RrtSqp {
         let seed = s.rrt.seed;
         let space = Space::new(problem, sim, &s.rrt, hover);
         let deadline = deadline_after(t_start, s.rrt.time_limit);
-        let rrt_deadline = deadline_after(t_start, s.rrt_time_limit.min(0.5 * s.rrt.time_limit));
-        let r = grow_rrt(&space, rrt_deadline, t_start, cancel, events);
-        let rrt_secs = elapsed();
-        let rrt_plan = (!r.segments.is_empty())
-            .then(|| finished_plan(problem, sim, r.segments.clone(), self.name(), seed, false));
-        let mut e = StepEvent::note(
-            StepKind::Progress,
-            elapsed(),
-            format!(
-                "rrt {}: {} iterations, tree of {} nodes, plan of {} segments{}",
-                if r.reached {
-                    "reached the goal region"
-                } else {
-                    "did not reach the goal region"
-                },
-                r.iterations,
-                r.nodes,
-                r.segments.len(),
-                rrt_plan.as_ref().map_or(String::new(), |p| format!(
-                    ", goal error {:.3e}",
-                    p.metrics.goal_gap.unwrap_or(f64::NAN)
-                )),
-            ),
-        );
-        e.iterations = Some(r.iterations);
-        e.plan_duration_secs = rrt_plan.as_ref().map(Plan::duration_secs);
-        e.plan = rrt_plan.clone();
-        events.event(e);
-        let timings = |local: f64| [("rrt", rrt_secs), ("local", local), ("total", elapsed())];
-        if r.status == PlanStatus::Cancelled || rrt_plan.is_none() {
-            let status = if r.status == PlanStatus::Solved {
-                PlanStatus::NotFound
-            } else {
-                r.status
-            };
-            let d = format!(
-                "finished: {status:?} in {:.3} s; no candidate for the local search",
-                elapsed()
+        let (mut rrt_secs, mut local_secs) = (0.0, 0.0);
+        // The fallback: the RRT plan nearest the goal so far, and whether it
+        // is in the goal region.
+        let mut fallback: Option<(f64, bool, Plan)> = None;
+        let mut status = PlanStatus::TimeLimit;
+        let mut solved: Option<Plan> = None;
+        for round in 0u64.. {
+            if cancel.is_cancelled() {
+                status = PlanStatus::Cancelled;
+                break;
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                status = PlanStatus::TimeLimit;
+                break;
+            }
+            let remaining = deadline.duration_since(now).as_secs_f64();
+            let t_rrt = Instant::now();
+            let rrt_deadline = deadline_after(now, s.rrt_time_limit.min(0.5 * remaining));
+            let r = grow_rrt(&space, round, rrt_deadline, t_start, cancel, events);
+            rrt_secs += t_rrt.elapsed().as_secs_f64();
+            let rrt_plan = (!r.segments.is_empty())
+                .then(|| finished_plan(problem, sim, r.segments.clone(), self.name(), seed, false));
+            let mut e = StepEvent::note(
+                StepKind::Progress,
+                elapsed(),
+                format!(
+                    "round {}: rrt {}: {} iterations, tree of {} nodes, plan of {} segments{}",
+                    round + 1,
+                    if r.reached {
+                        "reached the goal region"
+                    } else {
+                        "did not reach the goal region"
+                    },
+                    r.iterations,
+                    r.nodes,
+                    r.segments.len(),
+                    rrt_plan.as_ref().map_or(String::new(), |p| format!(
+                        ", goal error {:.3e}",
+                        p.metrics.goal_gap.unwrap_or(f64::NAN)
+                    )),
+                ),
             );
-            return Ok(finish(events, t_start, status, rrt_plan, d, &timings(0.0)));
+            e.iterations = Some(r.iterations);
+            e.plan_duration_secs = rrt_plan.as_ref().map(Plan::duration_secs);
+            e.plan = rrt_plan.clone();
+            events.event(e);
+            if r.status == PlanStatus::Cancelled {
+                status = PlanStatus::Cancelled;
+                break;
+            }
+            let Some(rrt_plan) = rrt_plan else { continue };
+            let gap = rrt_plan.metrics.goal_gap.unwrap_or(f64::INFINITY);
+            if fallback
+                .as_ref()
+                .is_none_or(|(g, reached, _)| (r.reached, -gap) > (*reached, -*g))
+            {
+                fallback = Some((gap, r.reached, rrt_plan));
+            }
+
+            let t_local = Instant::now();
+            let mut ls = LocalSettings::new(hover, deadline);
+            ls.tolerance = s.tolerance;
+            ls.max_iterations = s.sqp_max_iterations;
+            ls.clearance_margin = s.local_clearance_margin;
+            ls.max_actuator = s.max_actuator_ratio * hover;
+            ls.duration_weight = s.duration_weight;
+            ls.max_segment_duration = s.max_segment_duration;
+            let local = local_search(problem, sim, r.segments, &ls, cancel);
+            local_secs += t_local.elapsed().as_secs_f64();
+            let ok = local.status == LocalStatus::Converged;
+            let mut e = StepEvent::note(
+                StepKind::LocalSearch,
+                elapsed(),
+                format!(
+                    "round {}: local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
+                    round + 1,
+                    local.status,
+                    local.iterations,
+                    local.violations.max(),
+                    local.segments.len(),
+                    local.min_clearance
+                ),
+            );
+            e.iterations = Some(local.iterations);
+            e.violations = Some(local.violations.clone());
+            e.within_tolerance = ok;
+            let local_plan = Plan::from_segments(local.segments.clone());
+            e.plan_duration_secs = Some(local_plan.duration_secs());
+            e.plan = Some(local_plan);
+            events.event(e);
+            if ok {
+                status = PlanStatus::Solved;
+                solved = Some(finished_plan(
+                    problem,
+                    sim,
+                    local.segments,
+                    self.name(),
+                    seed,
+                    true,
+                ));
+                break;
+            }
+            if local.status == LocalStatus::Cancelled {
+                status = PlanStatus::Cancelled;
+                break;
+            }
         }
-
-        let t_local = Instant::now();
-        let mut ls = LocalSettings::new(hover, deadline);
-        ls.tolerance = s.tolerance;
-        ls.max_iterations = s.sqp_max_iterations;
-        ls.clearance_margin = s.local_clearance_margin;
-        ls.max_actuator = s.max_actuator_ratio * hover;
-        ls.duration_weight = s.duration_weight;
-        ls.max_segment_duration = s.max_segment_duration;
-        let local = local_search(problem, sim, r.segments, &ls, cancel);
-        let local_secs = t_local.elapsed().as_secs_f64();
-        let ok = local.status == LocalStatus::Converged;
-        let mut e = StepEvent::note(
-            StepKind::LocalSearch,
-            elapsed(),
-            format!(
-                "local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
-                local.status,
-                local.iterations,
-                local.violations.max(),
-                local.segments.len(),
-                local.min_clearance
-            ),
-        );
-        e.iterations = Some(local.iterations);
-        e.violations = Some(local.violations.clone());
-        e.within_tolerance = ok;
-        let local_plan = Plan::from_segments(local.segments.clone());
-        e.plan_duration_secs = Some(local_plan.duration_secs());
-        e.plan = Some(local_plan);
-        events.event(e);
-
-        let (status, plan) = if ok {
-            (
-                PlanStatus::Solved,
-                finished_plan(problem, sim, local.segments, self.name(), seed, true),
-            )
-        } else {
-            let status = match local.status {
-                LocalStatus::Cancelled => PlanStatus::Cancelled,
-                _ if r.reached => PlanStatus::Approximate,
-                _ => r.status,
-            };
-            (status, rrt_plan.expect("checked above"))
+        let timings = [
+            ("rrt", rrt_secs),
+            ("local", local_secs),
+            ("total", elapsed()),
+        ];
+        let (status, plan, what) = match (solved, fallback) {
+            (Some(p), _) => (status, Some(p), "snapped to the exact goal"),
+            (None, Some((_, reached, p))) => {
+                let status = if reached && status == PlanStatus::TimeLimit {
+                    PlanStatus::Approximate
+                } else {
+                    status
+                };
+                let what = if reached {
+                    "the best RRT plan, in the goal region but not at the exact goal"
+                } else {
+                    "the RRT plan nearest the goal, outside the goal region"
+                };
+                (status, Some(p), what)
+            }
+            (None, None) => (status, None, "no plan"),
         };
         let d = format!(
-            "finished: {status:?} in {:.3} s (rrt {rrt_secs:.3} s, local search {local_secs:.3} s); {}",
-            elapsed(),
-            if ok {
-                "snapped to the exact goal".to_string()
-            } else {
-                "the RRT plan, not at the exact goal".to_string()
-            }
+            "finished: {status:?} in {:.3} s (rrt {rrt_secs:.3} s, local search {local_secs:.3} s); {what}",
+            elapsed()
         );
-        Ok(finish(
-            events,
-            t_start,
-            status,
-            Some(plan),
-            d,
-            &timings(local_secs),
-        ))
+        Ok(finish(events, t_start, status, plan, d, &timings))
     }
 }
 

@@ -154,6 +154,30 @@ fn rrt_sqp_snaps_to_the_exact_goal() {
     }
 }
 
+/// On `wall.toml` seed 2 the first round's local search stalled (on the
+/// development machine; the RRT's rounds are cut by time): a new round
+/// grows a fresh tree until one snaps. Every local search but the last
+/// fails, the last succeeds.
+#[test]
+fn rrt_sqp_tries_a_fresh_tree_when_the_local_search_fails() {
+    let problem = asset("wall.toml");
+    let (outcome, events) = solve(
+        &RrtSqp,
+        &problem,
+        &params(&[("seed", 2.0), ("time_limit", 30.0)]),
+    );
+    assert_eq!(outcome.status, PlanStatus::Solved);
+    let local: Vec<bool> = events
+        .iter()
+        .filter(|e| e.kind == StepKind::LocalSearch)
+        .map(|e| e.within_tolerance)
+        .collect();
+    assert_eq!(local.iter().filter(|ok| **ok).count(), 1, "{local:?}");
+    assert_eq!(local.last(), Some(&true), "{local:?}");
+    let check = check_plan(&problem, sim().as_ref(), &outcome.plan.unwrap()).unwrap();
+    assert!(check.passes(1e-6), "{:?}", check.violations);
+}
+
 #[test]
 fn same_seed_gives_the_same_plan_bit_for_bit() {
     let problem = asset("wall.toml");
