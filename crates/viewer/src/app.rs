@@ -197,7 +197,22 @@ impl QuadplanApp {
     /// The app on `problem`; `wgpu` says whether the 3D view's GPU
     /// resources were installed.
     pub fn with_problem(problem: Problem, wgpu: bool) -> Self {
-        let registry = quadplan_planner::builtin_registry();
+        Self::with_registry(quadplan_planner::builtin_registry(), problem, wgpu)
+    }
+
+    /// The app over `registry`'s modules: a third-party planner, simulator
+    /// or view is added to the registry and appears in the drop-downs.
+    /// Call [`crate::render3d::install`] first when `wgpu` is true.
+    ///
+    /// # Panics
+    /// If `registry` lacks a planner, a simulator or a view.
+    pub fn with_registry(registry: Registry, problem: Problem, wgpu: bool) -> Self {
+        assert!(
+            !registry.planners().is_empty()
+                && !registry.simulators().is_empty()
+                && !registry.views().is_empty(),
+            "the app needs at least one planner, simulator and view"
+        );
         let planner_params = registry
             .planners()
             .iter()
@@ -1394,6 +1409,10 @@ impl QuadplanApp {
             let mut open = true;
             egui::Window::new(format!("Plan table: {}", t.title))
                 .id(egui::Id::unique(("table", t.id)))
+                .default_pos([
+                    450.0 + 20.0 * (t.id % 5) as f32,
+                    60.0 + 20.0 * (t.id % 5) as f32,
+                ])
                 .open(&mut open)
                 .default_size([900.0, 420.0])
                 .show(ctx, |ui| table_ui(ui, t, &mut export));

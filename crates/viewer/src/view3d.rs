@@ -83,7 +83,7 @@ impl Scene3dState {
         ui.painter().text(
             rect.left_bottom() + egui::vec2(8.0, -8.0),
             egui::Align2::LEFT_BOTTOM,
-            "drag: orbit · right/middle drag or shift+drag: pan · scroll: zoom",
+            "drag: orbit · right/middle drag or shift+drag: pan · scroll: zoom · double-click: reset",
             egui::FontId::proportional(11.0),
             egui::Color32::from_gray(170),
         );
