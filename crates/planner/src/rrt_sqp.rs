@@ -33,7 +33,10 @@ pub struct RrtSqpSettings {
     /// The RRT (every parameter of `rrt`, same names and defaults).
     pub rrt: SamplingSettings,
     /// Longest one round's RRT may run, s; it gets at most half of the time
-    /// left (default: `2`).
+    /// left (default: `0.5`: on `clear.toml` and `wall.toml`, 5 seeds each,
+    /// 0.5 s solved all in a median 0.96 s and 0.72 s, against 2.5 s and
+    /// 2.6 s with 2 s, because the local search closes the gap from the
+    /// path to the nearest node as well as from a plan in the goal region).
     pub rrt_time_limit: f64,
     /// Largest allowed gap at start, joints and goal after the local search,
     /// max norm over the 12 variables (default: `1e-6`).
@@ -66,7 +69,7 @@ impl RrtSqpSettings {
         use ParamDescriptor as P;
         let mut v = SamplingSettings::parameters();
         v.extend([
-            P::real("rrt_time_limit", "Longest one round's RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time left.", "s", 2.0, 0.001, 1e6),
+            P::real("rrt_time_limit", "Longest one round's RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time left.", "s", 0.5, 0.001, 1e6),
             P::real("tolerance", "Largest allowed gap at start, joints and goal after the local search (max over the 12 state variables).", "", 1e-6, 1e-12, 1.0),
             P::integer("sqp_max_iterations", "SQP iterations of the local search at most.", 60, 1, 10_000),
             P::real("max_segment_duration", "Segments longer than this are split in the local search.", "s", 0.4, 0.01, 10.0),
