@@ -487,10 +487,13 @@ fn sorted(mut v: Vec<f64>) -> Vec<f64> {
     v
 }
 
+/// (planner, simulator, problem).
+pub type GroupKey = (String, String, String);
+
 /// Groups by (planner, simulator, problem), in first-seen order.
-pub fn groups(results: &[RunResult]) -> Vec<((String, String, String), Vec<&RunResult>)> {
-    let mut order: Vec<(String, String, String)> = Vec::new();
-    let mut map: BTreeMap<(String, String, String), Vec<&RunResult>> = BTreeMap::new();
+pub fn groups(results: &[RunResult]) -> Vec<(GroupKey, Vec<&RunResult>)> {
+    let mut order: Vec<GroupKey> = Vec::new();
+    let mut map: BTreeMap<GroupKey, Vec<&RunResult>> = BTreeMap::new();
     for r in results {
         let key = (r.planner.clone(), r.simulator.clone(), r.problem.clone());
         if !map.contains_key(&key) {
@@ -545,15 +548,15 @@ fn write_reports(dir: &Path, results: &[RunResult], tolerance: f64) -> Result<()
     let mut breakdown: BTreeMap<String, BTreeMap<String, Vec<f64>>> = BTreeMap::new();
     for r in results.iter().filter(|r| !r.timings.is_empty()) {
         for kv in r.timings.split(';') {
-            if let Some((k, v)) = kv.split_once('=') {
-                if let Ok(x) = v.parse::<f64>() {
-                    breakdown
-                        .entry(r.planner.clone())
-                        .or_default()
-                        .entry(k.to_string())
-                        .or_default()
-                        .push(x);
-                }
+            if let Some((k, v)) = kv.split_once('=')
+                && let Ok(x) = v.parse::<f64>()
+            {
+                breakdown
+                    .entry(r.planner.clone())
+                    .or_default()
+                    .entry(k.to_string())
+                    .or_default()
+                    .push(x);
             }
         }
     }

@@ -125,10 +125,10 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         if !o.quiet {
             bar.suspend(|| eprintln!("{:>8.3} s  {}", e.elapsed_secs, e.description));
         }
-        if let Some(w) = log.as_mut() {
-            if let Err(err) = writeln!(w, "{}", e.to_json_line()) {
-                log_error.get_or_insert(err);
-            }
+        if let Some(w) = log.as_mut()
+            && let Err(err) = writeln!(w, "{}", e.to_json_line())
+        {
+            log_error.get_or_insert(err);
         }
     };
     let outcome = planner

@@ -27,7 +27,7 @@ fn end_states_match_reference_vectors_to_1e_7() {
         if std::env::var_os("SIM_VERBOSE").is_some() {
             eprintln!("{:32} gap {gap:.2e}", case.name);
         }
-        if !(gap <= 1e-7) {
+        if gap.is_nan() || gap > 1e-7 {
             failures.push(format!("{}: max gap {gap:e}", case.name));
         }
     }

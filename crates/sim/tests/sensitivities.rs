@@ -118,7 +118,7 @@ fn near_hover() -> impl Strategy<Value = [f64; 4]> {
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 16,
-        rng_seed: RngSeed::Fixed(0x5eed_0f_5e45),
+        rng_seed: RngSeed::Fixed(0x5eed_0f5e45),
         failure_persistence: None,
         ..ProptestConfig::default()
     })]
