@@ -103,3 +103,34 @@ pub fn run(options: LaunchOptions) -> eframe::Result {
         Box::new(move |cc| Ok(Box::new(QuadplanApp::launch(cc, &options)))),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<LaunchOptions, String> {
+        LaunchOptions::parse(args.iter().map(std::ffi::OsString::from))
+    }
+
+    #[test]
+    fn command_line_takes_a_problem_and_options_and_refuses_unknown_ones() {
+        let o = parse(&["p.toml", "--start", "--at", "2.5", "--bench-frames", "30"]).unwrap();
+        assert_eq!(o.problem.as_deref(), Some(std::path::Path::new("p.toml")));
+        assert!(o.start);
+        assert_eq!(o.show_result_at_secs, Some(2.5));
+        assert_eq!(o.bench_frames, Some(30));
+        assert_eq!(parse(&[]).unwrap(), LaunchOptions::default());
+        assert!(parse(&["--at"]).unwrap_err().contains("needs a value"));
+        assert!(parse(&["--at", "x"]).unwrap_err().contains("not a number"));
+        assert!(
+            parse(&["--frobnicate"])
+                .unwrap_err()
+                .contains("unknown option")
+        );
+        assert!(
+            parse(&["a.toml", "b.toml"])
+                .unwrap_err()
+                .contains("more than one")
+        );
+    }
+}

@@ -346,3 +346,38 @@ fn unsaved_edits_are_confirmed_and_a_bad_problem_file_shows_the_cli_error() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Centre of the pixels for which `pred` holds, in `rect`.
+fn centroid(
+    frame: &Frame,
+    rect: egui::Rect,
+    pred: impl Fn(i32, i32, i32) -> bool,
+) -> Option<egui::Pos2> {
+    let Frame(w, ht, data) = frame;
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for y in rect.top() as u32..(rect.bottom() as u32).min(*ht) {
+        for x in rect.left() as u32..(rect.right() as u32).min(*w) {
+            let i = ((y * w + x) * 4) as usize;
+            if pred(
+                i32::from(data[i]),
+                i32::from(data[i + 1]),
+                i32::from(data[i + 2]),
+            ) {
+                sx += f64::from(x);
+                sy += f64::from(y);
+                n += 1.0;
+            }
+        }
+    }
+    (n > 0.0).then(|| egui::pos2((sx / n) as f32, (sy / n) as f32))
+}
+
+#[test]
+fn moving_the_start_shows_in_the_view_at_once() {
+    let mut h = harness();
+    let before = centroid(&render(&mut h), view_rect(), is_green).expect("start drawn");
+    h.state_mut().edit_problem(|p| p.start.pos_in_world.y = 5.0);
+    h.step();
+    let after = centroid(&render(&mut h), view_rect(), is_green).expect("start drawn");
+    assert!((after - before).length() > 30.0, "{before:?} -> {after:?}");
+}
