@@ -6,18 +6,32 @@
 //! the workspace bounds, attitude, velocity and body rate uniform within
 //! [`SamplingSettings::sample_tilt`], [`SamplingSettings::sample_speed`],
 //! [`SamplingSettings::sample_rate`]; the goal itself with probability
-//! [`SamplingSettings::goal_bias`]), finds the nearest tree node by the
-//! weighted state distance (the weights of [`global`](crate::global)'s
-//! metric by default; a k-d tree rebuilt as the tree grows, see
-//! module `nn`: a linear scan took 84% of the run time at 40 000
-//! nodes), and propagates it with a
-//! random actuator vector around hover held for a random duration. The new
-//! segment is kept when every sample along it, sampled exactly as
+//! [`SamplingSettings::goal_bias`]), finds the nearest tree node by a
+//! weighted state distance (position 1 per m, attitude and velocity 1,
+//! body rate 0.3 by default; see [`SamplingSettings::attitude_weight`] for
+//! why not the weights of [`global`](crate::global)'s metric), and
+//! propagates it with a random actuator vector around hover (collective,
+//! roll, pitch and yaw changes, see [`SamplingSettings::actuator_variation`])
+//! held for a random duration; towards the goal, the best of
+//! [`SamplingSettings::goal_controls`] random controls. The new segment is
+//! kept when every sample along it, sampled exactly as
 //! [`check_plan`](quadplan_core::check::check_plan) samples it, keeps the
 //! body clear of obstacles (by [`SamplingSettings::clearance_margin`]),
 //! inside the bounds and below [`SamplingSettings::max_tilt`]. The run stops
 //! when a sample along a new segment lies in the goal region (the segment is
 //! cut there).
+//!
+//! **Nearest nodes.** A k-d tree over the scaled states, rebuilt as the
+//! tree grows (module `nn`), searched with at most
+//! [`SamplingSettings::nearest_checks`] distance evaluations. Measured on
+//! `clear.toml` (10 s runs, test profile): a linear scan took 84% of the run
+//! at 40 000 nodes; an exact k-d tree search, which in 12 dimensions and for
+//! a random target far from every node visits most of them, still 78%; the
+//! bounded search 15%, with 2.5 × the iterations.
+//!
+//! **Measured** (release, one thread, 5 seeds, 10 s limit, default
+//! parameters): the goal region of `wall.toml` reached on 3 seeds (0.47,
+//! 1.1, 2.8 s), of `clear.toml` (which climbs 2 m) on 1 (4.1 s).
 //!
 //! **Exact joins.** A node's state is the last sample of its segment's
 //! simulation from its parent's state, the very state `check_plan`

@@ -21,6 +21,12 @@
 //! `max_iterations`); each better plan is reported by a `Progress` event
 //! carrying it. Plans join exactly by construction, as in `rrt`.
 //!
+//! **Measured** (release, one thread, 5 seeds, 10 s, default parameters):
+//! a plan in the goal region of `wall.toml` on 2 seeds (then 4 and 5 better
+//! ones, down to 4.8 s and 5.5 s of flight), of `clear.toml` on 1: the
+//! witnesses' sparsity costs the first solution more time than `rrt`
+//! needs. The tree stays at about 85% of the nodes made.
+//!
 //! **Determinism.** Single-threaded, one random stream from `seed`: the
 //! same seed gives the same plan when `max_iterations`, not the time limit,
 //! ends the run.
