@@ -1784,4 +1784,30 @@ mod tests {
         assert!(err && m.starts_with(&bad.display().to_string()), "{m}");
         std::fs::remove_dir_all(&dir).ok();
     }
+
+    #[test]
+    fn choosing_a_scene_file_loads_its_meshes_and_a_missing_one_changes_nothing() {
+        let obj = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/problems/rooms.obj");
+        let mut a = QuadplanApp::with_problem(
+            Problem::from_toml_str(
+                "[start]\nposition = [1.2, 2.5, 1.0]\n[goal]\nposition = [1.2, 2.5, 1.5]\n",
+                Path::new("inline.toml"),
+            )
+            .unwrap(),
+            false,
+        );
+        assert_eq!(a.problem().scene.triangle_count(), 0);
+        a.set_scene_file(Some(&obj));
+        assert!(a.message().is_none(), "{:?}", a.message());
+        assert!(a.problem().scene.triangle_count() > 12);
+        assert!(a.is_dirty());
+        let rev = a.problem_rev;
+        let tris = a.problem().scene.triangle_count();
+        a.set_scene_file(Some(Path::new("/nonexistent/scene.obj")));
+        let (m, err) = a.message().unwrap();
+        assert!(err && m.contains("/nonexistent/scene.obj"), "{m}");
+        assert_eq!(a.problem().scene.triangle_count(), tris);
+        assert_eq!(a.problem().source.file.as_deref(), Some(obj.as_path()));
+        assert_eq!(a.problem_rev, rev);
+    }
 }
