@@ -7,6 +7,7 @@ use bytemuck::{Pod, Zeroable};
 use quadplan_core::math::{Vec3, world_from_body};
 use quadplan_core::view::Layer;
 use quadplan_core::{Canvas, Color, Quadrotor, State};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 /// Line width of the problem layer (grid, axes), points.
@@ -54,8 +55,11 @@ pub struct Series {
 /// What one layer holds.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LayerGeometry {
-    /// Filled triangles, three vertices each.
+    /// Vertices of the filled triangles (shared between the triangles of
+    /// one mesh, so a large mesh costs the GPU a third of the vertices).
     pub triangles: Vec<TriVertex>,
+    /// Three indices into `triangles` per triangle.
+    pub indices: Vec<u32>,
     /// Lines.
     pub lines: Vec<LineInstance>,
     /// 2D series.
@@ -136,7 +140,7 @@ impl LayerCache {
 
     /// Triangles in all layers.
     pub fn triangle_count(&self) -> usize {
-        self.layers.iter().map(|l| l.triangles.len() / 3).sum()
+        self.layers.iter().map(|l| l.indices.len() / 3).sum()
     }
 
     fn clear(&mut self, i: usize) {
@@ -207,13 +211,20 @@ impl Canvas for GeometryCanvas<'_> {
     fn triangles(&mut self, triangles: &[[[f64; 3]; 3]], color: Color) {
         let color = rgba8(color);
         if let Some(t) = self.target() {
-            t.triangles.reserve(triangles.len() * 3);
-            t.triangles.extend(triangles.iter().flat_map(|tri| {
-                tri.map(|p| TriVertex {
-                    pos: [p[0] as f32, p[1] as f32, p[2] as f32],
-                    color,
-                })
-            }));
+            // Share vertices between the triangles of this mesh.
+            let mut index_of: HashMap<[u32; 3], u32> = HashMap::with_capacity(triangles.len());
+            t.indices.reserve(triangles.len() * 3);
+            for tri in triangles {
+                for p in tri {
+                    let pos = [p[0] as f32, p[1] as f32, p[2] as f32];
+                    let next = t.triangles.len() as u32;
+                    let i = *index_of.entry(pos.map(f32::to_bits)).or_insert_with(|| {
+                        t.triangles.push(TriVertex { pos, color });
+                        next
+                    });
+                    t.indices.push(i);
+                }
+            }
         }
     }
 
@@ -241,6 +252,8 @@ impl Canvas for GeometryCanvas<'_> {
     fn quadrotor(&mut self, quad: &Quadrotor, state: &State, color: Color) {
         let tris = quadrotor_triangles(quad, state, color);
         if let Some(t) = self.target() {
+            let base = t.triangles.len() as u32;
+            t.indices.extend(base..base + tris.len() as u32);
             t.triangles.extend(tris);
         }
     }

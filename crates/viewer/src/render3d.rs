@@ -31,7 +31,8 @@ struct Uniforms {
 struct GpuLayer {
     version: u64,
     triangles: Option<wgpu::Buffer>,
-    triangle_vertices: u32,
+    indices: Option<wgpu::Buffer>,
+    index_count: u32,
     lines: Option<wgpu::Buffer>,
     line_count: u32,
 }
@@ -250,7 +251,8 @@ impl SceneGpu {
                 .map(|_| GpuLayer {
                     version: 0,
                     triangles: None,
-                    triangle_vertices: 0,
+                    indices: None,
+                    index_count: 0,
                     lines: None,
                     line_count: 0,
                 })
@@ -337,20 +339,30 @@ impl SceneGpu {
             return;
         }
         layer.version = version;
-        layer.triangle_vertices = geometry.triangles.len() as u32;
+        layer.index_count = geometry.indices.len() as u32;
         layer.line_count = geometry.lines.len() as u32;
         upload_into(
             device,
             queue,
             &mut layer.triangles,
             bytemuck::cast_slice(&geometry.triangles),
+            wgpu::BufferUsages::VERTEX,
             "quadplan triangles",
+        );
+        upload_into(
+            device,
+            queue,
+            &mut layer.indices,
+            bytemuck::cast_slice(&geometry.indices),
+            wgpu::BufferUsages::INDEX,
+            "quadplan triangle indices",
         );
         upload_into(
             device,
             queue,
             &mut layer.lines,
             bytemuck::cast_slice(&geometry.lines),
+            wgpu::BufferUsages::VERTEX,
             "quadplan lines",
         );
     }
@@ -362,6 +374,7 @@ fn upload_into(
     queue: &wgpu::Queue,
     buffer: &mut Option<wgpu::Buffer>,
     bytes: &[u8],
+    usage: wgpu::BufferUsages,
     label: &str,
 ) {
     if bytes.is_empty() {
@@ -372,7 +385,7 @@ fn upload_into(
         *buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: size.next_power_of_two().max(256),
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         }));
     }
@@ -468,9 +481,12 @@ impl CallbackTrait for SceneCallback {
         pass.set_bind_group(0, &gpu.uniform_group, &[]);
         pass.set_pipeline(&gpu.tri_pipeline);
         for layer in &gpu.layers {
-            if let (Some(buf), n @ 1..) = (&layer.triangles, layer.triangle_vertices) {
-                pass.set_vertex_buffer(0, buf.slice(..));
-                pass.draw(0..n, 0..1);
+            if let (Some(vertices), Some(indices), n @ 1..) =
+                (&layer.triangles, &layer.indices, layer.index_count)
+            {
+                pass.set_vertex_buffer(0, vertices.slice(..));
+                pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..n, 0, 0..1);
             }
         }
         pass.set_pipeline(&gpu.line_pipeline);
