@@ -6,7 +6,15 @@
 //! [`CallbackTrait::paint`], so it works whatever egui's pass has (eframe
 //! and egui_kittest differ in depth and sample count). Each layer's vertex
 //! buffer is uploaded only when its version changed: a large scene is sent
-//! to the GPU once, not every frame.
+//! to the GPU once, not every frame. Triangles are indexed, their vertices
+//! shared within a mesh.
+//!
+//! Frame time measured with `quadplan --bench-frames 100` (the camera
+//! orbits every frame, vsync off) on Mesa's software Vulkan driver
+//! (lavapipe) under `xvfb-run`, 1280×800, on a 2-core machine shared with
+//! other builds (load ≈ 4), release build: the terrain of 1,002,528
+//! triangles written by `examples/big_scene.rs` took 544 ms a frame (median
+//! 534 ms); the demo problem (852 triangles) 96 ms.
 
 use crate::canvas3d::{LayerCache, LayerGeometry, LineInstance, TriVertex};
 use bytemuck::{Pod, Zeroable};
