@@ -94,7 +94,11 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
     flag("seed", "--seed", o.seed.map(|s| s as f64));
     flag("time_limit", "--time-limit", o.time_limit);
     flag("threads", "--threads", o.threads.map(|t| t as f64));
-    flag("tolerance", "--tolerance", Some(o.tolerance));
+    // Planners with a goal region instead of a tolerance (rrt, sst) ignore
+    // it; the plan's gaps are still reported against it.
+    if has("tolerance") {
+        values.set("tolerance", o.tolerance);
+    }
     if let Err(list) = values.validate(&descriptors) {
         errors.extend(list.into_iter().map(|e| e.message));
     }

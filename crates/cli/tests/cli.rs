@@ -340,3 +340,28 @@ fn bench_refuses_an_unknown_planner_and_a_bad_shard() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("shard"), "{}", stderr(&o));
 }
+
+#[test]
+fn plan_with_a_goal_region_planner_needs_no_tolerance_parameter() {
+    let out = tmp("rrt-plan.json");
+    let o = cli(&[
+        "plan",
+        &asset("wall.toml"),
+        "--planner",
+        "rrt",
+        "--seed",
+        "1",
+        "--time-limit",
+        "20",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let plan = read(&out);
+    assert!(plan.contains("\"segments\""), "{plan}");
+    // Its joints are exact; only the goal is a region, so `check` at 1e-6
+    // reports the goal gap and fails.
+    let o = cli(&["check", out.to_str().unwrap(), &asset("wall.toml")]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+}
