@@ -13,6 +13,10 @@ use quadplan_core::{
 };
 use std::time::Instant;
 
+/// While the pool has fewer segments than this, a round without a clear
+/// path grows it geometrically (by a quarter); beyond, by `added_segments`.
+const MAX_GROWTH_POOL: usize = 50_000;
+
 /// Settings of [`GlobalLocal`], one field per parameter.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GlobalLocalSettings {
@@ -349,7 +353,14 @@ impl GlobalLocal {
         let mut best: Option<(f64, Vec<Segment>)> = None;
         let mut penalties: Vec<(usize, usize)> = Vec::new();
         let mut status = PlanStatus::IterationLimit;
-        for round in 0..s.max_iterations {
+        // Rounds of local search; rounds that find no clear path only grow
+        // the pool and do not count (a narrow passage, such as a window,
+        // may need many more segments than the first generation).
+        let mut round = 0;
+        loop {
+            if round >= s.max_iterations {
+                break;
+            }
             if cancel.is_cancelled() {
                 status = PlanStatus::Cancelled;
                 break;
@@ -395,6 +406,13 @@ impl GlobalLocal {
                     ),
                 ));
                 let t = Instant::now();
+                // Grow by a quarter of what was generated, up to
+                // MAX_GROWTH_POOL segments; then by `added_segments`.
+                let more = if generated < MAX_GROWTH_POOL {
+                    (generated / 4).max(s.added_segments).max(1)
+                } else {
+                    s.added_segments.max(1)
+                };
                 pool.extend(threads.install(|| {
                     generate(
                         problem,
@@ -405,10 +423,10 @@ impl GlobalLocal {
                         margin,
                         s.seed,
                         generated,
-                        s.added_segments.max(1),
+                        more,
                     )
                 }));
-                generated += s.added_segments.max(1);
+                generated += more;
                 times.generation += t.elapsed().as_secs_f64();
                 status = PlanStatus::NotFound;
                 continue;
@@ -529,8 +547,13 @@ impl GlobalLocal {
                 ),
             ));
             status = PlanStatus::IterationLimit;
+            round += 1;
         }
         times.total = elapsed();
+        if best.is_none() && status == PlanStatus::TimeLimit {
+            // No candidate at all before the time limit.
+            status = PlanStatus::NotFound;
+        }
 
         let plan =
             best.map(|(_, segs)| self.finish_plan(problem, sim, segs, s, status.is_solved()));
