@@ -188,8 +188,25 @@ where
         .y_desc("success rate")
         .draw()
         .map_err(err)?;
-    for (i, name) in planners(results).iter().enumerate() {
-        let rows: Vec<&RunResult> = results.iter().filter(|r| &r.planner == name).collect();
+    // One curve per planner and simulator (the simulator named when it is
+    // not the default).
+    let mut curves: Vec<(String, String)> = Vec::new();
+    for r in results {
+        let key = (r.planner.clone(), r.simulator.clone());
+        if !curves.contains(&key) {
+            curves.push(key);
+        }
+    }
+    for (i, (planner, sim)) in curves.iter().enumerate() {
+        let name = if sim == "rk45" {
+            planner.clone()
+        } else {
+            format!("{planner} ({sim})")
+        };
+        let rows: Vec<&RunResult> = results
+            .iter()
+            .filter(|r| &r.planner == planner && &r.simulator == sim)
+            .collect();
         let mut times: Vec<f64> = rows
             .iter()
             .filter(|r| r.success)
@@ -225,7 +242,8 @@ where
 /// Writes `time_to_solution.{png,svg}` and `success_vs_time.{png,svg}`.
 pub fn write_plots(dir: &Path, results: &[RunResult]) -> Result<()> {
     register_font();
-    let size = (1000, 700);
+    // Wide enough for a column label per problem.
+    let size = (1000.max(90 * columns(results).len() as u32 + 120), 700);
     let ctx = |name: &str, e: String| anyhow!("drawing {}: {e}", dir.join(name).display());
     let p = dir.join("time_to_solution.png");
     strip(&BitMapBackend::new(&p, size).into_drawing_area(), results)
