@@ -12,7 +12,7 @@
 use crate::kdtree::KdTree;
 use crate::rng::Rng;
 use quadplan_core::math::Vec3;
-use quadplan_core::{Actuators, Problem, Segment, Simulator, State};
+use quadplan_core::{Actuators, CancelToken, Problem, Segment, Simulator, State};
 use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -86,11 +86,15 @@ pub fn generate(
     seed: u64,
     first: usize,
     count: usize,
+    cancel: &CancelToken,
 ) -> Vec<PoolSegment> {
     let b = problem.bounds;
     (first..first + count)
         .into_par_iter()
         .filter_map(|i| {
+            if cancel.is_cancelled() {
+                return None;
+            }
             let mut rng = Rng::for_item(seed, 1, i as u64);
             let p = Vec3::new(
                 rng.range(b.min[0], b.max[0]),
@@ -139,8 +143,9 @@ pub enum PathStep {
 }
 
 impl Graph {
-    /// Builds the graph.
-    pub fn new(problem: &Problem, pool: &[PoolSegment], k: usize) -> Self {
+    /// Builds the graph. Once `cancel` is set, the remaining nodes get no
+    /// neighbour edges (the caller then stops).
+    pub fn new(problem: &Problem, pool: &[PoolSegment], k: usize, cancel: &CancelToken) -> Self {
         let mut nodes = vec![problem.start, problem.goal];
         for p in pool {
             nodes.push(p.segment.start);
@@ -149,7 +154,13 @@ impl Graph {
         let tree = KdTree::new(nodes.iter().map(scaled).collect());
         let neighbours: Vec<Vec<(usize, f64)>> = nodes
             .par_iter()
-            .map(|s| tree.nearest(&scaled(s), k + 1))
+            .map(|s| {
+                if cancel.is_cancelled() {
+                    Vec::new()
+                } else {
+                    tree.nearest(&scaled(s), k + 1)
+                }
+            })
             .collect();
         let mut adj = vec![Vec::new(); nodes.len()];
         for (a, list) in neighbours.iter().enumerate() {

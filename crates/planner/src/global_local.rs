@@ -336,6 +336,7 @@ impl GlobalLocal {
                 s.seed,
                 0,
                 count,
+                cancel,
             )
         });
         let mut generated = count;
@@ -371,12 +372,15 @@ impl GlobalLocal {
             }
             // Graph and cheapest clear path (edges checked lazily).
             let t = Instant::now();
-            let mut graph = threads.install(|| Graph::new(problem, &pool, s.neighbours));
+            let mut graph = threads.install(|| Graph::new(problem, &pool, s.neighbours, cancel));
             for &(a, b) in &penalties {
                 graph.penalise(a, b, 3.0);
             }
             let mut removed = 0;
             let path = loop {
+                if cancel.is_cancelled() {
+                    break None;
+                }
                 let Some((path, cost)) = graph.shortest_path() else {
                     break None;
                 };
@@ -396,6 +400,10 @@ impl GlobalLocal {
                 }
             };
             times.graph += t.elapsed().as_secs_f64();
+            if cancel.is_cancelled() {
+                status = PlanStatus::Cancelled;
+                break;
+            }
             let Some((path, cost)) = path else {
                 events.event(StepEvent::note(
                     StepKind::ShortestPath,
@@ -424,6 +432,7 @@ impl GlobalLocal {
                         s.seed,
                         generated,
                         more,
+                        cancel,
                     )
                 }));
                 generated += more;
@@ -532,6 +541,7 @@ impl GlobalLocal {
                     s.seed,
                     generated,
                     s.added_segments,
+                    cancel,
                 )
             }));
             generated += s.added_segments;
