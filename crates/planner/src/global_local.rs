@@ -323,22 +323,27 @@ impl GlobalLocal {
         };
         let margin = s.clearance_margin;
 
+        // Pool segments `first..first + count`; item `i` depends only on the
+        // seed and `i`, so growing the pool in rounds gives the same pool.
+        let generate_from = |first: usize, count: usize| {
+            threads.install(|| {
+                generate(
+                    problem,
+                    sim,
+                    hover,
+                    s.actuator_variation,
+                    s.segment_duration,
+                    margin,
+                    s.seed,
+                    first,
+                    count,
+                    cancel,
+                )
+            })
+        };
         let t = Instant::now();
         let count = (s.segments_per_cubic_metre * problem.bounds.volume()).ceil() as usize;
-        let mut pool = threads.install(|| {
-            generate(
-                problem,
-                sim,
-                hover,
-                s.actuator_variation,
-                s.segment_duration,
-                margin,
-                s.seed,
-                0,
-                count,
-                cancel,
-            )
-        });
+        let mut pool = generate_from(0, count);
         let mut generated = count;
         times.generation += t.elapsed().as_secs_f64();
         events.event(StepEvent::note(
@@ -421,20 +426,7 @@ impl GlobalLocal {
                 } else {
                     s.added_segments.max(1)
                 };
-                pool.extend(threads.install(|| {
-                    generate(
-                        problem,
-                        sim,
-                        hover,
-                        s.actuator_variation,
-                        s.segment_duration,
-                        margin,
-                        s.seed,
-                        generated,
-                        more,
-                        cancel,
-                    )
-                }));
+                pool.extend(generate_from(generated, more));
                 generated += more;
                 times.generation += t.elapsed().as_secs_f64();
                 status = PlanStatus::NotFound;
@@ -530,20 +522,7 @@ impl GlobalLocal {
             }));
             let t = Instant::now();
             let before = pool.len();
-            pool.extend(threads.install(|| {
-                generate(
-                    problem,
-                    sim,
-                    hover,
-                    s.actuator_variation,
-                    s.segment_duration,
-                    margin,
-                    s.seed,
-                    generated,
-                    s.added_segments,
-                    cancel,
-                )
-            }));
+            pool.extend(generate_from(generated, s.added_segments));
             generated += s.added_segments;
             times.generation += t.elapsed().as_secs_f64();
             events.event(StepEvent::note(
