@@ -27,14 +27,26 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-fn planners(results: &[RunResult]) -> Vec<String> {
-    let mut names: Vec<String> = Vec::new();
+/// The distinct values of `key` over `results`, in the order they first
+/// appear.
+fn first_seen<K: PartialEq>(results: &[RunResult], key: impl Fn(&RunResult) -> K) -> Vec<K> {
+    let mut out: Vec<K> = Vec::new();
     for r in results {
-        if !names.contains(&r.planner) {
-            names.push(r.planner.clone());
+        let k = key(r);
+        if !out.contains(&k) {
+            out.push(k);
         }
     }
-    names
+    out
+}
+
+/// `name`, with the simulator in brackets when it is not the default.
+fn with_simulator(name: &str, simulator: &str) -> String {
+    if simulator == "rk45" {
+        name.to_string()
+    } else {
+        format!("{name} ({simulator})")
+    }
 }
 
 fn time_range(results: &[RunResult]) -> (f64, f64) {
@@ -53,17 +65,10 @@ fn time_range(results: &[RunResult]) -> (f64, f64) {
     (lo / 2.0, hi * 2.0)
 }
 
-/// The problems (with the simulator where it is not the default), in the
-/// order they first appear: one column each in the strip plot.
+/// The problems and simulators, in the order they first appear: one column
+/// each in the strip plot.
 fn columns(results: &[RunResult]) -> Vec<(String, String)> {
-    let mut cols: Vec<(String, String)> = Vec::new();
-    for r in results {
-        let key = (r.problem.clone(), r.simulator.clone());
-        if !cols.contains(&key) {
-            cols.push(key);
-        }
-    }
-    cols
+    first_seen(results, |r| (r.problem.clone(), r.simulator.clone()))
 }
 
 fn strip<DB: DrawingBackend>(
@@ -76,18 +81,9 @@ where
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
     root.fill(&WHITE).map_err(err)?;
     let cols = columns(results);
-    let names = planners(results);
+    let names = first_seen(results, |r| r.planner.clone());
     let (lo, hi) = time_range(results);
-    let labels: Vec<String> = cols
-        .iter()
-        .map(|(pr, s)| {
-            if s == "rk45" {
-                pr.clone()
-            } else {
-                format!("{pr} ({s})")
-            }
-        })
-        .collect();
+    let labels: Vec<String> = cols.iter().map(|(pr, s)| with_simulator(pr, s)).collect();
     let mut chart = ChartBuilder::on(root)
         .caption(
             "time to a plan within tolerance (x: failed run, at its wall time)",
@@ -190,19 +186,9 @@ where
         .map_err(err)?;
     // One curve per planner and simulator (the simulator named when it is
     // not the default).
-    let mut curves: Vec<(String, String)> = Vec::new();
-    for r in results {
-        let key = (r.planner.clone(), r.simulator.clone());
-        if !curves.contains(&key) {
-            curves.push(key);
-        }
-    }
+    let curves = first_seen(results, |r| (r.planner.clone(), r.simulator.clone()));
     for (i, (planner, sim)) in curves.iter().enumerate() {
-        let name = if sim == "rk45" {
-            planner.clone()
-        } else {
-            format!("{planner} ({sim})")
-        };
+        let name = with_simulator(planner, sim);
         let rows: Vec<&RunResult> = results
             .iter()
             .filter(|r| &r.planner == planner && &r.simulator == sim)
