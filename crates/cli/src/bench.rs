@@ -255,9 +255,9 @@ fn run_one(
             .expect("validated"),
         calls: calls.clone(),
     };
-    let mut values =
-        crate::plan::parse_params(&o.params, &planner.parameters()).expect("validated");
-    let has = |n: &str| planner.parameters().iter().any(|d| d.name == n);
+    let descriptors = planner.parameters();
+    let mut values = crate::plan::parse_params(&o.params, &descriptors).expect("validated");
+    let has = |n: &str| descriptors.iter().any(|d| d.name == n);
     for (k, v) in [
         ("seed", job.seed as f64),
         ("time_limit", o.time_limit),
