@@ -2,34 +2,12 @@
 
 use quadplan_core::check::check_plan;
 use quadplan_core::math::Vec3;
-use quadplan_core::{
-    Bounds, CancelToken, ParamValues, Planner, PlannerError, Problem, Quadrotor, State, StepEvent,
-    StepKind, load_problem,
-};
+use quadplan_core::{CancelToken, ParamValues, Planner, PlannerError, State, StepEvent, StepKind};
 use quadplan_planner::GlobalLocal;
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-fn asset(name: &str) -> Problem {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets/problems")
-        .join(name);
-    load_problem(&path).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn params(pairs: &[(&str, f64)]) -> ParamValues {
-    let mut v = ParamValues::default();
-    for (k, x) in pairs {
-        v.set(k, *x);
-    }
-    v
-}
-
-fn sim() -> Box<dyn quadplan_core::Simulator> {
-    quadplan_planner::builtin_registry()
-        .simulator("rk45", &ParamValues::default())
-        .unwrap()
-}
+mod common;
+use common::{asset, params, sealed, sim};
 
 #[test]
 fn same_seed_gives_the_same_plan_bit_for_bit_on_one_and_two_threads() {
@@ -104,36 +82,6 @@ fn the_final_plan_joins_all_twelve_variables_and_stays_clear() {
     let check = check_plan(&problem, sim().as_ref(), &plan).unwrap();
     assert!(check.passes(1e-6), "{:?}", check.violations);
     assert_eq!(plan.metrics.touching_samples, Some(0));
-}
-
-/// A goal inside a closed box of walls.
-fn sealed() -> Problem {
-    let (c, r, t) = ([3.0, 3.0, 1.5], 0.6, 0.1);
-    let mut boxes = Vec::new();
-    for axis in 0..3 {
-        for side in [-1.0, 1.0] {
-            let mut min = [c[0] - r - t, c[1] - r - t, c[2] - r - t];
-            let mut max = [c[0] + r + t, c[1] + r + t, c[2] + r + t];
-            if side < 0.0 {
-                max[axis] = c[axis] - r;
-            } else {
-                min[axis] = c[axis] + r;
-            }
-            boxes.push(Bounds { min, max });
-        }
-    }
-    Problem::new(
-        "sealed goal",
-        Quadrotor::default(),
-        State::at_rest(Vec3::new(0.5, 0.5, 1.0)),
-        State::at_rest(Vec3::new(3.0, 3.0, 1.5)),
-        boxes,
-        Some(Bounds {
-            min: [0.0, 0.0, 0.0],
-            max: [5.0, 5.0, 3.0],
-        }),
-    )
-    .unwrap()
 }
 
 #[test]

@@ -6,33 +6,14 @@
 use quadplan_core::check::check_plan;
 use quadplan_core::math::Vec3;
 use quadplan_core::{
-    Bounds, CancelToken, ParamValues, PlanOutcome, PlanStatus, Planner, PlannerError, Problem,
-    Quadrotor, State, StepEvent, StepKind, load_problem,
+    CancelToken, ParamValues, PlanOutcome, PlanStatus, Planner, PlannerError, Problem, State,
+    StepEvent, StepKind,
 };
 use quadplan_planner::{GoalRegion, Rrt, RrtSqp, SamplingSettings, Sst};
-use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-fn asset(name: &str) -> Problem {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../assets/problems")
-        .join(name);
-    load_problem(&path).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn params(pairs: &[(&str, f64)]) -> ParamValues {
-    let mut v = ParamValues::default();
-    for (k, x) in pairs {
-        v.set(k, *x);
-    }
-    v
-}
-
-fn sim() -> Box<dyn quadplan_core::Simulator> {
-    quadplan_planner::builtin_registry()
-        .simulator("rk45", &ParamValues::default())
-        .unwrap()
-}
+mod common;
+use common::{asset, params, sealed, sim};
 
 fn solve(
     planner: &dyn Planner,
@@ -198,36 +179,6 @@ fn same_seed_gives_the_same_plan_bit_for_bit() {
         ("max_iterations", 3000.0),
     ]);
     assert_ne!(run(&Sst, &p), run(&Sst, &other));
-}
-
-/// A goal inside a closed box of walls.
-fn sealed() -> Problem {
-    let (c, r, t) = ([3.0, 3.0, 1.5], 0.6, 0.1);
-    let mut boxes = Vec::new();
-    for axis in 0..3 {
-        for side in [-1.0, 1.0] {
-            let mut min = [c[0] - r - t, c[1] - r - t, c[2] - r - t];
-            let mut max = [c[0] + r + t, c[1] + r + t, c[2] + r + t];
-            if side < 0.0 {
-                max[axis] = c[axis] - r;
-            } else {
-                min[axis] = c[axis] + r;
-            }
-            boxes.push(Bounds { min, max });
-        }
-    }
-    Problem::new(
-        "sealed goal",
-        Quadrotor::default(),
-        State::at_rest(Vec3::new(0.5, 0.5, 1.0)),
-        State::at_rest(Vec3::new(3.0, 3.0, 1.5)),
-        boxes,
-        Some(Bounds {
-            min: [0.0, 0.0, 0.0],
-            max: [5.0, 5.0, 3.0],
-        }),
-    )
-    .unwrap()
 }
 
 #[test]
