@@ -71,36 +71,8 @@ enum Command {
     Plan {
         /// Problem file (TOML).
         problem: PathBuf,
-        /// Planner (see `list`).
-        #[arg(long, default_value = "global-local")]
-        planner: String,
-        /// Simulator (see `list`).
-        #[arg(long, default_value = "rk45")]
-        simulator: String,
-        /// Seed.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Wall-clock limit, s.
-        #[arg(long = "time-limit")]
-        time_limit: Option<f64>,
-        /// Largest allowed gap (max norm over the 12 state variables).
-        #[arg(long, default_value_t = 1e-6)]
-        tolerance: f64,
-        /// Worker threads (0 = one per core).
-        #[arg(long)]
-        threads: Option<u64>,
-        /// A planner parameter, NAME=VALUE (repeatable; see `list`).
-        #[arg(long = "param", value_name = "NAME=VALUE")]
-        params: Vec<String>,
-        /// Write the plan (JSON) here.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Write the step log (one JSON event per line) here.
-        #[arg(long)]
-        log: Option<PathBuf>,
-        /// No progress on stderr.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        options: plan::PlanOptions,
     },
     /// Runs planners × simulators × problems × seeds and reports (results.csv, summary.md, plots).
     Bench(BenchArgs),
@@ -220,33 +192,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             tolerance,
             simulator,
         } => check(&registry, &plan, &problem, tolerance, &simulator),
-        Command::Plan {
-            problem,
-            planner,
-            simulator,
-            seed,
-            time_limit,
-            tolerance,
-            threads,
-            params,
-            out,
-            log,
-            quiet,
-        } => {
-            let opts = plan::PlanOptions {
-                planner,
-                simulator,
-                seed,
-                time_limit,
-                tolerance,
-                threads,
-                params,
-                out,
-                log,
-                quiet,
-            };
-            plan::run(&registry, &problem, &opts)
-        }
+        Command::Plan { problem, options } => plan::run(&registry, &problem, &options),
         Command::Bench(b) => match b.merge {
             Some(BenchCommand::Merge {
                 dirs,

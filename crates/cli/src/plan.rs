@@ -10,16 +10,37 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 /// Options of `plan`.
+#[derive(clap::Args)]
 pub struct PlanOptions {
+    /// Planner (see `list`).
+    #[arg(long, default_value = "global-local")]
     pub planner: String,
+    /// Simulator (see `list`).
+    #[arg(long, default_value = "rk45")]
     pub simulator: String,
+    /// Seed.
+    #[arg(long)]
     pub seed: Option<u64>,
+    /// Wall-clock limit, s.
+    #[arg(long = "time-limit")]
     pub time_limit: Option<f64>,
+    /// Largest allowed gap (max norm over the 12 state variables).
+    #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
+    /// Worker threads (0 = one per core).
+    #[arg(long)]
     pub threads: Option<u64>,
+    /// A planner parameter, NAME=VALUE (repeatable; see `list`).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
     pub params: Vec<String>,
+    /// Write the plan (JSON) here.
+    #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the step log (one JSON event per line) here.
+    #[arg(long)]
     pub log: Option<PathBuf>,
+    /// No progress on stderr.
+    #[arg(long)]
     pub quiet: bool,
 }
 
