@@ -15,6 +15,9 @@ pub const CHECK_STEP_SECS: f64 = 0.005;
 /// at least 8 samples.
 pub const CHECK_STEP_METRES: f64 = 0.05;
 
+/// Relative slack on the actuator limits `[0, max_actuator]` (rounding).
+pub const ACTUATOR_TOLERANCE: f64 = 1e-9;
+
 /// What re-simulating a plan found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanCheck {
@@ -22,8 +25,13 @@ pub struct PlanCheck {
     pub violations: Violations,
     /// Each segment's simulated end state.
     pub segment_ends: Vec<State>,
-    /// Sampled states where the body touches an obstacle.
+    /// Sampled states where the body penetrates an obstacle deeper than
+    /// [`CONTACT_TOLERANCE`](crate::validity::CONTACT_TOLERANCE) (the
+    /// clearance rule at margin 0: resting contact is allowed).
     pub touching_samples: usize,
+    /// Segments whose actuators leave `[0, max_actuator]` (see
+    /// [`Quadrotor::actuator_limit`](crate::Quadrotor::actuator_limit)).
+    pub actuator_violations: usize,
     /// Sampled states whose position leaves the bounds.
     pub outside_samples: usize,
     /// Samples checked.
@@ -35,12 +43,13 @@ pub struct PlanCheck {
 }
 
 impl PlanCheck {
-    /// Whether every gap is within `tolerance` and no sample touches an
-    /// obstacle or leaves the bounds.
+    /// Whether every gap is within `tolerance`, no sample penetrates an
+    /// obstacle or leaves the bounds, and every actuator is within its limits.
     pub fn passes(&self, tolerance: f64) -> bool {
         self.violations.max() <= tolerance
             && self.touching_samples == 0
             && self.outside_samples == 0
+            && self.actuator_violations == 0
     }
 }
 
@@ -107,7 +116,19 @@ pub fn check_plan(
     let (samples, segment_ends) = sample_plan(problem, simulator, plan)?;
     let touching_samples = samples
         .iter()
-        .filter(|s| problem.scene.touches(&problem.quadrotor, &s.state, 0.0))
+        .filter(|s| crate::validity::penetrates(problem, &s.state))
+        .count();
+    let limit = problem.quadrotor.actuator_limit();
+    let slack = ACTUATOR_TOLERANCE * limit;
+    let actuator_violations = plan
+        .segments
+        .iter()
+        .filter(|g| {
+            g.actuators
+                .0
+                .iter()
+                .any(|&d| !(-slack..=limit + slack).contains(&d))
+        })
         .count();
     let outside_samples = samples
         .iter()
@@ -117,6 +138,7 @@ pub fn check_plan(
         violations: violations(problem, plan, &segment_ends),
         samples_checked: samples.len(),
         touching_samples,
+        actuator_violations,
         outside_samples,
         duration_secs: plan.duration_secs(),
         segment_ends,

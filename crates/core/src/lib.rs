@@ -36,6 +36,7 @@ pub mod registry;
 pub mod scene;
 pub mod simulator;
 pub mod state;
+pub mod validity;
 pub mod view;
 
 pub use event::{StepEvent, StepKind, Violations};
@@ -45,9 +46,10 @@ pub use planner::{
     CancelToken, Capabilities, EventSink, PlanOutcome, PlanStatus, Planner, PlannerError,
 };
 pub use problem::{LoadError, Problem, load_problem};
-pub use quadrotor::{Actuators, Quadrotor};
+pub use quadrotor::{Actuators, CollisionShape, Quadrotor};
 pub use registry::{ModuleInfo, Registry};
 pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene};
 pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;
+pub use validity::ClearanceRule;
 pub use view::{Canvas, Color, Layer, View, ViewInput};

@@ -163,6 +163,36 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The span of the key a `"quadrotor.KEY ..."` message names, found in the
+/// table that starts at `table`; `table` itself when the key is not written
+/// there.
+fn key_span(text: &str, table: Range<usize>, message: &str) -> Range<usize> {
+    let Some(key) = message.strip_prefix("quadrotor.").and_then(|m| {
+        m.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .next()
+    }) else {
+        return table;
+    };
+    // The span may cover only the `[quadrotor]` header: read on to the
+    // next table header.
+    let body = &text[table.start.min(text.len())..];
+    let mut offset = 0;
+    for (i, line) in body.split_inclusive('\n').enumerate() {
+        let trimmed = line.trim_start();
+        if i > 0 && trimmed.starts_with('[') {
+            break;
+        }
+        if let Some(rest) = trimmed.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            let start = table.start + offset + (line.len() - trimmed.len());
+            return start..start + key.len();
+        }
+        offset += line.len();
+    }
+    table
+}
+
 /// serde's "unknown field `x`, expected one of `a`, `b`" with a hint.
 fn with_suggestion(message: &str) -> String {
     let message = message.trim_end();
@@ -249,7 +279,8 @@ impl Problem {
 
     /// Every reason this problem cannot be planned: bad quadrotor
     /// properties, non-finite start or goal, start or goal outside the
-    /// bounds or touching an obstacle.
+    /// bounds or penetrating an obstacle (resting on a surface or standing
+    /// close to one is fine; see [`crate::validity`]).
     pub fn validate(&self) -> Vec<String> {
         let mut errors = self.quadrotor.validate().err().unwrap_or_default();
         if self
@@ -288,9 +319,9 @@ impl Problem {
                 "{which} pitch must lie strictly between -π/2 and π/2"
             ));
         }
-        if self.quadrotor.validate().is_ok() && self.scene.touches(&self.quadrotor, s, 0.0) {
+        if self.quadrotor.validate().is_ok() && crate::validity::penetrates(self, s) {
             errors.push(format!(
-                "{which} at [{}, {}, {}]: the body touches an obstacle",
+                "{which} at [{}, {}, {}]: the body penetrates an obstacle (touching is allowed)",
                 p.x, p.y, p.z
             ));
         }
@@ -331,7 +362,10 @@ impl Problem {
             .map(|q| *q.get_ref())
             .unwrap_or_default();
         if let (Some(q), Err(list)) = (&raw.quadrotor, quadrotor.validate()) {
-            errors.extend(list.into_iter().map(|m| (place(q.span()), m)));
+            errors.extend(
+                list.into_iter()
+                    .map(|m| (place(key_span(text, q.span(), &m)), m)),
+            );
         }
 
         let base_dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -519,4 +553,86 @@ pub fn load_obj(path: &Path) -> Result<Vec<Obstacle>, String> {
         return Err(format!("OBJ file {} has no triangles", path.display()));
     }
     Ok(obstacles)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quadrotor::CollisionShape;
+
+    fn parse(text: &str) -> Result<Problem, LoadError> {
+        Problem::from_toml_str(text, Path::new("quad.toml"))
+    }
+
+    #[test]
+    fn physical_quadrotor_keys_are_read_and_written_back() {
+        let text = r#"
+[quadrotor]
+center_mass = 0.034
+rotor_mass = 0.0
+inertia = [1.657171e-5, 1.6655602e-5, 2.9261652e-5]
+max_actuator = 0.1084005
+collision = { sphere = 0.25 }
+[start]
+position = [0.0, 0.0, 1.0]
+[goal]
+position = [0.0, 0.0, 2.0]
+"#;
+        let p = parse(text).unwrap();
+        assert_eq!(
+            p.quadrotor.inertia,
+            Some([1.657171e-5, 1.6655602e-5, 2.9261652e-5])
+        );
+        assert_eq!(p.quadrotor.max_actuator, Some(0.1084005));
+        assert_eq!(p.quadrotor.collision, Some(CollisionShape::Sphere(0.25)));
+        let again = parse(&p.to_toml()).unwrap();
+        assert_eq!(again.quadrotor, p.quadrotor);
+        let boxed = parse(&text.replace("{ sphere = 0.25 }", "{ box = [0.3, 0.3, 0.1] }")).unwrap();
+        assert_eq!(
+            boxed.quadrotor.collision,
+            Some(CollisionShape::Box([0.3, 0.3, 0.1]))
+        );
+        // Without the keys nothing changes.
+        let plain =
+            parse("[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n")
+                .unwrap();
+        assert_eq!(plain.quadrotor, Quadrotor::default());
+    }
+
+    #[test]
+    fn bad_physical_keys_name_their_line_and_column() {
+        let text = "[quadrotor]\narm_length = 0.15\n  max_actuator = 1.0\ninertia = [1.0, 1.0, 5.0]\n[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n";
+        let e = parse(text).unwrap_err();
+        let shown = e.to_string();
+        assert!(
+            shown.contains("quad.toml:3:3: quadrotor.max_actuator is 1"),
+            "{shown}"
+        );
+        assert!(shown.contains("cannot lift"), "{shown}");
+        assert!(
+            shown.contains("quad.toml:4:1: quadrotor.inertia"),
+            "{shown}"
+        );
+        let e = parse(&text.replace("  max_actuator = 1.0\n", "collision = { cone = 1.0 }\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("quad.toml:3:") && e.contains("cone"), "{e}");
+    }
+
+    #[test]
+    fn a_start_resting_on_a_surface_validates_and_one_inside_does_not() {
+        let at = |z: f64| {
+            format!(
+                "[start]\nposition = [0.0, 0.0, {z}]\n[goal]\nposition = [0.0, 0.0, 1.0]\n[scene]\nboxes = [ {{ min = [-1.0, -1.0, -0.1], max = [1.0, 1.0, 0.0] }} ]\n"
+            )
+        };
+        // Body half height 0.05: resting exactly, and 1 mm above.
+        assert!(parse(&at(0.05)).is_ok());
+        assert!(parse(&at(0.051)).is_ok());
+        let e = parse(&at(0.04)).unwrap_err().to_string();
+        assert!(
+            e.contains("quad.toml:1:1: start") && e.contains("penetrates"),
+            "{e}"
+        );
+    }
 }

@@ -15,6 +15,30 @@ impl Actuators {
     }
 }
 
+/// The collision body of the quadrotor, in the body frame, centred on the
+/// position. Written in problem files as `collision = { sphere = 0.25 }` or
+/// `collision = { box = [0.3, 0.3, 0.1] }` (full side lengths along body x,
+/// y, z).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum CollisionShape {
+    /// A ball of this radius, m.
+    Sphere(f64),
+    /// A box of these side lengths along body x, y, z, m, turned with the
+    /// attitude.
+    Box([f64; 3]),
+}
+
+impl CollisionShape {
+    /// Distance from the centre to the farthest point of the body, m.
+    pub fn radius(&self) -> f64 {
+        match *self {
+            CollisionShape::Sphere(r) => r,
+            CollisionShape::Box([x, y, z]) => 0.5 * (x * x + y * y + z * z).sqrt(),
+        }
+    }
+}
+
 /// Physical properties of the quadrotor. The field names are the keys of the
 /// `[quadrotor]` table in problem files.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -36,6 +60,19 @@ pub struct Quadrotor {
     pub k2: f64,
     /// Gravitational acceleration, m/s² (default: `9.81`).
     pub gravity: f64,
+    /// Principal moments of inertia `[Jx, Jy, Jz]`, kg·m², overriding the
+    /// ones derived from the masses (default: derived, see [`Self::inertia`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<[f64; 3]>,
+    /// Largest actuator value of one rotor (default: 2 × hover, see
+    /// [`Self::actuator_limit`]). Every planner, the local search's bounds and
+    /// `check` respect it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_actuator: Option<f64>,
+    /// The collision body (default: the turned `2l × 2l × h` box, see
+    /// [`Self::collision_shape`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub collision: Option<CollisionShape>,
 }
 
 impl Default for Quadrotor {
@@ -49,12 +86,19 @@ impl Default for Quadrotor {
             k1: 1.0,
             k2: 1.0,
             gravity: 9.81,
+            inertia: None,
+            max_actuator: None,
+            collision: None,
         }
     }
 }
 
 impl Quadrotor {
-    /// Keys of the `[quadrotor]` table, in declaration order.
+    /// The optional keys of the `[quadrotor]` table (not numbers, so not in
+    /// [`Self::KEYS`]).
+    pub const OPTIONAL_KEYS: [&'static str; 3] = ["inertia", "max_actuator", "collision"];
+
+    /// Keys of the `[quadrotor]` table that hold one number, in declaration order.
     pub const KEYS: [&'static str; 8] = [
         "arm_length",
         "height",
@@ -100,9 +144,15 @@ impl Quadrotor {
         self.center_mass + 4.0 * self.rotor_mass
     }
 
-    /// Principal moments of inertia `(Jx, Jy, Jz)`, kg·m²:
-    /// `Jx = Jy = 2MR²/5 + 2l²m`, `Jz = 2MR²/5 + 4l²m`.
+    /// Principal moments of inertia `(Jx, Jy, Jz)`, kg·m²: the `inertia`
+    /// key when given, else SPEC's `Jx = Jy = 2MR²/5 + 2l²m`,
+    /// `Jz = 2MR²/5 + 4l²m`.
     pub fn inertia(&self) -> [f64; 3] {
+        self.inertia.unwrap_or_else(|| self.derived_inertia())
+    }
+
+    /// The moments of inertia SPEC's formula derives from the masses.
+    pub fn derived_inertia(&self) -> [f64; 3] {
         let sphere = 0.4 * self.center_mass * self.center_radius.powi(2);
         let l2m = self.arm_length.powi(2) * self.rotor_mass;
         [sphere + 2.0 * l2m, sphere + 2.0 * l2m, sphere + 4.0 * l2m]
@@ -112,6 +162,23 @@ impl Quadrotor {
     /// quadrotor still: `mt·g / (4·k1)`.
     pub fn hover_actuator(&self) -> f64 {
         self.total_mass() * self.gravity / (4.0 * self.k1)
+    }
+
+    /// Largest actuator value of one rotor: the `max_actuator` key when
+    /// given, else twice the hover value.
+    pub fn actuator_limit(&self) -> f64 {
+        self.max_actuator
+            .unwrap_or_else(|| 2.0 * self.hover_actuator())
+    }
+
+    /// The collision body: the `collision` key when given, else SPEC's box
+    /// `2l × 2l × h`.
+    pub fn collision_shape(&self) -> CollisionShape {
+        self.collision.unwrap_or(CollisionShape::Box([
+            2.0 * self.arm_length,
+            2.0 * self.arm_length,
+            self.height,
+        ]))
     }
 
     /// Every problem with the properties at once: non-finite numbers,
@@ -127,6 +194,41 @@ impl Quadrotor {
                 let need = if allow_zero { ">= 0" } else { "> 0" };
                 errors.push(format!("quadrotor.{key} is {v}; it must be {need}"));
             }
+        }
+        // The hover value is only meaningful with valid masses and k1.
+        let hover_known = errors.is_empty();
+        if let Some(j) = self.inertia {
+            if j.iter().any(|v| !v.is_finite() || *v <= 0.0) {
+                errors.push(format!(
+                    "quadrotor.inertia {j:?}: each moment must be a finite number > 0"
+                ));
+            } else if (0..3).any(|i| j[i] > j[(i + 1) % 3] + j[(i + 2) % 3]) {
+                errors.push(format!(
+                    "quadrotor.inertia {j:?}: no rigid body has one moment larger than the sum of the other two"
+                ));
+            }
+        }
+        if let Some(d) = self.max_actuator {
+            let hover = self.hover_actuator();
+            if !d.is_finite() || d <= 0.0 {
+                errors.push(format!(
+                    "quadrotor.max_actuator is {d}; it must be a finite number > 0"
+                ));
+            } else if hover_known && d <= hover {
+                errors.push(format!(
+                    "quadrotor.max_actuator is {d}, not above the hover value {hover:.6}: the rotors cannot lift the quadrotor"
+                ));
+            }
+        }
+        match self.collision {
+            Some(CollisionShape::Sphere(r)) if !r.is_finite() || r <= 0.0 => errors.push(format!(
+                "quadrotor.collision: sphere radius is {r}; it must be a finite number > 0"
+            )),
+            Some(CollisionShape::Box(b)) if b.iter().any(|v| !v.is_finite() || *v <= 0.0) => errors
+                .push(format!(
+                    "quadrotor.collision: box sides {b:?} must be finite numbers > 0"
+                )),
+            _ => {}
         }
         if errors.is_empty() {
             Ok(())
@@ -153,6 +255,44 @@ mod tests {
         assert!((jx - (0.4 * 0.5 * 0.0225 + 2.0 * 0.0225 * 0.1)).abs() < 1e-15);
         assert_eq!(jx, jy);
         assert!(jz > jx);
+    }
+
+    #[test]
+    fn physical_keys_override_the_derived_values() {
+        let q = Quadrotor {
+            inertia: Some([1.657171e-5, 1.6655602e-5, 2.9261652e-5]),
+            max_actuator: Some(0.1084005),
+            collision: Some(CollisionShape::Sphere(0.25)),
+            ..Quadrotor::default()
+        };
+        assert_eq!(q.inertia(), [1.657171e-5, 1.6655602e-5, 2.9261652e-5]);
+        assert_eq!(q.actuator_limit(), 0.1084005);
+        assert_eq!(q.collision_shape().radius(), 0.25);
+        let d = Quadrotor::default();
+        assert_eq!(d.inertia(), d.derived_inertia());
+        assert!((d.actuator_limit() - 2.0 * 2.20725).abs() < 1e-12);
+        assert_eq!(d.collision_shape(), CollisionShape::Box([0.3, 0.3, 0.1]));
+    }
+
+    #[test]
+    fn physical_keys_are_validated() {
+        let q = Quadrotor {
+            inertia: Some([1.0, 1.0, 3.0]),
+            max_actuator: Some(1.0),
+            collision: Some(CollisionShape::Sphere(-0.1)),
+            ..Quadrotor::default()
+        };
+        let errors = q.validate().unwrap_err();
+        assert_eq!(errors.len(), 3, "{errors:?}");
+        assert!(errors[0].contains("inertia"), "{errors:?}");
+        assert!(errors[1].contains("cannot lift"), "{errors:?}");
+        assert!(errors[2].contains("sphere radius"), "{errors:?}");
+        let nan = Quadrotor {
+            inertia: Some([f64::NAN, 1.0, 1.0]),
+            collision: Some(CollisionShape::Box([0.3, 0.0, 0.1])),
+            ..Quadrotor::default()
+        };
+        assert_eq!(nan.validate().unwrap_err().len(), 2);
     }
 
     #[test]

@@ -1,20 +1,22 @@
 //! Obstacles and collision queries against the quadrotor's body.
 //!
-//! The body is SPEC's box of `2l × 2l × h` centred on the position and
+//! The body is the quadrotor's [collision shape](crate::quadrotor::CollisionShape)
+//! (by default SPEC's box of `2l × 2l × h`) centred on the position and
 //! turned with the attitude, grown on every side by an optional safety
-//! margin. Obstacles are boxes and triangle meshes, with their real
+//! margin (a negative margin shrinks it, which is how "penetrates deeper
+//! than a tolerance" is asked). Obstacles are boxes and triangle meshes, with their real
 //! geometry (no bounding box of a whole mesh). All obstacles sit in one
 //! bounding-volume hierarchy; meshes carry their own hierarchy inside.
 
 use crate::math::{Vec3, from_parry, to_parry};
-use crate::quadrotor::Quadrotor;
+use crate::quadrotor::{CollisionShape, Quadrotor};
 use crate::state::State;
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::glamx::{DQuat, EulerRot};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry3d_f64::query;
-use parry3d_f64::shape::{Cuboid, SharedShape, TriMesh, TriMeshFlags};
+use parry3d_f64::shape::{Ball, Cuboid, Shape, SharedShape, TriMesh, TriMeshFlags};
 use serde::{Deserialize, Serialize};
 
 /// An axis-aligned box, given by its min and max corners, m.
@@ -337,10 +339,10 @@ impl Scene {
     /// obstacle (surfaces meeting, or the body inside a closed one).
     pub fn touches(&self, quad: &Quadrotor, state: &State, margin: f64) -> bool {
         let (body, pose) = body_shape(quad, state, margin);
-        let radius = body.half_extents.length();
+        let radius = body.radius();
         self.candidates(&state.pos_in_world, radius).any(|i| {
             let o = &self.obstacles[i];
-            query::intersection_test(&pose, &body, &o.pose, o.collider.as_ref())
+            query::intersection_test(&pose, body.shape(), &o.pose, o.collider.as_ref())
                 .map_or(true, |r| r.intersecting)
                 || o.contains_point(pose.translation)
         })
@@ -357,13 +359,17 @@ impl Scene {
         max_distance: f64,
     ) -> Option<Clearance> {
         let (body, pose) = body_shape(quad, state, margin);
-        let radius = body.half_extents.length() + max_distance;
+        let radius = body.radius() + max_distance;
         let mut best: Option<Clearance> = None;
         for i in self.candidates(&state.pos_in_world, radius) {
             let o = &self.obstacles[i];
-            let Ok(Some(c)) =
-                query::contact(&pose, &body, &o.pose, o.collider.as_ref(), max_distance)
-            else {
+            let Ok(Some(c)) = query::contact(
+                &pose,
+                body.shape(),
+                &o.pose,
+                o.collider.as_ref(),
+                max_distance,
+            ) else {
                 continue;
             };
             let mut distance = c.dist;
@@ -388,14 +394,51 @@ impl Scene {
     }
 }
 
-/// The body's collision box and its pose in world.
-pub fn body_shape(quad: &Quadrotor, state: &State, margin: f64) -> (Cuboid, Pose) {
-    let l = quad.arm_length + margin;
-    let half = Vector::new(l, l, quad.height / 2.0 + margin);
+/// Smallest size a shrunk body keeps, m (a negative margin larger than the
+/// body leaves this much).
+const MIN_BODY_SIZE: f64 = 1e-9;
+
+/// The body's collision shape, grown by a margin.
+#[derive(Clone, Copy, Debug)]
+pub enum BodyShape {
+    /// A turned box.
+    Cuboid(Cuboid),
+    /// A ball.
+    Ball(Ball),
+}
+
+impl BodyShape {
+    /// As a parry shape, for queries.
+    pub fn shape(&self) -> &dyn Shape {
+        match self {
+            BodyShape::Cuboid(c) => c,
+            BodyShape::Ball(b) => b,
+        }
+    }
+
+    /// Distance from the centre to the farthest point, m.
+    pub fn radius(&self) -> f64 {
+        match self {
+            BodyShape::Cuboid(c) => c.half_extents.length(),
+            BodyShape::Ball(b) => b.radius,
+        }
+    }
+}
+
+/// The body's collision shape (see [`Quadrotor::collision_shape`]) grown by
+/// `margin` on every side, and its pose in world.
+pub fn body_shape(quad: &Quadrotor, state: &State, margin: f64) -> (BodyShape, Pose) {
+    let shape = match quad.collision_shape() {
+        CollisionShape::Sphere(r) => BodyShape::Ball(Ball::new((r + margin).max(MIN_BODY_SIZE))),
+        CollisionShape::Box(sides) => {
+            let h = sides.map(|v| (v / 2.0 + margin).max(MIN_BODY_SIZE));
+            BodyShape::Cuboid(Cuboid::new(Vector::new(h[0], h[1], h[2])))
+        }
+    };
     let r = &state.rotation;
     let rotation = DQuat::from_euler(EulerRot::ZYX, r.z, r.y, r.x);
     (
-        Cuboid::new(half),
+        shape,
         Pose::from_parts(to_parry(&state.pos_in_world), rotation),
     )
 }
@@ -439,6 +482,33 @@ mod tests {
         let s = State::at_rest(Vec3::new(3.8, 1.0, 1.0));
         assert!(!wall().touches(&q, &s, 0.0));
         assert!(wall().touches(&q, &s, 0.06), "a margin grows the body");
+    }
+
+    #[test]
+    fn a_collision_sphere_replaces_the_box() {
+        // Centre 0.2 m from the wall face: the default box (arms 0.15 m)
+        // is clear, a sphere of radius 0.25 reaches the wall.
+        let s = State::at_rest(Vec3::new(3.8, 1.0, 1.0));
+        let ball = Quadrotor {
+            collision: Some(CollisionShape::Sphere(0.25)),
+            ..Quadrotor::default()
+        };
+        assert!(!wall().touches(&Quadrotor::default(), &s, 0.0));
+        assert!(wall().touches(&ball, &s, 0.0));
+        let c = wall().clearance(&ball, &State::at_rest(Vec3::new(3.0, 1.0, 1.0)), 0.0, 5.0);
+        assert!((c.unwrap().distance - 0.75).abs() < 1e-9);
+        // A box given by its sides, long along body x: turning it by 90°
+        // of yaw takes its tip away from the wall.
+        let long = Quadrotor {
+            collision: Some(CollisionShape::Box([0.6, 0.1, 0.1])),
+            ..Quadrotor::default()
+        };
+        assert!(wall().touches(&long, &State::at_rest(Vec3::new(3.75, 1.0, 1.0)), 0.0));
+        let turned = State {
+            rotation: Vec3::new(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+            ..State::at_rest(Vec3::new(3.75, 1.0, 1.0))
+        };
+        assert!(!wall().touches(&long, &turned, 0.0));
     }
 
     #[test]
