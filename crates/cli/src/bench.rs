@@ -371,8 +371,10 @@ fn fill_check(
         row.max_gap = Some(v.start.max(v.max_joint()));
         let touching = c.touching_samples + c.outside_samples;
         row.touching_samples = Some(touching);
-        row.success =
-            status.is_solved() && touching == 0 && v.start.max(v.max_joint()) <= tolerance;
+        row.success = status.is_solved()
+            && touching == 0
+            && c.actuator_violations == 0
+            && v.start.max(v.max_joint()) <= tolerance;
     }
 }
 

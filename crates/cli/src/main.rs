@@ -338,8 +338,14 @@ fn check(
     println!("largest joint gap  {:e}", v.max_joint());
     println!("goal gap           {:e}", v.goal);
     println!(
-        "touching samples   {} of {}",
+        "colliding samples  {} of {} (penetrating an obstacle; resting contact is allowed)",
         c.touching_samples, c.samples_checked
+    );
+    println!(
+        "actuators outside  {} of {} segments (limits [0, {}])",
+        c.actuator_violations,
+        plan.segments.len(),
+        problem.quadrotor.actuator_limit()
     );
     println!(
         "outside bounds     {} of {}",

@@ -194,7 +194,14 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
                 }
             );
         }
-        None => eprintln!("{:?}: no plan", outcome.status),
+        None => eprintln!(
+            "{:?}: no plan{}",
+            outcome.status,
+            outcome
+                .reason
+                .as_ref()
+                .map_or(String::new(), |r| format!(": {r}"))
+        ),
     }
     Ok(if solved {
         ExitCode::SUCCESS

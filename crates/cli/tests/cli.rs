@@ -160,7 +160,7 @@ fn plan_then_check_passes_at_1e_6() {
         String::from_utf8_lossy(&o.stdout)
     );
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("touching samples   0"), "{out}");
+    assert!(out.contains("colliding samples  0"), "{out}");
 }
 
 #[test]

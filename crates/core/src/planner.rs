@@ -54,6 +54,10 @@ pub struct PlanOutcome {
     pub status: PlanStatus,
     /// The best plan (within tolerance when `status` is `Solved`).
     pub plan: Option<Plan>,
+    /// Why the run ended without a plan within tolerance, in words (e.g.
+    /// "no clear path from start to goal after growing the pool to 9000
+    /// segments"), where the planner knows.
+    pub reason: Option<String>,
 }
 
 /// Why a planner refused to run.

@@ -12,7 +12,7 @@
 use crate::kdtree::KdTree;
 use crate::rng::Rng;
 use quadplan_core::math::Vec3;
-use quadplan_core::{Actuators, CancelToken, Problem, Segment, Simulator, State};
+use quadplan_core::{Actuators, CancelToken, ClearanceRule, Problem, Segment, Simulator, State};
 use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -59,22 +59,27 @@ pub fn pattern(index: usize, hover: f64, variation: f64) -> Actuators {
 }
 
 /// Whether the straight move of the body from `a` to `b` (level, sampled
-/// every `step` metres) stays clear by `margin` and inside the bounds.
-pub fn straight_is_clear(problem: &Problem, a: &Vec3, b: &Vec3, margin: f64, step: f64) -> bool {
+/// every `step` metres) is valid by `rule` (clear by the required
+/// clearance, inside the bounds).
+pub fn straight_is_clear(
+    problem: &Problem,
+    rule: &ClearanceRule,
+    a: &Vec3,
+    b: &Vec3,
+    step: f64,
+) -> bool {
     let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
     (0..=n).all(|k| {
         let p = a + (b - a) * (k as f64 / n as f64);
-        problem.bounds.contains(&p)
-            && !problem
-                .scene
-                .touches(&problem.quadrotor, &State::at_rest(p), margin)
+        rule.is_valid(problem, &State::at_rest(p))
     })
 }
 
 /// Generates segments `first..first + count` of the run seeded `seed`:
 /// random start positions in the bounds, at rest, level, random yaw; one of
-/// the six patterns; `duration` seconds. Drops those that touch an obstacle
-/// (grown by `margin`), leave the bounds or diverge. Item `i` depends only
+/// the six patterns; `duration` seconds. Drops those that `rule` finds
+/// invalid at a sample (too close to an obstacle, outside the bounds) or
+/// that diverge. Item `i` depends only
 /// on `(seed, i)`, so the pool does not depend on the number of threads.
 pub fn generate(
     problem: &Problem,
@@ -82,7 +87,7 @@ pub fn generate(
     hover: f64,
     variation: f64,
     duration: f64,
-    margin: f64,
+    rule: &ClearanceRule,
     seed: u64,
     first: usize,
     count: usize,
@@ -105,16 +110,17 @@ pub fn generate(
             start.rotation.z = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
             let segment = Segment {
                 start,
-                actuators: pattern(rng.below(6), hover, variation),
+                actuators: Actuators(
+                    pattern(rng.below(6), hover, variation)
+                        .0
+                        .map(|d| d.min(problem.quadrotor.actuator_limit())),
+                ),
                 duration,
             };
             let samples = sim
                 .sample(&problem.quadrotor, &segment, (duration / 20.0).max(0.01))
                 .ok()?;
-            let clear = samples.iter().all(|s| {
-                problem.bounds.contains(&s.state.pos_in_world)
-                    && !problem.scene.touches(&problem.quadrotor, &s.state, margin)
-            });
+            let clear = samples.iter().all(|s| rule.is_valid(problem, &s.state));
             clear.then(|| PoolSegment {
                 segment,
                 end: samples.last().expect("sample ends at duration").state,

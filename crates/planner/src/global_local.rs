@@ -6,6 +6,7 @@ use crate::global::{Graph, PathStep, PoolSegment, generate, straight_is_clear};
 use crate::local::{LocalSettings, LocalStatus, local_search};
 use quadplan_core::check::{sample_plan, violations};
 use quadplan_core::plan::PlanMetrics;
+use quadplan_core::validity::ClearanceRule;
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
     PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
@@ -46,12 +47,11 @@ pub struct GlobalLocalSettings {
     pub nominal_speed: f64,
     /// Segments longer than this are split, s (default: `0.4`).
     pub max_segment_duration: f64,
-    /// Clearance kept from obstacles and bounds, m (default: `0.05`).
+    /// Clearance kept from obstacles and bounds, m (default: `0.05`); it
+    /// ramps down near the start and goal (see [`quadplan_core::validity`]).
     pub clearance_margin: f64,
     /// Segments added to the pool after a failed local search (default: `50`).
     pub added_segments: usize,
-    /// Largest actuator value as a multiple of hover (default: `2.0`).
-    pub max_actuator_ratio: f64,
     /// Weight of the time objective `½ Σ t²` in the SQP (default: `1.0`).
     pub duration_weight: f64,
 }
@@ -182,14 +182,6 @@ impl GlobalLocalSettings {
                 1_000_000,
             ),
             P::real(
-                "max_actuator_ratio",
-                "Largest actuator value, as a multiple of hover.",
-                "",
-                2.0,
-                1.0,
-                100.0,
-            ),
-            P::real(
                 "duration_weight",
                 "Weight of the time objective ½Σt² in the local search.",
                 "",
@@ -220,7 +212,6 @@ impl GlobalLocalSettings {
             max_segment_duration: g("max_segment_duration"),
             clearance_margin: g("clearance_margin"),
             added_segments: g("added_segments") as usize,
-            max_actuator_ratio: g("max_actuator_ratio"),
             duration_weight: g("duration_weight"),
         }
     }
@@ -316,12 +307,21 @@ impl GlobalLocal {
                     PlanOutcome {
                         status: PlanStatus::NotFound,
                         plan: None,
+                        reason: Some(format!("no hover actuator value: {e}")),
                     },
                     times,
                 );
             }
         };
+        let at_goal = problem.start.max_abs_diff(&problem.goal) <= s.tolerance;
+        let why = format!("within the tolerance {:.1e} of the goal", s.tolerance);
+        if let Some(done) =
+            already_at_goal(problem, sim, self.name(), s.seed, at_goal, &why, events)
+        {
+            return (done, times);
+        }
         let margin = s.clearance_margin;
+        let rule = ClearanceRule::new(problem, margin);
 
         // Pool segments `first..first + count`; item `i` depends only on the
         // seed and `i`, so growing the pool in rounds gives the same pool.
@@ -333,7 +333,7 @@ impl GlobalLocal {
                     hover,
                     s.actuator_variation,
                     s.segment_duration,
-                    margin,
+                    &rule,
                     s.seed,
                     first,
                     count,
@@ -393,7 +393,7 @@ impl GlobalLocal {
                 for step in &path {
                     if let PathStep::Gap(a, b) = *step {
                         let (pa, pb) = (graph.node(a).pos_in_world, graph.node(b).pos_in_world);
-                        if !straight_is_clear(problem, &pa, &pb, margin, 0.05) {
+                        if !straight_is_clear(problem, &rule, &pa, &pb, 0.05) {
                             graph.penalise(a, b, f64::INFINITY);
                             removed += 1;
                             clear = false;
@@ -458,14 +458,12 @@ impl GlobalLocal {
 
             // Local search.
             let mut ls = LocalSettings::new(
-                hover,
                 deadline
                     .min(Instant::now() + std::time::Duration::from_secs_f64(s.local_time_limit)),
             );
             ls.tolerance = s.tolerance;
             ls.max_iterations = s.sqp_max_iterations;
             ls.clearance_margin = margin;
-            ls.max_actuator = s.max_actuator_ratio * hover;
             ls.duration_weight = s.duration_weight;
             ls.max_segment_duration = s.max_segment_duration;
             let r = threads.install(|| local_search(problem, sim, guess, &ls, cancel));
@@ -492,7 +490,7 @@ impl GlobalLocal {
                 plan: Some(plan),
                 timings: Default::default(),
             });
-            let score = if r.min_clearance >= 0.0 {
+            let score = if r.min_clearance >= -quadplan_core::validity::CONTACT_TOLERANCE {
                 r.violations.max()
             } else {
                 f64::INFINITY
@@ -539,9 +537,15 @@ impl GlobalLocal {
             round += 1;
         }
         times.total = elapsed();
+        let mut reason = None;
         if best.is_none() && status == PlanStatus::TimeLimit {
             // No candidate at all before the time limit.
             status = PlanStatus::NotFound;
+            reason = Some(format!(
+                "no clear path from start to goal after growing the pool to {generated} segments ({} clear) in the {} s time limit",
+                pool.len(),
+                s.time_limit
+            ));
         }
 
         let plan =
@@ -553,7 +557,8 @@ impl GlobalLocal {
             kind: StepKind::Finished,
             elapsed_secs: elapsed(),
             description: format!(
-                "finished: {status:?} in {:.3} s (generation {:.3} s, graph {:.3} s, sensitivities {:.3} s, QP {:.3} s)",
+                "finished: {status:?}{} in {:.3} s (generation {:.3} s, graph {:.3} s, sensitivities {:.3} s, QP {:.3} s)",
+                reason.as_ref().map_or(String::new(), |r| format!(": {r},")),
                 times.total, times.generation, times.graph, times.sensitivities, times.qp
             ),
             iterations: None,
@@ -572,7 +577,14 @@ impl GlobalLocal {
             .map(|(k, v)| (k.to_string(), v))
             .collect(),
         });
-        (PlanOutcome { status, plan }, times)
+        (
+            PlanOutcome {
+                status,
+                plan,
+                reason,
+            },
+            times,
+        )
     }
 
     fn finish_plan(
@@ -616,6 +628,50 @@ impl GlobalLocal {
 }
 
 use quadplan_core::Violations;
+
+/// The answer when the start already counts as the goal (`at_goal`, for
+/// the reason `why`): a plan of one zero-length segment at hover from the
+/// start (it ends where it starts, so its goal error is the start's),
+/// solved at once; `None` otherwise. Every planner of this crate asks this
+/// first.
+pub(crate) fn already_at_goal(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    planner: &str,
+    seed: u64,
+    at_goal: bool,
+    why: &str,
+    events: &mut dyn EventSink,
+) -> Option<PlanOutcome> {
+    if !at_goal {
+        return None;
+    }
+    let segment = Segment {
+        start: problem.start,
+        actuators: Actuators::uniform(problem.quadrotor.hover_actuator()),
+        duration: 0.0,
+    };
+    let plan = finished_plan(problem, sim, vec![segment], planner, seed, true);
+    events.event(StepEvent {
+        kind: StepKind::Finished,
+        elapsed_secs: 0.0,
+        description: format!(
+            "finished: Solved at once: the start is {why} (goal error {:.3e}); the plan is one segment of 0 s",
+            problem.start.max_abs_diff(&problem.goal)
+        ),
+        iterations: None,
+        violations: metrics_violations(&plan),
+        plan_duration_secs: Some(0.0),
+        within_tolerance: true,
+        plan: Some(plan.clone()),
+        timings: Default::default(),
+    });
+    Some(PlanOutcome {
+        status: PlanStatus::Solved,
+        plan: Some(plan),
+        reason: None,
+    })
+}
 
 /// The final plan of a run: `segments` with the planner's name, the seed,
 /// the problem's name and whether it is within tolerance; re-simulated by

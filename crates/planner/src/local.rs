@@ -38,7 +38,9 @@
 use quadplan_core::check::check_plan;
 use quadplan_core::event::Violations;
 use quadplan_core::math::Vec3;
-use quadplan_core::{CancelToken, Plan, Problem, Segment, Sensitivities, Simulator, State};
+use quadplan_core::{
+    CancelToken, ClearanceRule, Plan, Problem, Segment, Sensitivities, Simulator, State,
+};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -57,7 +59,9 @@ pub struct LocalSettings {
     pub max_iterations: usize,
     /// Stop at this instant.
     pub deadline: Instant,
-    /// Clearance kept from obstacles and the bounds at sample points, m (default: `0.05`).
+    /// Clearance kept from obstacles and the bounds at sample points, m
+    /// (default: `0.05`); it ramps down near the start and goal by the
+    /// [clearance rule](quadplan_core::validity).
     pub clearance_margin: f64,
     /// Samples with clearance below this get a linearised constraint, m (default: `1.0`).
     pub activation_distance: f64,
@@ -67,9 +71,8 @@ pub struct LocalSettings {
     pub min_duration: f64,
     /// Longest segment duration in the QP, s (default: `1.0`).
     pub max_duration: f64,
-    /// Largest actuator value (default: 2 × hover).
-    pub max_actuator: f64,
-    /// Largest |roll| and |pitch| of segment starts, rad (default: `1.2`).
+    /// Largest |roll| and |pitch| of segment starts, rad (default: `1.2`);
+    /// widened to the start's and goal's own tilt where they exceed it.
     pub max_tilt: f64,
     /// Weight `w` of `½ Σ t²` (default: `1.0`).
     pub duration_weight: f64,
@@ -84,8 +87,9 @@ pub struct LocalSettings {
 }
 
 impl LocalSettings {
-    /// Defaults for a quadrotor with hover actuator `hover`.
-    pub fn new(hover: f64, deadline: Instant) -> Self {
+    /// Defaults, stopping at `deadline`. The actuator bounds are the
+    /// problem's (`max_actuator`), not a setting.
+    pub fn new(deadline: Instant) -> Self {
         Self {
             tolerance: 1e-6,
             max_iterations: 60,
@@ -95,7 +99,6 @@ impl LocalSettings {
             samples_per_segment: 6,
             min_duration: 0.01,
             max_duration: 1.0,
-            max_actuator: 2.0 * hover,
             max_tilt: 1.2,
             duration_weight: 1.0,
             polish_below: 1e-3,
@@ -149,33 +152,7 @@ struct Eval {
     samples: Vec<(f64, State, f64, Vec3)>,
 }
 
-/// Clearance of the body at `state` from obstacles and from the bounds'
-/// faces (position only), with the direction that increases it.
-pub fn clearance(problem: &Problem, state: &State, cap: f64) -> (f64, Vec3) {
-    let p = state.pos_in_world;
-    let b = &problem.bounds;
-    let mut best = (cap, Vec3::zeros());
-    for k in 0..3 {
-        let lo = p[k] - b.min[k];
-        let hi = b.max[k] - p[k];
-        let mut e = Vec3::zeros();
-        if lo < best.0 {
-            e[k] = 1.0;
-            best = (lo, e);
-        }
-        if hi < best.0 {
-            let mut e = Vec3::zeros();
-            e[k] = -1.0;
-            best = (hi, e);
-        }
-    }
-    if let Some(c) = problem.scene.clearance(&problem.quadrotor, state, 0.0, cap)
-        && c.distance < best.0
-    {
-        best = (c.distance, c.normal);
-    }
-    best
-}
+pub use quadplan_core::validity::clearance;
 
 fn evaluate(
     problem: &Problem,
@@ -229,7 +206,7 @@ fn merit(
     segs: &[Segment],
     c: &[[f64; 12]],
     evals: &[Eval],
-    s: &LocalSettings,
+    rule: &ClearanceRule,
     w: f64,
     rho: f64,
 ) -> Merit {
@@ -237,8 +214,8 @@ fn merit(
     let mut pen = 0.0;
     let mut min_clearance = f64::INFINITY;
     for e in evals {
-        for (_, _, d, _) in &e.samples {
-            pen += (s.clearance_margin - d).max(0.0);
+        for (_, x, d, _) in &e.samples {
+            pen += (rule.required(&x.pos_in_world) - d).max(0.0);
             min_clearance = min_clearance.min(*d);
         }
     }
@@ -341,10 +318,34 @@ pub fn local_search(
 ) -> LocalResult {
     let quad = problem.quadrotor;
     let hover = quad.hover_actuator();
+    let max_actuator = quad.actuator_limit();
+    let rule = ClearanceRule::new(problem, s.clearance_margin);
+    // Tilt bounds: the limit, or the endpoints' own tilt where larger (a
+    // start almost upside down must be allowed as it is).
+    let tilt = |k: usize| {
+        let (a, b) = (
+            problem.start.rotation[k].abs(),
+            problem.goal.rotation[k].abs(),
+        );
+        s.max_tilt.max(a).max(b)
+    };
+    let tilt_limit = [tilt(0), tilt(1)];
     let m = s.samples_per_segment.max(1);
     let cap = s.activation_distance.max(s.clearance_margin * 2.0);
     let rho = 100.0;
     let mut segs = segments;
+    if segs.is_empty() {
+        return finish(
+            problem,
+            segs,
+            None,
+            0,
+            LocalStatus::Stalled,
+            f64::NAN,
+            0.0,
+            0.0,
+        );
+    }
     split_long(problem, sim, &mut segs, None, s);
     let mut trust = 1.0;
     let mut sens_secs = 0.0;
@@ -379,8 +380,17 @@ pub fn local_search(
                 0.0
             }
         };
-        let cur = merit(&segs, &c, &evals, s, w_now(violations_of(&c).max()), rho);
-        if cur.theta <= s.tolerance && cur.min_clearance >= 0.0 {
+        let cur = merit(
+            &segs,
+            &c,
+            &evals,
+            &rule,
+            w_now(violations_of(&c).max()),
+            rho,
+        );
+        if cur.theta <= s.tolerance
+            && cur.min_clearance >= -quadplan_core::validity::CONTACT_TOLERANCE
+        {
             // Verify with the fine check; refine the sampling if it fails.
             let plan = Plan::from_segments(segs.clone());
             match check_plan(problem, sim, &plan) {
@@ -553,7 +563,7 @@ pub fn local_search(
         for i in 0..k {
             for j in 0..samples_m {
                 let sigma = nz + 2 * me + i * samples_m + j;
-                let (frac, _, d, nrm) = evals[i].samples[j];
+                let (frac, x, d, nrm) = evals[i].samples[j];
                 let base = NV * i;
                 let grad: [f64; NV] = if frac == 0.0 {
                     let mut g = [0.0; NV];
@@ -579,7 +589,7 @@ pub fn local_search(
                     a.push(row, base + col, -gv);
                 }
                 a.push(row, sigma, -1.0);
-                b.push(d.min(cap) - s.clearance_margin);
+                b.push(d.min(cap) - rule.required(&x.pos_in_world));
                 row += 1;
             }
         }
@@ -592,9 +602,9 @@ pub fn local_search(
                 let r = trust * tr_scale(v, hover);
                 let (cur_v, lo, hi) = match v {
                     0..=2 => (x[v], bounds.min[v], bounds.max[v]),
-                    3 | 4 => (x[v], -s.max_tilt, s.max_tilt),
+                    3 | 4 => (x[v], -tilt_limit[v - 3], tilt_limit[v - 3]),
                     5..=11 => (x[v], f64::NEG_INFINITY, f64::INFINITY),
-                    12..=15 => (segs[i].actuators.0[v - 12], 0.0, s.max_actuator),
+                    12..=15 => (segs[i].actuators.0[v - 12], 0.0, max_actuator),
                     _ => (segs[i].duration, s.min_duration, s.max_duration),
                 };
                 let hi_d = (hi - cur_v).min(r).max(0.0);
@@ -685,7 +695,7 @@ pub fn local_search(
                     Segment {
                         start: State::from_array(std::array::from_fn(|v| x[v] + alpha * dz[v])),
                         actuators: quadplan_core::Actuators(std::array::from_fn(|j| {
-                            (g.actuators.0[j] + alpha * dz[12 + j]).clamp(0.0, s.max_actuator)
+                            (g.actuators.0[j] + alpha * dz[12 + j]).clamp(0.0, max_actuator)
                         })),
                         duration: (g.duration + alpha * dz[16])
                             .clamp(s.min_duration, s.max_duration),
@@ -694,7 +704,7 @@ pub fn local_search(
                 .collect();
             if let Some(te) = eval_all(&trial, samples_m) {
                 let tc = gaps(problem, &trial, &te);
-                let tm = merit(&trial, &tc, &te, s, w, rho);
+                let tm = merit(&trial, &tc, &te, &rule, w, rho);
                 if tm.value < cur.value {
                     accepted = Some((trial, te));
                     break;

@@ -43,15 +43,15 @@
 //! from one stream seeded by `seed`: the same seed gives the same tree and
 //! plan, unless the time limit cuts the run short.
 
-use crate::global_local::{finished_plan, metrics_violations};
+use crate::global_local::{already_at_goal, finished_plan, metrics_violations};
 use crate::nn::NearIndex;
 use crate::rng::Rng;
 use quadplan_core::check::sample_plan;
 use quadplan_core::math::Vec3;
 use quadplan_core::{
-    Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
-    PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
-    StepKind,
+    Actuators, CancelToken, Capabilities, ClearanceRule, EventSink, ParamDescriptor, ParamValues,
+    Plan, PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State,
+    StepEvent, StepKind,
 };
 use std::time::{Duration, Instant};
 
@@ -451,6 +451,9 @@ pub(crate) struct Space<'a> {
     pub hover: f64,
     yaw_range: (f64, f64),
     weights: [f64; 12],
+    rule: ClearanceRule,
+    /// Largest |roll| and |pitch|.
+    tilt_limit: [f64; 2],
 }
 
 /// A propagation that stayed valid.
@@ -470,7 +473,13 @@ impl<'a> Space<'a> {
         hover: f64,
     ) -> Self {
         let (ys, yg) = (problem.start.rotation.z, problem.goal.rotation.z);
+        let (a, b) = (problem.start.rotation, problem.goal.rotation);
         Self {
+            rule: ClearanceRule::new(problem, s.clearance_margin),
+            tilt_limit: [
+                s.max_tilt.max(a.x.abs()).max(b.x.abs()),
+                s.max_tilt.max(a.y.abs()).max(b.y.abs()),
+            ],
             problem,
             sim,
             s,
@@ -527,7 +536,7 @@ impl<'a> Space<'a> {
     /// collective change `c`, roll `r`, pitch `p` and yaw `y` changes, each
     /// uniform within its variation, mixed as
     /// `d = hover × (1 + c + (−p + y, −r − y, p + y, r − y))`
-    /// (rotors front, right, back, left), clamped at 0. Independent rotor
+    /// (rotors front, right, back, left), clamped to `[0, max_actuator]`. Independent rotor
     /// changes would make yaw torques dominate (`k2 ≫ l·k1`).
     pub fn sample_control(&self, rng: &mut Rng) -> (Actuators, f64) {
         let mut sym = |r: f64| if r > 0.0 { rng.range(-r, r) } else { 0.0 };
@@ -536,20 +545,20 @@ impl<'a> Space<'a> {
         let p = sym(self.s.tilt_variation);
         let y = sym(self.s.yaw_variation);
         let h = self.hover;
-        let d = Actuators([-p + y, -r - y, p + y, r - y].map(|m| (h * (1.0 + c + m)).max(0.0)));
+        let limit = self.problem.quadrotor.actuator_limit();
+        let d = Actuators(
+            [-p + y, -r - y, p + y, r - y].map(|m| (h * (1.0 + c + m)).clamp(0.0, limit)),
+        );
         (d, rng.range(self.s.min_duration, self.s.max_duration))
     }
 
-    /// Whether a sampled state is valid: clear, inside the bounds, not
-    /// tilted beyond the limit.
+    /// Whether a sampled state is valid: clear by the clearance rule (the
+    /// margin, ramped near the start and goal), inside the bounds, not
+    /// tilted beyond the limit (or beyond the start's or goal's own tilt).
     pub fn is_valid(&self, x: &State) -> bool {
-        x.rotation.x.abs() <= self.s.max_tilt
-            && x.rotation.y.abs() <= self.s.max_tilt
-            && self.problem.bounds.contains(&x.pos_in_world)
-            && !self
-                .problem
-                .scene
-                .touches(&self.problem.quadrotor, x, self.s.clearance_margin)
+        x.rotation.x.abs() <= self.tilt_limit[0]
+            && x.rotation.y.abs() <= self.tilt_limit[1]
+            && self.rule.is_valid(self.problem, x)
     }
 
     /// Samples `segment` exactly as `check_plan` does; its samples and end
@@ -805,7 +814,32 @@ pub(crate) fn finish(
     e.plan = plan.clone();
     e.timings = timings.iter().map(|(k, v)| (k.to_string(), *v)).collect();
     events.event(e);
-    PlanOutcome { status, plan }
+    PlanOutcome {
+        status,
+        plan,
+        reason: None,
+    }
+}
+
+/// [`already_at_goal`] for the sampling planners: the start lies in the
+/// goal region.
+pub(crate) fn start_in_goal_region(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    planner: &str,
+    s: &SamplingSettings,
+    events: &mut dyn EventSink,
+) -> Option<PlanOutcome> {
+    let inside = s.goal.contains(&problem.goal, &problem.start);
+    already_at_goal(
+        problem,
+        sim,
+        planner,
+        s.seed,
+        inside,
+        "in the goal region",
+        events,
+    )
 }
 
 /// Checks the problem and finds hover; the error ends the run early.
@@ -865,6 +899,9 @@ impl Rrt {
                 return Ok(finish(events, t_start, PlanStatus::NotFound, None, d, &[]));
             }
         };
+        if let Some(done) = start_in_goal_region(problem, sim, self.name(), s, events) {
+            return Ok(done);
+        }
         let space = Space::new(problem, sim, s, hover);
         let deadline = deadline_after(t_start, s.time_limit);
         let r = grow_rrt(&space, 0, deadline, t_start, cancel, events);

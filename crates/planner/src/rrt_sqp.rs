@@ -16,7 +16,7 @@
 //! plan: status `Approximate` when it lies in the goal region (but not at
 //! the exact goal), else `TimeLimit`.
 
-use crate::global_local::finished_plan;
+use crate::global_local::{already_at_goal, finished_plan};
 use crate::local::{LocalSettings, LocalStatus, local_search};
 use crate::rrt::{
     SamplingSettings, Space, deadline_after, finish, grow_rrt, prepare, validate_params,
@@ -49,9 +49,6 @@ pub struct RrtSqpSettings {
     /// Clearance the local search keeps from obstacles and the bounds, m
     /// (default: `0.05`).
     pub local_clearance_margin: f64,
-    /// Largest actuator value in the local search, as a multiple of hover
-    /// (default: `2.0`).
-    pub max_actuator_ratio: f64,
     /// Weight of the time objective `½ Σ t²` in the local search
     /// (default: `1.0`).
     pub duration_weight: f64,
@@ -74,7 +71,6 @@ impl RrtSqpSettings {
             P::integer("sqp_max_iterations", "SQP iterations of the local search at most.", 60, 1, 10_000),
             P::real("max_segment_duration", "Segments longer than this are split in the local search.", "s", 0.4, 0.01, 10.0),
             P::real("local_clearance_margin", "Clearance the local search keeps from obstacles and the bounds.", "m", 0.05, 0.0, 1.0),
-            P::real("max_actuator_ratio", "Largest actuator value in the local search, as a multiple of hover.", "", 2.0, 1.0, 100.0),
             P::real("duration_weight", "Weight of the time objective ½Σt² in the local search.", "", 1.0, 0.0, 1e3),
         ]);
         v
@@ -91,7 +87,6 @@ impl RrtSqpSettings {
             sqp_max_iterations: g("sqp_max_iterations") as usize,
             max_segment_duration: g("max_segment_duration"),
             local_clearance_margin: g("local_clearance_margin"),
-            max_actuator_ratio: g("max_actuator_ratio"),
             duration_weight: g("duration_weight"),
         }
     }
@@ -122,6 +117,12 @@ impl RrtSqp {
             }
         };
         let seed = s.rrt.seed;
+        let at_goal = problem.start.max_abs_diff(&problem.goal) <= s.tolerance;
+        let why = format!("within the tolerance {:.1e} of the goal", s.tolerance);
+        if let Some(done) = already_at_goal(problem, sim, self.name(), seed, at_goal, &why, events)
+        {
+            return Ok(done);
+        }
         let space = Space::new(problem, sim, &s.rrt, hover);
         let deadline = deadline_after(t_start, s.rrt.time_limit);
         let (mut rrt_secs, mut local_secs) = (0.0, 0.0);
@@ -185,11 +186,10 @@ impl RrtSqp {
             }
 
             let t_local = Instant::now();
-            let mut ls = LocalSettings::new(hover, deadline);
+            let mut ls = LocalSettings::new(deadline);
             ls.tolerance = s.tolerance;
             ls.max_iterations = s.sqp_max_iterations;
             ls.clearance_margin = s.local_clearance_margin;
-            ls.max_actuator = s.max_actuator_ratio * hover;
             ls.duration_weight = s.duration_weight;
             ls.max_segment_duration = s.max_segment_duration;
             let local = local_search(problem, sim, r.segments, &ls, cancel);

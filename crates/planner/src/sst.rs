@@ -35,7 +35,8 @@ use crate::global_local::finished_plan;
 use crate::nn::NearIndex;
 use crate::rng::Rng;
 use crate::rrt::{
-    Node, SamplingSettings, Space, deadline_after, finish, path_to, prepare, validate_params,
+    Node, SamplingSettings, Space, deadline_after, finish, path_to, prepare, start_in_goal_region,
+    validate_params,
 };
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
@@ -172,6 +173,9 @@ impl Sst {
                 return Ok(finish(events, t_start, PlanStatus::NotFound, None, d, &[]));
             }
         };
+        if let Some(done) = start_in_goal_region(problem, sim, self.name(), ss, events) {
+            return Ok(done);
+        }
         let space = Space::new(problem, sim, ss, hover);
         let deadline = deadline_after(t_start, ss.time_limit);
         let mut rng = Rng::for_item(ss.seed, 4, 0);

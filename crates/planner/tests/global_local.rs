@@ -132,7 +132,7 @@ fn cancel_returns_promptly_with_cancelled_status() {
 }
 
 #[test]
-fn start_touching_an_obstacle_is_refused_with_a_clear_error() {
+fn start_inside_an_obstacle_is_refused_with_a_clear_error() {
     let mut problem = asset("wall.toml");
     problem.start = State::at_rest(Vec3::new(4.05, 1.0, 1.0));
     let err = GlobalLocal
@@ -147,7 +147,7 @@ fn start_touching_an_obstacle_is_refused_with_a_clear_error() {
     match err {
         PlannerError::Problem(list) => assert!(
             list.iter()
-                .any(|m| m.contains("start") && m.contains("touches")),
+                .any(|m| m.contains("start") && m.contains("penetrates")),
             "{list:?}"
         ),
         other => panic!("{other:?}"),

@@ -161,6 +161,7 @@ mod tests {
             Ok(PlanOutcome {
                 status: PlanStatus::Cancelled,
                 plan: None,
+                reason: None,
             })
         }
     }
