@@ -24,6 +24,21 @@ pub fn world_from_body(rotation: &Vec3) -> Mat3 {
     )
 }
 
+/// The derivatives of [`world_from_body`] with respect to roll, pitch and
+/// yaw, in that order.
+pub fn world_from_body_derivatives(rotation: &Vec3) -> [Mat3; 3] {
+    let (sf, cf) = rotation.x.sin_cos();
+    let (st, ct) = rotation.y.sin_cos();
+    let (sp, cp) = rotation.z.sin_cos();
+    let rx = Mat3::new(1.0, 0.0, 0.0, 0.0, cf, -sf, 0.0, sf, cf);
+    let ry = Mat3::new(ct, 0.0, st, 0.0, 1.0, 0.0, -st, 0.0, ct);
+    let rz = Mat3::new(cp, -sp, 0.0, sp, cp, 0.0, 0.0, 0.0, 1.0);
+    let drx = Mat3::new(0.0, 0.0, 0.0, 0.0, -sf, -cf, 0.0, cf, -sf);
+    let dry = Mat3::new(-st, 0.0, ct, 0.0, 0.0, 0.0, -ct, 0.0, -st);
+    let drz = Mat3::new(-sp, -cp, 0.0, cp, -sp, 0.0, 0.0, 0.0, 0.0);
+    [rz * ry * drx, rz * dry * rx, drz * ry * rx]
+}
+
 /// Converts to the vector type of parry3d.
 pub fn to_parry(v: &Vec3) -> parry3d_f64::math::Vector {
     parry3d_f64::math::Vector::new(v.x, v.y, v.z)
@@ -37,6 +52,20 @@ pub fn from_parry(v: parry3d_f64::math::Vector) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rotation_derivatives_match_finite_differences() {
+        let e = Vec3::new(0.3, -0.4, 1.1);
+        let d = world_from_body_derivatives(&e);
+        for k in 0..3 {
+            let mut a = e;
+            let mut b = e;
+            a[k] += 1e-6;
+            b[k] -= 1e-6;
+            let fd = (world_from_body(&a) - world_from_body(&b)) / 2e-6;
+            assert!((fd - d[k]).amax() < 1e-8, "{k}: {fd} vs {}", d[k]);
+        }
+    }
 
     #[test]
     fn yaw_quarter_turn_maps_body_forward_to_north() {

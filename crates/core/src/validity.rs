@@ -5,20 +5,27 @@
 //! with the attitude) grown by the *required clearance* does not penetrate
 //! an obstacle by more than [`CONTACT_TOLERANCE`]. Away from the start and
 //! the goal the required clearance is the planner's margin (`clearance_margin`,
-//! 0.05 m by default). Near them it ramps: at an endpoint it is what the
-//! endpoint itself has (capped at the margin, at least 0), and it grows by
-//! [`ENDPOINT_RAMP_SLOPE`] metres per metre of distance from the endpoint's
-//! position, up to the margin:
+//! 0.05 m by default). Near them it ramps: at an endpoint it is 0 (the body
+//! may touch, never penetrate), and it grows by [`ENDPOINT_RAMP_SLOPE`]
+//! metres per metre of distance from the endpoint's position, up to the
+//! margin:
 //!
 //! ```text
-//! required(p) = min(margin, min over e in {start, goal} of c_e + slope · |p − p_e|)
+//! required(p) = min(margin, min over e in {start, goal} of slope · ramp(|p − p_e|))
+//! ramp(r)     = sqrt(r² + ε²) − ε     (≈ r beyond a few ε; smooth at the endpoint)
 //! ```
 //!
-//! So a quadrotor resting on a floor (clearance 0) takes off, and one 2 cm
-//! from a wall leaves it, as long as it moves away at least as fast as the
-//! ramp rises. The body may touch, never penetrate: with margin 0 (what
-//! [`check`](crate::check) uses) the rule is exactly "no penetration deeper
-//! than [`CONTACT_TOLERANCE`]".
+//! with `ε` = [`RAMP_SMOOTHING`], so the local search can linearise it. With
+//! the defaults the full margin applies from about 11 cm away from the start
+//! and the goal.
+//!
+//! So a quadrotor resting on a floor takes off, and one 2 cm from a wall
+//! tilts (which swings the body's edge towards the wall) and leaves it; a
+//! landing goal on a table is approached the same way. Ramping from 0 rather
+//! than from the endpoint's own clearance matters: a quadrotor can only move
+//! sideways by tilting, and tilting in place brings part of the body closer
+//! to a surface beside it. With margin 0 (what [`check`](crate::check) uses)
+//! the rule is exactly "no penetration deeper than [`CONTACT_TOLERANCE`]".
 //!
 //! Planners ask [`ClearanceRule::is_valid`] (a yes/no test with the grown
 //! body, conservative at box corners); the local search constrains
@@ -26,7 +33,7 @@
 //! The exact distance is never smaller than the largest margin the yes/no
 //! test accepts, so a plan either of them accepts passes `check`.
 
-use crate::math::Vec3;
+use crate::math::{Vec3, world_from_body, world_from_body_derivatives};
 use crate::problem::Problem;
 use crate::state::State;
 
@@ -39,33 +46,44 @@ pub const CONTACT_TOLERANCE: f64 = 1e-5;
 /// m per m.
 pub const ENDPOINT_RAMP_SLOPE: f64 = 0.5;
 
+/// Smoothing length of the ramp at an endpoint, m.
+pub const RAMP_SMOOTHING: f64 = 0.01;
+
 /// The required clearance of a problem at a margin; see the module docs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClearanceRule {
     /// Clearance required away from the endpoints, m.
     pub margin: f64,
-    /// Each endpoint's position and the clearance it has (capped at the
-    /// margin), m: start, then goal.
-    pub endpoints: [(Vec3, f64); 2],
+    /// The endpoints' positions: start, then goal.
+    pub endpoints: [Vec3; 2],
 }
 
 impl ClearanceRule {
     /// The rule of `problem` at `margin` (≥ 0; a negative one counts as 0).
     pub fn new(problem: &Problem, margin: f64) -> Self {
-        let margin = margin.max(0.0);
-        let end = |s: &State| (s.pos_in_world, endpoint_clearance(problem, s, margin));
         Self {
-            margin,
-            endpoints: [end(&problem.start), end(&problem.goal)],
+            margin: margin.max(0.0),
+            endpoints: [problem.start.pos_in_world, problem.goal.pos_in_world],
         }
     }
 
     /// The clearance required of the body at position `p`, m.
     pub fn required(&self, p: &Vec3) -> f64 {
-        self.endpoints
-            .iter()
-            .map(|(e, c)| c + ENDPOINT_RAMP_SLOPE * (p - e).norm())
-            .fold(self.margin, f64::min)
+        self.required_with_gradient(p).0
+    }
+
+    /// [`Self::required`] and its gradient with respect to `p`.
+    pub fn required_with_gradient(&self, p: &Vec3) -> (f64, Vec3) {
+        let mut best = (self.margin, Vec3::zeros());
+        for e in &self.endpoints {
+            let d = p - e;
+            let root = (d.norm_squared() + RAMP_SMOOTHING * RAMP_SMOOTHING).sqrt();
+            let value = ENDPOINT_RAMP_SLOPE * (root - RAMP_SMOOTHING);
+            if value < best.0 {
+                best = (value, d * (ENDPOINT_RAMP_SLOPE / root));
+            }
+        }
+        best
     }
 
     /// Whether the body at `state`, grown by the required clearance, stays
@@ -91,65 +109,69 @@ pub fn penetrates(problem: &Problem, state: &State) -> bool {
         .touches(&problem.quadrotor, state, -CONTACT_TOLERANCE)
 }
 
-/// The largest clearance up to `margin` that the body at `s` keeps by the
-/// yes/no test of [`ClearanceRule::is_clear`] (the grown body), and from the
-/// bounds' faces; found by bisection, so the endpoint itself passes the test
-/// that its own clearance defines.
-fn endpoint_clearance(problem: &Problem, s: &State, margin: f64) -> f64 {
-    let p = s.pos_in_world;
-    let b = &problem.bounds;
-    let faces = (0..3)
-        .map(|k| (p[k] - b.min[k]).min(b.max[k] - p[k]))
-        .fold(margin, f64::min)
-        .max(0.0);
-    let clear_at = |m: f64| {
-        !problem
-            .scene
-            .touches(&problem.quadrotor, s, m - CONTACT_TOLERANCE)
-    };
-    if clear_at(faces) {
-        return faces;
-    }
-    // `clear_at(m)` grows the body by `m − CONTACT_TOLERANCE`; what the
-    // endpoint has is that much less than the largest `m` it passes at.
-    let (mut lo, mut hi) = (0.0, faces);
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        if clear_at(mid) {
-            lo = mid;
-        } else {
-            hi = mid;
+/// What [`clearance`] finds: the nearest obstacle or bounds face.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nearest {
+    /// The distance, m (negative inside an obstacle); the cap when nothing
+    /// is nearer.
+    pub distance: f64,
+    /// Unit direction, in world, in which moving the body increases it
+    /// (zero when nothing is nearer than the cap).
+    pub normal: Vec3,
+    /// From the body's centre to its point nearest the obstacle, in world
+    /// (zero for a bounds face, which bounds the centre).
+    pub lever: Vec3,
+}
+
+impl Nearest {
+    /// The gradient of the distance with respect to the body's roll, pitch
+    /// and yaw at `rotation`: turning the body moves its nearest point by
+    /// `∂R/∂angle · Rᵀ · lever`.
+    pub fn rotation_gradient(&self, rotation: &Vec3) -> [f64; 3] {
+        if self.lever == Vec3::zeros() {
+            return [0.0; 3];
         }
+        let in_body = world_from_body(rotation).transpose() * self.lever;
+        let d = world_from_body_derivatives(rotation);
+        std::array::from_fn(|k| self.normal.dot(&(d[k] * in_body)))
     }
-    (lo - CONTACT_TOLERANCE).max(0.0)
 }
 
 /// Clearance of the body at `state` from obstacles (the exact distance,
-/// negative inside) and of its centre from the bounds' faces, with the unit
-/// direction that increases it; `(cap, 0)` when nothing is nearer than `cap`.
-/// The local search constrains this to at least [`ClearanceRule::required`].
-pub fn clearance(problem: &Problem, state: &State, cap: f64) -> (f64, Vec3) {
+/// negative inside) and of its centre from the bounds' faces; nothing
+/// nearer than `cap` reads as `cap`. The local search constrains this to at
+/// least [`ClearanceRule::required`], linearised with the normal and the
+/// lever of the body's nearest point (so a turn that swings an arm towards
+/// an obstacle is seen).
+pub fn clearance(problem: &Problem, state: &State, cap: f64) -> Nearest {
     let p = state.pos_in_world;
     let b = &problem.bounds;
-    let mut best = (cap, Vec3::zeros());
+    let mut best = Nearest {
+        distance: cap,
+        normal: Vec3::zeros(),
+        lever: Vec3::zeros(),
+    };
     for k in 0..3 {
-        let lo = p[k] - b.min[k];
-        let hi = b.max[k] - p[k];
-        if lo < best.0 {
-            let mut e = Vec3::zeros();
-            e[k] = 1.0;
-            best = (lo, e);
-        }
-        if hi < best.0 {
-            let mut e = Vec3::zeros();
-            e[k] = -1.0;
-            best = (hi, e);
+        for (gap, sign) in [(p[k] - b.min[k], 1.0), (b.max[k] - p[k], -1.0)] {
+            if gap < best.distance {
+                let mut e = Vec3::zeros();
+                e[k] = sign;
+                best = Nearest {
+                    distance: gap,
+                    normal: e,
+                    lever: Vec3::zeros(),
+                };
+            }
         }
     }
     if let Some(c) = problem.scene.clearance(&problem.quadrotor, state, 0.0, cap)
-        && c.distance < best.0
+        && c.distance < best.distance
     {
-        best = (c.distance, c.normal);
+        best = Nearest {
+            distance: c.distance,
+            normal: c.normal,
+            lever: c.point_on_body - p,
+        };
     }
     best
 }
@@ -191,20 +213,27 @@ mod tests {
         let start = Vec3::new(1.0, 1.0, 0.051);
         let p = problem(start, Vec3::new(2.0, 1.0, 1.0));
         let rule = ClearanceRule::new(&p, 0.05);
-        let c0 = rule.endpoints[0].1;
-        assert!((c0 - 0.001).abs() < 1e-6, "{c0}");
-        assert!((rule.required(&start) - c0).abs() < 1e-12);
+        assert_eq!(rule.required(&start), 0.0);
         assert!(rule.is_valid(&p, &p.start));
-        // Straight up by 4 cm: the floor is 4.1 cm away, 2.1 cm required.
+        // Straight up by 4 cm: the floor is 4.1 cm away, about 1.6 cm
+        // required (the ramp is smoothed over 1 cm at the endpoint).
         let up = Vec3::new(1.0, 1.0, 0.091);
-        assert!((rule.required(&up) - (c0 + 0.02)).abs() < 1e-9);
+        let ramp = (0.04f64.powi(2) + 0.01f64.powi(2)).sqrt() - 0.01;
+        assert!((rule.required(&up) - 0.5 * ramp).abs() < 1e-12);
         assert!(rule.is_valid(&p, &State::at_rest(up)));
-        // Sliding 10 cm along the floor at the same height is not: 5 cm required.
-        let slide = Vec3::new(1.1, 1.0, 0.051);
+        let (_, g) = rule.required_with_gradient(&up);
+        let h = 1e-7;
+        let fd = (rule.required(&(up + Vec3::z() * h)) - rule.required(&(up - Vec3::z() * h)))
+            / (2.0 * h);
+        assert!((g.z - fd).abs() < 1e-6 && g.z > 0.4, "{g} vs {fd}");
+        // Sliding 20 cm along the floor at the same height is not valid:
+        // the full 5 cm is required there.
+        let slide = Vec3::new(1.2, 1.0, 0.051);
         assert_eq!(rule.required(&slide), 0.05);
         assert!(!rule.is_valid(&p, &State::at_rest(slide)));
-        // Far from both endpoints, the full margin.
+        // Far from both endpoints, the full margin; near the goal it ramps too.
         assert_eq!(rule.required(&Vec3::new(5.0, 1.0, 2.5)), 0.05);
+        assert!(rule.required(&Vec3::new(2.0, 1.0, 1.02)) < 0.01);
     }
 
     #[test]
@@ -213,11 +242,10 @@ mod tests {
         let start = Vec3::new(3.83, 1.0, 1.0);
         let p = problem(start, Vec3::new(1.0, 1.0, 1.0));
         let rule = ClearanceRule::new(&p, 0.05);
-        assert!((rule.endpoints[0].1 - 0.02).abs() < 1e-6);
         assert!(rule.is_valid(&p, &p.start));
         // The same spot as a point in the middle of a plan is not.
         let far = ClearanceRule {
-            endpoints: [(Vec3::new(-1.0, 1.0, 1.0), 0.05); 2],
+            endpoints: [Vec3::new(-1.0, 1.0, 1.0); 2],
             ..rule
         };
         assert!(!far.is_valid(&p, &p.start));
@@ -227,6 +255,7 @@ mod tests {
         assert!(!penetrates(&p, &touch));
         assert!(penetrates(&p, &into));
         assert!(ClearanceRule::new(&p, 0.0).is_clear(&p, &touch));
+        assert!(!ClearanceRule::new(&p, 0.0).is_clear(&p, &into));
     }
 
     #[test]
@@ -234,12 +263,33 @@ mod tests {
         let p = problem(Vec3::new(1.0, 1.0, 1.0), Vec3::new(2.0, 1.0, 1.0));
         // 1 m above the floor: the body's bottom is 0.95 m from it; the
         // bounds' face at y = 3 is 2 m away.
-        let (d, n) = clearance(&p, &p.start, 5.0);
-        assert!((d - 0.95).abs() < 1e-9, "{d}");
-        assert!((n - Vec3::z()).norm() < 1e-9);
+        let c = clearance(&p, &p.start, 5.0);
+        assert!((c.distance - 0.95).abs() < 1e-9, "{c:?}");
+        assert!((c.normal - Vec3::z()).norm() < 1e-9);
         let near_face = State::at_rest(Vec3::new(1.0, 2.9, 1.0));
-        let (d, n) = clearance(&p, &near_face, 5.0);
-        assert!((d - 0.1).abs() < 1e-9 && (n + Vec3::y()).norm() < 1e-9);
-        assert_eq!(clearance(&p, &p.start, 0.5).0, 0.5);
+        let c = clearance(&p, &near_face, 5.0);
+        assert!((c.distance - 0.1).abs() < 1e-9 && (c.normal + Vec3::y()).norm() < 1e-9);
+        assert_eq!(c.lever, Vec3::zeros());
+        assert_eq!(clearance(&p, &p.start, 0.5).distance, 0.5);
+    }
+
+    #[test]
+    fn the_rotation_gradient_sees_an_arm_swing_towards_a_wall() {
+        // 0.2 m from the wall face (x = 4), turned 0.3 rad in yaw: the
+        // box corner is nearest; turning further changes the distance as
+        // finite differences of the exact clearance say.
+        let p = problem(Vec3::new(1.0, 1.0, 1.0), Vec3::new(2.0, 1.0, 1.0));
+        let mut s = State::at_rest(Vec3::new(3.6, 1.0, 1.0));
+        s.rotation = Vec3::new(0.05, -0.1, 0.3);
+        let c = clearance(&p, &s, 5.0);
+        let g = c.rotation_gradient(&s.rotation);
+        for k in 0..3 {
+            let (mut a, mut b) = (s, s);
+            a.rotation[k] += 1e-6;
+            b.rotation[k] -= 1e-6;
+            let fd = (clearance(&p, &a, 5.0).distance - clearance(&p, &b, 5.0).distance) / 2e-6;
+            assert!((fd - g[k]).abs() < 1e-5, "angle {k}: {fd} vs {}", g[k]);
+        }
+        assert!(g[2].abs() > 0.05, "yaw moves the corner: {g:?}");
     }
 }

@@ -37,7 +37,6 @@
 
 use quadplan_core::check::check_plan;
 use quadplan_core::event::Violations;
-use quadplan_core::math::Vec3;
 use quadplan_core::{
     CancelToken, ClearanceRule, Plan, Problem, Segment, Sensitivities, Simulator, State,
 };
@@ -148,8 +147,9 @@ pub struct LocalResult {
 /// One segment evaluated: end state and clearance samples.
 struct Eval {
     end: State,
-    /// `(fraction of duration, state, clearance, normal)` for j = 0..M.
-    samples: Vec<(f64, State, f64, Vec3)>,
+    /// `(fraction of duration, state, clearance, its gradient with respect
+    /// to position and attitude)` for j = 0..M.
+    samples: Vec<(f64, State, f64, [f64; 6])>,
 }
 
 pub use quadplan_core::validity::clearance;
@@ -166,8 +166,10 @@ fn evaluate(
     let end = samples.last()?.state;
     let mut out = Vec::with_capacity(m);
     for (j, s) in samples.iter().take(m).enumerate() {
-        let (d, n) = clearance(problem, &s.state, cap);
-        out.push((j as f64 / m as f64, s.state, d, n));
+        let c = clearance(problem, &s.state, cap);
+        let r = c.rotation_gradient(&s.state.rotation);
+        let grad = [c.normal.x, c.normal.y, c.normal.z, r[0], r[1], r[2]];
+        out.push((j as f64 / m as f64, s.state, c.distance, grad));
     }
     Some(Eval { end, samples: out })
 }
@@ -559,19 +561,21 @@ pub fn local_search(
             b.push(0.0);
             row += 1;
         }
-        // clearance: −nᵀSΔ − σ ≤ d − margin
+        // clearance: −gᵀSΔ − σ ≤ d − required, g the distance's gradient
+        // in position and attitude, S the state's sensitivities
         for i in 0..k {
             for j in 0..samples_m {
                 let sigma = nz + 2 * me + i * samples_m + j;
                 let (frac, x, d, nrm) = evals[i].samples[j];
                 let base = NV * i;
+                // The whole turned body: position and attitude rows.
                 let grad: [f64; NV] = if frac == 0.0 {
                     let mut g = [0.0; NV];
-                    g[..3].copy_from_slice(nrm.as_slice());
+                    g[..6].copy_from_slice(&nrm);
                     g
                 } else if let Some(se) = &sens[i].1[j] {
                     std::array::from_fn(|col| {
-                        (0..3)
+                        (0..6)
                             .map(|r| {
                                 nrm[r]
                                     * match col {
@@ -585,11 +589,32 @@ pub fn local_search(
                 } else {
                     [0.0; NV]
                 };
-                for (col, gv) in grad.iter().enumerate() {
-                    a.push(row, base + col, -gv);
+                // The required clearance ramps with the distance from the
+                // endpoints: its gradient acts through the position rows.
+                let (req, req_grad) = rule.required_with_gradient(&x.pos_in_world);
+                let req_cols: [f64; NV] = if frac == 0.0 {
+                    std::array::from_fn(|col| if col < 3 { req_grad[col] } else { 0.0 })
+                } else if let Some(se) = &sens[i].1[j] {
+                    std::array::from_fn(|col| {
+                        (0..3)
+                            .map(|r| {
+                                req_grad[r]
+                                    * match col {
+                                        0..=11 => se.wrt_start[r][col],
+                                        12..=15 => se.wrt_actuators[r][col - 12],
+                                        _ => se.wrt_duration[r],
+                                    }
+                            })
+                            .sum()
+                    })
+                } else {
+                    [0.0; NV]
+                };
+                for col in 0..NV {
+                    a.push(row, base + col, req_cols[col] - grad[col]);
                 }
                 a.push(row, sigma, -1.0);
-                b.push(d.min(cap) - rule.required(&x.pos_in_world));
+                b.push(d.min(cap) - req);
                 row += 1;
             }
         }
