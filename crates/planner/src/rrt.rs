@@ -803,6 +803,7 @@ pub(crate) fn finish(
     description: String,
     timings: &[(&str, f64)],
 ) -> PlanOutcome {
+    let e_description = description.clone();
     let mut e = StepEvent::note(
         StepKind::Finished,
         t_start.elapsed().as_secs_f64(),
@@ -813,11 +814,15 @@ pub(crate) fn finish(
     e.within_tolerance = status.is_solved();
     e.plan = plan.clone();
     e.timings = timings.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    // Unsolved: the description says why (limit, tree size, how far the
+    // nearest node is from the goal).
+    let reason =
+        (!status.is_solved()).then(|| e_description.trim_start_matches("finished: ").to_string());
     events.event(e);
     PlanOutcome {
         status,
         plan,
-        reason: None,
+        reason,
     }
 }
 

@@ -1,0 +1,123 @@
+//! Endpoints on or near surfaces, and degenerate problems, for every
+//! planner of the registry: answers, never panics.
+
+use quadplan_core::check::check_plan;
+use quadplan_core::math::Vec3;
+use quadplan_core::{CancelToken, PlanStatus, Planner, Problem, State, StepEvent, StepKind};
+use quadplan_planner::{GlobalLocal, builtin_registry};
+use std::time::{Duration, Instant};
+
+mod common;
+use common::{asset, params, sealed, sim};
+
+fn plan_with(
+    planner: &dyn Planner,
+    problem: &Problem,
+    time_limit: f64,
+) -> (quadplan_core::PlanOutcome, Vec<StepEvent>) {
+    let mut events = Vec::new();
+    let outcome = planner
+        .solve(
+            problem,
+            sim().as_ref(),
+            &params(&[("time_limit", time_limit)]),
+            &CancelToken::new(),
+            &mut events,
+        )
+        .unwrap_or_else(|e| panic!("{}: {e}", planner.name()));
+    (outcome, events)
+}
+
+#[test]
+fn take_off_from_the_floor_and_land_on_a_platform() {
+    let problem = asset("takeoff.toml");
+    let (outcome, _) = plan_with(&GlobalLocal, &problem, 20.0);
+    assert_eq!(outcome.status, PlanStatus::Solved);
+    let plan = outcome.plan.unwrap();
+    let check = check_plan(&problem, sim().as_ref(), &plan).unwrap();
+    assert!(check.passes(1e-6), "{check:?}");
+    // It really left the floor and came down on the platform.
+    let top = plan
+        .samples
+        .iter()
+        .map(|s| s.state.pos_in_world.z)
+        .fold(0.0, f64::max);
+    assert!(top > 1.2, "it must fly over the 1.2 m wall, got {top}");
+    let end = check.segment_ends.last().unwrap();
+    assert!((end.pos_in_world.z - 0.551).abs() < 1e-6);
+}
+
+#[test]
+fn a_start_two_centimetres_from_a_wall_is_plannable() {
+    // The wall's face is at x = 4.1 and the arms 0.15 m long: a centre at
+    // x = 4.27 leaves 2 cm, inside the 5 cm margin. The goal is behind it.
+    let mut problem = asset("wall.toml");
+    problem.start = State::at_rest(Vec3::new(4.27, 1.0, 1.0));
+    assert!(problem.validate().is_empty());
+    let (outcome, _) = plan_with(&GlobalLocal, &problem, 20.0);
+    assert_eq!(outcome.status, PlanStatus::Solved, "{:?}", outcome.reason);
+    let check = check_plan(&problem, sim().as_ref(), &outcome.plan.unwrap()).unwrap();
+    assert!(check.passes(1e-6), "{check:?}");
+}
+
+#[test]
+fn start_equal_to_goal_is_solved_at_once_by_every_planner() {
+    let mut problem = asset("wall.toml");
+    problem.goal = problem.start;
+    for planner in builtin_registry().planners() {
+        let t = Instant::now();
+        let (outcome, events) = plan_with(planner.as_ref(), &problem, 5.0);
+        assert_eq!(outcome.status, PlanStatus::Solved, "{}", planner.name());
+        assert!(
+            t.elapsed() < Duration::from_secs(1),
+            "{}: not at once",
+            planner.name()
+        );
+        let plan = outcome.plan.unwrap();
+        assert_eq!(plan.duration_secs(), 0.0);
+        let check = check_plan(&problem, sim().as_ref(), &plan).unwrap();
+        assert!(check.passes(1e-12), "{}: {check:?}", planner.name());
+        let last = events.last().unwrap();
+        assert_eq!(last.kind, StepKind::Finished);
+        assert!(last.within_tolerance && last.description.contains("at once"));
+    }
+}
+
+#[test]
+fn an_enclosed_goal_is_not_found_within_the_time_limit_with_a_reason_by_every_planner() {
+    let problem = sealed();
+    for planner in builtin_registry().planners() {
+        let t = Instant::now();
+        let (outcome, events) = plan_with(planner.as_ref(), &problem, 0.5);
+        assert!(!outcome.status.is_solved(), "{}", planner.name());
+        // Generous for a shared machine; lateness is measured in benches.
+        assert!(t.elapsed() < Duration::from_secs(5), "{}", planner.name());
+        let reason = outcome
+            .reason
+            .unwrap_or_else(|| panic!("{}: no reason", planner.name()));
+        let last = events.last().unwrap();
+        assert_eq!(last.kind, StepKind::Finished);
+        if planner.name() == "global-local" {
+            assert_eq!(outcome.status, PlanStatus::NotFound);
+            assert!(
+                reason.contains("no clear path from start to goal after growing the pool to"),
+                "{reason}"
+            );
+        } else {
+            // The sampling planners say which limit stopped them and how
+            // far from the goal their best plan ends.
+            assert!(
+                reason.contains("TimeLimit")
+                    && (reason.contains("goal error") || reason.contains("nearest the goal")),
+                "{}: {reason}",
+                planner.name()
+            );
+        }
+        assert!(
+            last.description.contains(&reason),
+            "{}: {}",
+            planner.name(),
+            last.description
+        );
+    }
+}
