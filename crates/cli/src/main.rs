@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod bench;
+mod import;
 mod plan;
 mod plot;
 
@@ -78,6 +79,25 @@ enum Command {
     Bench(BenchArgs),
     /// Lists the modules (simulators, planners, views) and their parameters.
     List,
+    /// Converts a problem of another benchmark into a quadplan problem file.
+    #[command(subcommand)]
+    Import(ImportCommand),
+}
+
+#[derive(Subcommand)]
+enum ImportCommand {
+    /// A dynobench problem (quimortiz/dynobench, envs/quadrotor_v0/*.yaml).
+    Dynobench {
+        /// The problem (YAML).
+        file: PathBuf,
+        /// The quad3d model (models/quad3d_v0.yaml); default: the values
+        /// published with the benchmark (iDb-A*, arXiv 2311.03553).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Write the problem here (TOML) instead of stdout.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args)]
@@ -225,11 +245,42 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 bench::run(&registry, &o)
             }
         },
+        Command::Import(ImportCommand::Dynobench { file, model, out }) => {
+            import_dynobench(&file, model.as_deref(), out.as_deref())
+        }
         Command::List => {
             list(&registry);
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+fn import_dynobench(file: &Path, model: Option<&Path>, out: Option<&Path>) -> Result<ExitCode> {
+    let read = |p: &Path| {
+        std::fs::read_to_string(p).map_err(|e| bad(format!("{}: cannot read: {e}", p.display())))
+    };
+    let model = match model {
+        Some(m) => import::Quad3dModel::from_yaml(&read(m)?, m).map_err(|e| bad(e.join("\n")))?,
+        None => import::Quad3dModel::default(),
+    };
+    let converted = import::convert(&read(file)?, file, &model).map_err(|e| bad(e.join("\n")))?;
+    for note in &converted.notes {
+        eprintln!("note: {note}");
+    }
+    // What is written must load: check it as `plan` would read it.
+    let target = out.unwrap_or(file);
+    quadplan_core::Problem::from_toml_str(&converted.toml, target).map_err(|e| {
+        bad(format!(
+            "{}: the converted problem is not valid:\n{e}",
+            file.display()
+        ))
+    })?;
+    match out {
+        Some(path) => std::fs::write(path, &converted.toml)
+            .with_context(|| format!("writing {}", path.display()))?,
+        None => print!("{}", converted.toml),
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 pub(crate) fn build_simulator(
