@@ -1,11 +1,12 @@
 //! Every demo problem in `assets/problems/` loads, survives a save and
 //! reload unchanged, and is solved by the default planner with a plan that
-//! an independent re-simulation accepts at 1e-6 with no sample touching an
-//! obstacle or leaving the bounds.
+//! an independent re-simulation accepts at 1e-6 with no sample penetrating
+//! an obstacle or leaving the bounds and every actuator within its limits;
+//! likewise the six dynobench quadrotor problems.
 
 use quadplan_core::check::check_plan;
 use quadplan_core::{CancelToken, ParamValues, Problem, load_problem};
-use quadplan_tests::demo_problems;
+use quadplan_tests::{demo_problems, dynobench_problems};
 
 fn params(seed: u64) -> ParamValues {
     let mut v = ParamValues::default();
@@ -30,7 +31,7 @@ fn the_suite_has_at_least_six_problems_each_saying_what_it_tests() {
 
 #[test]
 fn every_demo_problem_round_trips_through_its_file_format() {
-    for f in demo_problems() {
+    for f in demo_problems().into_iter().chain(dynobench_problems()) {
         let p = load_problem(&f).unwrap_or_else(|e| panic!("{e}"));
         let text = p.to_toml();
         let q = Problem::from_toml_str(&text, &f).unwrap_or_else(|e| panic!("{e}\n{text}"));
@@ -69,10 +70,11 @@ fn solve_and_check(problem: &Problem, name: &str, seed: u64) {
     let check = check_plan(problem, sim.as_ref(), &plan).unwrap();
     assert!(
         check.passes(1e-6),
-        "{name} seed {seed}: gaps {:?}, {} touching, {} outside",
+        "{name} seed {seed}: gaps {:?}, {} colliding, {} outside, {} segments beyond the actuator limits",
         check.violations,
         check.touching_samples,
-        check.outside_samples
+        check.outside_samples,
+        check.actuator_violations
     );
 }
 
@@ -94,5 +96,18 @@ fn both_tasks_of_the_earlier_tool_are_solved_for_several_seeds() {
                 solve_and_check(&p, &stem, seed);
             }
         }
+    }
+}
+
+#[test]
+fn global_local_solves_the_six_dynobench_quadrotor_problems_to_1e_6() {
+    // Checked with the problems' own rotor limit (max_actuator) and
+    // collision sphere, as check_plan always does.
+    let files = dynobench_problems();
+    assert_eq!(files.len(), 6, "{files:?}");
+    for f in files {
+        let p = load_problem(&f).unwrap_or_else(|e| panic!("{e}"));
+        assert!(p.quadrotor.max_actuator.is_some() && p.quadrotor.collision.is_some());
+        solve_and_check(&p, &f.display().to_string(), 0);
     }
 }

@@ -360,11 +360,7 @@ pub fn convert(text: &str, file: &Path, model: &Quad3dModel) -> Result<Converted
     let _ = writeln!(out, "k1 = 1.0");
     let _ = writeln!(out, "k2 = {:?}", m.thrust_to_torque);
     let _ = writeln!(out, "gravity = {:?}", m.gravity);
-    let _ = writeln!(
-        out,
-        "inertia = {}",
-        toml_list(&[j_xy, j_xy, m.inertia[2]])
-    );
+    let _ = writeln!(out, "inertia = {}", toml_list(&[j_xy, j_xy, m.inertia[2]]));
     let _ = writeln!(
         out,
         "max_actuator = {:?}  # {} × the hover thrust m·g/4",
@@ -428,13 +424,18 @@ mod tests {
         assert!((q.total_mass() - 0.034).abs() < 1e-15);
         assert!((q.actuator_limit() - 0.1084005).abs() < 1e-9);
         assert!((q.hover_actuator() - 0.0833850).abs() < 1e-7);
-        assert_eq!(q.collision, Some(quadplan_core::CollisionShape::Sphere(0.25)));
+        assert_eq!(
+            q.collision,
+            Some(quadplan_core::CollisionShape::Sphere(0.25))
+        );
     }
 
     #[test]
     fn an_upside_down_start_is_turned_into_euler_angles() {
         // recovery.yaml: a quaternion of 175° about -x.
-        let x = [0.0, 0.0, 1.0, -0.9990482, 0.0, 0.0, 0.0436194, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let x = [
+            0.0, 0.0, 1.0, -0.9990482, 0.0, 0.0, 0.0436194, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ];
         let s = convert_state(&x).unwrap();
         let ours = quadplan_core::math::world_from_body(&nalgebra::Vector3::new(s[3], s[4], s[5]));
         // Body z points almost straight down.
@@ -468,7 +469,11 @@ mod tests {
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), FRAC_PI_4).inverse() * tau
         };
         let ours = |d: [f64; 4]| {
-            Vector3::new(l * (d[3] - d[1]), l * (d[2] - d[0]), t2t * (d[0] - d[1] + d[2] - d[3]))
+            Vector3::new(
+                l * (d[3] - d[1]),
+                l * (d[2] - d[0]),
+                t2t * (d[0] - d[1] + d[2] - d[3]),
+            )
         };
         for f in [[0.1, 0.02, 0.05, 0.07], [0.0, 0.1, 0.0, 0.03]] {
             let d = [f[3], f[0], f[1], f[2]];
@@ -478,18 +483,27 @@ mod tests {
 
     #[test]
     fn what_cannot_be_represented_is_refused_with_its_key_path() {
-        let bad = WINDOW
-            .replace("type: box", "type: sphere")
-            .replace("goal: [4., 5., 2., 0, 0, 0, 1, 0, 0, 0, 0, 0, 0]", "goal: [4., 5., 2.]");
+        let bad = WINDOW.replace("type: box", "type: sphere").replace(
+            "goal: [4., 5., 2., 0, 0, 0, 1, 0, 0, 0, 0, 0, 0]",
+            "goal: [4., 5., 2.]",
+        );
         let e = convert(&bad, Path::new("w.yaml"), &Quad3dModel::default()).unwrap_err();
         assert_eq!(e.len(), 2, "{e:?}");
-        assert!(e[0].contains("w.yaml: environment.obstacles[0]: type `sphere` cannot be represented"));
+        assert!(
+            e[0].contains("w.yaml: environment.obstacles[0]: type `sphere` cannot be represented")
+        );
         assert!(e[1].contains("robots[0].goal: expected 13 numbers, found 3"));
         let e = convert("robots: [", Path::new("w.yaml"), &Quad3dModel::default()).unwrap_err();
-        assert!(e[0].starts_with("w.yaml:") && e[0].contains("not YAML"), "{e:?}");
+        assert!(
+            e[0].starts_with("w.yaml:") && e[0].contains("not YAML"),
+            "{e:?}"
+        );
         let car = WINDOW.replace("quad3d_v0", "unicycle1_v0");
         let e = convert(&car, Path::new("w.yaml"), &Quad3dModel::default()).unwrap_err();
-        assert!(e[0].contains("robots[0].type: `unicycle1_v0` is not a quadrotor"), "{e:?}");
+        assert!(
+            e[0].contains("robots[0].type: `unicycle1_v0` is not a quadrotor"),
+            "{e:?}"
+        );
     }
 
     #[test]
@@ -498,8 +512,14 @@ mod tests {
         let m = Quad3dModel::from_yaml(text, Path::new("quad3d_v0.yaml")).unwrap();
         assert_eq!((m.max_f, m.radius, m.mass), (1.4, 0.1, 0.034));
         assert_eq!(m.unrepresented, vec!["max_vel = 4", "max_angular_vel = 8"]);
-        let e = Quad3dModel::from_yaml(&text.replace("max_f: 1.4", "max_f: 0.9"), Path::new("m.yaml"))
-            .unwrap_err();
-        assert!(e[0].contains("m.yaml: max_f is 0.9") && e[0].contains("cannot lift"), "{e:?}");
+        let e = Quad3dModel::from_yaml(
+            &text.replace("max_f: 1.4", "max_f: 0.9"),
+            Path::new("m.yaml"),
+        )
+        .unwrap_err();
+        assert!(
+            e[0].contains("m.yaml: max_f is 0.9") && e[0].contains("cannot lift"),
+            "{e:?}"
+        );
     }
 }

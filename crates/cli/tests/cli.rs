@@ -125,7 +125,7 @@ fn nan_and_start_in_obstacle_are_refused() {
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
     assert!(
-        e.contains("inside.toml:1:") && e.contains("start") && e.contains("touches an obstacle"),
+        e.contains("inside.toml:1:") && e.contains("start") && e.contains("penetrates an obstacle"),
         "{e}"
     );
 }
