@@ -1058,43 +1058,7 @@ impl QuadplanApp {
     }
 
     fn quadrotor_ui(&mut self, ui: &mut egui::Ui) {
-        let mut changed = false;
-        let units = ["m", "m", "m", "kg", "kg", "", "", "m/s²"];
-        egui::Grid::new("quadrotor")
-            .num_columns(3)
-            .striped(true)
-            .show(ui, |ui| {
-                for (key, unit) in Quadrotor::KEYS.iter().zip(units) {
-                    let label = ui.label(*key);
-                    if let Some(v) = self.problem.quadrotor.value_mut(key) {
-                        changed |= ui
-                            .add(egui::DragValue::new(v).speed(0.005).max_decimals(5))
-                            .labelled_by(label.id)
-                            .changed();
-                    }
-                    ui.label(unit);
-                    ui.end_row();
-                }
-            });
-        let q = &self.problem.quadrotor;
-        match q.validate() {
-            Ok(()) => {
-                let j = q.inertia();
-                ui.label(format!(
-                    "total mass {:.3} kg · hover at d = {:.5} · J = ({:.5}, {:.5}, {:.5}) kg m²",
-                    q.total_mass(),
-                    q.hover_actuator(),
-                    j[0],
-                    j[1],
-                    j[2]
-                ));
-            }
-            Err(errors) => {
-                for e in errors {
-                    ui.colored_label(ui.visuals().error_fg_color, e.to_string());
-                }
-            }
-        }
+        let mut changed = crate::quadrotor_panel::show(ui, &mut self.problem.quadrotor);
         if ui.button("Defaults").clicked() {
             self.problem.quadrotor = Quadrotor::default();
             changed = true;

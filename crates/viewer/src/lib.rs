@@ -18,6 +18,7 @@ pub mod files;
 pub mod params_ui;
 pub mod playback;
 pub mod plot;
+pub mod quadrotor_panel;
 pub mod render3d;
 pub mod table;
 pub mod view3d;
