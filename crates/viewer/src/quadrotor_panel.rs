@@ -2,6 +2,7 @@
 //! a preset picker, and the optional keys (inertia, rotor limit, collision
 //! body) that describe a real airframe.
 
+use eframe::egui;
 use quadplan_core::{CollisionShape, Quadrotor};
 
 /// A named airframe the picker offers.
@@ -189,7 +190,12 @@ fn optional_keys(ui: &mut egui::Ui, q: &mut Quadrotor) -> bool {
         match &mut q.collision {
             Some(CollisionShape::Sphere(r)) => {
                 changed |= ui
-                    .add(egui::DragValue::new(r).speed(0.005).max_decimals(4).prefix("r "))
+                    .add(
+                        egui::DragValue::new(r)
+                            .speed(0.005)
+                            .max_decimals(4)
+                            .prefix("r "),
+                    )
                     .changed();
             }
             Some(CollisionShape::Box(sides)) => {
