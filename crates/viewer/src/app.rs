@@ -670,9 +670,13 @@ impl QuadplanApp {
                     match result {
                         Ok(outcome) => {
                             self.run_status = Some(format!(
-                                "{:?} after {elapsed:.2} s, {} steps",
+                                "{:?} after {elapsed:.2} s, {} steps{}",
                                 outcome.status,
-                                self.steps.len()
+                                self.steps.len(),
+                                outcome
+                                    .reason
+                                    .as_ref()
+                                    .map_or(String::new(), |r| format!(": {r}"))
                             ));
                             if let Some(plan) = outcome.plan {
                                 let label = format!("result ({:?})", outcome.status);

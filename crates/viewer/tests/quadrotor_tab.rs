@@ -46,3 +46,56 @@ fn the_crazyflie_preset_sets_mass_rotor_limit_and_collision_sphere() {
         quadplan_core::Quadrotor::default()
     );
 }
+
+/// Steps the UI until the planner has finished (it runs on its own thread).
+fn run_to_end(h: &mut Harness<'_, QuadplanApp>) {
+    h.get_by_label(quadplan_viewer::app::START).click();
+    let t = std::time::Instant::now();
+    h.step();
+    while h.state().is_running() && t.elapsed() < std::time::Duration::from_secs(30) {
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(!h.state().is_running(), "the run did not end");
+    h.run_steps(2);
+}
+
+#[test]
+fn degenerate_problems_get_answers_in_the_app() {
+    // Start equal to goal: solved at once, a 0 s plan that plays.
+    let mut h = harness();
+    h.state_mut().edit_problem(|p| p.goal = p.start);
+    run_to_end(&mut h);
+    let status = h.state().run_status().unwrap().to_string();
+    assert!(status.starts_with("Solved"), "{status}");
+    assert_eq!(h.state().shown().unwrap().duration_secs(), 0.0);
+    h.run_steps(5);
+
+    // An enclosed goal: not found, and the status line says why.
+    let mut h = harness();
+    h.state_mut().edit_problem(|p| {
+        let (c, r, t) = ([1.0, 1.0, 1.0], 0.5, 0.1);
+        let mut boxes = Vec::new();
+        for axis in 0..3 {
+            for side in [-1.0, 1.0] {
+                let mut min = [c[0] - r - t, c[1] - r - t, c[2] - r - t];
+                let mut max = [c[0] + r + t, c[1] + r + t, c[2] + r + t];
+                if side < 0.0 {
+                    max[axis] = c[axis] - r;
+                } else {
+                    min[axis] = c[axis] + r;
+                }
+                boxes.push(quadplan_core::Bounds { min, max });
+            }
+        }
+        p.source.boxes = boxes;
+        p.rebuild_scene().unwrap();
+    });
+    assert!(h.state_mut().planner_params_mut().set_text("time_limit", "0.5"));
+    run_to_end(&mut h);
+    let status = h.state().run_status().unwrap().to_string();
+    assert!(
+        status.starts_with("NotFound") && status.contains("no clear path from start to goal"),
+        "{status}"
+    );
+}
