@@ -1,15 +1,16 @@
 //! `quadplan-cli bench`: planners × simulators × problems × seeds, every plan
-//! checked the way `check` does, into `results.csv`, `summary.md` and plots.
+//! checked the way `check` does, into `results.csv`, `summary.md`, plots
+//! and OMPL benchmark logs (`ompl/PROBLEM.log`, see [`crate::bench_ompl`]).
 
-use crate::{bad, plot};
+use crate::{bad, bench_ompl, ompl_log, plot};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use quadplan_core::check::check_plan;
 use quadplan_core::plan::PlanSample;
 use quadplan_core::simulator::Sensitivities;
 use quadplan_core::{
-    CancelToken, ParamValues, Plan, PlanStatus, Problem, Quadrotor, Registry, Segment, SimError,
-    Simulator, State, StepEvent, StepKind, load_problem,
+    CancelToken, ParamDescriptor, ParamValues, Plan, PlanStatus, Problem, Quadrotor, Registry,
+    Segment, SimError, Simulator, State, StepEvent, StepKind, load_problem,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -18,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 
 /// Options of `bench`.
 pub struct BenchOptions {
@@ -106,25 +107,6 @@ fn peak_memory_mib() -> Option<f64> {
     Some(kib / 1024.0)
 }
 
-/// Parses `K/N` (1-based K).
-pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
-    let (k, n) = text
-        .split_once('/')
-        .ok_or_else(|| format!("--shard {text:?}: expected K/N, e.g. 2/8"))?;
-    let (k, n): (usize, usize) = (
-        k.trim()
-            .parse()
-            .map_err(|_| format!("--shard {text:?}: K is not a whole number"))?,
-        n.trim()
-            .parse()
-            .map_err(|_| format!("--shard {text:?}: N is not a whole number"))?,
-    );
-    if n == 0 || k == 0 || k > n {
-        return Err(format!("--shard {text:?}: need 1 <= K <= N"));
-    }
-    Ok((k, n))
-}
-
 struct Job {
     planner: String,
     simulator: String,
@@ -133,18 +115,21 @@ struct Job {
 }
 
 pub fn run(registry: &Registry, o: &BenchOptions) -> Result<ExitCode> {
+    let started = SystemTime::now();
     // Validate everything first, all errors at once.
     let mut errors = Vec::new();
     let mut problems: Vec<(String, Problem)> = Vec::new();
+    let mut setup = BTreeMap::new();
     for path in &o.problems {
         match load_problem(path) {
-            Ok(p) => problems.push((
-                path.file_stem().map_or_else(
+            Ok(p) => {
+                let name = path.file_stem().map_or_else(
                     || path.display().to_string(),
                     |s| s.to_string_lossy().into_owned(),
-                ),
-                p,
-            )),
+                );
+                setup.insert(name.clone(), setup_text(o, path, &p));
+                problems.push((name, p));
+            }
             Err(e) => errors.push(e.to_string()),
         }
     }
@@ -229,6 +214,17 @@ pub fn run(registry: &Registry, o: &BenchOptions) -> Result<ExitCode> {
     bar.finish_and_clear();
     write_results(&o.out, &results)?;
     write_reports(&o.out, &results, o.tolerance)?;
+    let info = bench_ompl::BenchInfo {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        host: bench_ompl::host_name(),
+        date: bench_ompl::iso_date(started),
+        cpuinfo: bench_ompl::cpu_info(),
+        time_limit: o.time_limit,
+        tolerance: o.tolerance,
+        setup,
+        common: common_properties(registry, o),
+    };
+    write_ompl_logs(&o.out, &bench_ompl::logs_from_results(&results, &info))?;
     if !o.quiet {
         eprintln!(
             "{}",
@@ -237,6 +233,85 @@ pub fn run(registry: &Registry, o: &BenchOptions) -> Result<ExitCode> {
         eprintln!("wrote {}", o.out.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The parameter values of a run: `--param`s, then the seed, time limit,
+/// tolerance and threads for a planner that has them.
+fn planner_values(descriptors: &[ParamDescriptor], o: &BenchOptions, seed: u64) -> ParamValues {
+    let mut values = crate::plan::parse_params(&o.params, descriptors).expect("validated");
+    let has = |n: &str| descriptors.iter().any(|d| d.name == n);
+    for (k, v) in [
+        ("seed", seed as f64),
+        ("time_limit", o.time_limit),
+        ("tolerance", o.tolerance),
+        ("threads", o.threads as f64),
+    ] {
+        if has(k) {
+            values.set(k, v);
+        }
+    }
+    values
+}
+
+/// The OMPL setup block of a problem: what was run on it.
+fn setup_text(o: &BenchOptions, path: &Path, problem: &Problem) -> String {
+    let mut t = String::new();
+    let _ = writeln!(t, "quadplan-cli bench");
+    let _ = writeln!(t, "problem: {} ({})", problem.name, path.display());
+    let _ = writeln!(t, "planners: {}", o.planners.join(", "));
+    let _ = writeln!(t, "simulators: {}", o.simulators.join(", "));
+    let _ = writeln!(t, "seeds: 0..{}", o.seeds);
+    let _ = writeln!(t, "time limit: {} s", o.time_limit);
+    let _ = writeln!(t, "tolerance: {:e}", o.tolerance);
+    let _ = writeln!(t, "threads per run: {}", o.threads);
+    for p in &o.params {
+        let _ = writeln!(t, "param: {p}");
+    }
+    t
+}
+
+/// OMPL's common properties of each (planner, simulator): every parameter
+/// value but the seed (a run property), and the simulator; sorted by name.
+fn common_properties(
+    registry: &Registry,
+    o: &BenchOptions,
+) -> BTreeMap<(String, String), Vec<(String, String)>> {
+    let mut out = BTreeMap::new();
+    for name in &o.planners {
+        let Some(planner) = registry.planner(name) else {
+            continue;
+        };
+        let descriptors = planner.parameters();
+        let values = planner_values(&descriptors, o, 0);
+        for simulator in &o.simulators {
+            let mut common: Vec<(String, String)> = descriptors
+                .iter()
+                .filter(|d| d.name != "seed")
+                .map(|d| {
+                    (
+                        d.name.clone(),
+                        values.get(&descriptors, &d.name).to_string(),
+                    )
+                })
+                .collect();
+            common.push(("simulator".into(), simulator.clone()));
+            common.sort();
+            out.insert((name.clone(), simulator.clone()), common);
+        }
+    }
+    out
+}
+
+/// Writes `DIR/ompl/PROBLEM.log` for each log.
+fn write_ompl_logs(dir: &Path, logs: &[(String, ompl_log::Log)]) -> Result<()> {
+    let ompl = dir.join("ompl");
+    std::fs::create_dir_all(&ompl).with_context(|| format!("creating {}", ompl.display()))?;
+    for (problem, log) in logs {
+        let path = ompl.join(format!("{problem}.log"));
+        std::fs::write(&path, log.to_text())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
 }
 
 fn run_one(
@@ -255,19 +330,7 @@ fn run_one(
             .expect("validated"),
         calls: calls.clone(),
     };
-    let descriptors = planner.parameters();
-    let mut values = crate::plan::parse_params(&o.params, &descriptors).expect("validated");
-    let has = |n: &str| descriptors.iter().any(|d| d.name == n);
-    for (k, v) in [
-        ("seed", job.seed as f64),
-        ("time_limit", o.time_limit),
-        ("tolerance", o.tolerance),
-        ("threads", o.threads as f64),
-    ] {
-        if has(k) {
-            values.set(k, v);
-        }
-    }
+    let values = planner_values(&planner.parameters(), o, job.seed);
     let mut row = RunResult {
         planner: job.planner.clone(),
         simulator: job.simulator.clone(),
@@ -458,19 +521,93 @@ pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
 }
 
 /// `bench merge DIR... --out DIR`.
+///
+/// Refuses a run (planner, simulator, problem, seed) found in two
+/// directories (a shard given twice), and joins the shards' OMPL logs
+/// problem by problem ([`ompl_log::Log::merge`]).
 pub fn merge(dirs: &[PathBuf], out: &Path, tolerance: f64) -> Result<ExitCode> {
     let mut all = Vec::new();
+    let mut seen: BTreeMap<(String, String, String, u64), &Path> = BTreeMap::new();
     for d in dirs {
-        all.extend(read_results(&d.join("results.csv"))?);
+        let rows = read_results(&d.join("results.csv"))?;
+        for r in &rows {
+            let key = (
+                r.planner.clone(),
+                r.simulator.clone(),
+                r.problem.clone(),
+                r.seed,
+            );
+            if let Some(first) = seen.insert(key, d) {
+                return Err(bad(format!(
+                    "{} and {} both hold the run of {} ({}) on {} with seed {}: give each shard once",
+                    first.display(),
+                    d.display(),
+                    r.planner,
+                    r.simulator,
+                    r.problem,
+                    r.seed
+                )));
+            }
+        }
+        all.extend(rows);
     }
+    let logs = merge_ompl_logs(dirs)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     write_results(out, &all)?;
     write_reports(out, &all, tolerance)?;
+    if !logs.is_empty() {
+        write_ompl_logs(out, &logs)?;
+    }
     println!(
         "{}",
         std::fs::read_to_string(out.join("summary.md")).unwrap_or_default()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The OMPL logs of `dirs`, joined per problem (file name). Every
+/// directory must have its `ompl/`, or none.
+fn merge_ompl_logs(dirs: &[PathBuf]) -> Result<Vec<(String, ompl_log::Log)>> {
+    let (with, without): (Vec<&PathBuf>, Vec<&PathBuf>) =
+        dirs.iter().partition(|d| d.join("ompl").is_dir());
+    if with.is_empty() {
+        return Ok(Vec::new());
+    }
+    if let Some(d) = without.first() {
+        return Err(bad(format!(
+            "{}: no ompl/ directory, while {} has one: every directory must come from a bench that writes OMPL logs",
+            d.display(),
+            with[0].display()
+        )));
+    }
+    let mut by_problem: Vec<(String, Vec<(String, ompl_log::Log)>)> = Vec::new();
+    for d in dirs {
+        let dir = d.join("ompl");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(|e| bad(format!("{}: cannot read: {e}", dir.display())))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "log"))
+            .collect();
+        files.sort();
+        for path in files {
+            let origin = path.display().to_string();
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| bad(format!("{origin}: cannot read: {e}")))?;
+            let log = ompl_log::Log::parse(&text, &origin).map_err(bad)?;
+            let name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            match by_problem.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, logs)) => logs.push((origin, log)),
+                None => by_problem.push((name, vec![(origin, log)])),
+            }
+        }
+    }
+    by_problem
+        .into_iter()
+        .map(|(name, logs)| Ok((name, ompl_log::Log::merge(&logs).map_err(bad)?)))
+        .collect()
 }
 
 fn quantile(sorted: &[f64], q: f64) -> Option<f64> {

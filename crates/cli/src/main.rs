@@ -9,8 +9,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod bench;
+mod bench_ompl;
+mod ompl_log;
 mod plan;
 mod plot;
+mod shard;
 
 /// Exit code for bad input.
 const EXIT_BAD_INPUT: u8 = 2;
@@ -108,9 +111,14 @@ struct BenchArgs {
     /// Output directory.
     #[arg(long, default_value = "bench-out")]
     out: PathBuf,
-    /// Run only the K-th of N slices of the runs (1-based), e.g. 3/8.
-    #[arg(long)]
+    /// Run only the K-th of N slices of the runs (1-based), e.g. 3/8; `auto`
+    /// takes it from a Slurm job array or a Kubernetes indexed Job.
+    #[arg(long, value_name = "K/N|auto")]
     shard: Option<String>,
+    /// With `--shard auto` in a Kubernetes indexed Job: the number of
+    /// completions (or set QUADPLAN_SHARD_COUNT); with Slurm, a check.
+    #[arg(long = "shard-count", value_name = "N")]
+    shard_count: Option<usize>,
     /// A planner parameter NAME=VALUE for every planner that has it (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
@@ -203,12 +211,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 if b.problems.is_empty() {
                     return Err(bad("bench: give at least one problem file"));
                 }
-                let shard = b
-                    .shard
-                    .as_deref()
-                    .map(bench::parse_shard)
-                    .transpose()
-                    .map_err(bad)?;
+                let shard = match b.shard.as_deref() {
+                    None if b.shard_count.is_some() => {
+                        return Err(bad("--shard-count goes with --shard auto"));
+                    }
+                    None => None,
+                    Some("auto") => Some(shard::from_env(&shard::process_env(), b.shard_count)),
+                    Some(_) if b.shard_count.is_some() => {
+                        return Err(bad("--shard-count goes with --shard auto, not --shard K/N"));
+                    }
+                    Some(k_of_n) => Some(shard::parse(k_of_n)),
+                }
+                .transpose()
+                .map_err(bad)?;
                 let o = bench::BenchOptions {
                     problems: b.problems,
                     planners: b.planners,

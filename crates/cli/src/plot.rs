@@ -41,7 +41,7 @@ fn first_seen<K: PartialEq>(results: &[RunResult], key: impl Fn(&RunResult) -> K
 }
 
 /// `name`, with the simulator in brackets when it is not the default.
-fn with_simulator(name: &str, simulator: &str) -> String {
+pub(crate) fn with_simulator(name: &str, simulator: &str) -> String {
     if simulator == "rk45" {
         name.to_string()
     } else {
