@@ -1,38 +1,101 @@
-//! UI tests of the app with egui_kittest on the wgpu renderer (Mesa's
-//! software Vulkan driver without a GPU: Debian `libvulkan1
-//! mesa-vulkan-drivers`). The backend is pinned to Vulkan here (override
-//! with `WGPU_BACKEND`), because GL and Vulkan differ by a few anti-aliased
-//! pixels in snapshots.
+//! UI tests of the app with egui_kittest.
+//!
+//! Most tests drive the UI flow (buttons, tabs, the worker, files) and need
+//! no pixels: they run on a harness without a renderer, so no GPU and no
+//! graphics driver. The tests that look at pixels (the snapshot and the
+//! colours of the 3D view) render with wgpu; on a machine without an
+//! adapter they print one line saying what to install (Debian: `libvulkan1
+//! mesa-vulkan-drivers`, Mesa's software Vulkan driver) and pass without
+//! checking, unless `QUADPLAN_REQUIRE_RENDERER=1` (as CI sets it), which
+//! makes a missing adapter a failure. The backend is pinned to Vulkan here
+//! (override with `WGPU_BACKEND`), because GL and Vulkan differ by a few
+//! anti-aliased pixels in snapshots.
 //!
 //! Snapshots live in `tests/snapshots`; `UPDATE_SNAPSHOTS=1 cargo test`
 //! writes them again.
 
 use eframe::egui;
 use eframe::egui::accesskit::Role;
-use eframe::egui_wgpu::wgpu;
+use eframe::egui_wgpu::{self, wgpu};
 use egui_kittest::kittest::{NodeT, Queryable};
-use egui_kittest::{Harness, SnapshotOptions};
+use egui_kittest::{Harness, HarnessBuilder, SnapshotOptions};
 use quadplan_viewer::QuadplanApp;
 use quadplan_viewer::app::{GEAR, PLAY, SHOW, START, Tab};
 use quadplan_viewer::view3d::RESET_CAMERA;
+use std::io::Write as _;
+use std::sync::Once;
 use std::time::{Duration, Instant};
 
 const SIZE: egui::Vec2 = egui::vec2(1280.0, 800.0);
 
-fn harness() -> Harness<'static, QuadplanApp> {
-    let mut setup = egui_kittest::wgpu::default_wgpu_setup();
-    if let eframe::egui_wgpu::WgpuSetup::CreateNew(s) = &mut setup {
-        s.instance_descriptor.backends =
-            wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN);
-    }
-    let mut h = Harness::builder()
+/// The environment variable under which a missing wgpu adapter fails the
+/// tests that need pixels instead of skipping them.
+const REQUIRE_RENDERER: &str = "QUADPLAN_REQUIRE_RENDERER";
+
+fn build(builder: HarnessBuilder<QuadplanApp>) -> Harness<'static, QuadplanApp> {
+    let mut h = builder
         .with_size(SIZE)
         .with_pixels_per_point(1.0)
         .with_step_dt(1.0 / 30.0)
-        .wgpu_setup(setup)
         .build_eframe(|cc| QuadplanApp::new(cc));
     h.run_steps(3);
     h
+}
+
+/// The app on a harness without a renderer: the UI flow, no pixels, no GPU.
+/// The app sees no wgpu render state and draws its 3D view as plain lines.
+fn harness() -> Harness<'static, QuadplanApp> {
+    build(Harness::builder())
+}
+
+/// A fresh wgpu render state made as egui_kittest's own `.wgpu()` makes it
+/// (software adapters first), or why there is none.
+fn render_state() -> Result<egui_wgpu::RenderState, String> {
+    let mut setup = egui_kittest::wgpu::default_wgpu_setup();
+    if let egui_wgpu::WgpuSetup::CreateNew(s) = &mut setup {
+        s.instance_descriptor.backends =
+            wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN);
+    }
+    let instance = pollster::block_on(setup.new_instance());
+    let config = egui_wgpu::WgpuConfiguration {
+        wgpu_setup: setup,
+        ..Default::default()
+    };
+    pollster::block_on(egui_wgpu::RenderState::create(
+        &config,
+        &instance,
+        None,
+        egui_wgpu::RendererOptions::PREDICTABLE,
+    ))
+    .map_err(|e| e.to_string())
+}
+
+/// The app on a harness that renders with wgpu, for the tests that look at
+/// pixels; `None` (after one line on stderr saying what to install) when
+/// wgpu finds no adapter, unless [`REQUIRE_RENDERER`] is `1`.
+fn gpu_harness() -> Option<Harness<'static, QuadplanApp>> {
+    match render_state() {
+        Ok(rs) => Some(build(
+            Harness::builder()
+                .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs)),
+        )),
+        Err(e) => {
+            let install =
+                "install a Vulkan driver (Debian: apt-get install libvulkan1 mesa-vulkan-drivers)";
+            if std::env::var(REQUIRE_RENDERER).as_deref() == Ok("1") {
+                panic!("{REQUIRE_RENDERER}=1 and wgpu found no adapter ({e}): {install}");
+            }
+            static SKIP_NOTE: Once = Once::new();
+            SKIP_NOTE.call_once(|| {
+                // Straight to stderr: libtest captures only print!/eprint!.
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "quadplan-viewer UI tests: SKIPPING the tests that need pixels, wgpu found no adapter ({e}); to run them {install}; {REQUIRE_RENDERER}=1 makes this a failure"
+                );
+            });
+            None
+        }
+    }
 }
 
 /// Steps the UI until `done` holds or `timeout` passes (the planner runs
@@ -93,19 +156,24 @@ fn is_magenta(r: i32, g: i32, b: i32) -> bool {
     r > g + 80 && b > g + 80
 }
 
-fn planned() -> Harness<'static, QuadplanApp> {
-    let mut h = harness();
+/// Presses Start and steps until the planner has finished.
+fn plan(h: &mut Harness<'_, QuadplanApp>) {
     h.get_by_role_and_label(Role::Button, START).click();
-    let finished = step_until(&mut h, Duration::from_secs(120), |a| {
+    let finished = step_until(h, Duration::from_secs(120), |a| {
         !a.is_running() && a.run_status().is_some()
     });
     assert!(finished, "the planner did not finish in 120 s");
+}
+
+fn planned() -> Harness<'static, QuadplanApp> {
+    let mut h = harness();
+    plan(&mut h);
     h
 }
 
 #[test]
 fn app_opens_on_the_demo_problem_with_a_3d_view_of_it() {
-    let mut h = harness();
+    let h = harness();
     h.get_by_label_contains("wall between start and goal");
     let planner = h.get_by_label("Planner");
     assert_eq!(
@@ -129,7 +197,11 @@ fn app_opens_on_the_demo_problem_with_a_3d_view_of_it() {
     );
     assert!(h.get_all_by_label(GEAR).count() >= 3, "a gear per module");
     h.get_by_label(RESET_CAMERA);
+}
 
+#[test]
+fn the_3d_view_draws_the_start_the_goal_and_the_obstacles() {
+    let Some(mut h) = gpu_harness() else { return };
     h.snapshot_options(
         "demo_problem",
         &SnapshotOptions::new().threshold(1.0).max_failed_pixels(800),
@@ -184,9 +256,9 @@ fn start_runs_the_planner_on_a_worker_and_the_steps_tab_fills() {
     );
 }
 
-#[test]
-fn play_animates_the_plan_and_the_timeline_scrubs() {
-    let mut h = planned();
+/// Plays the last step's plan for 30 frames; checks that it advanced and
+/// the quadrotor moved.
+fn play_last_plan(h: &mut Harness<'_, QuadplanApp>) {
     h.state_mut().select_tab(Tab::Steps);
     h.run_steps(2);
     h.get_all_by_label(PLAY)
@@ -212,8 +284,21 @@ fn play_animates_the_plan_and_the_timeline_scrubs() {
         .map(|s| s.state.pos_in_world)
         .unwrap();
     assert!((p1 - p0).norm() > 1e-3, "the quadrotor moved");
+}
+
+#[test]
+fn play_animates_the_plan_and_the_timeline_scrubs() {
+    let mut h = planned();
+    play_last_plan(&mut h);
     h.get_by_label_contains("elapsed");
     h.get_by_label_contains("remaining");
+}
+
+#[test]
+fn a_playing_plan_draws_its_trajectory_and_the_quadrotor() {
+    let Some(mut h) = gpu_harness() else { return };
+    plan(&mut h);
+    play_last_plan(&mut h);
     let image = render(&mut h);
     assert!(
         count_pixels(&image, view_rect(), is_magenta) > 100,
@@ -374,7 +459,7 @@ fn centroid(
 
 #[test]
 fn moving_the_start_shows_in_the_view_at_once() {
-    let mut h = harness();
+    let Some(mut h) = gpu_harness() else { return };
     let before = centroid(&render(&mut h), view_rect(), is_green).expect("start drawn");
     h.state_mut().edit_problem(|p| p.start.pos_in_world.y = 5.0);
     h.step();
