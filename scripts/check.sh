@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# What CI checks, in order: formatting, lints, then every test (the README's
-# test command). Run from anywhere; stops at the first failure.
+# What CI checks, in order: formatting, lints, every test (the README's test
+# command), the docs, the crates' packages and the third-party planner
+# example. Run from anywhere; stops at the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -14,7 +15,20 @@ fi
 
 echo "== cargo fmt --check"
 cargo fmt --all --check
+cargo fmt --check --manifest-path examples/third-party-planner/Cargo.toml
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 echo "== cargo test"
 cargo test --workspace
+echo "== cargo doc (warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
+# Each crate packaged as for crates.io and built from its package. The
+# profile settings are the workspace's, so the build reuses its compiled
+# dependencies.
+echo "== cargo package"
+cargo package --workspace --exclude quadplan-tests --allow-dirty \
+  --config 'profile.dev.debug="line-tables-only"' \
+  --config 'profile.dev.package."*".opt-level=2'
+# docs/third-party-planner.md: a planner written outside the workspace.
+echo "== third-party planner example"
+cargo run --manifest-path examples/third-party-planner/Cargo.toml --target-dir target

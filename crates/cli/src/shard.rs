@@ -252,7 +252,13 @@ mod tests {
 
     #[test]
     fn inconsistent_slurm_variables_are_refused_with_the_reason() {
-        let cases: Vec<(Vec<(&str, &str)>, Option<usize>, &str)> = vec![
+        // Variables, --shard-count, what the error says.
+        type Case = (
+            Vec<(&'static str, &'static str)>,
+            Option<usize>,
+            &'static str,
+        );
+        let cases: Vec<Case> = vec![
             (
                 vec![("SLURM_ARRAY_TASK_ID", "3")],
                 None,

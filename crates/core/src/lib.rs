@@ -24,6 +24,8 @@
 //! happens only in [`problem::load_problem`] and [`plan::Plan::load`], which
 //! the front ends call; simulators and planners never touch the file system.
 
+#![warn(missing_docs)]
+
 pub mod check;
 pub mod event;
 pub mod math;

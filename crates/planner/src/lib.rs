@@ -9,6 +9,8 @@
 //! * [`RrtSqp`] (`rrt+sqp`): an RRT plan snapped to the exact goal by the
 //!   local search of `global-local`.
 
+#![warn(missing_docs)]
+
 pub mod global;
 pub mod global_local;
 pub mod kdtree;

@@ -13,6 +13,8 @@
 //! Frames, units and the state order are the
 //! [core conventions](quadplan_core#conventions).
 
+#![warn(missing_docs)]
+
 pub mod hover;
 pub mod model;
 pub mod rk4;

@@ -4,8 +4,9 @@
 use quadplan_core::Problem;
 use std::path::Path;
 
-/// The demo problem file's text (`assets/problems/wall.toml`).
-pub const DEMO_TOML: &str = include_str!("../../../assets/problems/wall.toml");
+/// The demo problem file's text (`assets/problems/wall.toml`, through the
+/// link `crates/viewer/assets/wall.toml` so that the packaged crate has it).
+pub const DEMO_TOML: &str = include_str!("../assets/wall.toml");
 
 /// The name the demo problem's errors and title use.
 pub const DEMO_FILE_NAME: &str = "wall.toml";

@@ -10,6 +10,8 @@
 //! The planner runs on a named worker thread ([`worker`]); its step events
 //! stream into the steps tab as they happen, and the UI never waits on it.
 
+#![warn(missing_docs)]
+
 pub mod app;
 pub mod camera;
 pub mod canvas3d;

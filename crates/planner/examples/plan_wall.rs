@@ -1,0 +1,62 @@
+//! Plans the earlier tool's wall task (start and goal on either side of a
+//! wall) with `global-local`, prints each step as it happens, and checks
+//! the plan by re-simulating it.
+//!
+//! ```sh
+//! cargo run --release -p quadplan-planner --example plan_wall
+//! ```
+
+use quadplan_core::check::check_plan;
+use quadplan_core::{CancelToken, ParamValues, StepEvent, load_problem};
+use std::path::PathBuf;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let path = std::env::args_os().nth(1).map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/problems/wall.toml"),
+        PathBuf::from,
+    );
+    let problem = load_problem(&path)?;
+    let registry = quadplan_planner::builtin_registry();
+    let planner = registry.planner("global-local").ok_or("no global-local")?;
+    let simulator = registry
+        .simulator("rk45", &ParamValues::default())
+        .map_err(|e| format!("{e:?}"))?;
+    let mut params = ParamValues::default();
+    params.set("seed", 1.0);
+
+    let mut print = |e: StepEvent| {
+        let gap = e
+            .violations
+            .as_ref()
+            .map_or(String::new(), |v| format!(", largest gap {:.1e}", v.max()));
+        println!(
+            "{:7.3} s  {:?}: {}{gap}",
+            e.elapsed_secs, e.kind, e.description
+        );
+    };
+    let outcome = planner.solve(
+        &problem,
+        simulator.as_ref(),
+        &params,
+        &CancelToken::new(),
+        &mut print,
+    )?;
+    let plan = outcome.plan.ok_or("no plan")?;
+    let check = check_plan(&problem, simulator.as_ref(), &plan)?;
+    println!(
+        "{:?}: {} segments, {:.3} s of flight; re-simulated: start gap {:.1e}, largest joint gap {:.1e}, goal gap {:.1e}, {} of {} samples touching",
+        outcome.status,
+        plan.segments.len(),
+        plan.duration_secs(),
+        check.violations.start,
+        check.violations.max_joint(),
+        check.violations.goal,
+        check.touching_samples,
+        check.samples_checked
+    );
+    if check.passes(1e-6) {
+        Ok(())
+    } else {
+        Err("the plan does not pass the check at 1e-6".into())
+    }
+}

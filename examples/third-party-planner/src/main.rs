@@ -1,0 +1,241 @@
+//! A planner written outside quadplan: it implements `quadplan_core::Planner`,
+//! is added to the registry next to the built-in planners, is chosen by name
+//! and run like them, and its plan passes the same re-simulation check.
+
+use quadplan_core::check::check_plan;
+use quadplan_core::{
+    Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
+    PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
+    StepKind, Violations,
+};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Flies straight up (or down) from rest to a goal at rest right above (or
+/// below) the start: all four rotors pushed by a fraction of hover thrust for
+/// half the time, then braked by as much for the other half.
+struct BangBangVertical;
+
+impl BangBangVertical {
+    /// Every reason the problem is not one this planner solves, at once.
+    fn refusals(problem: &Problem) -> Vec<String> {
+        let (start, goal) = (&problem.start, &problem.goal);
+        let mut errors = Vec::new();
+        let still = |s: &State| {
+            s.rotation.norm() == 0.0
+                && s.vel_in_body.norm() == 0.0
+                && s.ang_vel_in_body.norm() == 0.0
+        };
+        if !still(start) {
+            errors.push("the start must be level and at rest".to_string());
+        }
+        if !still(goal) {
+            errors.push("the goal must be level and at rest".to_string());
+        }
+        let offset = goal.pos_in_world - start.pos_in_world;
+        if offset.x != 0.0 || offset.y != 0.0 {
+            errors.push(format!(
+                "the goal must be straight above or below the start (offset {:.3}, {:.3} m)",
+                offset.x, offset.y
+            ));
+        }
+        if offset.z == 0.0 {
+            errors.push("the goal is the start".to_string());
+        }
+        errors
+    }
+}
+
+impl Planner for BangBangVertical {
+    fn name(&self) -> &str {
+        "bang-bang-vertical"
+    }
+
+    fn description(&self) -> &str {
+        "Straight up or down between resting states: full push, then full brake."
+    }
+
+    fn parameters(&self) -> Vec<ParamDescriptor> {
+        vec![
+            ParamDescriptor::real(
+                "push",
+                "Thrust added (then taken) in each half, as a fraction of hover thrust.",
+                "",
+                0.1,
+                0.001,
+                0.9,
+            ),
+            ParamDescriptor::real(
+                "tolerance",
+                "Largest gap to the goal state of a solved plan.",
+                "",
+                1e-6,
+                0.0,
+                1.0,
+            ),
+        ]
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            exact_goal: true,
+            ..Capabilities::default()
+        }
+    }
+
+    fn solve(
+        &self,
+        problem: &Problem,
+        simulator: &dyn Simulator,
+        params: &ParamValues,
+        cancel: &CancelToken,
+        events: &mut dyn EventSink,
+    ) -> Result<PlanOutcome, PlannerError> {
+        let descriptors = self.parameters();
+        params
+            .validate(&descriptors)
+            .map_err(PlannerError::Params)?;
+        let refusals = Self::refusals(problem);
+        if !refusals.is_empty() {
+            return Err(PlannerError::Problem(refusals));
+        }
+        let clock = Instant::now();
+        let push = params.get(&descriptors, "push");
+        let tolerance = params.get(&descriptors, "tolerance");
+        let quad = &problem.quadrotor;
+        let hover = quad.hover_actuator();
+        let climb = problem.goal.pos_in_world.z - problem.start.pos_in_world.z;
+        let up = climb.signum();
+        // Thrust (1 ± push)·hover accelerates by ± push·g; two halves of
+        // length t cover push·g·t².
+        let half = (climb.abs() / (push * quad.gravity)).sqrt();
+
+        if cancel.is_cancelled() {
+            return Ok(PlanOutcome {
+                status: PlanStatus::Cancelled,
+                plan: None,
+            });
+        }
+        let first = Segment {
+            start: problem.start,
+            actuators: Actuators::uniform(hover * (1.0 + up * push)),
+            duration: half,
+        };
+        let ends = simulator.end_state(quad, &first).and_then(|middle| {
+            let second = Segment {
+                start: middle,
+                actuators: Actuators::uniform(hover * (1.0 - up * push)),
+                duration: half,
+            };
+            Ok((second, simulator.end_state(quad, &second)?))
+        });
+        let (second, end) = match ends {
+            Ok(e) => e,
+            Err(e) => {
+                let elapsed = clock.elapsed().as_secs_f64();
+                events.event(StepEvent::note(
+                    StepKind::Finished,
+                    elapsed,
+                    format!("simulation failed: {e}"),
+                ));
+                return Ok(PlanOutcome {
+                    status: PlanStatus::NotFound,
+                    plan: None,
+                });
+            }
+        };
+        let plan = Plan::from_segments(vec![first, second]);
+        let violations = Violations {
+            start: 0.0,
+            joints: vec![0.0],
+            goal: end.max_abs_diff(&problem.goal),
+        };
+        let within = violations.max() <= tolerance;
+        let mut event = StepEvent::note(
+            StepKind::Finished,
+            clock.elapsed().as_secs_f64(),
+            format!("push for {half:.3} s, brake for {half:.3} s"),
+        );
+        event.violations = Some(violations);
+        event.plan_duration_secs = Some(plan.duration_secs());
+        event.within_tolerance = within;
+        event.plan = Some(plan.clone());
+        events.event(event);
+        Ok(PlanOutcome {
+            status: if within {
+                PlanStatus::Solved
+            } else {
+                PlanStatus::Approximate
+            },
+            plan: Some(plan),
+        })
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // quadplan's modules, and ours beside them.
+    let mut registry = quadplan_planner::builtin_registry();
+    registry.add_planner(Arc::new(BangBangVertical));
+
+    let problem = Problem::from_toml_str(
+        r#"
+        name = "straight up"
+        [start]
+        position = [1.0, 1.0, 0.5]
+        [goal]
+        position = [1.0, 1.0, 2.0]
+        "#,
+        Path::new("up.toml"),
+    )?;
+
+    // Chosen by name, as the CLI and the app choose planners.
+    let planner = registry
+        .planner("bang-bang-vertical")
+        .ok_or("bang-bang-vertical is not registered")?;
+    let simulator = registry
+        .simulator("rk45", &ParamValues::default())
+        .map_err(|errors| format!("{errors:?}"))?;
+    let mut events: Vec<StepEvent> = Vec::new();
+    let outcome = planner.solve(
+        &problem,
+        simulator.as_ref(),
+        &ParamValues::default(),
+        &CancelToken::new(),
+        &mut events,
+    )?;
+    let plan = outcome.plan.ok_or("no plan")?;
+
+    // Checked the way `quadplan-cli check` checks any plan: re-simulated.
+    let check = check_plan(&problem, simulator.as_ref(), &plan)?;
+    println!(
+        "{:?} in {} step(s): {} segments, {:.3} s, goal gap {:.1e}, {} samples touching",
+        outcome.status,
+        events.len(),
+        plan.segments.len(),
+        plan.duration_secs(),
+        check.violations.goal,
+        check.touching_samples
+    );
+    assert_eq!(outcome.status, PlanStatus::Solved);
+    assert!(check.passes(1e-6) && check.violations.goal <= 1e-6);
+
+    // A problem it does not solve is refused with every reason at once.
+    let mut sideways = problem.clone();
+    sideways.goal.pos_in_world.x += 1.0;
+    sideways.start.vel_in_body.x = 0.5;
+    match planner.solve(
+        &sideways,
+        simulator.as_ref(),
+        &ParamValues::default(),
+        &CancelToken::new(),
+        &mut events,
+    ) {
+        Err(PlannerError::Problem(reasons)) => {
+            println!("refused: {}", reasons.join("; "));
+            assert_eq!(reasons.len(), 2);
+        }
+        other => return Err(format!("expected a refusal, got {other:?}").into()),
+    }
+    Ok(())
+}
