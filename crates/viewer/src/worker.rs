@@ -19,7 +19,7 @@ pub enum WorkerMessage {
     /// One planner step, as it happened.
     Event(Box<StepEvent>),
     /// The run ended: its outcome, or why the planner refused to run.
-    Finished(Result<PlanOutcome, String>),
+    Finished(Result<Box<PlanOutcome>, String>),
 }
 
 /// A planner running on its own thread.
@@ -55,6 +55,7 @@ impl PlannerRun {
                 };
                 let result = planner
                     .solve(&problem, simulator.as_ref(), &params, &token, &mut sink)
+                    .map(Box::new)
                     .map_err(|e: PlannerError| e.to_string());
                 let _ = tx.send(WorkerMessage::Finished(result));
                 wake();

@@ -1,24 +1,19 @@
-//! The Quadrotor tab: presets and the optional keys of a real airframe,
-//! with egui_kittest (on Mesa's software Vulkan driver without a GPU, like
-//! `ui.rs`).
+//! The Quadrotor tab (presets and the optional keys of a real airframe)
+//! and degenerate problems in the app, with egui_kittest; no renderer
+//! needed.
 
 use eframe::egui;
-use eframe::egui_wgpu::wgpu;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use quadplan_core::CollisionShape;
 use quadplan_viewer::QuadplanApp;
 
+/// The app without a GPU renderer (the 3D view draws as lines), so these
+/// run on any machine, as `ui.rs`'s flow tests do.
 fn harness() -> Harness<'static, QuadplanApp> {
-    let mut setup = egui_kittest::wgpu::default_wgpu_setup();
-    if let eframe::egui_wgpu::WgpuSetup::CreateNew(s) = &mut setup {
-        s.instance_descriptor.backends =
-            wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN);
-    }
     let mut h = Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .with_pixels_per_point(1.0)
-        .wgpu_setup(setup)
         .build_eframe(|cc| QuadplanApp::new(cc));
     h.run_steps(3);
     h
@@ -91,7 +86,11 @@ fn degenerate_problems_get_answers_in_the_app() {
         p.source.boxes = boxes;
         p.rebuild_scene().unwrap();
     });
-    assert!(h.state_mut().planner_params_mut().set_text("time_limit", "0.5"));
+    assert!(
+        h.state_mut()
+            .planner_params_mut()
+            .set_text("time_limit", "0.5")
+    );
     run_to_end(&mut h);
     let status = h.state().run_status().unwrap().to_string();
     assert!(
