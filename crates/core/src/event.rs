@@ -15,6 +15,10 @@ pub enum StepKind {
     ShortestPath,
     /// A local-search run on a candidate.
     LocalSearch,
+    /// One SQP iteration of a local search: its candidate, gaps, clearance
+    /// and trust radius. A local search's iterations come before its
+    /// `LocalSearch` event.
+    SqpIteration,
     /// New segments added to the pool.
     AddSegments,
     /// A sampling planner's progress (tree growth, a better plan).
@@ -50,6 +54,48 @@ impl Violations {
     }
 }
 
+/// Which part of a planner's exploration a set of lines shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExplorationLayer {
+    /// The global search's pool of generated segments.
+    Pool,
+    /// The graph's chosen path (pool segments and the gaps between them).
+    Path,
+    /// A sampling planner's tree (one line per edge).
+    Tree,
+}
+
+/// Line segments of what a planner explored, positions only, each segment
+/// or tree edge drawn as a straight line from its start to its end
+/// position (a coarse picture, cheap to send and to draw).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Exploration {
+    /// Which layer the lines belong to.
+    pub layer: ExplorationLayer,
+    /// Whether the layer's earlier lines are dropped first (a new pool,
+    /// path or tree); otherwise the lines are added to it.
+    pub reset: bool,
+    /// `[start, end]` positions in world, m.
+    pub lines: Vec<[[f32; 3]; 2]>,
+}
+
+impl Exploration {
+    /// Lines from `(start, end)` position pairs.
+    pub fn from_pairs(
+        layer: ExplorationLayer,
+        reset: bool,
+        pairs: impl IntoIterator<Item = (crate::math::Vec3, crate::math::Vec3)>,
+    ) -> Self {
+        let f = |v: crate::math::Vec3| [v.x as f32, v.y as f32, v.z as f32];
+        Self {
+            layer,
+            reset,
+            lines: pairs.into_iter().map(|(a, b)| [f(a), f(b)]).collect(),
+        }
+    }
+}
+
 /// One step of a planner.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StepEvent {
@@ -73,6 +119,17 @@ pub struct StepEvent {
     /// The candidate plan, where the step produced one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plan: Option<Plan>,
+    /// Smallest clearance of the candidate from obstacles and the bounds at
+    /// the local search's sample points, m (SQP iterations).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_clearance_m: Option<f64>,
+    /// Trust-region radius of the SQP iteration (a multiple of the
+    /// per-variable scales).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trust_radius: Option<f64>,
+    /// What the planner explored in this step, as line segments for display.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exploration: Option<Exploration>,
     /// Where the time went so far, s by activity (e.g. `"qp"`), for planners
     /// that measure it; usually only on the `Finished` event.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
@@ -91,6 +148,9 @@ impl StepEvent {
             plan_duration_secs: None,
             within_tolerance: false,
             plan: None,
+            min_clearance_m: None,
+            trust_radius: None,
+            exploration: None,
             timings: BTreeMap::new(),
         }
     }

@@ -38,7 +38,7 @@ pub mod simulator;
 pub mod state;
 pub mod view;
 
-pub use event::{StepEvent, StepKind, Violations};
+pub use event::{Exploration, ExplorationLayer, StepEvent, StepKind, Violations};
 pub use params::{ParamDescriptor, ParamError, ParamKind, ParamValues};
 pub use plan::{Plan, PlanSample, Segment};
 pub use planner::{
@@ -50,4 +50,4 @@ pub use registry::{ModuleInfo, Registry};
 pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene};
 pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;
-pub use view::{Canvas, Color, Layer, View, ViewInput};
+pub use view::{Canvas, Color, Layer, View, ViewInput, ViewStyle};

@@ -32,6 +32,8 @@ impl Color {
     pub const GAP: Color = Color([0.95, 0.1, 0.1, 1.0]);
     /// Ground grid: light grey.
     pub const GRID: Color = Color([0.7, 0.7, 0.7, 1.0]);
+    /// The collision body's edges: yellow.
+    pub const COLLISION_BODY: Color = Color([1.0, 0.85, 0.1, 1.0]);
 }
 
 /// What a part of a drawing depends on, so that a canvas can keep it between
@@ -110,6 +112,129 @@ pub struct ViewInput<'a> {
     pub segment_ends: &'a [State],
     /// The playback time, s from the plan's start.
     pub time_secs: f64,
+    /// How to draw the quadcopter and the trajectory.
+    pub style: ViewStyle,
+}
+
+/// Display choices a view may follow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewStyle {
+    /// Drawing scale of the quadcopter models: 1 is true size; larger
+    /// makes a small quadcopter visible in a large scene.
+    pub quad_scale: f64,
+    /// Draw the collision body (the box the planners keep clear of
+    /// obstacles), at true size whatever the scale.
+    pub collision_body: bool,
+    /// Colour the trajectory by speed (blue slow to red fast) instead of
+    /// one colour.
+    pub speed_colours: bool,
+}
+
+impl Default for ViewStyle {
+    /// True size, no collision body, one colour.
+    fn default() -> Self {
+        Self {
+            quad_scale: 1.0,
+            collision_body: false,
+            speed_colours: false,
+        }
+    }
+}
+
+/// Relative deviation from hover at which a rotor's shading saturates.
+pub const ROTOR_SHADE_RANGE: f64 = 0.1;
+
+/// The shade of a rotor commanded `d` with hover at `hover`: white at
+/// hover, towards blue below and red above, full at ±[`ROTOR_SHADE_RANGE`].
+pub fn rotor_color(d: f64, hover: f64) -> Color {
+    let t = ((d / hover - 1.0) / ROTOR_SHADE_RANGE).clamp(-1.0, 1.0) as f32;
+    if t >= 0.0 {
+        Color([1.0, 1.0 - 0.85 * t, 1.0 - 0.85 * t, 1.0])
+    } else {
+        let t = -t;
+        Color([1.0 - 0.85 * t, 1.0 - 0.6 * t, 1.0, 1.0])
+    }
+}
+
+/// The colour of `speed` on a scale up to `max`: blue, cyan, green,
+/// yellow, red.
+pub fn speed_color(speed: f64, max: f64) -> Color {
+    let t = if max > 0.0 {
+        (speed / max).clamp(0.0, 1.0) as f32
+    } else {
+        0.0
+    };
+    let stops = [
+        [0.2, 0.3, 1.0],
+        [0.1, 0.85, 0.95],
+        [0.2, 0.9, 0.2],
+        [1.0, 0.9, 0.1],
+        [1.0, 0.15, 0.1],
+    ];
+    let x = t * 4.0;
+    let i = (x.floor() as usize).min(3);
+    let f = x - i as f32;
+    let c: [f32; 3] = std::array::from_fn(|k| stops[i][k] * (1.0 - f) + stops[i + 1][k] * f);
+    Color([c[0], c[1], c[2], 1.0])
+}
+
+/// `quad` with its drawn dimensions multiplied by `scale` (for display).
+pub fn scaled_for_display(quad: &Quadrotor, scale: f64) -> Quadrotor {
+    Quadrotor {
+        arm_length: quad.arm_length * scale,
+        height: quad.height * scale,
+        center_radius: quad.center_radius * scale,
+        ..*quad
+    }
+}
+
+/// The twelve edges of the collision body at `state`, true size.
+pub fn collision_body_lines(quad: &Quadrotor, state: &State) -> Vec<(Vec3, Vec3)> {
+    let (cuboid, _) = crate::scene::body_shape(quad, state, 0.0);
+    let h = cuboid.half_extents;
+    let r = world_from_body(&state.rotation);
+    let corner = |i: usize| {
+        let s = |bit: usize| if i & bit == 0 { -1.0 } else { 1.0 };
+        state.pos_in_world + r * Vec3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z)
+    };
+    let mut out = Vec::with_capacity(12);
+    for i in 0..8 {
+        for bit in [1, 2, 4] {
+            if i & bit == 0 {
+                out.push((corner(i), corner(i | bit)));
+            }
+        }
+    }
+    out
+}
+
+/// Flat discs over the four rotors of `quad` (drawn at `scale`) at
+/// `state`, each shaded by its actuator value ([`rotor_color`]).
+fn shaded_rotors(
+    canvas: &mut dyn Canvas,
+    quad: &Quadrotor,
+    scale: f64,
+    state: &State,
+    actuators: &[f64; 4],
+) {
+    let shown = scaled_for_display(quad, scale);
+    let l = shown.arm_length;
+    let r = world_from_body(&state.rotation);
+    let hover = quad.hover_actuator();
+    let hubs = [Vec3::x(), -Vec3::y(), -Vec3::x(), Vec3::y()];
+    let n = 16;
+    for (k, dir) in hubs.iter().enumerate() {
+        let centre = dir * l + Vec3::z() * (0.15 * l);
+        let p = |j: usize| {
+            let a = j as f64 / n as f64 * std::f64::consts::TAU;
+            centre + Vec3::new(a.cos(), a.sin(), 0.0) * (0.42 * l)
+        };
+        let w = |b: Vec3| -> [f64; 3] { (state.pos_in_world + r * b).into() };
+        let tris: Vec<[[f64; 3]; 3]> = (0..n)
+            .map(|j| [w(centre), w(p(j)), w(p((j + 1) % n))])
+            .collect();
+        canvas.triangles(&tris, rotor_color(actuators[k], hover));
+    }
 }
 
 /// A view module. Object-safe.
@@ -174,22 +299,32 @@ impl View for Scene3dView {
     }
 
     fn description(&self) -> &str {
-        "The scene in 3D: obstacles, start (green) and goal (blue) poses, the plan's trajectory (magenta), gaps between its segments (red dashes) and the quadrotor (orange) at the playback time."
+        "The scene in 3D: obstacles, start (green) and goal (blue) poses, the plan's trajectory (magenta, or coloured by speed), gaps between its segments (red dashes) and the quadrotor (orange, drawn at the chosen scale) at the playback time, its rotors shaded by their actuator values (white at hover, blue below, red above), and the collision body (yellow) on request."
     }
 
     fn draw(&self, input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
         let p = input.problem;
+        let style = input.style;
+        let shown = scaled_for_display(&p.quadrotor, style.quad_scale);
         if canvas.layer(Layer::Problem) {
-            draw_problem(p, canvas);
+            draw_problem(p, &style, canvas);
         }
         if canvas.layer(Layer::Plan) {
+            let max_speed = input
+                .samples
+                .iter()
+                .map(|s| s.state.vel_in_body.norm())
+                .fold(0.0, f64::max);
             for w in input.samples.windows(2) {
                 if w[0].segment == w[1].segment {
-                    canvas.line(
-                        w[0].state.pos_in_world,
-                        w[1].state.pos_in_world,
-                        Color::TRAJECTORY,
-                    );
+                    let color = if style.speed_colours {
+                        let v =
+                            0.5 * (w[0].state.vel_in_body.norm() + w[1].state.vel_in_body.norm());
+                        speed_color(v, max_speed)
+                    } else {
+                        Color::TRAJECTORY
+                    };
+                    canvas.line(w[0].state.pos_in_world, w[1].state.pos_in_world, color);
                 }
             }
             if let Some(plan) = input.plan {
@@ -200,14 +335,26 @@ impl View for Scene3dView {
         }
         canvas.layer(Layer::Moment);
         if let Some(s) = sample_at(input.samples, input.time_secs) {
-            canvas.quadrotor(&p.quadrotor, &s.state, Color::QUADROTOR);
+            canvas.quadrotor(&shown, &s.state, Color::QUADROTOR);
+            shaded_rotors(
+                canvas,
+                &p.quadrotor,
+                style.quad_scale,
+                &s.state,
+                &s.actuators.0,
+            );
+            if style.collision_body {
+                for (a, b) in collision_body_lines(&p.quadrotor, &s.state) {
+                    canvas.line(a, b, Color::COLLISION_BODY);
+                }
+            }
         }
     }
 }
 
 /// Ground grid (1 m spacing, at the bounds' floor), axes at the origin,
 /// obstacles, and the start and goal poses.
-fn draw_problem(p: &Problem, canvas: &mut dyn Canvas) {
+fn draw_problem(p: &Problem, style: &ViewStyle, canvas: &mut dyn Canvas) {
     let b = &p.bounds;
     let z = b.min[2];
     let (x0, x1) = (b.min[0].floor(), b.max[0].ceil());
@@ -233,8 +380,16 @@ fn draw_problem(p: &Problem, canvas: &mut dyn Canvas) {
     for o in p.scene.obstacles() {
         canvas.triangles(&o.triangles(), Color::OBSTACLE);
     }
-    canvas.quadrotor(&p.quadrotor, &p.start, Color::START);
-    canvas.quadrotor(&p.quadrotor, &p.goal, Color::GOAL);
+    let shown = scaled_for_display(&p.quadrotor, style.quad_scale);
+    canvas.quadrotor(&shown, &p.start, Color::START);
+    canvas.quadrotor(&shown, &p.goal, Color::GOAL);
+    if style.collision_body {
+        for state in [&p.start, &p.goal] {
+            for (a, b) in collision_body_lines(&p.quadrotor, state) {
+                canvas.line(a, b, Color::COLLISION_BODY);
+            }
+        }
+    }
 }
 
 /// The gaps of a candidate, as position pairs: problem start to the first

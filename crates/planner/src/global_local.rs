@@ -3,7 +3,9 @@
 //! candidate, and local search (SQP) that closes the candidate's gaps.
 
 use crate::global::{Graph, PathStep, PoolSegment, generate, straight_is_clear};
-use crate::local::{LocalSettings, LocalStatus, local_search};
+use crate::local::{
+    LocalResult, LocalSettings, LocalStatus, SqpIterate, local_search_observed, sqp_iteration_event,
+};
 use quadplan_core::check::{sample_plan, violations};
 use quadplan_core::plan::PlanMetrics;
 use quadplan_core::{
@@ -11,6 +13,7 @@ use quadplan_core::{
     PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
     StepKind,
 };
+use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::Instant;
 
 /// While the pool has fewer segments than this, a round without a clear
@@ -346,7 +349,7 @@ impl GlobalLocal {
         let mut pool = generate_from(0, count);
         let mut generated = count;
         times.generation += t.elapsed().as_secs_f64();
-        events.event(StepEvent::note(
+        let mut e = StepEvent::note(
             StepKind::Generation,
             elapsed(),
             format!(
@@ -354,7 +357,9 @@ impl GlobalLocal {
                 s.segment_duration,
                 pool.len()
             ),
-        ));
+        );
+        e.exploration = Some(pool_lines(&pool, true));
+        events.event(e);
 
         let mut best: Option<(f64, Vec<Segment>)> = None;
         let mut penalties: Vec<(usize, usize)> = Vec::new();
@@ -410,14 +415,6 @@ impl GlobalLocal {
                 break;
             }
             let Some((path, cost)) = path else {
-                events.event(StepEvent::note(
-                    StepKind::ShortestPath,
-                    elapsed(),
-                    format!(
-                        "no clear path from start to goal through {} nodes; adding segments",
-                        graph.node_count()
-                    ),
-                ));
                 let t = Instant::now();
                 // Grow by a quarter of what was generated, up to
                 // MAX_GROWTH_POOL segments; then by `added_segments`.
@@ -426,7 +423,18 @@ impl GlobalLocal {
                 } else {
                     s.added_segments.max(1)
                 };
-                pool.extend(generate_from(generated, more));
+                let added = generate_from(generated, more);
+                let mut e = StepEvent::note(
+                    StepKind::ShortestPath,
+                    elapsed(),
+                    format!(
+                        "no clear path from start to goal through {} nodes; adding segments",
+                        graph.node_count()
+                    ),
+                );
+                e.exploration = Some(pool_lines(&added, false));
+                events.event(e);
+                pool.extend(added);
                 generated += more;
                 times.generation += t.elapsed().as_secs_f64();
                 status = PlanStatus::NotFound;
@@ -453,6 +461,9 @@ impl GlobalLocal {
                 violations: guess_viol,
                 plan_duration_secs: Some(guess_plan.duration_secs()),
                 plan: Some(guess_plan),
+                min_clearance_m: None,
+                trust_radius: None,
+                exploration: Some(path_lines(&graph, &pool, &path)),
                 timings: Default::default(),
             });
 
@@ -468,7 +479,10 @@ impl GlobalLocal {
             ls.max_actuator = s.max_actuator_ratio * hover;
             ls.duration_weight = s.duration_weight;
             ls.max_segment_duration = s.max_segment_duration;
-            let r = threads.install(|| local_search(problem, sim, guess, &ls, cancel));
+            let r =
+                observed_local_search(problem, sim, guess, &ls, cancel, threads, events, |it| {
+                    sqp_iteration_event(it, elapsed(), round + 1, s.tolerance)
+                });
             times.sensitivities += r.sensitivity_secs;
             times.qp += r.qp_secs;
             let ok = r.status == LocalStatus::Converged;
@@ -490,6 +504,9 @@ impl GlobalLocal {
                 plan_duration_secs: Some(plan.duration_secs()),
                 within_tolerance: ok,
                 plan: Some(plan),
+                min_clearance_m: Some(r.min_clearance),
+                trust_radius: None,
+                exploration: None,
                 timings: Default::default(),
             });
             let score = if r.min_clearance >= 0.0 {
@@ -525,7 +542,7 @@ impl GlobalLocal {
             pool.extend(generate_from(generated, s.added_segments));
             generated += s.added_segments;
             times.generation += t.elapsed().as_secs_f64();
-            events.event(StepEvent::note(
+            let mut e = StepEvent::note(
                 StepKind::AddSegments,
                 elapsed(),
                 format!(
@@ -534,7 +551,9 @@ impl GlobalLocal {
                     pool.len() - before,
                     pool.len()
                 ),
-            ));
+            );
+            e.exploration = Some(pool_lines(&pool[before..], false));
+            events.event(e);
             status = PlanStatus::IterationLimit;
             round += 1;
         }
@@ -561,6 +580,9 @@ impl GlobalLocal {
             plan_duration_secs: plan.as_ref().map(Plan::duration_secs),
             within_tolerance: status.is_solved(),
             plan: plan.clone(),
+            min_clearance_m: None,
+            trust_radius: None,
+            exploration: None,
             timings: [
                 ("generation", times.generation),
                 ("graph", times.graph),
@@ -616,6 +638,62 @@ impl GlobalLocal {
 }
 
 use quadplan_core::Violations;
+
+/// The pool segments as exploration lines, start to end position each.
+fn pool_lines(pool: &[PoolSegment], reset: bool) -> Exploration {
+    Exploration::from_pairs(
+        ExplorationLayer::Pool,
+        reset,
+        pool.iter()
+            .map(|p| (p.segment.start.pos_in_world, p.end.pos_in_world)),
+    )
+}
+
+/// The graph's chosen path as exploration lines: its pool segments and
+/// the gaps between them.
+fn path_lines(graph: &Graph, pool: &[PoolSegment], path: &[PathStep]) -> Exploration {
+    Exploration::from_pairs(
+        ExplorationLayer::Path,
+        true,
+        path.iter().map(|step| match *step {
+            PathStep::Segment(j) => (pool[j].segment.start.pos_in_world, pool[j].end.pos_in_world),
+            PathStep::Gap(a, b) => (graph.node(a).pos_in_world, graph.node(b).pos_in_world),
+        }),
+    )
+}
+
+/// Runs the local search on `threads` and streams one event per SQP
+/// iteration (made by `event`) to `events` while it runs: the search runs
+/// on a scoped thread inside the pool and hands its events over a channel
+/// to this thread, which owns the sink.
+pub(crate) fn observed_local_search(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    guess: Vec<Segment>,
+    ls: &LocalSettings,
+    cancel: &CancelToken,
+    threads: &rayon::ThreadPool,
+    events: &mut dyn EventSink,
+    event: impl Fn(&SqpIterate<'_>) -> StepEvent + Send,
+) -> LocalResult {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|scope| {
+        let search = scope.spawn(move || {
+            threads.install(move || {
+                local_search_observed(problem, sim, guess, ls, cancel, &mut |it| {
+                    // The receiver lives until the search ends.
+                    let _ = tx.send(event(it));
+                })
+            })
+        });
+        for e in rx {
+            events.event(e);
+        }
+        search
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
+}
 
 /// The final plan of a run: `segments` with the planner's name, the seed,
 /// the problem's name and whether it is within tolerance; re-simulated by

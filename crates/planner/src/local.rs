@@ -330,6 +330,57 @@ impl Triplets {
     }
 }
 
+/// One SQP iterate, as [`local_search_observed`] reports it.
+#[derive(Clone, Copy, Debug)]
+pub struct SqpIterate<'a> {
+    /// SQP iterations done before this iterate (0: the candidate as given,
+    /// after splitting).
+    pub iteration: usize,
+    /// The iterate's segments.
+    pub segments: &'a [Segment],
+    /// Its largest gap (max norm), the start, joint and goal gaps being in
+    /// [`Self::violations`].
+    pub largest_gap: f64,
+    /// Its gaps.
+    pub violations: &'a Violations,
+    /// Smallest clearance at the sample points, m.
+    pub min_clearance: f64,
+    /// The trust-region radius the next step is solved with.
+    pub trust_radius: f64,
+}
+
+/// The `sqp_iteration` step event of an iterate; `round` (from 1) names the
+/// local search in the description, `tolerance` decides `within_tolerance`.
+pub fn sqp_iteration_event(
+    it: &SqpIterate<'_>,
+    elapsed_secs: f64,
+    round: usize,
+    tolerance: f64,
+) -> quadplan_core::StepEvent {
+    let plan = Plan::from_segments(it.segments.to_vec());
+    let mut e = quadplan_core::StepEvent::note(
+        quadplan_core::StepKind::SqpIteration,
+        elapsed_secs,
+        format!(
+            "round {round}: SQP iteration {}: largest gap {:.3e}, min clearance {:.3} m, {} segments, {:.3} s, trust radius {:.3}",
+            it.iteration,
+            it.largest_gap,
+            it.min_clearance,
+            it.segments.len(),
+            plan.duration_secs(),
+            it.trust_radius
+        ),
+    );
+    e.iterations = Some(it.iteration);
+    e.violations = Some(it.violations.clone());
+    e.plan_duration_secs = Some(plan.duration_secs());
+    e.within_tolerance = it.largest_gap <= tolerance && it.min_clearance >= 0.0;
+    e.min_clearance_m = Some(it.min_clearance);
+    e.trust_radius = Some(it.trust_radius);
+    e.plan = Some(plan);
+    e
+}
+
 /// Runs the local search from `segments` (a chain from near the start to
 /// near the goal).
 pub fn local_search(
@@ -338,6 +389,20 @@ pub fn local_search(
     segments: Vec<Segment>,
     s: &LocalSettings,
     cancel: &CancelToken,
+) -> LocalResult {
+    local_search_observed(problem, sim, segments, s, cancel, &mut |_| {})
+}
+
+/// [`local_search`], calling `observe` once per SQP iteration with the
+/// iterate (the first call with the candidate as given, the last with the
+/// final iterate).
+pub fn local_search_observed(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    segments: Vec<Segment>,
+    s: &LocalSettings,
+    cancel: &CancelToken,
+    observe: &mut dyn FnMut(&SqpIterate<'_>),
 ) -> LocalResult {
     let quad = problem.quadrotor;
     let hover = quad.hover_actuator();
@@ -350,6 +415,7 @@ pub fn local_search(
     let mut sens_secs = 0.0;
     let mut qp_secs = 0.0;
     let mut iterations = 0;
+    let mut observed = None;
     let mut solver_cache: Option<((usize, usize), DefaultSolver<f64>)> = None;
 
     let eval_all = |segs: &[Segment], m: usize| -> Option<Vec<Eval>> {
@@ -380,6 +446,17 @@ pub fn local_search(
             }
         };
         let cur = merit(&segs, &c, &evals, s, w_now(violations_of(&c).max()), rho);
+        if observed != Some(iterations) {
+            observed = Some(iterations);
+            observe(&SqpIterate {
+                iteration: iterations,
+                segments: &segs,
+                largest_gap: cur.theta,
+                violations: &violations_of(&c),
+                min_clearance: cur.min_clearance,
+                trust_radius: trust,
+            });
+        }
         if cur.theta <= s.tolerance && cur.min_clearance >= 0.0 {
             // Verify with the fine check; refine the sampling if it fails.
             let plan = Plan::from_segments(segs.clone());

@@ -53,6 +53,7 @@ use quadplan_core::{
     PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
     StepKind,
 };
+use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::{Duration, Instant};
 
 /// The goal region: a ball of positions, a ball of body velocities and a
@@ -685,6 +686,8 @@ pub(crate) struct TreeResult {
     pub iterations: usize,
     /// Time in nearest-neighbour scans, s.
     pub nearest_secs: f64,
+    /// The tree edges not yet sent in a progress event.
+    pub tail: Exploration,
 }
 
 /// The RRT loop; `deadline` bounds it (the caller's time limit, or a share
@@ -718,6 +721,8 @@ pub(crate) fn grow_rrt(
     let mut closest = (space.goal_distance(&problem.start), 0usize);
     let mut nearest_secs = 0.0;
     let mut iterations = 0usize;
+    // Nodes before this one were sent as exploration lines.
+    let mut sent = 1usize;
     let status = loop {
         if cancel.is_cancelled() {
             break PlanStatus::Cancelled;
@@ -758,6 +763,7 @@ pub(crate) fn grow_rrt(
                     nodes: nodes.len(),
                     iterations,
                     nearest_secs,
+                    tail: tree_lines(&nodes, sent),
                 };
             }
         }
@@ -772,6 +778,8 @@ pub(crate) fn grow_rrt(
                 ),
             );
             e.iterations = Some(iterations);
+            e.exploration = Some(tree_lines(&nodes, sent));
+            sent = nodes.len();
             events.event(e);
         }
     };
@@ -782,6 +790,36 @@ pub(crate) fn grow_rrt(
         nodes: nodes.len(),
         iterations,
         nearest_secs,
+        tail: tree_lines(&nodes, sent),
+    }
+}
+
+/// The tree edges of `nodes[from..]` as exploration lines (each from its
+/// segment's start to the node's state); a new tree when `from` is 1 (the
+/// root has no edge).
+pub(crate) fn tree_lines(nodes: &[Node], from: usize) -> Exploration {
+    Exploration::from_pairs(
+        ExplorationLayer::Tree,
+        from <= 1,
+        nodes
+            .iter()
+            .skip(from.max(1))
+            .map(|n| (n.segment.start.pos_in_world, n.state.pos_in_world)),
+    )
+}
+
+/// `events`, with `exploration` attached to the first event that has none
+/// (the last lines of a tree ride on the event that follows it).
+pub(crate) fn attaching(
+    events: &mut dyn EventSink,
+    exploration: Exploration,
+) -> impl FnMut(StepEvent) + '_ {
+    let mut pending = Some(exploration);
+    move |mut e: StepEvent| {
+        if e.exploration.is_none() {
+            e.exploration = pending.take();
+        }
+        events.event(e);
     }
 }
 
@@ -892,7 +930,7 @@ impl Rrt {
             )),
         );
         Ok(finish(
-            events,
+            &mut attaching(events, r.tail),
             t_start,
             r.status,
             plan,

@@ -1,5 +1,5 @@
 //! `rrt+sqp`: a kinodynamic RRT plan handed to the local search of
-//! `global-local` ([`local_search`]) as its first candidate, every segment
+//! `global-local` ([`local_search`](crate::local::local_search)) as its first candidate, every segment
 //! a variable, to snap it to the exact goal state (all 12 variables within
 //! `tolerance`, default 1e-6).
 //!
@@ -17,7 +17,7 @@
 //! the exact goal), else `TimeLimit`.
 
 use crate::global_local::finished_plan;
-use crate::local::{LocalSettings, LocalStatus, local_search};
+use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
 use crate::rrt::{
     SamplingSettings, Space, deadline_after, finish, grow_rrt, prepare, validate_params,
 };
@@ -170,6 +170,7 @@ impl RrtSqp {
             e.iterations = Some(r.iterations);
             e.plan_duration_secs = rrt_plan.as_ref().map(Plan::duration_secs);
             e.plan = rrt_plan.clone();
+            e.exploration = Some(r.tail.clone());
             events.event(e);
             if r.status == PlanStatus::Cancelled {
                 status = PlanStatus::Cancelled;
@@ -192,7 +193,15 @@ impl RrtSqp {
             ls.max_actuator = s.max_actuator_ratio * hover;
             ls.duration_weight = s.duration_weight;
             ls.max_segment_duration = s.max_segment_duration;
-            let local = local_search(problem, sim, r.segments, &ls, cancel);
+            let tolerance = s.tolerance;
+            let local = local_search_observed(problem, sim, r.segments, &ls, cancel, &mut |it| {
+                events.event(sqp_iteration_event(
+                    it,
+                    elapsed(),
+                    round as usize + 1,
+                    tolerance,
+                ));
+            });
             local_secs += t_local.elapsed().as_secs_f64();
             let ok = local.status == LocalStatus::Converged;
             let mut e = StepEvent::note(

@@ -35,7 +35,8 @@ use crate::global_local::finished_plan;
 use crate::nn::NearIndex;
 use crate::rng::Rng;
 use crate::rrt::{
-    Node, SamplingSettings, Space, deadline_after, finish, path_to, prepare, validate_params,
+    Node, SamplingSettings, Space, attaching, deadline_after, finish, path_to, prepare, tree_lines,
+    validate_params,
 };
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
@@ -201,6 +202,9 @@ impl Sst {
         let mut closest = (space.goal_distance(&problem.start), 0usize);
         let mut improvements = 0usize;
         let mut iterations = 0usize;
+        // Nodes before this one were sent as exploration lines (pruned
+        // nodes stay drawn: the lines show what was explored).
+        let mut sent = 1usize;
         let status = loop {
             if cancel.is_cancelled() {
                 break PlanStatus::Cancelled;
@@ -228,6 +232,8 @@ impl Sst {
                     ),
                 );
                 e.iterations = Some(iterations);
+                e.exploration = Some(tree_lines(&f.nodes, sent));
+                sent = f.nodes.len();
                 events.event(e);
             }
             let (sampled, controls) = space.sample_state(&mut rng);
@@ -337,7 +343,7 @@ impl Sst {
             )),
         );
         Ok(finish(
-            events,
+            &mut attaching(events, tree_lines(&f.nodes, sent)),
             t_start,
             status,
             plan,

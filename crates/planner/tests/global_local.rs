@@ -175,3 +175,46 @@ fn bad_parameters_are_all_reported_before_running() {
             .any(|e| e.message.contains("did you mean \"neighbours\""))
     );
 }
+
+#[test]
+fn each_sqp_iteration_is_a_step_before_its_local_search_and_the_pool_is_drawn() {
+    use quadplan_core::ExplorationLayer;
+    let problem = asset("clear.toml");
+    let mut events: Vec<StepEvent> = Vec::new();
+    GlobalLocal
+        .solve(
+            &problem,
+            sim().as_ref(),
+            &ParamValues::default(),
+            &CancelToken::new(),
+            &mut events,
+        )
+        .unwrap();
+    let local = events
+        .iter()
+        .position(|e| e.kind == StepKind::LocalSearch)
+        .unwrap();
+    let n = events[local].iterations.unwrap();
+    let its = &events[local - n - 1..local];
+    assert!(
+        its.iter().all(|e| e.kind == StepKind::SqpIteration),
+        "{n} iterations and the candidate before the local search"
+    );
+    for (k, e) in its.iter().enumerate() {
+        assert_eq!(e.iterations, Some(k));
+        assert!(e.plan.is_some() && e.violations.is_some() && e.trust_radius.is_some());
+    }
+    assert_eq!(
+        its.last().unwrap().plan.as_ref().unwrap().segments,
+        events[local].plan.as_ref().unwrap().segments
+    );
+    let generation = events[0].exploration.as_ref().expect("the pool");
+    assert_eq!(generation.layer, ExplorationLayer::Pool);
+    assert!(generation.reset && generation.lines.len() > 10);
+    let path = events
+        .iter()
+        .find(|e| e.kind == StepKind::ShortestPath)
+        .and_then(|e| e.exploration.as_ref())
+        .expect("the path");
+    assert_eq!(path.layer, ExplorationLayer::Path);
+}

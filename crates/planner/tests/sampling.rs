@@ -385,3 +385,56 @@ fn measure_solve_times() {
         }
     }
 }
+
+/// Every edge of a tree, as the events' exploration lines give them:
+/// reset once at the start, then grown; each edge starts at the root or at
+/// the end of an earlier edge.
+fn assert_tree_lines(events: &[StepEvent], root: &State, what: &str) -> usize {
+    use quadplan_core::ExplorationLayer;
+    let trees: Vec<&quadplan_core::Exploration> = events
+        .iter()
+        .filter_map(|e| e.exploration.as_ref())
+        .filter(|x| x.layer == ExplorationLayer::Tree)
+        .collect();
+    assert!(!trees.is_empty(), "{what}: no tree lines");
+    assert!(trees[0].reset, "{what}: the first batch starts the tree");
+    assert!(trees[1..].iter().all(|x| !x.reset), "{what}: one tree");
+    let p = root.pos_in_world;
+    let mut ends = vec![[p.x as f32, p.y as f32, p.z as f32]];
+    for line in trees.iter().flat_map(|x| &x.lines) {
+        assert!(
+            ends.contains(&line[0]),
+            "{what}: edge from nowhere {line:?}"
+        );
+        ends.push(line[1]);
+    }
+    ends.len() - 1
+}
+
+#[test]
+fn rrt_and_sst_stream_their_trees_as_exploration_lines() {
+    let problem = asset("wall.toml");
+    let (_, events) = solve(
+        &Rrt,
+        &problem,
+        &params(&[("seed", 1.0), ("time_limit", 30.0), ("goal_radius", 0.5)]),
+    );
+    let edges = assert_tree_lines(&events, &problem.start, "rrt");
+    let nodes = format!("tree of {} nodes", edges + 1);
+    assert!(
+        events.last().unwrap().description.contains(&nodes),
+        "every edge sent: {nodes} vs {}",
+        events.last().unwrap().description
+    );
+    let (_, events) = solve(
+        &Sst,
+        &problem,
+        &params(&[
+            ("seed", 3.0),
+            ("time_limit", 30.0),
+            ("max_iterations", 3000.0),
+        ]),
+    );
+    let edges = assert_tree_lines(&events, &problem.start, "sst");
+    assert!(edges > 10, "{edges} sst edges");
+}
