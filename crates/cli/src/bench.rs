@@ -219,16 +219,19 @@ pub fn run(registry: &Registry, o: &BenchOptions) -> Result<ExitCode> {
         .map(|(n, p)| (n, Arc::new(p)))
         .collect();
     let mut results = Vec::new();
+    let mut iterates = Vec::new();
     for job in &jobs {
         let (pname, problem) = &problems[job.problem_index];
         bar.set_message(format!("{} on {pname}, seed {}", job.planner, job.seed));
-        let r = run_one(registry, o, job, pname, problem.clone(), check_sim.clone());
+        let (r, its) = run_one(registry, o, job, pname, problem.clone(), check_sim.clone());
         results.push(r);
+        iterates.push(its);
         bar.inc(1);
     }
     bar.finish_and_clear();
     write_results(&o.out, &results)?;
     write_reports(&o.out, &results, o.tolerance)?;
+    crate::convergence::write_convergence_plots(&o.out, &results, &iterates)?;
     if !o.quiet {
         eprintln!(
             "{}",
@@ -246,7 +249,7 @@ fn run_one(
     pname: &str,
     problem: Arc<Problem>,
     check_sim: Arc<dyn Simulator>,
-) -> RunResult {
+) -> (RunResult, Vec<crate::convergence::Iterate>) {
     let planner = registry.planner(&job.planner).expect("validated");
     let calls = Arc::new(AtomicU64::new(0));
     let sim = Counting {
@@ -314,26 +317,28 @@ fn run_one(
     let (outcome, events) = match received {
         Err(_) => {
             row.status = "hung".into();
-            return row;
+            return (row, Vec::new());
         }
         Ok(Err(_)) => {
             row.status = "panicked".into();
-            return row;
+            return (row, Vec::new());
         }
         Ok(Ok((Err(e), _))) => {
             row.status = format!("error: {e}");
-            return row;
+            return (row, Vec::new());
         }
         Ok(Ok((Ok(out), events))) => (out, events),
     };
     row.status = format!("{:?}", outcome.status);
+    // SQP iterates are steps inside a local search, not plans it returned.
+    let is_iterate = |e: &StepEvent| e.kind == StepKind::SqpIteration;
     row.first_plan_secs = events
         .iter()
-        .find(|e| e.plan.is_some() && e.kind != StepKind::ShortestPath)
+        .find(|e| e.plan.is_some() && e.kind != StepKind::ShortestPath && !is_iterate(e))
         .map(|e| e.elapsed_secs);
     row.solved_secs = events
         .iter()
-        .find(|e| e.within_tolerance)
+        .find(|e| e.within_tolerance && !is_iterate(e))
         .map(|e| e.elapsed_secs);
     if let Some(last) = events.iter().rev().find(|e| !e.timings.is_empty()) {
         row.timings = last
@@ -353,7 +358,7 @@ fn run_one(
             o.tolerance,
         );
     }
-    row
+    (row, crate::convergence::iterates(&events))
 }
 
 fn fill_check(

@@ -365,3 +365,58 @@ fn plan_with_a_goal_region_planner_needs_no_tolerance_parameter() {
     let o = cli(&["check", out.to_str().unwrap(), &asset("wall.toml")]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
 }
+
+#[test]
+fn the_step_log_of_the_wall_task_holds_every_sqp_iteration_closing_its_gaps() {
+    let log = tmp("wall-sqp-steps.jsonl");
+    let o = cli(&[
+        "plan",
+        &asset("wall.toml"),
+        "--quiet",
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let steps: Vec<quadplan_core::StepEvent> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    // The iterations of the local search that converged: those just
+    // before its `local_search` event.
+    let end = steps
+        .iter()
+        .rposition(|e| e.kind == quadplan_core::StepKind::LocalSearch)
+        .expect("a local search");
+    let start = steps[..end]
+        .iter()
+        .rposition(|e| e.kind != quadplan_core::StepKind::SqpIteration)
+        .map_or(0, |i| i + 1);
+    let iterations = &steps[start..end];
+    assert!(
+        iterations.len() >= 10,
+        "{} SQP iterations",
+        iterations.len()
+    );
+    let gap = |e: &quadplan_core::StepEvent| e.violations.as_ref().unwrap().max();
+    assert!(
+        gap(&iterations[0]) > 1e-3,
+        "first gap {}",
+        gap(&iterations[0])
+    );
+    let last = iterations.last().unwrap();
+    assert!(gap(last) < 1e-6, "last gap {}", gap(last));
+    for (k, e) in iterations.iter().enumerate() {
+        assert_eq!(e.iterations, Some(k), "numbered in order");
+        let plan = e.plan.as_ref().expect("each carries its candidate");
+        let v = e.violations.as_ref().unwrap();
+        assert_eq!(v.joints.len() + 1, plan.segments.len());
+        assert!(e.min_clearance_m.is_some() && e.trust_radius.is_some());
+        assert!((e.plan_duration_secs.unwrap() - plan.duration_secs()).abs() < 1e-12);
+    }
+    assert_eq!(
+        steps[end].plan.as_ref().unwrap().segments,
+        last.plan.as_ref().unwrap().segments,
+        "the last iterate is the local search's result"
+    );
+}
