@@ -148,11 +148,13 @@ pub const ROTOR_SHADE_RANGE: f64 = 0.1;
 /// hover, towards blue below and red above, full at ±[`ROTOR_SHADE_RANGE`].
 pub fn rotor_color(d: f64, hover: f64) -> Color {
     let t = ((d / hover - 1.0) / ROTOR_SHADE_RANGE).clamp(-1.0, 1.0) as f32;
+    // Pale at the extremes, so the rotors are told apart from the pure red
+    // of the gaps.
     if t >= 0.0 {
-        Color([1.0, 1.0 - 0.85 * t, 1.0 - 0.85 * t, 1.0])
+        Color([1.0, 1.0 - 0.65 * t, 1.0 - 0.7 * t, 1.0])
     } else {
         let t = -t;
-        Color([1.0 - 0.85 * t, 1.0 - 0.6 * t, 1.0, 1.0])
+        Color([1.0 - 0.7 * t, 1.0 - 0.45 * t, 1.0, 1.0])
     }
 }
 

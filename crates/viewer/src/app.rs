@@ -3,6 +3,7 @@
 
 use crate::canvas3d::LayerCache;
 use crate::demo::{DEMO_FILE_NAME, demo_problem};
+use crate::exploration::ExplorationLines;
 use crate::files::{Dialog, DialogResult, FileRequest};
 use crate::params_ui::ParamEditor;
 use crate::playback::{Playback, ShownPlan};
@@ -13,10 +14,11 @@ use eframe::egui;
 use quadplan_core::problem::DEFAULT_BOUNDS_PADDING;
 use quadplan_core::view::ViewInput;
 use quadplan_core::{
-    Bounds, Plan, PlanSample, Problem, Quadrotor, Registry, Simulator, State, StepEvent,
-    load_problem,
+    Bounds, Plan, PlanSample, Problem, Quadrotor, Registry, Simulator, State, StepEvent, StepKind,
+    ViewStyle, load_problem,
 };
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Label of the Start button.
 pub const START: &str = "Start";
@@ -31,6 +33,100 @@ pub const HELP: &str = "?";
 /// Accessible label of the gear (parameters) buttons; the button shows
 /// a painted gear.
 pub const GEAR: &str = "Parameters";
+/// Label of the button that plays the whole search step by step.
+pub const PLAY_ALL: &str = "Play all steps";
+/// Label of the exploration toggle of the 3D view.
+pub const SHOW_EXPLORATION: &str = "Show exploration";
+/// Label of the "follow" checkbox of the steps tab.
+pub const FOLLOW_LATEST: &str = "Show each new candidate as it arrives";
+/// Label of the plot view's convergence tab.
+pub const CONVERGENCE: &str = "Convergence";
+/// Label of the plot view's state-and-actuators tab.
+pub const STATE_PLOTS: &str = "State and actuators";
+/// Quadcopter drawing scales offered (1 = true size).
+pub const QUAD_SCALES: [f64; 4] = [1.0, 3.0, 5.0, 10.0];
+
+/// How long "Play" shows each step of a sequence, s: an SQP iterate, any
+/// other step.
+pub const ITERATION_DWELL_SECS: f64 = 0.35;
+/// See [`ITERATION_DWELL_SECS`].
+pub const STEP_DWELL_SECS: f64 = 0.6;
+
+/// Steps shown one after another ("Play" on a local search: its
+/// iterations; "Play all steps": every step).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepSequence {
+    /// Step indices, in order.
+    pub steps: Vec<usize>,
+    /// The one shown now.
+    pub pos: usize,
+    /// Time it has been shown, s.
+    pub shown_secs: f64,
+}
+
+impl StepSequence {
+    /// The step shown now.
+    pub fn current(&self) -> Option<usize> {
+        self.steps.get(self.pos).copied()
+    }
+}
+
+/// What the plot view shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlotTab {
+    /// The view's series: state variables and actuators against time.
+    State,
+    /// The run's convergence against the SQP iteration.
+    Convergence,
+}
+
+/// A row of the steps tab: one step, or a local search with its SQP
+/// iterations.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum StepRow {
+    /// A step that is not an SQP iteration.
+    Step(usize),
+    /// SQP iterations and the local search they belong to (`None` while it
+    /// runs).
+    LocalSearch {
+        /// The `sqp_iteration` steps.
+        iterations: Vec<usize>,
+        /// The `local_search` step.
+        local: Option<usize>,
+    },
+}
+
+/// Groups `steps` into rows: each run of SQP iterations under the local
+/// search event that follows it.
+pub fn step_rows(steps: &[StepEvent]) -> Vec<StepRow> {
+    let mut rows = Vec::new();
+    let mut pending: Vec<usize> = Vec::new();
+    for (i, e) in steps.iter().enumerate() {
+        match e.kind {
+            StepKind::SqpIteration => pending.push(i),
+            StepKind::LocalSearch => rows.push(StepRow::LocalSearch {
+                iterations: std::mem::take(&mut pending),
+                local: Some(i),
+            }),
+            _ => {
+                if !pending.is_empty() {
+                    rows.push(StepRow::LocalSearch {
+                        iterations: std::mem::take(&mut pending),
+                        local: None,
+                    });
+                }
+                rows.push(StepRow::Step(i));
+            }
+        }
+    }
+    if !pending.is_empty() {
+        rows.push(StepRow::LocalSearch {
+            iterations: pending,
+            local: None,
+        });
+    }
+    rows
+}
 
 /// The tabs of the left panel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -143,6 +239,19 @@ pub struct QuadplanApp {
     allow_close: bool,
     show_result_at: Option<f64>,
     bench: Option<FrameBench>,
+    style: ViewStyle,
+    show_exploration: bool,
+    explored: ExplorationLines,
+    /// Steps applied to `explored`, and the steps' epoch they came from.
+    explored_upto: (usize, u64),
+    /// What the GPU's exploration buffer holds: (steps applied, epoch, shown).
+    extra_key: Option<(usize, u64, bool)>,
+    extra_version: u64,
+    steps_epoch: u64,
+    sequence: Option<StepSequence>,
+    /// A step the user chose is playing: new candidates wait until it ends.
+    follow_held: bool,
+    plot_tab: PlotTab,
 }
 
 /// Frame-time measurement (`--bench-frames`): the camera orbits every
@@ -163,13 +272,13 @@ impl FrameBench {
         self.times_secs.len() >= self.frames
     }
 
-    fn report(&self, triangles: usize, size: egui::Vec2) -> String {
+    fn report(&self, triangles: usize, lines: usize, size: egui::Vec2) -> String {
         let mut t = self.times_secs.clone();
         t.sort_by(f64::total_cmp);
         let mean = t.iter().sum::<f64>() / t.len().max(1) as f64;
         let median = t.get(t.len() / 2).copied().unwrap_or(0.0);
         format!(
-            "frames {}, {triangles} triangles, {:.0}x{:.0} points: mean {:.1} ms, median {:.1} ms, max {:.1} ms",
+            "frames {}, {triangles} triangles, {lines} exploration lines, {:.0}x{:.0} points: mean {:.1} ms, median {:.1} ms, max {:.1} ms",
             t.len(),
             size.x,
             size.y,
@@ -272,6 +381,19 @@ impl QuadplanApp {
             allow_close: false,
             show_result_at: None,
             bench: None,
+            style: ViewStyle {
+                quad_scale: 3.0,
+                ..ViewStyle::default()
+            },
+            show_exploration: false,
+            explored: ExplorationLines::default(),
+            explored_upto: (0, 0),
+            extra_key: None,
+            extra_version: 0,
+            steps_epoch: 0,
+            sequence: None,
+            follow_held: false,
+            plot_tab: PlotTab::State,
         }
     }
 
@@ -282,6 +404,19 @@ impl QuadplanApp {
             app.load_problem_file(p);
         }
         app.show_result_at = options.show_result_at_secs;
+        app.show_exploration = options.exploration;
+        if let Some(path) = &options.steps {
+            app.load_step_log(path);
+        }
+        if let Some(view) = &options.view
+            && !app.select_view(view)
+        {
+            app.message = Some((format!("--view: no view named {view:?}"), true));
+        }
+        if options.convergence {
+            app.select_view("plot");
+            app.plot_tab = PlotTab::Convergence;
+        }
         app.bench = options.bench_frames.map(|frames| FrameBench {
             frames,
             last: None,
@@ -379,6 +514,103 @@ impl QuadplanApp {
         self.tab = tab;
     }
 
+    /// How the 3D view draws the quadcopter and the trajectory.
+    pub fn style(&self) -> &ViewStyle {
+        &self.style
+    }
+
+    /// Changes how the 3D view draws the quadcopter and the trajectory.
+    pub fn set_style(&mut self, style: ViewStyle) {
+        if style != self.style {
+            self.style = style;
+            self.cache.invalidate();
+        }
+    }
+
+    /// Whether the 3D view shows what the planner explored.
+    pub fn shows_exploration(&self) -> bool {
+        self.show_exploration
+    }
+
+    /// The explored lines the 3D view holds now (what the GPU buffer was
+    /// last written with), in lines; 0 while the toggle is off.
+    pub fn exploration_line_count(&self) -> usize {
+        self.cache.extra_lines.len()
+    }
+
+    /// The step whose plan is shown (or, in a sequence, the step shown),
+    /// if the plan came from a step.
+    pub fn shown_step(&self) -> Option<usize> {
+        self.sequence
+            .as_ref()
+            .and_then(StepSequence::current)
+            .or(self.shown_step)
+    }
+
+    /// The step sequence playing, if any.
+    pub fn sequence(&self) -> Option<&StepSequence> {
+        self.sequence.as_ref()
+    }
+
+    /// Whether the follow checkbox is ticked.
+    pub fn follows_latest(&self) -> bool {
+        self.follow_latest
+    }
+
+    /// What the plot view shows.
+    pub fn plot_tab(&self) -> PlotTab {
+        self.plot_tab
+    }
+
+    /// Replaces the steps with those of a step log (`quadplan-cli plan
+    /// --log`), as if the run had just happened; shows its last plan.
+    pub fn load_step_log(&mut self, path: &Path) {
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) => {
+                self.message = Some((format!("{}: cannot read: {e}", path.display()), true));
+                return;
+            }
+        };
+        let mut steps = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            if line.trim().is_empty() {
+                continue;
+            }
+            match serde_json::from_str::<StepEvent>(line) {
+                Ok(e) => steps.push(e),
+                Err(e) => {
+                    self.message = Some((
+                        format!("{}:{}: not a step event: {e}", path.display(), n + 1),
+                        true,
+                    ));
+                    return;
+                }
+            }
+        }
+        self.stop();
+        self.clear_steps();
+        self.steps = steps;
+        self.run_status = Some(format!(
+            "{} steps from {}",
+            self.steps.len(),
+            path.display()
+        ));
+        self.tab = Tab::Steps;
+        if let Some(i) = self.steps.iter().rposition(|e| e.plan.is_some()) {
+            let plan = self.steps[i].plan.clone().expect("has a plan");
+            self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
+        }
+        self.message = Some((format!("Opened {}", path.display()), false));
+    }
+
+    fn clear_steps(&mut self) {
+        self.steps.clear();
+        self.steps_epoch += 1;
+        self.sequence = None;
+        self.follow_held = false;
+    }
+
     // ---- problem ----
 
     /// Edits the problem as the tabs do: the view follows, the problem is
@@ -414,7 +646,7 @@ impl QuadplanApp {
         self.problem = problem;
         self.problem_path = path;
         self.dirty = false;
-        self.steps.clear();
+        self.clear_steps();
         self.run_status = None;
         self.shown = None;
         self.shown_step = None;
@@ -558,14 +790,152 @@ impl QuadplanApp {
         }
     }
 
-    /// Shows step `i`'s plan and plays it from the start.
+    /// Shows step `i`'s plan and plays it from the start; a local search
+    /// plays its SQP iterations instead ([`Self::play_local_search`]).
+    /// The follow checkbox keeps its tick: new candidates wait until the
+    /// chosen step has played, then following goes on.
     pub fn play_step(&mut self, i: usize) {
+        if self
+            .steps
+            .get(i)
+            .is_some_and(|e| e.kind == StepKind::LocalSearch)
+        {
+            self.play_local_search(i);
+            return;
+        }
         let Some(plan) = self.steps.get(i).and_then(|e| e.plan.clone()) else {
             return;
         };
-        self.follow_latest = false;
+        self.sequence = None;
+        self.follow_held = true;
         self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
         self.playback.play_from_start();
+    }
+
+    /// Shows step `i`'s plan, paused at the start (an SQP iterate chosen in
+    /// the steps tab).
+    pub fn show_step_plan(&mut self, i: usize) {
+        let Some(plan) = self.steps.get(i).and_then(|e| e.plan.clone()) else {
+            return;
+        };
+        self.sequence = None;
+        self.follow_held = true;
+        self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
+        self.playback.seek(0.0, 0.0);
+        self.playback.playing = false;
+    }
+
+    /// Animates local search `i`'s iterations in order: the graph's path
+    /// (the shortest-path step before them), then each SQP iterate, the
+    /// trajectory bending and the gaps closing until the final plan.
+    pub fn play_local_search(&mut self, i: usize) {
+        let rows = step_rows(&self.steps);
+        let Some(iterations) = rows.into_iter().find_map(|r| match r {
+            StepRow::LocalSearch { iterations, local } if local == Some(i) => Some(iterations),
+            _ => None,
+        }) else {
+            return;
+        };
+        let mut seq = Vec::new();
+        if let Some(first) = iterations.first()
+            && let Some(p) = self.steps[..*first]
+                .iter()
+                .rposition(|e| e.kind == StepKind::ShortestPath && e.plan.is_some())
+        {
+            seq.push(p);
+        }
+        seq.extend(iterations);
+        seq.push(i);
+        self.play_sequence(seq);
+    }
+
+    /// Runs through every step from generation to finish, each shown in
+    /// turn (plans in the view, the exploration as it was at that step).
+    pub fn play_all_steps(&mut self) {
+        self.play_sequence((0..self.steps.len()).collect());
+    }
+
+    fn play_sequence(&mut self, steps: Vec<usize>) {
+        if steps.is_empty() {
+            return;
+        }
+        self.follow_held = true;
+        self.sequence = Some(StepSequence {
+            steps,
+            pos: 0,
+            shown_secs: 0.0,
+        });
+        self.show_sequence_step();
+    }
+
+    fn show_sequence_step(&mut self) {
+        let Some(i) = self.sequence.as_ref().and_then(StepSequence::current) else {
+            return;
+        };
+        if let Some(plan) = self.steps.get(i).and_then(|e| e.plan.clone()) {
+            self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
+            self.playback.seek(0.0, 0.0);
+            self.playback.playing = false;
+        } else {
+            self.shown_step = Some(i);
+        }
+    }
+
+    /// Advances the sequence by `dt` seconds.
+    fn advance_sequence(&mut self, dt: f64) {
+        let Some(seq) = &mut self.sequence else {
+            return;
+        };
+        seq.shown_secs += dt;
+        let dwell = match seq.current().and_then(|i| self.steps.get(i)) {
+            Some(e) if e.kind == StepKind::SqpIteration => ITERATION_DWELL_SECS,
+            _ => STEP_DWELL_SECS,
+        };
+        if seq.shown_secs >= dwell {
+            seq.shown_secs = 0.0;
+            seq.pos += 1;
+            if seq.pos >= seq.steps.len() {
+                self.sequence = None;
+                self.follow_held = false;
+            } else {
+                self.show_sequence_step();
+            }
+        }
+    }
+
+    /// Keeps the GPU's exploration lines in step with the steps shown: all
+    /// of them, or those up to the step a sequence shows. Written only
+    /// when that changes.
+    fn update_exploration(&mut self) {
+        let upto = match self.sequence.as_ref().and_then(StepSequence::current) {
+            Some(i) => i + 1,
+            None => self.steps.len(),
+        }
+        .min(self.steps.len());
+        let key = (upto, self.steps_epoch, self.show_exploration);
+        if self.extra_key == Some(key) {
+            return;
+        }
+        self.extra_key = Some(key);
+        self.extra_version += 1;
+        if !self.show_exploration {
+            self.cache
+                .set_extra_lines(Arc::new(Vec::new()), self.extra_version);
+            return;
+        }
+        let (done, epoch) = self.explored_upto;
+        if epoch != self.steps_epoch || upto < done {
+            self.explored = ExplorationLines::from_steps(&self.steps[..upto]);
+        } else {
+            for e in &self.steps[done..upto] {
+                if let Some(x) = &e.exploration {
+                    self.explored.apply(x);
+                }
+            }
+        }
+        self.explored_upto = (upto, self.steps_epoch);
+        self.cache
+            .set_extra_lines(self.explored.instances(), self.extra_version);
     }
 
     /// Opens step `i`'s plan as a table.
@@ -636,9 +1006,8 @@ impl QuadplanApp {
         })
         .map_err(|e| vec![format!("cannot start the planner thread: {e}")])?;
         self.run = Some(run);
-        self.steps.clear();
+        self.clear_steps();
         self.run_status = None;
-        self.follow_latest = true;
         self.tab = Tab::Steps;
         Ok(())
     }
@@ -692,7 +1061,10 @@ impl QuadplanApp {
                 }
             }
         }
-        if let (Some(i), true) = (latest_plan, self.follow_latest)
+        if self.follow_held && self.sequence.is_none() && !self.playback.playing {
+            self.follow_held = false;
+        }
+        if let (Some(i), true, false) = (latest_plan, self.follow_latest, self.follow_held)
             && let Some(plan) = self.steps[i].plan.clone()
         {
             self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
@@ -1113,87 +1485,85 @@ impl QuadplanApp {
             });
             return;
         }
-        ui.checkbox(
-            &mut self.follow_latest,
-            "Show each new candidate as it arrives",
-        );
+        let mut play_all = false;
+        let mut stop_sequence = false;
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.follow_latest, FOLLOW_LATEST);
+            if self.sequence.is_some() {
+                if ui.button("Stop playing").clicked() {
+                    stop_sequence = true;
+                }
+            } else if ui
+                .button(PLAY_ALL)
+                .on_hover_text("Show every step in turn, from generation to finish")
+                .clicked()
+            {
+                play_all = true;
+            }
+        });
+        if self.follow_held && self.follow_latest && self.run.is_some() {
+            ui.label(
+                egui::RichText::new(
+                    "New candidates wait while the step you chose plays; following resumes after it.",
+                )
+                .small()
+                .weak(),
+            );
+        }
         let mut play = None;
         let mut show = None;
+        let mut pick = None;
+        let current = self
+            .sequence
+            .as_ref()
+            .and_then(StepSequence::current)
+            .or(self.shown_step);
+        let rows = step_rows(&self.steps);
+        let steps = &self.steps;
         egui::ScrollArea::vertical()
             .stick_to_bottom(true)
             .show(ui, |ui| {
-                for (i, e) in self.steps.iter().enumerate() {
-                    let selected = self.shown_step == Some(i);
-                    egui::Frame::group(ui.style())
-                        .fill(if selected {
-                            ui.visuals().selection.bg_fill.gamma_multiply(0.4)
-                        } else {
-                            egui::Color32::TRANSPARENT
-                        })
-                        .show(ui, |ui| {
-                            ui.horizontal(|ui| {
-                                ui.label(egui::RichText::new(format!("#{}", i + 1)).monospace());
-                                ui.label(
-                                    egui::RichText::new(format!("{:7.3} s", e.elapsed_secs))
-                                        .monospace(),
-                                );
-                                ui.label(egui::RichText::new(kind_name(e)).strong());
-                                if e.within_tolerance {
-                                    ui.label(
-                                        egui::RichText::new("within tolerance")
-                                            .color(egui::Color32::from_rgb(80, 190, 90)),
-                                    );
+                for row in &rows {
+                    match row {
+                        StepRow::Step(i) => {
+                            step_frame(ui, *i, &steps[*i], current, &mut play, &mut show, |_| {});
+                        }
+                        StepRow::LocalSearch { iterations, local } => {
+                            let mut list = |ui: &mut egui::Ui| {
+                                iterations_list(ui, steps, iterations, current, &mut pick);
+                            };
+                            match local {
+                                Some(i) => step_frame(
+                                    ui, *i, &steps[*i], current, &mut play, &mut show, list,
+                                ),
+                                None => {
+                                    egui::Frame::group(ui.style()).show(ui, |ui| {
+                                        ui.label(
+                                            egui::RichText::new("local search (running)").strong(),
+                                        );
+                                        list(ui);
+                                    });
                                 }
-                                if e.plan.is_some() {
-                                    ui.with_layout(
-                                        egui::Layout::right_to_left(egui::Align::Center),
-                                        |ui| {
-                                            if ui
-                                                .small_button(SHOW)
-                                                .on_hover_text("Open the plan as a table")
-                                                .clicked()
-                                            {
-                                                show = Some(i);
-                                            }
-                                            if ui
-                                                .small_button(PLAY)
-                                                .on_hover_text("Animate the plan in the view")
-                                                .clicked()
-                                            {
-                                                play = Some(i);
-                                            }
-                                        },
-                                    );
-                                }
-                            });
-                            ui.add(egui::Label::new(&e.description).wrap());
-                            let mut facts = Vec::new();
-                            if let Some(v) = &e.violations {
-                                facts.push(format!(
-                                    "gaps: start {:.2e}, joints max {:.2e} ({}), goal {:.2e}",
-                                    v.start,
-                                    v.max_joint(),
-                                    v.joints.len(),
-                                    v.goal
-                                ));
                             }
-                            if let Some(d) = e.plan_duration_secs {
-                                facts.push(format!("plan {d:.3} s"));
-                            }
-                            if let Some(n) = e.iterations {
-                                facts.push(format!("{n} iterations"));
-                            }
-                            if !facts.is_empty() {
-                                ui.label(egui::RichText::new(facts.join(" · ")).small().weak());
-                            }
-                        });
+                        }
+                    }
                 }
             });
+        if play_all {
+            self.play_all_steps();
+        }
+        if stop_sequence {
+            self.sequence = None;
+            self.follow_held = false;
+        }
         if let Some(i) = play {
             self.play_step(i);
         }
         if let Some(i) = show {
             self.show_step(i);
+        }
+        if let Some(i) = pick {
+            self.show_step_plan(i);
         }
     }
 
@@ -1327,30 +1697,106 @@ impl QuadplanApp {
             samples,
             segment_ends: ends,
             time_secs: self.playback.time_secs,
+            style: self.style,
         };
         let keys = [
             (self.problem_rev, self.view_idx as u64),
             (self.problem_rev, self.shown_rev),
         ];
         view.draw(&input, &mut self.cache.begin(keys));
+        self.update_exploration();
         let has_series = self.cache.series().next().is_some();
-        if self.cache.has_3d() && has_series {
+        let has_3d = self.cache.has_3d();
+        if has_3d {
+            self.display_ui(ui);
+        }
+        if has_3d && has_series {
             let h = ui.available_height() * 0.5;
             ui.allocate_ui(egui::vec2(ui.available_width(), h), |ui| {
-                self.scene3d.ui(ui, &self.cache, self.wgpu);
+                self.scene3d_ui(ui);
             });
             self.plot_ui(ui);
         } else if has_series {
             self.plot_ui(ui);
         } else {
-            self.scene3d.ui(ui, &self.cache, self.wgpu);
+            self.scene3d_ui(ui);
         }
     }
 
+    fn scene3d_ui(&mut self, ui: &mut egui::Ui) {
+        self.scene3d.ui(ui, &self.cache, self.wgpu);
+    }
+
+    /// What the 3D view draws, in words: the quadcopter's scale and the
+    /// meaning of the colours.
+    fn display_notes(&self) -> String {
+        let mut notes = vec![if self.style.quad_scale == 1.0 {
+            "quadcopter at true size".to_string()
+        } else {
+            format!(
+                "quadcopter drawn ×{} (true size: arm {:.2} m)",
+                self.style.quad_scale, self.problem.quadrotor.arm_length
+            )
+        }];
+        notes.push("rotors white at hover, blue below, red above".into());
+        if self.style.collision_body {
+            notes.push("collision body (yellow) at true size".into());
+        }
+        if self.style.speed_colours {
+            notes.push("trajectory blue (slow) to red (fast)".into());
+        }
+        if self.show_exploration {
+            notes.push(format!(
+                "exploration: {} lines (pool grey, path yellow, trees teal)",
+                self.cache.extra_lines.len()
+            ));
+        }
+        notes.join(" · ")
+    }
+
+    /// The 3D view's display choices: exploration, quadcopter scale,
+    /// collision body, speed colours.
+    fn display_ui(&mut self, ui: &mut egui::Ui) {
+        let mut style = self.style;
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.show_exploration, SHOW_EXPLORATION)
+                .on_hover_text(
+                    "Draw the generated segments (faint), the graph's chosen path (yellow) and the trees of rrt, sst and rrt+sqp (teal), growing as the planner runs",
+                );
+            let label = ui.label("Quadcopter");
+            egui::ComboBox::from_id_salt("quad-scale")
+                .width(90.0)
+                .selected_text(scale_name(style.quad_scale))
+                .show_ui(ui, |ui| {
+                    for k in QUAD_SCALES {
+                        ui.selectable_value(&mut style.quad_scale, k, scale_name(k));
+                    }
+                })
+                .response
+                .labelled_by(label.id);
+            ui.checkbox(&mut style.collision_body, "Collision body");
+            ui.checkbox(&mut style.speed_colours, "Colour by speed");
+        });
+        ui.label(egui::RichText::new(self.display_notes()).small().weak());
+        self.set_style(style);
+    }
+
     fn plot_ui(&mut self, ui: &mut egui::Ui) {
-        if let Some(t) = crate::plot::plots_ui(ui, &self.cache) {
-            let d = self.shown.as_ref().map_or(0.0, ShownPlan::duration_secs);
-            self.playback.seek(t, d);
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut self.plot_tab, PlotTab::State, STATE_PLOTS);
+            ui.selectable_value(&mut self.plot_tab, PlotTab::Convergence, CONVERGENCE);
+        });
+        match self.plot_tab {
+            PlotTab::State => {
+                if let Some(t) = crate::plot::plots_ui(ui, &self.cache) {
+                    let d = self.shown.as_ref().map_or(0.0, ShownPlan::duration_secs);
+                    self.playback.seek(t, d);
+                }
+            }
+            PlotTab::Convergence => {
+                let rounds = crate::plot::convergence(&self.steps);
+                crate::plot::convergence_ui(ui, &rounds);
+            }
         }
     }
 
@@ -1402,6 +1848,14 @@ impl QuadplanApp {
             }
         }
         let mut export = None;
+        // Escape closes the plan table opened last.
+        if self.confirm.is_none()
+            && self.typed_path.is_none()
+            && ctx.input(|i| i.key_pressed(egui::Key::Escape))
+            && let Some(t) = self.tables.iter_mut().rev().find(|t| t.open)
+        {
+            t.open = false;
+        }
         for t in &mut self.tables {
             if !t.open {
                 continue;
@@ -1499,6 +1953,125 @@ fn gear_button(ui: &mut egui::Ui) -> egui::Response {
             .circle_filled(c, r * 0.35, visuals.fg_stroke.color);
     }
     response
+}
+
+/// One step in a frame: number, time, kind, Play and Show, its
+/// description and figures; `inner` adds what belongs to it (a local
+/// search's iterations).
+fn step_frame(
+    ui: &mut egui::Ui,
+    i: usize,
+    e: &StepEvent,
+    current: Option<usize>,
+    play: &mut Option<usize>,
+    show: &mut Option<usize>,
+    inner: impl FnOnce(&mut egui::Ui),
+) {
+    let selected = current == Some(i);
+    egui::Frame::group(ui.style())
+        .fill(if selected {
+            ui.visuals().selection.bg_fill.gamma_multiply(0.4)
+        } else {
+            egui::Color32::TRANSPARENT
+        })
+        .show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label(egui::RichText::new(format!("#{}", i + 1)).monospace());
+                ui.label(egui::RichText::new(format!("{:7.3} s", e.elapsed_secs)).monospace());
+                ui.label(egui::RichText::new(kind_name(e)).strong());
+                if e.within_tolerance {
+                    ui.label(
+                        egui::RichText::new("within tolerance")
+                            .color(egui::Color32::from_rgb(80, 190, 90)),
+                    );
+                }
+                if e.plan.is_some() {
+                    ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                        if ui
+                            .small_button(SHOW)
+                            .on_hover_text("Open the plan as a table")
+                            .clicked()
+                        {
+                            *show = Some(i);
+                        }
+                        let hint = if e.kind == StepKind::LocalSearch {
+                            "Animate the SQP iterations: the path bends and the gaps close"
+                        } else {
+                            "Animate the plan in the view"
+                        };
+                        if ui.small_button(PLAY).on_hover_text(hint).clicked() {
+                            *play = Some(i);
+                        }
+                    });
+                }
+            });
+            ui.add(egui::Label::new(&e.description).wrap());
+            let mut facts = Vec::new();
+            if let Some(v) = &e.violations {
+                facts.push(format!(
+                    "gaps: start {:.2e}, joints max {:.2e} ({}), goal {:.2e}",
+                    v.start,
+                    v.max_joint(),
+                    v.joints.len(),
+                    v.goal
+                ));
+            }
+            if let Some(d) = e.plan_duration_secs {
+                facts.push(format!("plan {d:.3} s"));
+            }
+            if let Some(n) = e.iterations {
+                facts.push(format!("{n} iterations"));
+            }
+            if !facts.is_empty() {
+                ui.label(egui::RichText::new(facts.join(" · ")).small().weak());
+            }
+            inner(ui);
+        });
+}
+
+/// A local search's SQP iterations, collapsed by default; opened, one
+/// line each (click one to show its candidate).
+fn iterations_list(
+    ui: &mut egui::Ui,
+    steps: &[StepEvent],
+    iterations: &[usize],
+    current: Option<usize>,
+    pick: &mut Option<usize>,
+) {
+    let Some(first) = iterations.first() else {
+        return;
+    };
+    egui::CollapsingHeader::new(format!("{} SQP iterations", iterations.len()))
+        .id_salt(("sqp-iterations", first))
+        .default_open(false)
+        .show(ui, |ui| {
+            for &k in iterations {
+                let e = &steps[k];
+                let text = format!(
+                    "iteration {:>2}: gap {:.2e} · clearance {:.3} m · {:.3} s · trust {:.3}",
+                    e.iterations.unwrap_or(0),
+                    e.violations.as_ref().map_or(f64::NAN, |v| v.max()),
+                    e.min_clearance_m.unwrap_or(f64::NAN),
+                    e.plan_duration_secs.unwrap_or(f64::NAN),
+                    e.trust_radius.unwrap_or(f64::NAN),
+                );
+                let r = ui.selectable_label(
+                    current == Some(k),
+                    egui::RichText::new(text).monospace().small(),
+                );
+                if r.clicked() {
+                    *pick = Some(k);
+                }
+            }
+        });
+}
+
+fn scale_name(k: f64) -> String {
+    if k == 1.0 {
+        "true size".to_string()
+    } else {
+        format!("×{k}")
+    }
 }
 
 fn step_label(i: usize, e: &StepEvent) -> String {
@@ -1659,6 +2232,11 @@ impl eframe::App for QuadplanApp {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.confirm = Some(Discarding::Quit);
         }
+        if self.sequence.is_some() {
+            let dt = ctx.input(|i| i.stable_dt);
+            self.advance_sequence(f64::from(dt));
+            ctx.request_repaint();
+        }
         let duration = self.shown.as_ref().map_or(0.0, ShownPlan::duration_secs);
         if self.playback.playing {
             let dt = ctx.input(|i| i.stable_dt);
@@ -1683,7 +2261,11 @@ impl eframe::App for QuadplanApp {
             self.scene3d.camera.orbit(2.0, 0.0);
             ctx.request_repaint();
             if bench.frame() {
-                let report = bench.report(self.cache.triangle_count(), ctx.content_rect().size());
+                let report = bench.report(
+                    self.cache.triangle_count(),
+                    self.cache.extra_lines.len(),
+                    ctx.content_rect().size(),
+                );
                 println!("{report}");
                 self.bench = None;
                 self.allow_close = true;

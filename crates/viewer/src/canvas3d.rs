@@ -94,6 +94,11 @@ pub struct LayerCache {
     pub versions: [u64; 3],
     keys: [Option<(u64, u64)>; 3],
     next_version: u64,
+    /// Lines the app adds beside the view's layers (the planner's
+    /// exploration), with the version they were set with.
+    pub extra_lines: Arc<Vec<LineInstance>>,
+    /// Version of [`Self::extra_lines`] (0: none yet).
+    pub extra_version: u64,
 }
 
 impl LayerCache {
@@ -116,6 +121,13 @@ impl LayerCache {
             fresh,
             current: 2,
         }
+    }
+
+    /// Sets the extra lines; `version` changes whenever they do, so the GPU
+    /// buffer is uploaded only then.
+    pub fn set_extra_lines(&mut self, lines: Arc<Vec<LineInstance>>, version: u64) {
+        self.extra_lines = lines;
+        self.extra_version = version;
     }
 
     /// Forgets everything (e.g. after a change of view).
@@ -376,6 +388,7 @@ mod tests {
             samples: &[],
             segment_ends: &[],
             time_secs: 0.0,
+            style: Default::default(),
         };
         let mut cache = LayerCache::default();
         Scene3dView.draw(&input, &mut cache.begin([(1, 0), (1, 0)]));
@@ -414,6 +427,7 @@ mod tests {
             samples: &[],
             segment_ends: &[],
             time_secs: 0.0,
+            style: Default::default(),
         };
         let mut cache = LayerCache::default();
         for _ in 0..3 {

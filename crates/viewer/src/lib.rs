@@ -14,6 +14,7 @@ pub mod app;
 pub mod camera;
 pub mod canvas3d;
 pub mod demo;
+pub mod exploration;
 pub mod files;
 pub mod params_ui;
 pub mod playback;
@@ -40,10 +41,18 @@ pub struct LaunchOptions {
     /// Measure frame times: orbit the camera for this many frames, print
     /// the mean and median frame time to stdout, then quit.
     pub bench_frames: Option<usize>,
+    /// Open with "Show exploration" ticked.
+    pub exploration: bool,
+    /// A step log (`quadplan-cli plan --log`) to open in the steps tab.
+    pub steps: Option<std::path::PathBuf>,
+    /// The view to select, by registry name.
+    pub view: Option<String>,
+    /// Open the plot view on the convergence plots.
+    pub convergence: bool,
 }
 
 impl LaunchOptions {
-    /// Parses `[PROBLEM.toml] [--start] [--at SECS] [--bench-frames N]`.
+    /// Parses the command line ([`USAGE`]).
     pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Self, String> {
         let mut o = Self::default();
         let mut args = args.into_iter();
@@ -69,6 +78,10 @@ impl LaunchOptions {
                             .map_err(|_| format!("--bench-frames: {v:?} is not a count"))?,
                     );
                 }
+                Some("--exploration") => o.exploration = true,
+                Some("--convergence") => o.convergence = true,
+                Some("--steps") => o.steps = Some(value("--steps")?.into()),
+                Some("--view") => o.view = Some(value("--view")?),
                 Some("-h" | "--help") => return Err(USAGE.to_string()),
                 Some(s) if s.starts_with("--") => {
                     return Err(format!("unknown option {s}\n{USAGE}"));
@@ -82,7 +95,7 @@ impl LaunchOptions {
 }
 
 /// The binary's usage line.
-pub const USAGE: &str = "usage: quadplan [PROBLEM.toml] [--start] [--at SECS] [--bench-frames N]";
+pub const USAGE: &str = "usage: quadplan [PROBLEM.toml] [--start] [--at SECS] [--steps STEPS.jsonl]\n                [--view NAME] [--exploration] [--convergence] [--bench-frames N]";
 
 /// Opens the app's window and runs until it closes.
 pub fn run(options: LaunchOptions) -> eframe::Result {
@@ -119,6 +132,19 @@ mod tests {
         assert!(o.start);
         assert_eq!(o.show_result_at_secs, Some(2.5));
         assert_eq!(o.bench_frames, Some(30));
+        let o = parse(&[
+            "--steps",
+            "s.jsonl",
+            "--view",
+            "plot",
+            "--exploration",
+            "--convergence",
+        ])
+        .unwrap();
+        assert_eq!(o.steps.as_deref(), Some(std::path::Path::new("s.jsonl")));
+        assert_eq!(o.view.as_deref(), Some("plot"));
+        assert!(o.exploration && o.convergence);
+        assert!(parse(&["--steps"]).unwrap_err().contains("needs a value"));
         assert_eq!(parse(&[]).unwrap(), LaunchOptions::default());
         assert!(parse(&["--at"]).unwrap_err().contains("needs a value"));
         assert!(parse(&["--at", "x"]).unwrap_err().contains("not a number"));

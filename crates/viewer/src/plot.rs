@@ -1,9 +1,86 @@
 //! The plot canvas: what a view emitted as 2D series, one egui_plot per
-//! panel, x axes linked, with the playback cursor.
+//! panel, x axes linked, with the playback cursor; and the convergence
+//! plots of a run's SQP iterations.
+//!
+//! Every axis gets labelled ticks on a 1–2–5 grid at least
+//! [`MIN_TICK_SPACING`] points apart (egui_plot's default power-of-ten
+//! grid left a short plot with only its `0` labelled), and legends sit in a
+//! row above each plot, off the data.
 
 use crate::canvas3d::{LayerCache, Series};
 use eframe::egui;
-use egui_plot::{Legend, Line, Plot, VLine};
+use egui_plot::{GridInput, GridMark, Line, Plot, PlotPoints, Points, VLine};
+use quadplan_core::{StepEvent, StepKind};
+
+/// Smallest distance between labelled ticks, points (egui_plot fades y
+/// labels in from 20 to 30 points apart).
+pub const MIN_TICK_SPACING: f64 = 32.0;
+
+/// Colours of a panel's series, in order.
+pub const PALETTE: [egui::Color32; 6] = [
+    egui::Color32::from_rgb(230, 80, 70),
+    egui::Color32::from_rgb(80, 180, 90),
+    egui::Color32::from_rgb(80, 140, 240),
+    egui::Color32::from_rgb(230, 170, 40),
+    egui::Color32::from_rgb(180, 100, 220),
+    egui::Color32::from_rgb(60, 200, 200),
+];
+
+/// The smallest of 1, 2 and 5 times a power of ten that is at least `x`.
+pub fn nice_step(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let p = 10f64.powf(x.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|s| *s >= x * (1.0 - 1e-12))
+        .unwrap_or(10.0 * p)
+}
+
+/// Grid marks on a 1–2–5 grid whose finest labelled step is at least
+/// [`MIN_TICK_SPACING`] points; `integer` keeps steps whole (log axes).
+pub fn marks(input: GridInput, integer: bool) -> Vec<GridMark> {
+    // base_step_size is the value of egui_plot's minimum grid spacing (8 points).
+    let per_point = input.base_step_size / 8.0;
+    let mut step = nice_step(per_point * MIN_TICK_SPACING);
+    if integer {
+        step = step.max(1.0).round();
+    }
+    let (lo, hi) = input.bounds;
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo || (hi - lo) / step > 1000.0 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    let mut k = (lo / step).ceil();
+    while k * step <= hi {
+        let value = k * step;
+        // Every fifth (or tenth) a thicker line.
+        let major = if (k as i64).rem_euclid(5) == 0 {
+            step * 5.0
+        } else {
+            step
+        };
+        out.push(GridMark {
+            value,
+            step_size: major,
+        });
+        k += 1.0;
+    }
+    out
+}
+
+fn legend_row(ui: &mut egui::Ui, names: &[(&str, egui::Color32)]) {
+    ui.horizontal_wrapped(|ui| {
+        for (name, color) in names {
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(14.0, 3.0), egui::Sense::hover());
+            ui.painter().rect_filled(rect, 0.0, *color);
+            ui.label(egui::RichText::new(*name).small());
+            ui.add_space(6.0);
+        }
+    });
+}
 
 /// Draws every panel of `cache` into the rest of `ui`. Returns a time the
 /// user clicked in a plot (to scrub there).
@@ -25,22 +102,36 @@ pub fn plots_ui(ui: &mut egui::Ui, cache: &LayerCache) -> Option<f64> {
         return None;
     }
     let cursor = cache.cursor();
-    let height = (ui.available_height() / panels.len() as f32 - 12.0).max(60.0);
+    let height = (ui.available_height() / panels.len() as f32 - 14.0).max(80.0);
     let link = ui.scope_id().with("plot-x");
     let mut clicked = None;
     egui::ScrollArea::vertical().show(ui, |ui| {
         for (panel, list) in &panels {
             ui.add_space(4.0);
-            ui.label(egui::RichText::new(*panel).strong());
+            ui.horizontal(|ui| {
+                ui.label(egui::RichText::new(*panel).strong());
+                ui.add_space(12.0);
+                let names: Vec<(&str, egui::Color32)> = list
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| (s.name.as_str(), PALETTE[i % PALETTE.len()]))
+                    .collect();
+                legend_row(ui, &names);
+            });
             let response = Plot::new(("plot", *panel))
-                .height(height - 18.0)
-                .legend(Legend::default())
+                .height(height - 22.0)
                 .link_axis(link, [true, false])
                 .link_cursor(link, [true, false])
+                .x_grid_spacer(|i| marks(i, false))
+                .y_grid_spacer(|i| marks(i, false))
+                .y_axis_min_width(36.0)
                 .x_axis_label("t (s)")
                 .show(ui, |plot_ui| {
-                    for s in list {
-                        plot_ui.line(Line::new(s.name.clone(), s.points.clone()));
+                    for (i, s) in list.iter().enumerate() {
+                        plot_ui.line(
+                            Line::new(s.name.clone(), s.points.clone())
+                                .color(PALETTE[i % PALETTE.len()]),
+                        );
                     }
                     if let Some(t) = cursor {
                         plot_ui.vline(
@@ -59,4 +150,208 @@ pub fn plots_ui(ui: &mut egui::Ui, cache: &LayerCache) -> Option<f64> {
         }
     });
     clicked
+}
+
+/// One local search's iterations: `(iteration, largest gap, min clearance,
+/// plan duration)`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ConvergenceRound {
+    /// Which local search of the run (from 1).
+    pub round: usize,
+    /// Its iterates.
+    pub points: Vec<ConvergencePoint>,
+}
+
+/// One SQP iterate's figures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConvergencePoint {
+    /// SQP iterations done (0: the candidate).
+    pub iteration: usize,
+    /// Largest gap, max norm over the 12 variables.
+    pub largest_gap: f64,
+    /// Smallest clearance at the sample points, m.
+    pub min_clearance: f64,
+    /// Plan duration, s.
+    pub duration: f64,
+}
+
+/// The convergence of every local search in `steps`: their `sqp_iteration`
+/// events, a new round where the numbering starts again.
+pub fn convergence(steps: &[StepEvent]) -> Vec<ConvergenceRound> {
+    let mut rounds: Vec<ConvergenceRound> = Vec::new();
+    let mut previous_kind = None;
+    for e in steps {
+        if e.kind == StepKind::SqpIteration {
+            let iteration = e.iterations.unwrap_or(0);
+            let new_round = previous_kind != Some(StepKind::SqpIteration)
+                || rounds
+                    .last()
+                    .and_then(|r| r.points.last())
+                    .is_none_or(|p| iteration <= p.iteration);
+            if new_round {
+                rounds.push(ConvergenceRound {
+                    round: rounds.len() + 1,
+                    points: Vec::new(),
+                });
+            }
+            if let Some(r) = rounds.last_mut() {
+                r.points.push(ConvergencePoint {
+                    iteration,
+                    largest_gap: e.violations.as_ref().map_or(f64::NAN, |v| v.max()),
+                    min_clearance: e.min_clearance_m.unwrap_or(f64::NAN),
+                    duration: e.plan_duration_secs.unwrap_or(f64::NAN),
+                });
+            }
+        }
+        previous_kind = Some(e.kind);
+    }
+    rounds
+}
+
+/// Titles of the three convergence plots.
+pub const CONVERGENCE_PANELS: [&str; 3] = [
+    "largest gap (log scale)",
+    "min clearance (m)",
+    "plan duration (s)",
+];
+
+/// The convergence plots of `rounds` against the SQP iteration, filling
+/// the rest of `ui`.
+pub fn convergence_ui(ui: &mut egui::Ui, rounds: &[ConvergenceRound]) {
+    if rounds.iter().all(|r| r.points.is_empty()) {
+        ui.centered_and_justified(|ui| {
+            ui.label(
+                "No SQP iterations in this run: global-local and rrt+sqp report one step per iteration.",
+            );
+        });
+        return;
+    }
+    let height = (ui.available_height() / 3.0 - 14.0).max(80.0);
+    let link = ui.scope_id().with("convergence-x");
+    let names: Vec<String> = rounds
+        .iter()
+        .map(|r| format!("local search {}", r.round))
+        .collect();
+    for (k, panel) in CONVERGENCE_PANELS.iter().enumerate() {
+        ui.add_space(4.0);
+        ui.horizontal(|ui| {
+            ui.label(egui::RichText::new(*panel).strong());
+            ui.add_space(12.0);
+            let legend: Vec<(&str, egui::Color32)> = names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (n.as_str(), PALETTE[i % PALETTE.len()]))
+                .collect();
+            legend_row(ui, &legend);
+        });
+        let log = k == 0;
+        let mut plot = Plot::new(("convergence", k))
+            .height(height - 22.0)
+            .link_axis(link, [true, false])
+            .x_grid_spacer(|i| marks(i, true))
+            .y_grid_spacer(move |i| marks(i, log))
+            .y_axis_min_width(40.0)
+            .x_axis_label("SQP iteration");
+        if log {
+            plot = plot.y_axis_formatter(|m, _| {
+                if (m.value - m.value.round()).abs() < 1e-9 {
+                    format!("1e{}", m.value.round() as i64)
+                } else {
+                    String::new()
+                }
+            });
+        }
+        plot.show(ui, |plot_ui| {
+            for (i, r) in rounds.iter().enumerate() {
+                let pts: Vec<[f64; 2]> = r
+                    .points
+                    .iter()
+                    .map(|p| {
+                        let y = match k {
+                            0 => p.largest_gap.max(1e-300).log10(),
+                            1 => p.min_clearance,
+                            _ => p.duration,
+                        };
+                        [p.iteration as f64, y]
+                    })
+                    .filter(|p| p[1].is_finite())
+                    .collect();
+                let color = PALETTE[i % PALETTE.len()];
+                plot_ui.line(Line::new(names[i].clone(), pts.clone()).color(color));
+                plot_ui.points(
+                    Points::new(names[i].clone(), PlotPoints::from(pts))
+                        .color(color)
+                        .radius(2.5),
+                );
+            }
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nice_steps_are_one_two_or_five_times_a_power_of_ten() {
+        assert_eq!(nice_step(0.7), 1.0);
+        assert_eq!(nice_step(1.3), 2.0);
+        assert_eq!(nice_step(2.0), 2.0);
+        assert_eq!(nice_step(3.1), 5.0);
+        assert_eq!(nice_step(0.031), 0.05);
+        assert_eq!(nice_step(60.0), 100.0);
+    }
+
+    #[test]
+    fn a_six_metre_axis_in_a_short_plot_gets_several_labelled_ticks() {
+        // 0..6 m over 100 points: 0.06 m a point, egui_plot's base step is 8 points.
+        let m = marks(
+            GridInput {
+                bounds: (-0.1, 6.1),
+                base_step_size: 0.062 * 8.0,
+            },
+            false,
+        );
+        let values: Vec<f64> = m.iter().map(|g| g.value).collect();
+        assert_eq!(values, vec![0.0, 2.0, 4.0, 6.0]);
+        let log = marks(
+            GridInput {
+                bounds: (-7.5, 0.5),
+                base_step_size: 0.01 * 8.0,
+            },
+            true,
+        );
+        assert!(log.iter().all(|g| g.value.fract() == 0.0) && log.len() == 8);
+    }
+
+    #[test]
+    fn iterations_split_into_rounds_where_the_numbering_restarts() {
+        let it = |k: usize, gap: f64| {
+            let mut e = StepEvent::note(StepKind::SqpIteration, 0.0, "");
+            e.iterations = Some(k);
+            e.violations = Some(quadplan_core::Violations {
+                start: gap,
+                joints: vec![],
+                goal: 0.0,
+            });
+            e.min_clearance_m = Some(0.1);
+            e.plan_duration_secs = Some(3.0);
+            e
+        };
+        let steps = vec![
+            StepEvent::note(StepKind::Generation, 0.0, ""),
+            it(0, 1.0),
+            it(1, 0.1),
+            StepEvent::note(StepKind::LocalSearch, 0.0, ""),
+            StepEvent::note(StepKind::AddSegments, 0.0, ""),
+            it(0, 2.0),
+            it(1, 1e-3),
+            it(2, 1e-8),
+        ];
+        let rounds = convergence(&steps);
+        assert_eq!(rounds.len(), 2);
+        assert_eq!(rounds[0].points.len(), 2);
+        assert_eq!(rounds[1].round, 2);
+        assert_eq!(rounds[1].points[2].largest_gap, 1e-8);
+    }
 }

@@ -45,6 +45,19 @@ struct GpuLayer {
     line_count: u32,
 }
 
+impl GpuLayer {
+    fn empty() -> Self {
+        Self {
+            version: 0,
+            triangles: None,
+            indices: None,
+            index_count: 0,
+            lines: None,
+            line_count: 0,
+        }
+    }
+}
+
 struct Target {
     size: [u32; 2],
     msaa: wgpu::TextureView,
@@ -62,6 +75,9 @@ pub struct SceneGpu {
     uniforms: wgpu::Buffer,
     uniform_group: wgpu::BindGroup,
     layers: Vec<GpuLayer>,
+    /// The extra lines (exploration): one instance buffer, written when
+    /// their version changes.
+    extra: GpuLayer,
     target: Option<Target>,
     resolved: Option<wgpu::TextureView>,
 }
@@ -255,16 +271,8 @@ impl SceneGpu {
             sampler,
             uniforms,
             uniform_group,
-            layers: (0..3)
-                .map(|_| GpuLayer {
-                    version: 0,
-                    triangles: None,
-                    indices: None,
-                    index_count: 0,
-                    lines: None,
-                    line_count: 0,
-                })
-                .collect(),
+            layers: (0..3).map(|_| GpuLayer::empty()).collect(),
+            extra: GpuLayer::empty(),
             target: None,
             resolved: None,
         }
@@ -376,6 +384,30 @@ impl SceneGpu {
     }
 }
 
+impl SceneGpu {
+    fn upload_extra(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        lines: &[LineInstance],
+        version: u64,
+    ) {
+        if self.extra.version == version {
+            return;
+        }
+        self.extra.version = version;
+        self.extra.line_count = lines.len() as u32;
+        upload_into(
+            device,
+            queue,
+            &mut self.extra.lines,
+            bytemuck::cast_slice(lines),
+            wgpu::BufferUsages::VERTEX,
+            "quadplan exploration lines",
+        );
+    }
+}
+
 /// Writes `bytes` into `buffer`, growing it when too small.
 fn upload_into(
     device: &wgpu::Device,
@@ -408,6 +440,10 @@ pub struct SceneCallback {
     pub layers: [Arc<LayerGeometry>; 3],
     /// Their versions.
     pub versions: [u64; 3],
+    /// The extra lines (exploration) and their version.
+    pub extra_lines: Arc<Vec<LineInstance>>,
+    /// Version of `extra_lines`.
+    pub extra_version: u64,
     /// `clip_from_world`, column-major.
     pub clip_from_world: [[f32; 4]; 4],
     /// Eye position, world.
@@ -427,6 +463,8 @@ impl SceneCallback {
         Self {
             layers: cache.layers.clone(),
             versions: cache.versions,
+            extra_lines: cache.extra_lines.clone(),
+            extra_version: cache.extra_version,
             clip_from_world,
             eye,
             rect,
@@ -455,6 +493,7 @@ impl CallbackTrait for SceneCallback {
         for i in 0..3 {
             gpu.upload(device, queue, i, &self.layers[i], self.versions[i]);
         }
+        gpu.upload_extra(device, queue, &self.extra_lines, self.extra_version);
         let uniforms = Uniforms {
             clip_from_world: self.clip_from_world,
             eye: [self.eye[0], self.eye[1], self.eye[2], 1.0],
@@ -498,7 +537,7 @@ impl CallbackTrait for SceneCallback {
             }
         }
         pass.set_pipeline(&gpu.line_pipeline);
-        for layer in &gpu.layers {
+        for layer in gpu.layers.iter().chain([&gpu.extra]) {
             if let (Some(buf), n @ 1..) = (&layer.lines, layer.line_count) {
                 pass.set_vertex_buffer(0, buf.slice(..));
                 pass.draw(0..6, 0..n);

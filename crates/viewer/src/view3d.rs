@@ -137,15 +137,20 @@ fn paint_lines_without_gpu(
             )
         })
     };
-    for layer in &cache.layers {
-        for l in &layer.lines {
-            if let (Some(a), Some(b)) = (project(l.a), project(l.b)) {
-                let [r, g, b2, _] = l.color;
-                painter.line_segment(
-                    [a, b],
-                    egui::Stroke::new(l.width, egui::Color32::from_rgb(r, g, b2)),
-                );
-            }
+    // The exploration (at most 20,000 of its lines: egui's painter is slow).
+    let extra = cache.extra_lines.iter().take(20_000);
+    for l in cache
+        .layers
+        .iter()
+        .flat_map(|layer| &layer.lines)
+        .chain(extra)
+    {
+        if let (Some(a), Some(b)) = (project(l.a), project(l.b)) {
+            let [r, g, b2, _] = l.color;
+            painter.line_segment(
+                [a, b],
+                egui::Stroke::new(l.width, egui::Color32::from_rgb(r, g, b2)),
+            );
         }
     }
     painter.text(

@@ -381,3 +381,244 @@ fn moving_the_start_shows_in_the_view_at_once() {
     let after = centroid(&render(&mut h), view_rect(), is_green).expect("start drawn");
     assert!((after - before).length() > 30.0, "{before:?} -> {after:?}");
 }
+
+// ---- issue 11: SQP iterations as steps, exploration, convergence, the quadcopter ----
+
+use quadplan_core::StepKind;
+use quadplan_viewer::app::{CONVERGENCE, FOLLOW_LATEST, PLAY_ALL, SHOW_EXPLORATION};
+
+fn is_red(r: i32, g: i32, b: i32) -> bool {
+    r > 200 && g < 60 && b < 60
+}
+fn is_path_yellow(r: i32, g: i32, b: i32) -> bool {
+    r > 200 && g > 180 && b < 100
+}
+
+/// Steps the UI until the step sequence ends; returns the steps it showed,
+/// in order, each once.
+fn play_through(h: &mut Harness<'_, QuadplanApp>) -> Vec<usize> {
+    let mut shown = Vec::new();
+    let t = Instant::now();
+    while h.state().sequence().is_some() && t.elapsed() < Duration::from_secs(120) {
+        if let Some(i) = h.state().sequence().and_then(|s| s.current())
+            && shown.last() != Some(&i)
+        {
+            shown.push(i);
+        }
+        h.step();
+    }
+    assert!(h.state().sequence().is_none(), "the sequence ended");
+    shown
+}
+
+#[test]
+fn sqp_iterations_are_grouped_under_their_local_search_and_play_in_order() {
+    let mut h = planned();
+    h.state_mut().select_tab(Tab::Steps);
+    h.run_steps(2);
+    let steps = h.state().steps().to_vec();
+    let local = steps
+        .iter()
+        .rposition(|e| e.kind == StepKind::LocalSearch)
+        .expect("a local search");
+    let iterations: Vec<usize> = (0..local)
+        .rev()
+        .take_while(|&i| steps[i].kind == StepKind::SqpIteration)
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
+    assert!(iterations.len() >= 10, "{} iterations", iterations.len());
+
+    // Collapsed by default: a header, no line per iteration.
+    let header = format!("{} SQP iterations", iterations.len());
+    h.get_by_label(&header);
+    assert_eq!(h.query_all_by_label_contains("· trust ").count(), 0);
+
+    // Play on the local search: the graph's path, then every iterate in order.
+    let with_play: Vec<usize> = steps
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.plan.is_some() && e.kind != StepKind::SqpIteration)
+        .map(|(i, _)| i)
+        .collect();
+    let k = with_play.iter().position(|&i| i == local).unwrap();
+    h.get_all_by_label(PLAY).nth(k).expect("its Play").click();
+    h.run_steps(2);
+    let first = h.state().shown_step().expect("a step shown");
+    assert_eq!(
+        steps[first].kind,
+        StepKind::ShortestPath,
+        "starts at the graph's path"
+    );
+    let red_before = count_pixels(&render(&mut h), view_rect(), is_red);
+    let shown = play_through(&mut h);
+    let mut expected = vec![first];
+    expected.extend(&iterations);
+    expected.push(local);
+    assert_eq!(shown[1..], expected[1..], "every iteration, in order");
+    let gap = |i: usize| steps[i].violations.as_ref().unwrap().max();
+    assert!(gap(iterations[0]) > 1e-3 && gap(local) < 1e-6);
+    assert_eq!(
+        h.state().shown_step(),
+        Some(local),
+        "ends on the final plan"
+    );
+    let red_after = count_pixels(&render(&mut h), view_rect(), is_red);
+    assert!(
+        red_before > 40 && red_after * 4 < red_before,
+        "the red gaps shrink: {red_before} -> {red_after} pixels"
+    );
+
+    // Opened: one line per iteration.
+    h.get_by_label(&header).click();
+    h.run_steps(3);
+    assert_eq!(
+        h.get_all_by_label_contains("· trust ").count(),
+        iterations.len(),
+        "one line per iteration when opened"
+    );
+
+    assert!(
+        h.state().follows_latest(),
+        "Play leaves \"{FOLLOW_LATEST}\" ticked"
+    );
+}
+
+#[test]
+fn play_all_steps_runs_through_the_whole_search_in_order() {
+    let mut h = planned();
+    h.state_mut().select_tab(Tab::Steps);
+    h.run_steps(2);
+    let n = h.state().steps().len();
+    h.get_by_label(PLAY_ALL).click();
+    h.run_steps(1);
+    let shown = play_through(&mut h);
+    assert_eq!(
+        shown,
+        (0..n).collect::<Vec<_>>(),
+        "from generation to finish"
+    );
+}
+
+#[test]
+fn play_on_a_step_keeps_following_ticked() {
+    let mut h = planned();
+    h.state_mut().select_tab(Tab::Steps);
+    h.run_steps(2);
+    h.get_all_by_label(PLAY).last().expect("a Play").click();
+    h.run_steps(2);
+    assert!(h.state().playback().playing);
+    assert!(h.state().follows_latest());
+    let node = h.get_by_label(FOLLOW_LATEST);
+    assert_eq!(
+        node.accesskit_node().toggled(),
+        Some(eframe::egui::accesskit::Toggled::True)
+    );
+}
+
+#[test]
+fn show_exploration_draws_the_pool_and_the_chosen_path() {
+    let mut h = planned();
+    let steps = h.state().steps().to_vec();
+    let pool: usize = steps
+        .iter()
+        .filter_map(|e| e.exploration.as_ref())
+        .filter(|x| x.layer == quadplan_core::ExplorationLayer::Pool)
+        .map(|x| x.lines.len())
+        .sum();
+    assert!(pool > 500, "the pool is in the events: {pool} lines");
+    let before = count_pixels(&render(&mut h), view_rect(), is_path_yellow);
+    assert_eq!(h.state().exploration_line_count(), 0, "off by default");
+    h.get_by_label(SHOW_EXPLORATION).click();
+    h.run_steps(2);
+    assert!(h.state().shows_exploration());
+    let path = steps
+        .iter()
+        .rev()
+        .find_map(|e| {
+            e.exploration
+                .as_ref()
+                .filter(|x| x.layer == quadplan_core::ExplorationLayer::Path)
+        })
+        .expect("a path")
+        .lines
+        .len();
+    assert_eq!(h.state().exploration_line_count(), pool + path);
+    let after = count_pixels(&render(&mut h), view_rect(), is_path_yellow);
+    assert!(
+        after > before + 100,
+        "the path is drawn: {before} -> {after}"
+    );
+    h.get_by_label_contains("exploration:");
+    h.get_by_label(SHOW_EXPLORATION).click();
+    h.run_steps(2);
+    assert_eq!(h.state().exploration_line_count(), 0, "off again");
+}
+
+#[test]
+fn the_plot_view_shows_the_convergence_of_the_sqp_iterations() {
+    let mut h = planned();
+    h.get_by_label("View").click();
+    h.run_steps(2);
+    h.get_by_label("plot").click();
+    h.run_steps(3);
+    h.get_by_label(CONVERGENCE).click();
+    h.run_steps(3);
+    assert_eq!(
+        h.state().plot_tab(),
+        quadplan_viewer::app::PlotTab::Convergence
+    );
+    for title in quadplan_viewer::plot::CONVERGENCE_PANELS {
+        h.get_by_label(title);
+    }
+    assert!(
+        h.get_all_by_label("local search 1").count() >= 3,
+        "a legend per plot"
+    );
+    let rounds = quadplan_viewer::plot::convergence(h.state().steps());
+    let last = rounds.last().unwrap();
+    assert!(last.points.len() >= 10);
+    assert!(last.points[0].largest_gap > 1e-3);
+    assert!(last.points.last().unwrap().largest_gap < 1e-6);
+}
+
+#[test]
+fn escape_closes_the_plan_table() {
+    let mut h = planned();
+    h.state_mut().select_tab(Tab::Steps);
+    h.run_steps(2);
+    h.get_all_by_label(SHOW).last().expect("a Show").click();
+    h.run_steps(3);
+    assert_eq!(h.state().tables().count(), 1);
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert_eq!(h.state().tables().count(), 0, "Escape closed it");
+}
+
+#[test]
+fn the_quadcopter_is_drawn_larger_by_default_and_its_collision_body_on_request() {
+    let mut h = harness();
+    h.get_by_label_contains("quadcopter drawn ×3");
+    let big = count_pixels(&render(&mut h), view_rect(), is_green);
+    let mut style = *h.state().style();
+    style.quad_scale = 1.0;
+    h.state_mut().set_style(style);
+    h.run_steps(2);
+    h.get_by_label_contains("quadcopter at true size");
+    let small = count_pixels(&render(&mut h), view_rect(), is_green);
+    assert!(
+        big > 4 * small.max(1),
+        "×3 covers more: {small} -> {big} pixels"
+    );
+    let yellow = |r: i32, g: i32, b: i32| r > 200 && g > 170 && b < 80;
+    let without = count_pixels(&render(&mut h), view_rect(), yellow);
+    h.get_by_label("Collision body").click();
+    h.run_steps(2);
+    assert!(h.state().style().collision_body);
+    let with = count_pixels(&render(&mut h), view_rect(), yellow);
+    assert!(
+        with > without + 30,
+        "collision body drawn: {without} -> {with}"
+    );
+}
