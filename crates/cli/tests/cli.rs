@@ -420,3 +420,33 @@ fn the_step_log_of_the_wall_task_holds_every_sqp_iteration_closing_its_gaps() {
         "the last iterate is the local search's result"
     );
 }
+
+#[test]
+fn bench_plots_the_convergence_of_the_median_run_of_each_problem() {
+    let dir = tmp("bench-convergence");
+    let o = cli(&[
+        "bench",
+        &asset("wall.toml"),
+        &asset("clear.toml"),
+        "--planners",
+        "global-local",
+        "--seeds",
+        "3",
+        "--time-limit",
+        "20",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for problem in ["wall", "clear"] {
+        let png = std::fs::read(dir.join(format!("convergence_{problem}.png"))).unwrap();
+        assert!(
+            png.starts_with(b"\x89PNG") && png.len() > 10_000,
+            "{problem}"
+        );
+        let svg = read(&dir.join(format!("convergence_{problem}.svg")));
+        assert!(svg.contains("largest gap") && svg.contains("SQP iteration"));
+        assert!(svg.contains("median wall time of 3 runs"), "{problem}");
+    }
+}

@@ -55,7 +55,8 @@ pub fn marks(input: GridInput, integer: bool) -> Vec<GridMark> {
     let mut out = Vec::new();
     let mut k = (lo / step).ceil();
     while k * step <= hi {
-        let value = k * step;
+        // `+ 0.0` turns -0 into 0 (no "-0" tick).
+        let value = k * step + 0.0;
         // Every fifth (or tenth) a thicker line.
         let major = if (k as i64).rem_euclid(5) == 0 {
             step * 5.0

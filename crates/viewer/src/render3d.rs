@@ -15,6 +15,17 @@
 //! other builds (load ≈ 4), release build: the terrain of 1,002,528
 //! triangles written by `examples/big_scene.rs` took 544 ms a frame (median
 //! 534 ms); the demo problem (852 triangles) 96 ms.
+//!
+//! The planner's exploration is one more buffer, written only when its
+//! lines change (never per frame); its one-point lines are line primitives
+//! (two vertices each), wider ones quads. Measured the same way (load ≈ 6):
+//! the wall task with the step log of `quadplan-cli plan wall.toml --param
+//! segments_per_cubic_metre=210 --time-limit 20 --log big.jsonl` opened by
+//! `quadplan wall.toml --steps big.jsonl --exploration --bench-frames 100`,
+//! 51,164 exploration lines: mean 384 ms a frame (median 386 ms), against
+//! 133 ms for the same run without `--exploration`; drawn as quads they
+//! took 434 ms (150 ms without). Lavapipe rasterises on the CPU; the cost
+//! is rasterising, not uploading.
 
 use crate::canvas3d::{LayerCache, LayerGeometry, LineInstance, TriVertex};
 use bytemuck::{Pod, Zeroable};
@@ -23,6 +34,8 @@ use eframe::egui_wgpu::{self, CallbackResources, CallbackTrait, ScreenDescriptor
 use std::sync::Arc;
 
 const MSAA_SAMPLES: u32 = 4;
+/// Extra lines at most this wide (points) are drawn as line primitives.
+pub const THIN_WIDTH: f32 = 1.0;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Background of the 3D view (sRGB).
@@ -69,14 +82,17 @@ struct Target {
 pub struct SceneGpu {
     tri_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
+    thin_pipeline: wgpu::RenderPipeline,
     blit_pipeline: wgpu::RenderPipeline,
     blit_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     uniforms: wgpu::Buffer,
     uniform_group: wgpu::BindGroup,
     layers: Vec<GpuLayer>,
-    /// The extra lines (exploration): one instance buffer, written when
-    /// their version changes.
+    /// The extra lines (exploration), written when their version changes:
+    /// those wider than [`THIN_WIDTH`] as quads (`lines`), the others as
+    /// one-pixel line primitives (`triangles` holds their vertices,
+    /// `index_count` their number).
     extra: GpuLayer,
     target: Option<Target>,
     resolved: Option<wgpu::TextureView>,
@@ -202,6 +218,34 @@ impl SceneGpu {
             multiview_mask: None,
             cache: None,
         });
+        let thin_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("quadplan thin lines"),
+            layout: Some(&scene_layout),
+            vertex: wgpu::VertexState {
+                module: &scene,
+                entry_point: Some("vs_thin"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<TriVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..wgpu::PrimitiveState::default()
+            },
+            depth_stencil: depth(true),
+            multisample: msaa,
+            fragment: Some(wgpu::FragmentState {
+                module: &scene,
+                entry_point: Some("fs_line"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                targets: &scene_target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
         let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("quadplan blit"),
             entries: &[
@@ -266,6 +310,7 @@ impl SceneGpu {
         Self {
             tri_pipeline,
             line_pipeline,
+            thin_pipeline,
             blit_pipeline,
             blit_layout,
             sampler,
@@ -396,14 +441,41 @@ impl SceneGpu {
             return;
         }
         self.extra.version = version;
-        self.extra.line_count = lines.len() as u32;
+        let (thin, wide): (Vec<&LineInstance>, Vec<&LineInstance>) =
+            lines.iter().partition(|l| l.width <= THIN_WIDTH);
+        let wide: Vec<LineInstance> = wide.into_iter().copied().collect();
+        let thin: Vec<TriVertex> = thin
+            .into_iter()
+            .flat_map(|l| {
+                [
+                    TriVertex {
+                        pos: l.a,
+                        color: l.color,
+                    },
+                    TriVertex {
+                        pos: l.b,
+                        color: l.color,
+                    },
+                ]
+            })
+            .collect();
+        self.extra.line_count = wide.len() as u32;
+        self.extra.index_count = thin.len() as u32;
         upload_into(
             device,
             queue,
             &mut self.extra.lines,
-            bytemuck::cast_slice(lines),
+            bytemuck::cast_slice(&wide),
             wgpu::BufferUsages::VERTEX,
             "quadplan exploration lines",
+        );
+        upload_into(
+            device,
+            queue,
+            &mut self.extra.triangles,
+            bytemuck::cast_slice(&thin),
+            wgpu::BufferUsages::VERTEX,
+            "quadplan exploration thin lines",
         );
     }
 }
@@ -535,6 +607,11 @@ impl CallbackTrait for SceneCallback {
                 pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..n, 0, 0..1);
             }
+        }
+        if let (Some(vertices), n @ 1..) = (&gpu.extra.triangles, gpu.extra.index_count) {
+            pass.set_pipeline(&gpu.thin_pipeline);
+            pass.set_vertex_buffer(0, vertices.slice(..));
+            pass.draw(0..n, 0..1);
         }
         pass.set_pipeline(&gpu.line_pipeline);
         for layer in gpu.layers.iter().chain([&gpu.extra]) {

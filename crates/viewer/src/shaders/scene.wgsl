@@ -102,3 +102,16 @@ fn fs_line(in: LineOut) -> @location(0) vec4<f32> {
     return vec4<f32>(in.color.rgb, 1.0);
 }
 
+
+// ---- thin lines: one-pixel line primitives, two vertices per line (the
+// exploration's many short lines: far cheaper than quads on a CPU
+// rasteriser) ----
+
+@vertex
+fn vs_thin(@location(0) pos: vec3<f32>, @location(1) color: u32) -> LineOut {
+    var out: LineOut;
+    let c = u.clip_from_world * vec4<f32>(pos, 1.0);
+    out.clip = vec4<f32>(c.xy, c.z - 2e-4 * c.w, c.w);
+    out.color = unpack_color(color);
+    return out;
+}
