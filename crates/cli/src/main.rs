@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 mod bench;
 mod bench_ompl;
+mod convergence;
 mod import;
 mod ompl_log;
 mod plan;

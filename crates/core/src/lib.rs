@@ -41,7 +41,7 @@ pub mod state;
 pub mod validity;
 pub mod view;
 
-pub use event::{StepEvent, StepKind, Violations};
+pub use event::{Exploration, ExplorationLayer, StepEvent, StepKind, Violations};
 pub use params::{ParamDescriptor, ParamError, ParamKind, ParamValues};
 pub use plan::{Plan, PlanSample, Segment};
 pub use planner::{
@@ -54,4 +54,4 @@ pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene};
 pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;
 pub use validity::ClearanceRule;
-pub use view::{Canvas, Color, Layer, View, ViewInput};
+pub use view::{Canvas, Color, Layer, View, ViewInput, ViewStyle};

@@ -15,6 +15,17 @@
 //! other builds (load ≈ 4), release build: the terrain of 1,002,528
 //! triangles written by `examples/big_scene.rs` took 544 ms a frame (median
 //! 534 ms); the demo problem (852 triangles) 96 ms.
+//!
+//! The planner's exploration is one more buffer, written only when its
+//! lines change (never per frame); its one-point lines are line primitives
+//! (two vertices each), wider ones quads. Measured the same way (load ≈ 6):
+//! the wall task with the step log of `quadplan-cli plan wall.toml --param
+//! segments_per_cubic_metre=210 --time-limit 20 --log big.jsonl` opened by
+//! `quadplan wall.toml --steps big.jsonl --exploration --bench-frames 100`,
+//! 51,164 exploration lines: mean 384 ms a frame (median 386 ms), against
+//! 133 ms for the same run without `--exploration`; drawn as quads they
+//! took 434 ms (150 ms without). Lavapipe rasterises on the CPU; the cost
+//! is rasterising, not uploading.
 
 use crate::canvas3d::{LayerCache, LayerGeometry, LineInstance, TriVertex};
 use bytemuck::{Pod, Zeroable};
@@ -23,6 +34,8 @@ use eframe::egui_wgpu::{self, CallbackResources, CallbackTrait, ScreenDescriptor
 use std::sync::Arc;
 
 const MSAA_SAMPLES: u32 = 4;
+/// Extra lines at most this wide (points) are drawn as line primitives.
+pub const THIN_WIDTH: f32 = 1.0;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Background of the 3D view (sRGB).
@@ -45,6 +58,19 @@ struct GpuLayer {
     line_count: u32,
 }
 
+impl GpuLayer {
+    fn empty() -> Self {
+        Self {
+            version: 0,
+            triangles: None,
+            indices: None,
+            index_count: 0,
+            lines: None,
+            line_count: 0,
+        }
+    }
+}
+
 struct Target {
     size: [u32; 2],
     msaa: wgpu::TextureView,
@@ -56,12 +82,18 @@ struct Target {
 pub struct SceneGpu {
     tri_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
+    thin_pipeline: wgpu::RenderPipeline,
     blit_pipeline: wgpu::RenderPipeline,
     blit_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     uniforms: wgpu::Buffer,
     uniform_group: wgpu::BindGroup,
     layers: Vec<GpuLayer>,
+    /// The extra lines (exploration), written when their version changes:
+    /// those wider than [`THIN_WIDTH`] as quads (`lines`), the others as
+    /// one-pixel line primitives (`triangles` holds their vertices,
+    /// `index_count` their number).
+    extra: GpuLayer,
     target: Option<Target>,
     resolved: Option<wgpu::TextureView>,
 }
@@ -186,6 +218,34 @@ impl SceneGpu {
             multiview_mask: None,
             cache: None,
         });
+        let thin_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("quadplan thin lines"),
+            layout: Some(&scene_layout),
+            vertex: wgpu::VertexState {
+                module: &scene,
+                entry_point: Some("vs_thin"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<TriVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..wgpu::PrimitiveState::default()
+            },
+            depth_stencil: depth(true),
+            multisample: msaa,
+            fragment: Some(wgpu::FragmentState {
+                module: &scene,
+                entry_point: Some("fs_line"),
+                compilation_options: wgpu::PipelineCompilationOptions::default(),
+                targets: &scene_target,
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
         let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("quadplan blit"),
             entries: &[
@@ -250,21 +310,14 @@ impl SceneGpu {
         Self {
             tri_pipeline,
             line_pipeline,
+            thin_pipeline,
             blit_pipeline,
             blit_layout,
             sampler,
             uniforms,
             uniform_group,
-            layers: (0..3)
-                .map(|_| GpuLayer {
-                    version: 0,
-                    triangles: None,
-                    indices: None,
-                    index_count: 0,
-                    lines: None,
-                    line_count: 0,
-                })
-                .collect(),
+            layers: (0..3).map(|_| GpuLayer::empty()).collect(),
+            extra: GpuLayer::empty(),
             target: None,
             resolved: None,
         }
@@ -376,6 +429,57 @@ impl SceneGpu {
     }
 }
 
+impl SceneGpu {
+    fn upload_extra(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        lines: &[LineInstance],
+        version: u64,
+    ) {
+        if self.extra.version == version {
+            return;
+        }
+        self.extra.version = version;
+        let (thin, wide): (Vec<&LineInstance>, Vec<&LineInstance>) =
+            lines.iter().partition(|l| l.width <= THIN_WIDTH);
+        let wide: Vec<LineInstance> = wide.into_iter().copied().collect();
+        let thin: Vec<TriVertex> = thin
+            .into_iter()
+            .flat_map(|l| {
+                [
+                    TriVertex {
+                        pos: l.a,
+                        color: l.color,
+                    },
+                    TriVertex {
+                        pos: l.b,
+                        color: l.color,
+                    },
+                ]
+            })
+            .collect();
+        self.extra.line_count = wide.len() as u32;
+        self.extra.index_count = thin.len() as u32;
+        upload_into(
+            device,
+            queue,
+            &mut self.extra.lines,
+            bytemuck::cast_slice(&wide),
+            wgpu::BufferUsages::VERTEX,
+            "quadplan exploration lines",
+        );
+        upload_into(
+            device,
+            queue,
+            &mut self.extra.triangles,
+            bytemuck::cast_slice(&thin),
+            wgpu::BufferUsages::VERTEX,
+            "quadplan exploration thin lines",
+        );
+    }
+}
+
 /// Writes `bytes` into `buffer`, growing it when too small.
 fn upload_into(
     device: &wgpu::Device,
@@ -408,6 +512,10 @@ pub struct SceneCallback {
     pub layers: [Arc<LayerGeometry>; 3],
     /// Their versions.
     pub versions: [u64; 3],
+    /// The extra lines (exploration) and their version.
+    pub extra_lines: Arc<Vec<LineInstance>>,
+    /// Version of `extra_lines`.
+    pub extra_version: u64,
     /// `clip_from_world`, column-major.
     pub clip_from_world: [[f32; 4]; 4],
     /// Eye position, world.
@@ -427,6 +535,8 @@ impl SceneCallback {
         Self {
             layers: cache.layers.clone(),
             versions: cache.versions,
+            extra_lines: cache.extra_lines.clone(),
+            extra_version: cache.extra_version,
             clip_from_world,
             eye,
             rect,
@@ -455,6 +565,7 @@ impl CallbackTrait for SceneCallback {
         for i in 0..3 {
             gpu.upload(device, queue, i, &self.layers[i], self.versions[i]);
         }
+        gpu.upload_extra(device, queue, &self.extra_lines, self.extra_version);
         let uniforms = Uniforms {
             clip_from_world: self.clip_from_world,
             eye: [self.eye[0], self.eye[1], self.eye[2], 1.0],
@@ -497,8 +608,13 @@ impl CallbackTrait for SceneCallback {
                 pass.draw_indexed(0..n, 0, 0..1);
             }
         }
+        if let (Some(vertices), n @ 1..) = (&gpu.extra.triangles, gpu.extra.index_count) {
+            pass.set_pipeline(&gpu.thin_pipeline);
+            pass.set_vertex_buffer(0, vertices.slice(..));
+            pass.draw(0..n, 0..1);
+        }
         pass.set_pipeline(&gpu.line_pipeline);
-        for layer in &gpu.layers {
+        for layer in gpu.layers.iter().chain([&gpu.extra]) {
             if let (Some(buf), n @ 1..) = (&layer.lines, layer.line_count) {
                 pass.set_vertex_buffer(0, buf.slice(..));
                 pass.draw(0..6, 0..n);
