@@ -171,6 +171,14 @@ fn planned() -> Harness<'static, QuadplanApp> {
     h
 }
 
+/// [`planned`] on the wgpu renderer, for the tests that count pixels;
+/// `None` (skip) where wgpu finds no adapter, see [`gpu_harness`].
+fn gpu_planned() -> Option<Harness<'static, QuadplanApp>> {
+    let mut h = gpu_harness()?;
+    plan(&mut h);
+    Some(h)
+}
+
 #[test]
 fn app_opens_on_the_demo_problem_with_a_3d_view_of_it() {
     let h = harness();
@@ -498,7 +506,7 @@ fn play_through(h: &mut Harness<'_, QuadplanApp>) -> Vec<usize> {
 
 #[test]
 fn sqp_iterations_are_grouped_under_their_local_search_and_play_in_order() {
-    let mut h = planned();
+    let Some(mut h) = gpu_planned() else { return };
     h.state_mut().select_tab(Tab::Steps);
     h.run_steps(2);
     let steps = h.state().steps().to_vec();
@@ -604,7 +612,7 @@ fn play_on_a_step_keeps_following_ticked() {
 
 #[test]
 fn show_exploration_draws_the_pool_and_the_chosen_path() {
-    let mut h = planned();
+    let Some(mut h) = gpu_planned() else { return };
     let steps = h.state().steps().to_vec();
     let pool: usize = steps
         .iter()
@@ -683,7 +691,7 @@ fn escape_closes_the_plan_table() {
 
 #[test]
 fn the_quadcopter_is_drawn_larger_by_default_and_its_collision_body_on_request() {
-    let mut h = harness();
+    let Some(mut h) = gpu_harness() else { return };
     h.get_by_label_contains("quadcopter drawn ×3");
     let big = count_pixels(&render(&mut h), view_rect(), is_green);
     let mut style = *h.state().style();
