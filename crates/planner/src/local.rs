@@ -646,50 +646,35 @@ pub fn local_search_observed(
                 let sigma = nz + 2 * me + i * samples_m + j;
                 let (frac, x, d, nrm) = evals[i].samples[j];
                 let base = NV * i;
-                // The whole turned body: position and attitude rows.
+                // The gradient of (distance − required) in the segment's
+                // variables: the distance's in position and attitude (the
+                // whole turned body), less the required clearance's in
+                // position (it ramps with the distance from the endpoints),
+                // chained through the state's sensitivities.
+                let (req, req_grad) = rule.required_with_gradient(&x.pos_in_world);
+                let g: [f64; 6] =
+                    std::array::from_fn(|r| nrm[r] - if r < 3 { req_grad[r] } else { 0.0 });
                 let grad: [f64; NV] = if frac == 0.0 {
-                    let mut g = [0.0; NV];
-                    g[..6].copy_from_slice(&nrm);
-                    g
+                    let mut out = [0.0; NV];
+                    out[..6].copy_from_slice(&g);
+                    out
                 } else if let Some(se) = &sens[i].1[j] {
                     std::array::from_fn(|col| {
                         (0..6)
                             .map(|r| {
-                                nrm[r]
-                                    * match col {
-                                        0..=11 => se.wrt_start[r][col],
-                                        12..=15 => se.wrt_actuators[r][col - 12],
-                                        _ => se.wrt_duration[r],
-                                    }
+                                g[r] * match col {
+                                    0..=11 => se.wrt_start[r][col],
+                                    12..=15 => se.wrt_actuators[r][col - 12],
+                                    _ => se.wrt_duration[r],
+                                }
                             })
                             .sum()
                     })
                 } else {
                     [0.0; NV]
                 };
-                // The required clearance ramps with the distance from the
-                // endpoints: its gradient acts through the position rows.
-                let (req, req_grad) = rule.required_with_gradient(&x.pos_in_world);
-                let req_cols: [f64; NV] = if frac == 0.0 {
-                    std::array::from_fn(|col| if col < 3 { req_grad[col] } else { 0.0 })
-                } else if let Some(se) = &sens[i].1[j] {
-                    std::array::from_fn(|col| {
-                        (0..3)
-                            .map(|r| {
-                                req_grad[r]
-                                    * match col {
-                                        0..=11 => se.wrt_start[r][col],
-                                        12..=15 => se.wrt_actuators[r][col - 12],
-                                        _ => se.wrt_duration[r],
-                                    }
-                            })
-                            .sum()
-                    })
-                } else {
-                    [0.0; NV]
-                };
-                for col in 0..NV {
-                    a.push(row, base + col, req_cols[col] - grad[col]);
+                for (col, gv) in grad.iter().enumerate() {
+                    a.push(row, base + col, -gv);
                 }
                 a.push(row, sigma, -1.0);
                 b.push(d.min(cap) - req);
