@@ -115,6 +115,7 @@ impl Planner for BangBangVertical {
             return Ok(PlanOutcome {
                 status: PlanStatus::Cancelled,
                 plan: None,
+                reason: Some("cancelled before planning".into()),
             });
         }
         let first = Segment {
@@ -142,6 +143,7 @@ impl Planner for BangBangVertical {
                 return Ok(PlanOutcome {
                     status: PlanStatus::NotFound,
                     plan: None,
+                    reason: Some(format!("simulation failed: {e}")),
                 });
             }
         };
@@ -169,6 +171,12 @@ impl Planner for BangBangVertical {
                 PlanStatus::Approximate
             },
             plan: Some(plan),
+            reason: (!within).then(|| {
+                format!(
+                    "the goal is missed by {:.3e}",
+                    end.max_abs_diff(&problem.goal)
+                )
+            }),
         })
     }
 }
