@@ -316,10 +316,8 @@ impl GlobalLocal {
                 );
             }
         };
-        let at_goal = problem.start.max_abs_diff(&problem.goal) <= s.tolerance;
-        let why = format!("within the tolerance {:.1e} of the goal", s.tolerance);
         if let Some(done) =
-            already_at_goal(problem, sim, self.name(), s.seed, at_goal, &why, events)
+            start_within_tolerance(problem, sim, self.name(), s.seed, s.tolerance, events)
         {
             return (done, times);
         }
@@ -650,6 +648,21 @@ impl GlobalLocal {
 }
 
 use quadplan_core::Violations;
+
+/// [`already_at_goal`] for the planners with an exact goal: the start lies
+/// within `tolerance` of the goal state.
+pub(crate) fn start_within_tolerance(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    planner: &str,
+    seed: u64,
+    tolerance: f64,
+    events: &mut dyn EventSink,
+) -> Option<PlanOutcome> {
+    let at_goal = problem.start.max_abs_diff(&problem.goal) <= tolerance;
+    let why = format!("within the tolerance {tolerance:.1e} of the goal");
+    already_at_goal(problem, sim, planner, seed, at_goal, &why, events)
+}
 
 /// The answer when the start already counts as the goal (`at_goal`, for
 /// the reason `why`): a plan of one zero-length segment at hover from the

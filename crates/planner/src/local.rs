@@ -154,6 +154,18 @@ struct Eval {
 
 pub use quadplan_core::validity::clearance;
 
+/// The largest |roll| and |pitch| a planner allows: `max_tilt`, or the
+/// start's or goal's own tilt where larger (a start almost upside down must
+/// be allowed as it is). Shared by the local search and the sampling
+/// planners.
+pub(crate) fn tilt_limits(problem: &Problem, max_tilt: f64) -> [f64; 2] {
+    let (a, b) = (problem.start.rotation, problem.goal.rotation);
+    [
+        max_tilt.max(a.x.abs()).max(b.x.abs()),
+        max_tilt.max(a.y.abs()).max(b.y.abs()),
+    ]
+}
+
 fn evaluate(
     problem: &Problem,
     sim: &dyn Simulator,
@@ -388,16 +400,7 @@ pub fn local_search_observed(
     let hover = quad.hover_actuator();
     let max_actuator = quad.actuator_limit();
     let rule = ClearanceRule::new(problem, s.clearance_margin);
-    // Tilt bounds: the limit, or the endpoints' own tilt where larger (a
-    // start almost upside down must be allowed as it is).
-    let tilt = |k: usize| {
-        let (a, b) = (
-            problem.start.rotation[k].abs(),
-            problem.goal.rotation[k].abs(),
-        );
-        s.max_tilt.max(a).max(b)
-    };
-    let tilt_limit = [tilt(0), tilt(1)];
+    let tilt_limit = tilt_limits(problem, s.max_tilt);
     let m = s.samples_per_segment.max(1);
     let cap = s.activation_distance.max(s.clearance_margin * 2.0);
     let rho = 100.0;
@@ -449,21 +452,15 @@ pub fn local_search_observed(
                 0.0
             }
         };
-        let cur = merit(
-            &segs,
-            &c,
-            &evals,
-            &rule,
-            w_now(violations_of(&c).max()),
-            rho,
-        );
+        let viol = violations_of(&c);
+        let cur = merit(&segs, &c, &evals, &rule, w_now(viol.max()), rho);
         if observed != Some(iterations) {
             observed = Some(iterations);
             observe(&SqpIterate {
                 iteration: iterations,
                 segments: &segs,
                 largest_gap: cur.theta,
-                violations: &violations_of(&c),
+                violations: &viol,
                 min_clearance: cur.min_clearance,
                 trust_radius: trust,
             });

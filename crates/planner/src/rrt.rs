@@ -474,13 +474,9 @@ impl<'a> Space<'a> {
         hover: f64,
     ) -> Self {
         let (ys, yg) = (problem.start.rotation.z, problem.goal.rotation.z);
-        let (a, b) = (problem.start.rotation, problem.goal.rotation);
         Self {
             rule: ClearanceRule::new(problem, s.clearance_margin),
-            tilt_limit: [
-                s.max_tilt.max(a.x.abs()).max(b.x.abs()),
-                s.max_tilt.max(a.y.abs()).max(b.y.abs()),
-            ],
+            tilt_limit: crate::local::tilt_limits(problem, s.max_tilt),
             problem,
             sim,
             s,
@@ -841,7 +837,10 @@ pub(crate) fn finish(
     description: String,
     timings: &[(&str, f64)],
 ) -> PlanOutcome {
-    let e_description = description.clone();
+    // Unsolved: the description says why (limit, tree size, how far the
+    // nearest node is from the goal).
+    let reason =
+        (!status.is_solved()).then(|| description.trim_start_matches("finished: ").to_string());
     let mut e = StepEvent::note(
         StepKind::Finished,
         t_start.elapsed().as_secs_f64(),
@@ -852,10 +851,6 @@ pub(crate) fn finish(
     e.within_tolerance = status.is_solved();
     e.plan = plan.clone();
     e.timings = timings.iter().map(|(k, v)| (k.to_string(), *v)).collect();
-    // Unsolved: the description says why (limit, tree size, how far the
-    // nearest node is from the goal).
-    let reason =
-        (!status.is_solved()).then(|| e_description.trim_start_matches("finished: ").to_string());
     events.event(e);
     PlanOutcome {
         status,

@@ -16,7 +16,7 @@
 //! plan: status `Approximate` when it lies in the goal region (but not at
 //! the exact goal), else `TimeLimit`.
 
-use crate::global_local::{already_at_goal, finished_plan};
+use crate::global_local::{finished_plan, start_within_tolerance};
 use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
 use crate::rrt::{
     SamplingSettings, Space, deadline_after, finish, grow_rrt, prepare, validate_params,
@@ -117,9 +117,8 @@ impl RrtSqp {
             }
         };
         let seed = s.rrt.seed;
-        let at_goal = problem.start.max_abs_diff(&problem.goal) <= s.tolerance;
-        let why = format!("within the tolerance {:.1e} of the goal", s.tolerance);
-        if let Some(done) = already_at_goal(problem, sim, self.name(), seed, at_goal, &why, events)
+        if let Some(done) =
+            start_within_tolerance(problem, sim, self.name(), seed, s.tolerance, events)
         {
             return Ok(done);
         }
