@@ -3,10 +3,12 @@
 //! bench, so all three judge a plan the same way.
 
 use crate::event::Violations;
+use crate::motion::{Certificate, MotionValidator};
 use crate::plan::{Plan, PlanSample};
 use crate::problem::Problem;
-use crate::simulator::{SimError, Simulator};
+use crate::simulator::{SAMPLE_CHUNK, SimError, Simulator};
 use crate::state::State;
+use crate::termination::Termination;
 
 /// Longest time between collision samples, s.
 pub const CHECK_STEP_SECS: f64 = 0.005;
@@ -17,6 +19,11 @@ pub const CHECK_STEP_METRES: f64 = 0.05;
 
 /// Relative slack on the actuator limits `[0, max_actuator]` (rounding).
 pub const ACTUATOR_TOLERANCE: f64 = 1e-9;
+
+/// Most samples [`sample_plan`] returns; a longer plan is sampled more
+/// coarsely (what a viewer shows). [`check_plan`] streams its samples and has
+/// no such limit.
+pub const MAX_PLAN_SAMPLES: usize = 1_000_000;
 
 /// What re-simulating a plan found.
 #[derive(Clone, Debug, PartialEq)]
@@ -38,39 +45,52 @@ pub struct PlanCheck {
     pub samples_checked: usize,
     /// Total duration, s.
     pub duration_secs: f64,
-    /// The samples, with times from the plan's start.
-    pub samples: Vec<PlanSample>,
+    /// The continuous-time verdict between the samples (see
+    /// [`motion`](crate::motion)): `certified()` when every interval is
+    /// proved free of penetration and inside the bounds.
+    pub certificate: Certificate,
 }
 
 impl PlanCheck {
-    /// Whether every gap is within `tolerance`, no sample penetrates an
-    /// obstacle or leaves the bounds, and every actuator is within its limits.
+    /// Whether every gap is within `tolerance`, the body provably stays out
+    /// of every obstacle and inside the bounds between the samples as well
+    /// as at them, and every actuator is within its limits.
     pub fn passes(&self, tolerance: f64) -> bool {
         self.violations.max() <= tolerance
             && self.touching_samples == 0
             && self.outside_samples == 0
             && self.actuator_violations == 0
+            && self.certificate.certified()
     }
 }
 
 /// Samples every segment from its own start state (times from the plan's
-/// start), finely enough for collision checks.
+/// start), finely enough for collision checks: every [`CHECK_STEP_SECS`],
+/// closer where the centre moves more than [`CHECK_STEP_METRES`] in that
+/// time, coarser only where the plan would otherwise exceed
+/// [`MAX_PLAN_SAMPLES`].
 pub fn sample_plan(
     problem: &Problem,
     simulator: &dyn Simulator,
     plan: &Plan,
 ) -> Result<(Vec<PlanSample>, Vec<State>), SimError> {
+    let total = plan.duration_secs();
+    let floor = if total.is_finite() {
+        total / MAX_PLAN_SAMPLES as f64
+    } else {
+        CHECK_STEP_SECS
+    };
     let mut samples = Vec::new();
     let mut ends = Vec::with_capacity(plan.segments.len());
     let mut t0 = 0.0;
     for (i, seg) in plan.segments.iter().enumerate() {
-        let mut step = CHECK_STEP_SECS;
+        let mut step = CHECK_STEP_SECS.max(floor);
         let mut seg_samples = simulator.sample(&problem.quadrotor, seg, step)?;
         let speed = seg_samples
             .iter()
             .map(|s| s.state.vel_in_body.norm())
             .fold(0.0, f64::max);
-        if speed * step > CHECK_STEP_METRES {
+        if speed * step > CHECK_STEP_METRES && floor < CHECK_STEP_METRES / speed {
             step = CHECK_STEP_METRES / speed;
             seg_samples = simulator.sample(&problem.quadrotor, seg, step)?;
         }
@@ -107,17 +127,65 @@ pub fn violations(problem: &Problem, plan: &Plan, ends: &[State]) -> Violations 
     }
 }
 
-/// Re-simulates `plan` against `problem`.
+/// Re-simulates `plan` against `problem` and certifies it (see
+/// [`check_plan_with`]).
 pub fn check_plan(
     problem: &Problem,
     simulator: &dyn Simulator,
     plan: &Plan,
 ) -> Result<PlanCheck, SimError> {
-    let (samples, segment_ends) = sample_plan(problem, simulator, plan)?;
-    let touching_samples = samples
-        .iter()
-        .filter(|s| crate::validity::penetrates(problem, &s.state))
-        .count();
+    check_plan_with(problem, simulator, plan, &Termination::never(), &mut |_| {})
+}
+
+/// Re-simulates `plan` against `problem`: the gaps, each sample every
+/// [`CHECK_STEP_SECS`] (penetration, bounds), the actuator limits, and the
+/// continuous-time certificate between the samples. Streams: memory does not
+/// grow with the plan's duration; each sample (times from the plan's start)
+/// goes to `on_sample` as it is made. Stops early when `termination` fires;
+/// the certificate then records it and the check does not pass.
+pub fn check_plan_with(
+    problem: &Problem,
+    simulator: &dyn Simulator,
+    plan: &Plan,
+    termination: &Termination,
+    on_sample: &mut dyn FnMut(&PlanSample),
+) -> Result<PlanCheck, SimError> {
+    let validator = MotionValidator::new(problem, simulator, 0.0);
+    let mut certificate = Certificate::default();
+    let mut segment_ends = Vec::with_capacity(plan.segments.len());
+    let (mut touching_samples, mut outside_samples, mut samples_checked) = (0, 0, 0);
+    let mut t0 = 0.0;
+    for (i, seg) in plan.segments.iter().enumerate() {
+        if let Some(stop) = termination.stop() {
+            certificate.stopped = Some(stop);
+            break;
+        }
+        let mut last = seg.start;
+        let cert = validator.certify_with(seg, i, t0, termination, &mut |s| {
+            samples_checked += 1;
+            touching_samples += usize::from(crate::validity::penetrates(problem, &s.state));
+            outside_samples += usize::from(!problem.bounds.contains(&s.state.pos_in_world));
+            last = s.state;
+            let mut s = *s;
+            s.time_secs += t0;
+            s.segment = i;
+            on_sample(&s);
+        })?;
+        let chunked = seg.duration > CHECK_STEP_SECS * SAMPLE_CHUNK as f64;
+        let stopped = cert.stopped.is_some();
+        certificate.absorb(cert);
+        if stopped {
+            break;
+        }
+        // One integration gives the end state: a segment sampled in pieces
+        // may differ from it by the integrator's tolerance.
+        segment_ends.push(if chunked {
+            simulator.end_state(&problem.quadrotor, seg)?
+        } else {
+            last
+        });
+        t0 += seg.duration;
+    }
     let limit = problem.quadrotor.actuator_limit();
     let slack = ACTUATOR_TOLERANCE * limit;
     let actuator_violations = plan
@@ -130,18 +198,19 @@ pub fn check_plan(
                 .any(|&d| !(-slack..=limit + slack).contains(&d))
         })
         .count();
-    let outside_samples = samples
-        .iter()
-        .filter(|s| !problem.bounds.contains(&s.state.pos_in_world))
-        .count();
+    let mut violations = violations(problem, plan, &segment_ends);
+    if segment_ends.len() < plan.segments.len() {
+        // Cut short: what was not simulated is not known to join.
+        violations.goal = f64::INFINITY;
+    }
     Ok(PlanCheck {
-        violations: violations(problem, plan, &segment_ends),
-        samples_checked: samples.len(),
+        violations,
+        samples_checked,
         touching_samples,
         actuator_violations,
         outside_samples,
         duration_secs: plan.duration_secs(),
         segment_ends,
-        samples,
+        certificate,
     })
 }

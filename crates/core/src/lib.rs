@@ -29,6 +29,7 @@
 pub mod check;
 pub mod event;
 pub mod math;
+pub mod motion;
 pub mod params;
 pub mod plan;
 pub mod planner;
@@ -38,9 +39,11 @@ pub mod registry;
 pub mod scene;
 pub mod simulator;
 pub mod state;
+pub mod termination;
 pub mod validity;
 pub mod view;
 
+pub use motion::{Certificate, MotionValidator};
 pub use event::{Exploration, ExplorationLayer, StepEvent, StepKind, Violations};
 pub use params::{ParamDescriptor, ParamError, ParamKind, ParamValues};
 pub use plan::{Plan, PlanSample, Segment};
@@ -53,5 +56,6 @@ pub use registry::{ModuleInfo, Registry};
 pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene};
 pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;
+pub use termination::{Stop, Termination};
 pub use validity::ClearanceRule;
 pub use view::{Canvas, Color, Layer, View, ViewInput, ViewStyle};

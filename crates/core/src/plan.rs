@@ -71,6 +71,11 @@ pub struct Plan {
     /// Whether the planner found it within tolerance (`false`: best candidate only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub within_tolerance: Option<bool>,
+    /// Whether the continuous-time check proved it free of collisions and
+    /// inside the bounds between its samples as well as at them (see
+    /// [`motion`](crate::motion)), when it was checked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certified: Option<bool>,
 }
 
 impl Plan {

@@ -55,6 +55,67 @@ pub trait Simulator: Send + Sync {
         step_secs: f64,
     ) -> Result<Vec<PlanSample>, SimError>;
 
+    /// The samples of [`Self::sample`], handed to `sink` one by one in
+    /// order, in memory that does not grow with the segment's duration.
+    ///
+    /// The default integrates a segment longer than
+    /// [`SAMPLE_CHUNK`] samples in pieces, each from the previous piece's
+    /// end state, so the samples may differ from one integration by the
+    /// integrator's tolerance; callers that need the segment's end state
+    /// take it from [`Self::end_state`].
+    fn sample_each(
+        &self,
+        quad: &Quadrotor,
+        segment: &Segment,
+        step_secs: f64,
+        sink: &mut dyn FnMut(&PlanSample),
+    ) -> Result<(), SimError> {
+        check_segment(segment)?;
+        if !step_secs.is_finite() || step_secs <= 0.0 {
+            return Err(SimError::InvalidInput(format!(
+                "sample step {step_secs} is not a finite number > 0"
+            )));
+        }
+        let chunk = step_secs * SAMPLE_CHUNK as f64;
+        if segment.duration <= chunk {
+            for s in self.sample(quad, segment, step_secs)? {
+                sink(&s);
+            }
+            return Ok(());
+        }
+        let pieces = (segment.duration / chunk).ceil();
+        let mut start = segment.start;
+        let mut k = 0.0;
+        while k < pieces {
+            let t0 = k * chunk;
+            let duration = (segment.duration - t0).min(chunk);
+            let piece = Segment {
+                start,
+                actuators: segment.actuators,
+                duration,
+            };
+            let samples = self.sample(quad, &piece, step_secs)?;
+            let last = k + 1.0 >= pieces;
+            // A piece's last sample is the next piece's first; it is
+            // handed on once, as that.
+            let keep = if last {
+                samples.len()
+            } else {
+                samples.len().saturating_sub(1)
+            };
+            for s in &samples[..keep] {
+                let mut s = *s;
+                s.time_secs += t0;
+                sink(&s);
+            }
+            if let Some(s) = samples.last() {
+                start = s.state;
+            }
+            k += 1.0;
+        }
+        Ok(())
+    }
+
     /// The end state with its sensitivities to start, actuators and duration.
     fn end_state_with_sensitivities(
         &self,
@@ -67,6 +128,10 @@ pub trait Simulator: Send + Sync {
         Vec::new()
     }
 }
+
+/// Most samples [`Simulator::sample_each`]'s default asks [`Simulator::sample`]
+/// for at once.
+pub const SAMPLE_CHUNK: usize = 4096;
 
 /// Checks a segment's numbers before simulating; shared by simulators.
 pub fn check_segment(segment: &Segment) -> Result<(), SimError> {

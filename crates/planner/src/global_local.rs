@@ -785,23 +785,36 @@ pub(crate) fn finished_plan(
     plan.seed = Some(seed);
     plan.problem = Some(problem.name.clone());
     plan.within_tolerance = Some(solved);
-    if let Ok(check) = quadplan_core::check::check_plan(problem, sim, &plan) {
+    // Keep the samples for display at about 50 per second.
+    let every = ((0.02 / quadplan_core::check::CHECK_STEP_SECS) as usize).max(1);
+    let mut shown = Vec::new();
+    let mut count = 0usize;
+    let mut last = None;
+    let checked = quadplan_core::check::check_plan_with(
+        problem,
+        sim,
+        &plan,
+        &quadplan_core::Termination::never(),
+        &mut |s| {
+            if count % every == 0 || s.time_secs == 0.0 {
+                shown.push(*s);
+                last = None;
+            } else {
+                last = Some(*s);
+            }
+            count += 1;
+        },
+    );
+    if let Ok(check) = checked {
         plan.metrics = PlanMetrics {
             start_gap: Some(check.violations.start),
             max_joint_gap: Some(check.violations.max_joint()),
             goal_gap: Some(check.violations.goal),
             touching_samples: Some(check.touching_samples + check.outside_samples),
         };
-        // Keep the samples for display at about 50 per second.
-        let every = ((0.02 / quadplan_core::check::CHECK_STEP_SECS) as usize).max(1);
-        let n = check.samples.len();
-        plan.samples = check
-            .samples
-            .into_iter()
-            .enumerate()
-            .filter(|(i, s)| i % every == 0 || *i + 1 == n || s.time_secs == 0.0)
-            .map(|(_, s)| s)
-            .collect();
+        plan.certified = Some(check.certificate.certified());
+        shown.extend(last);
+        plan.samples = shown;
     }
     plan
 }

@@ -1,0 +1,476 @@
+//! The motion validator: whether the body stays clear and in bounds along a
+//! segment, between its samples as well as at them (OMPL's
+//! `MotionValidator`, beside the state validity rule of [`validity`]).
+//!
+//! # The continuous-time certificate
+//!
+//! Samples alone prove nothing about the time between them: a body spinning
+//! at 100 rad/s sweeps an arm through a thin pole between two 5 ms samples.
+//! [`MotionValidator::certify`] proves every interval `[t_a, t_b]` between
+//! consecutive samples clear:
+//!
+//! * **A speed bound.** Over the interval no point of the body moves faster
+//!   than `S = V + W·ρ`, with `ρ` the body's radius about its centre, `W` a
+//!   bound on the angular rate and `V` one on the centre's speed. Both follow
+//!   from the model (SPEC) with the segment's constant actuators: the
+//!   angular acceleration is `α + gyro(ω)` with `|gyro(ω)| ≤ K·|ω|²`, so `W`
+//!   holds over `h = t_b − t_a` when `|ω_a| + (|α| + K·W²)·h ≤ W`; the
+//!   centre's acceleration `a = R·(0, 0, T) − g·ẑ` turns at most as fast as
+//!   the body, so `|a(t)| ≤ |a_a| + W·T·t` and
+//!   `V = |v_a| + |a_a|·h + W·T·h²/2`.
+//! * **Clearance at both ends.** With `c_a`, `c_b` the body's clearance at
+//!   the two samples (signed distance to the nearest obstacle or bounds face,
+//!   less the required clearance of the [rule](ClearanceRule), plus
+//!   [`CONTACT_TOLERANCE`]), the body at any time `t` in between is at least
+//!   `max(c_a − S·(t − t_a), c_b − S·(t_b − t))` clear, which is positive
+//!   everywhere when `c_a + c_b > S·h`. Where the rule's margin is positive,
+//!   the required clearance itself changes by at most
+//!   [`ENDPOINT_RAMP_SLOPE`]`·V` per second, added to `S`.
+//! * **Bisection.** An interval that fails is split at its midpoint (the
+//!   state there re-simulated from `t_a`), down to [`MIN_INTERVAL_SECS`];
+//!   what is still unproved there is reported with its times. A sample that
+//!   penetrates is reported as such.
+//!
+//! The certificate is about the simulated trajectory: it is exact up to the
+//! simulator's own tolerance (1e-9 relative by default), far below
+//! [`CONTACT_TOLERANCE`].
+
+use crate::check::CHECK_STEP_SECS;
+use crate::plan::{PlanSample, Segment};
+use crate::problem::Problem;
+use crate::quadrotor::Quadrotor;
+use crate::simulator::{SimError, Simulator};
+use crate::state::State;
+use crate::termination::{Stop, Termination};
+use crate::validity::{CONTACT_TOLERANCE, ClearanceRule, ENDPOINT_RAMP_SLOPE, clearance};
+
+/// Shortest interval bisection makes, s; an interval this short that is
+/// still unproved is reported.
+pub const MIN_INTERVAL_SECS: f64 = 1e-6;
+
+/// Most intervals one segment's certificate examines (bisections included)
+/// before it reports the rest unproved.
+pub const MAX_INTERVALS_PER_SEGMENT: usize = 4_000_000;
+
+/// Clearance beyond this is not computed (it reads as this), m.
+const CLEARANCE_CAP: f64 = 1.0;
+
+/// Most unproved intervals a [`Certificate`] lists (all are counted).
+pub const MAX_LISTED: usize = 16;
+
+/// Why an interval could not be proved clear.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Unproved {
+    /// Inside the interval or at its end the body comes closer than the
+    /// rule allows to an obstacle (penetrates it, at margin 0) or its centre
+    /// to a bounds face (leaves the bounds), by `depth`.
+    Penetrates {
+        /// How far beyond the allowed contact, m.
+        depth: f64,
+    },
+    /// Down to [`MIN_INTERVAL_SECS`] the clearance at the ends did not
+    /// exceed what the body's speed can close in between.
+    TooClose,
+    /// The angular rate could not be bounded over the interval (it may grow
+    /// without bound, e.g. a divergent spin).
+    Unbounded,
+    /// [`MAX_INTERVALS_PER_SEGMENT`] was reached in this segment.
+    TooManyIntervals,
+}
+
+/// An interval the certificate could not prove clear.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnprovedInterval {
+    /// Segment index.
+    pub segment: usize,
+    /// Start, s from the plan's start.
+    pub from_secs: f64,
+    /// End, s from the plan's start.
+    pub to_secs: f64,
+    /// Why.
+    pub why: Unproved,
+}
+
+impl std::fmt::Display for UnprovedInterval {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "segment {} from t = {:.6} s to {:.6} s: ",
+            self.segment, self.from_secs, self.to_secs
+        )?;
+        match self.why {
+            Unproved::Penetrates { depth } => write!(
+                f,
+                "the body comes {depth:.3e} m closer than allowed to an obstacle or a bounds face"
+            ),
+            Unproved::TooClose => write!(
+                f,
+                "clearance not proved: the body moves too fast for its distance from an obstacle"
+            ),
+            Unproved::Unbounded => write!(f, "the angular rate cannot be bounded"),
+            Unproved::TooManyIntervals => write!(
+                f,
+                "more than {MAX_INTERVALS_PER_SEGMENT} intervals in one segment"
+            ),
+        }
+    }
+}
+
+/// The verdict of [`MotionValidator::certify`] over one or more segments.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Certificate {
+    /// Intervals proved clear (after bisection).
+    pub proved: usize,
+    /// Intervals not proved, all counted.
+    pub unproved: usize,
+    /// The first [`MAX_LISTED`] of them.
+    pub listed: Vec<UnprovedInterval>,
+    /// Set when a [`Termination`] cut the work short (what was not reached
+    /// is not proved).
+    pub stopped: Option<Stop>,
+}
+
+impl Certificate {
+    /// Whether every interval was proved clear and none was left out.
+    pub fn certified(&self) -> bool {
+        self.unproved == 0 && self.stopped.is_none()
+    }
+
+    fn unproved(&mut self, interval: UnprovedInterval) {
+        self.unproved += 1;
+        if self.listed.len() < MAX_LISTED {
+            self.listed.push(interval);
+        }
+    }
+
+    /// Adds another segment's verdict.
+    pub fn absorb(&mut self, other: Certificate) {
+        self.proved += other.proved;
+        for i in other.listed {
+            if self.listed.len() < MAX_LISTED {
+                self.listed.push(i);
+            }
+        }
+        self.unproved += other.unproved;
+        self.stopped = self.stopped.or(other.stopped);
+    }
+}
+
+/// The constants of the speed bound for one quadrotor and one segment's
+/// actuators.
+#[derive(Clone, Copy, Debug)]
+struct SpeedBound {
+    /// |α|: angular acceleration from the rotors, rad/s².
+    alpha: f64,
+    /// K with |gyro(ω)| ≤ K·|ω|².
+    gyro: f64,
+    /// T: thrust acceleration, m/s².
+    thrust: f64,
+    /// g.
+    gravity: f64,
+    /// ρ: the body's radius about its centre, m.
+    radius: f64,
+}
+
+impl SpeedBound {
+    fn new(quad: &Quadrotor, actuators: &[f64; 4]) -> Self {
+        let m = quad.total_mass();
+        let [jx, jy, jz] = quad.inertia();
+        let l = quad.arm_length;
+        let d = actuators;
+        let alpha = [
+            l * quad.k1 * (d[3] - d[1]) / jx,
+            l * quad.k1 * (d[2] - d[0]) / jy,
+            quad.k2 * (d[0] - d[1] + d[2] - d[3]) / jz,
+        ];
+        // gyro = ((jy−jz)/jx·q·r, (jz−jx)/jy·r·p, (jx−jy)/jz·p·q), and
+        // q²r² + r²p² + p²q² ≤ |ω|⁴/3.
+        let g = [(jy - jz) / jx, (jz - jx) / jy, (jx - jy) / jz];
+        let gmax = g.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        Self {
+            alpha: norm3(&alpha),
+            gyro: gmax / 3f64.sqrt(),
+            thrust: (quad.k1 * d.iter().sum::<f64>() / m).abs(),
+            gravity: quad.gravity.abs(),
+            radius: crate::scene::body_shape(quad, &State::default(), 0.0)
+                .0
+                .radius(),
+        }
+    }
+
+    /// Bounds on the centre's speed and on every body point's speed over
+    /// `h` seconds from `x`, or `None` where the angular rate cannot be
+    /// bounded.
+    fn over(&self, x: &State, h: f64) -> Option<(f64, f64)> {
+        let w0 = x.ang_vel_in_body.norm();
+        let w = w0 + 2.0 * (self.alpha + self.gyro * w0 * w0) * h + 1e-12;
+        if w0 + (self.alpha + self.gyro * w * w) * h > w || !w.is_finite() {
+            return None;
+        }
+        let r = crate::math::world_from_body(&x.rotation);
+        let mut a = r.column(2) * self.thrust;
+        a.z -= self.gravity;
+        let v = x.vel_in_body.norm() + a.norm() * h + w * self.thrust * h * h / 2.0;
+        Some((v, v + w * self.radius))
+    }
+}
+
+fn norm3(v: &[f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// A sample along a segment with its clearance less the required clearance.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    /// Time from the segment's start, s.
+    t: f64,
+    state: State,
+    /// Signed clearance less the required one, plus the contact tolerance.
+    slack: f64,
+}
+
+/// Checks motions against one problem at one clearance margin; shared by
+/// every planner, `check` and the app.
+#[derive(Clone, Copy)]
+pub struct MotionValidator<'a> {
+    problem: &'a Problem,
+    simulator: &'a dyn Simulator,
+    rule: ClearanceRule,
+}
+
+impl<'a> MotionValidator<'a> {
+    /// A validator of `problem`'s motions at clearance `margin` (0: what
+    /// `check` demands, no penetration).
+    pub fn new(problem: &'a Problem, simulator: &'a dyn Simulator, margin: f64) -> Self {
+        Self {
+            problem,
+            simulator,
+            rule: ClearanceRule::new(problem, margin),
+        }
+    }
+
+    /// The state validity rule it applies.
+    pub fn rule(&self) -> &ClearanceRule {
+        &self.rule
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &'a Problem {
+        self.problem
+    }
+
+    /// The simulator.
+    pub fn simulator(&self) -> &'a dyn Simulator {
+        self.simulator
+    }
+
+    /// Whether `state` is valid (in bounds and clear by the rule).
+    pub fn is_valid(&self, state: &State) -> bool {
+        self.rule.is_valid(self.problem, state)
+    }
+
+    /// Whether the straight line from `a` to `b`, the body at rest and level,
+    /// is valid at every point `step` metres apart (the global search's
+    /// edges between hover points).
+    pub fn straight_is_valid(&self, a: &crate::math::Vec3, b: &crate::math::Vec3, step: f64) -> bool {
+        let n = ((b - a).norm() / step.max(1e-6)).ceil().max(1.0) as usize;
+        (0..=n).all(|i| {
+            let p = a + (b - a) * (i as f64 / n as f64);
+            self.is_valid(&State::at_rest(p))
+        })
+    }
+
+    /// The clearance slack of `state`: signed clearance from obstacles and
+    /// bounds, less the required clearance, plus the contact tolerance.
+    fn slack(&self, state: &State) -> f64 {
+        let n = clearance(self.problem, state, CLEARANCE_CAP);
+        n.distance - self.rule.required(&state.pos_in_world) + CONTACT_TOLERANCE
+    }
+
+    fn point(&self, t: f64, state: State) -> Point {
+        Point {
+            t,
+            state,
+            slack: self.slack(&state),
+        }
+    }
+
+    /// Proves `segment` clear between every two consecutive states of
+    /// `samples` (times relative to the segment's start, in order, the
+    /// first at 0), bisecting where needed; `index` and `t0` (the segment's
+    /// start in plan time) label what it reports.
+    pub fn certify_samples(
+        &self,
+        segment: &Segment,
+        index: usize,
+        t0: f64,
+        samples: impl IntoIterator<Item = (f64, State)>,
+        termination: &Termination,
+    ) -> Result<Certificate, SimError> {
+        let mut run = SegmentRun::new(self, segment, index, t0);
+        for (t, state) in samples {
+            if let Some(stop) = termination.stop() {
+                run.cert.stopped = Some(stop);
+                break;
+            }
+            run.push(self.point(t, state), termination)?;
+        }
+        Ok(run.cert)
+    }
+
+    /// Samples `segment` every [`CHECK_STEP_SECS`] and certifies it (see
+    /// the module docs), in memory that does not grow with its duration.
+    pub fn certify(
+        &self,
+        segment: &Segment,
+        index: usize,
+        t0: f64,
+        termination: &Termination,
+    ) -> Result<Certificate, SimError> {
+        self.certify_with(segment, index, t0, termination, &mut |_| {})
+    }
+
+    /// [`Self::certify`], handing each sample (times relative to the
+    /// segment's start) to `on_sample` too, so one pass over the samples
+    /// serves both.
+    pub fn certify_with(
+        &self,
+        segment: &Segment,
+        index: usize,
+        t0: f64,
+        termination: &Termination,
+        on_sample: &mut dyn FnMut(&PlanSample),
+    ) -> Result<Certificate, SimError> {
+        let mut run = SegmentRun::new(self, segment, index, t0);
+        let mut failure = None;
+        self.simulator.sample_each(
+            &self.problem.quadrotor,
+            segment,
+            CHECK_STEP_SECS,
+            &mut |s| {
+                if failure.is_some() || run.cert.stopped.is_some() {
+                    return;
+                }
+                if let Some(stop) = termination.stop() {
+                    run.cert.stopped = Some(stop);
+                    return;
+                }
+                on_sample(s);
+                if let Err(e) = run.push(self.point(s.time_secs, s.state), termination) {
+                    failure = Some(e);
+                }
+            },
+        )?;
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(run.cert),
+        }
+    }
+}
+
+/// The certificate of one segment under construction.
+struct SegmentRun<'v, 'a> {
+    validator: &'v MotionValidator<'a>,
+    segment: Segment,
+    bound: SpeedBound,
+    ramp: f64,
+    index: usize,
+    t0: f64,
+    last: Option<Point>,
+    intervals: usize,
+    cert: Certificate,
+}
+
+impl<'v, 'a> SegmentRun<'v, 'a> {
+    fn new(validator: &'v MotionValidator<'a>, segment: &Segment, index: usize, t0: f64) -> Self {
+        Self {
+            validator,
+            segment: *segment,
+            bound: SpeedBound::new(&validator.problem.quadrotor, &segment.actuators.0),
+            ramp: if validator.rule.margin > 0.0 {
+                ENDPOINT_RAMP_SLOPE
+            } else {
+                0.0
+            },
+            index,
+            t0,
+            last: None,
+            intervals: 0,
+            cert: Certificate::default(),
+        }
+    }
+
+    fn report(&mut self, a: f64, b: f64, why: Unproved) {
+        self.cert.unproved(UnprovedInterval {
+            segment: self.index,
+            from_secs: self.t0 + a,
+            to_secs: self.t0 + b,
+            why,
+        });
+    }
+
+    fn push(&mut self, p: Point, termination: &Termination) -> Result<(), SimError> {
+        let Some(a) = self.last.replace(p) else {
+            if p.slack < 0.0 {
+                self.report(p.t, p.t, Unproved::Penetrates { depth: -p.slack });
+            }
+            return Ok(());
+        };
+        if p.slack < 0.0 {
+            self.report(a.t, p.t, Unproved::Penetrates { depth: -p.slack });
+            return Ok(());
+        }
+        self.interval(a, p, termination)
+    }
+
+    /// Proves `[a, b]` clear, bisecting (an explicit stack, no recursion).
+    fn interval(&mut self, a: Point, b: Point, termination: &Termination) -> Result<(), SimError> {
+        let mut stack = vec![(a, b)];
+        while let Some((a, b)) = stack.pop() {
+            self.intervals += 1;
+            if self.intervals > MAX_INTERVALS_PER_SEGMENT {
+                self.report(a.t, b.t, Unproved::TooManyIntervals);
+                continue;
+            }
+            let h = b.t - a.t;
+            let bound = self.bound.over(&a.state, h);
+            if let Some((v, s)) = bound
+                && a.slack + b.slack > (s + self.ramp * v) * h
+            {
+                self.cert.proved += 1;
+                continue;
+            }
+            if h < 2.0 * MIN_INTERVAL_SECS {
+                let why = if bound.is_some() {
+                    Unproved::TooClose
+                } else {
+                    Unproved::Unbounded
+                };
+                self.report(a.t, b.t, why);
+                continue;
+            }
+            if self.intervals % 64 == 0
+                && let Some(stop) = termination.stop()
+            {
+                self.cert.stopped = Some(stop);
+                return Ok(());
+            }
+            let half = Segment {
+                start: a.state,
+                actuators: self.segment.actuators,
+                duration: h / 2.0,
+            };
+            let quad = &self.validator.problem.quadrotor;
+            let mid_state = self.validator.simulator.end_state(quad, &half)?;
+            let mid = self.validator.point(a.t + h / 2.0, mid_state);
+            if mid.slack < 0.0 {
+                self.report(a.t, b.t, Unproved::Penetrates { depth: -mid.slack });
+                continue;
+            }
+            // Earlier half on top, so intervals are reported in time order.
+            stack.push((mid, b));
+            stack.push((a, mid));
+        }
+        Ok(())
+    }
+}
