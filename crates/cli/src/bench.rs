@@ -45,7 +45,8 @@ pub struct RunResult {
     pub seed: u64,
     /// The planner's status, or `panicked` / `hung` / `error: ...`.
     pub status: String,
-    /// Planner solved and the check found no collision and joints within tolerance.
+    /// The planner reached its goal (the exact goal state, or its goal region),
+    /// and the certified check found no collision and joints within tolerance.
     pub success: bool,
     pub wall_secs: f64,
     /// Time to the first plan the planner returned (not a raw candidate), s.
@@ -439,9 +440,13 @@ fn fill_check(
         row.max_gap = Some(v.start.max(v.max_joint()));
         let touching = c.touching_samples + c.outside_samples;
         row.touching_samples = Some(touching);
-        row.success = status.is_solved()
+        // Success: the planner's own goal reached (the exact goal state, or
+        // for rrt and sst their goal region), the plan certified collision
+        // free, joined and within the actuator limits.
+        row.success = (status.is_solved() || status == PlanStatus::GoalRegion)
             && touching == 0
             && c.actuator_violations == 0
+            && c.certificate.certified()
             && v.start.max(v.max_joint()) <= tolerance;
     }
 }

@@ -13,6 +13,7 @@ mod bench_ompl;
 mod convergence;
 mod import;
 mod ompl_log;
+mod overshoot;
 mod plan;
 mod plot;
 mod shard;
@@ -162,6 +163,31 @@ enum BenchCommand {
         #[arg(long, default_value_t = 1e-6)]
         tolerance: f64,
     },
+    /// Measures how late runs return after their time limit, per planner.
+    Overshoot {
+        /// Problem files (TOML); add assets/bench/enclosed.toml for runs
+        /// that can never finish early.
+        #[arg(required = true)]
+        problems: Vec<PathBuf>,
+        /// Planners, comma-separated (default: every built-in planner).
+        #[arg(long, value_delimiter = ',')]
+        planners: Vec<String>,
+        /// Time limits, s, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "0.05,0.2,1")]
+        limits: Vec<f64>,
+        /// Seeds 0..N per planner, problem and limit.
+        #[arg(long, default_value_t = 5)]
+        seeds: u64,
+        /// Threads per run.
+        #[arg(long, default_value_t = 2)]
+        threads: u64,
+        /// Lateness the 99th percentile may reach, s (exit 1 beyond).
+        #[arg(long, default_value_t = 0.05)]
+        allowed: f64,
+        /// Also write the table (Markdown) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// An error that exits with code 2 (bad input) rather than 1.
@@ -228,6 +254,26 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 out,
                 tolerance,
             }) => bench::merge(&dirs, &out, tolerance),
+            Some(BenchCommand::Overshoot {
+                problems,
+                planners,
+                limits,
+                seeds,
+                threads,
+                allowed,
+                out,
+            }) => overshoot::run(
+                &registry,
+                &overshoot::OvershootOptions {
+                    problems,
+                    planners,
+                    limits,
+                    seeds,
+                    threads,
+                    allowed,
+                    out,
+                },
+            ),
             None => {
                 if b.problems.is_empty() {
                     return Err(bad("bench: give at least one problem file"));
@@ -349,23 +395,35 @@ fn simulate(
         actuators: Actuators([actuators[0], actuators[1], actuators[2], actuators[3]]),
         duration,
     };
-    let samples = sim
-        .sample(&problem.quadrotor, &segment, step)
-        .with_context(|| format!("simulating from the start of {}", problem_path.display()))?;
-    let mut csv = String::from("t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r\n");
-    for s in &samples {
-        csv.push_str(&s.time_secs.to_string());
+    // Streamed: memory does not grow with the duration.
+    let (mut w, shown): (Box<dyn Write>, String) = match out {
+        Some(path) => (
+            Box::new(std::io::BufWriter::new(
+                std::fs::File::create(path)
+                    .with_context(|| format!("writing {}", path.display()))?,
+            )),
+            path.display().to_string(),
+        ),
+        None => (
+            Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
+            "standard output".into(),
+        ),
+    };
+    let mut failed = writeln!(w, "t,x,y,z,roll,pitch,yaw,u,v,w,p,q,r").err();
+    sim.sample_each(&problem.quadrotor, &segment, step, &mut |s| {
+        if failed.is_some() {
+            return;
+        }
+        let mut line = s.time_secs.to_string();
         for v in s.state.to_array() {
-            csv.push(',');
-            csv.push_str(&v.to_string());
+            line.push(',');
+            line.push_str(&v.to_string());
         }
-        csv.push('\n');
-    }
-    match out {
-        Some(path) => {
-            std::fs::write(path, csv).with_context(|| format!("writing {}", path.display()))?
-        }
-        None => std::io::stdout().write_all(csv.as_bytes())?,
+        failed = writeln!(w, "{line}").err();
+    })
+    .with_context(|| format!("simulating from the start of {}", problem_path.display()))?;
+    if let Some(e) = failed.or_else(|| w.flush().err()) {
+        return Err(e).with_context(|| format!("writing {shown}"));
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -418,6 +476,29 @@ fn check(
         "outside bounds     {} of {}",
         c.outside_samples, c.samples_checked
     );
+    let cert = &c.certificate;
+    if cert.certified() {
+        println!(
+            "certified          yes: clear and in bounds between every two samples ({} intervals proved)",
+            cert.proved
+        );
+    } else {
+        println!(
+            "certified          NO: {} intervals not proved clear{}",
+            cert.unproved,
+            cert.stopped
+                .map_or(String::new(), |s| format!(" (stopped: {s:?})"))
+        );
+        for i in &cert.listed {
+            println!("                   {i}");
+        }
+        if cert.unproved > cert.listed.len() {
+            println!(
+                "                   ... and {} more",
+                cert.unproved - cert.listed.len()
+            );
+        }
+    }
     let ok = c.passes(tolerance);
     println!(
         "verdict            {}",

@@ -3,7 +3,7 @@
 use crate::{bad, build_simulator};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use quadplan_core::{CancelToken, ParamValues, Registry, StepEvent, load_problem};
+use quadplan_core::{CancelToken, ParamValues, PlanStatus, Registry, StepEvent, load_problem};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -156,14 +156,13 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
             log_error.get_or_insert(err);
         }
     };
+    // Ctrl-C stops the run; the planner returns its best candidate, which
+    // is written as usual. (A handler can be set once per process.)
+    let cancel = CancelToken::new();
+    let on_interrupt = cancel.clone();
+    let _ = ctrlc::set_handler(move || on_interrupt.cancel());
     let outcome = planner
-        .solve(
-            &problem,
-            sim.as_ref(),
-            &values,
-            &CancelToken::new(),
-            &mut sink,
-        )
+        .solve(&problem, sim.as_ref(), &values, &cancel, &mut sink)
         .map_err(|e| bad(format!("{}: {e}", problem_path.display())))?;
     bar.finish_and_clear();
     if let Some(err) = log_error {
@@ -173,6 +172,17 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         w.flush().context("writing the step log")?;
     }
     let solved = outcome.status.is_solved();
+    let interrupted = cancel.is_cancelled();
+    if interrupted {
+        eprintln!(
+            "interrupted (Ctrl-C): {}",
+            match (&outcome.plan, &o.out) {
+                (Some(_), Some(path)) => format!("writing the best candidate to {}", path.display()),
+                (Some(_), None) => "printing the best candidate".to_string(),
+                (None, _) => "no candidate to write".to_string(),
+            }
+        );
+    }
     match &outcome.plan {
         Some(plan) => {
             let json = plan.to_json();
@@ -183,15 +193,20 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
                 None => println!("{json}"),
             }
             eprintln!(
-                "{:?}: {} segments, {:.3} s long{}",
+                "{:?}: {} segments, {:.3} s long{}{}",
                 outcome.status,
                 plan.segments.len(),
                 plan.duration_secs(),
-                if solved {
-                    String::new()
-                } else {
-                    " (best candidate, NOT within tolerance)".into()
-                }
+                match outcome.status {
+                    PlanStatus::Solved => " (exact: within tolerance of the goal state, certified)",
+                    PlanStatus::GoalRegion => " (approximate: inside the goal region, NOT at the goal state)",
+                    _ => " (approximate: best candidate, NOT within tolerance)",
+                },
+                outcome
+                    .reason
+                    .as_ref()
+                    .filter(|_| !solved)
+                    .map_or(String::new(), |r| format!("\n  why: {r}"))
             );
         }
         None => eprintln!(
@@ -203,9 +218,20 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
                 .map_or(String::new(), |r| format!(": {r}"))
         ),
     }
-    Ok(if solved {
+    Ok(if interrupted {
+        ExitCode::from(EXIT_INTERRUPTED)
+    } else if solved {
         ExitCode::SUCCESS
+    } else if outcome.plan.is_some() {
+        ExitCode::from(EXIT_APPROXIMATE)
     } else {
         ExitCode::FAILURE
     })
 }
+
+/// Exit code of `plan` when it wrote a plan that is not exact (inside a
+/// goal region, or the best candidate).
+pub const EXIT_APPROXIMATE: u8 = 3;
+
+/// Exit code of `plan` stopped by Ctrl-C (128 + SIGINT, as shells report).
+pub const EXIT_INTERRUPTED: u8 = 130;

@@ -352,12 +352,18 @@ fn plan_with_a_goal_region_planner_needs_no_tolerance_parameter() {
         "--seed",
         "1",
         "--time-limit",
-        "20",
+        "300",
         "--quiet",
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // Inside the goal region is an approximate solution: exit 3, said so.
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(
+        stderr(&o).starts_with("GoalRegion") && stderr(&o).contains("NOT at the goal state"),
+        "{}",
+        stderr(&o)
+    );
     let plan = read(&out);
     assert!(plan.contains("\"segments\""), "{plan}");
     // Its joints are exact; only the goal is a region, so `check` at 1e-6
@@ -449,4 +455,45 @@ fn bench_plots_the_convergence_of_the_median_run_of_each_problem() {
         assert!(svg.contains("largest gap") && svg.contains("SQP iteration"));
         assert!(svg.contains("median wall time of 3 runs"), "{problem}");
     }
+}
+
+/// Ctrl-C (SIGINT) stops `plan`: it writes the best candidate it has, says
+/// so, and exits 130.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
+    let out = tmp("interrupted.json");
+    // A 0.1 mm goal region is not reached in seconds: the run is still
+    // going when interrupted.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
+        .args([
+            "plan",
+            &asset("wall.toml"),
+            "--planner",
+            "rrt",
+            "--time-limit",
+            "600",
+            "--quiet",
+            "--param",
+            "goal_radius=0.0001",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("interrupted (Ctrl-C): writing the best candidate"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(read(&out).contains("\"segments\""));
 }

@@ -9,28 +9,50 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// How a planner run ended.
+/// How a planner run ended. The same words mean the same thing for every
+/// planner (OMPL's exact and approximate solutions):
+///
+/// * [`Solved`](Self::Solved) is an *exact* solution: every gap (start,
+///   joints, goal state, all 12 variables) within the tolerance, and the
+///   certified check passes.
+/// * [`GoalRegion`](Self::GoalRegion) and [`Approximate`](Self::Approximate)
+///   carry a plan that is not exact: it ends inside a goal region around the
+///   goal position (rrt, sst), or it is the closest candidate found.
+/// * The others carry no plan.
+///
+/// [`PlanOutcome::normalised`] keeps this rule: a run stopped by its limits
+/// with a candidate in hand is `Approximate`, with the limit in its reason.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PlanStatus {
-    /// A plan within tolerance was found.
+    /// Exact: a plan within tolerance of the start and the goal state at
+    /// every joint, certified free of collisions.
     Solved,
-    /// Only an approximate plan (outside tolerance) was found.
+    /// Approximate: the plan ends inside the planner's goal region around
+    /// the goal position (any velocity, any attitude), not at the goal state.
+    GoalRegion,
+    /// Approximate: the closest candidate found (outside tolerance).
     Approximate,
     /// Nothing usable was found before the limits.
     NotFound,
-    /// The time limit was reached.
+    /// The time limit was reached with no plan.
     TimeLimit,
-    /// The iteration limit was reached.
+    /// The iteration limit was reached with no plan.
     IterationLimit,
-    /// The run was cancelled.
+    /// The run was cancelled with no plan.
     Cancelled,
 }
 
 impl PlanStatus {
-    /// Whether the run produced a plan within tolerance.
+    /// Whether the run produced an exact plan (within tolerance of the goal
+    /// state).
     pub fn is_solved(self) -> bool {
         self == PlanStatus::Solved
+    }
+
+    /// Whether the run produced a plan that is not exact.
+    pub fn is_approximate(self) -> bool {
+        matches!(self, PlanStatus::GoalRegion | PlanStatus::Approximate)
     }
 }
 
@@ -58,6 +80,35 @@ pub struct PlanOutcome {
     /// "no clear path from start to goal after growing the pool to 9000
     /// segments"), where the planner knows.
     pub reason: Option<String>,
+}
+
+impl PlanOutcome {
+    /// This outcome with its status made to follow [`PlanStatus`]'s rule:
+    /// a plan that is not exact under a status that means "no plan"
+    /// (stopped by the time or iteration limit, or cancelled) becomes
+    /// `Approximate`, the stop recorded in the reason; `Solved` or
+    /// `GoalRegion` with no plan become `NotFound`.
+    pub fn normalised(mut self) -> Self {
+        let stopped = match self.status {
+            PlanStatus::TimeLimit => Some("stopped by the time limit"),
+            PlanStatus::IterationLimit => Some("stopped by the iteration limit"),
+            PlanStatus::Cancelled => Some("cancelled"),
+            PlanStatus::NotFound => Some("not found"),
+            _ => None,
+        };
+        match (&self.plan, stopped) {
+            (Some(_), Some(why)) => {
+                self.status = PlanStatus::Approximate;
+                self.reason = Some(match self.reason.take() {
+                    Some(r) => format!("{why}: {r}; the best candidate is not within tolerance"),
+                    None => format!("{why}; the best candidate is not within tolerance"),
+                });
+            }
+            (None, None) => self.status = PlanStatus::NotFound,
+            _ => {}
+        }
+        self
+    }
 }
 
 /// Why a planner refused to run.
@@ -129,4 +180,39 @@ pub trait Planner: Send + Sync {
         cancel: &CancelToken,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(status: PlanStatus, plan: bool) -> PlanOutcome {
+        PlanOutcome {
+            status,
+            plan: plan.then(Plan::default),
+            reason: Some("why".into()),
+        }
+    }
+
+    #[test]
+    fn a_candidate_stopped_by_a_limit_is_approximate_with_the_limit_named() {
+        let o = outcome(PlanStatus::TimeLimit, true).normalised();
+        assert_eq!(o.status, PlanStatus::Approximate);
+        let r = o.reason.unwrap();
+        assert!(r.starts_with("stopped by the time limit: why"), "{r}");
+        assert_eq!(outcome(PlanStatus::Cancelled, true).normalised().status, PlanStatus::Approximate);
+    }
+
+    #[test]
+    fn statuses_that_promise_a_plan_without_one_become_not_found() {
+        for s in [PlanStatus::Solved, PlanStatus::GoalRegion, PlanStatus::Approximate] {
+            assert_eq!(outcome(s, false).normalised().status, PlanStatus::NotFound);
+        }
+        for s in [PlanStatus::TimeLimit, PlanStatus::Cancelled, PlanStatus::IterationLimit] {
+            assert_eq!(outcome(s, false).normalised().status, s);
+        }
+        for s in [PlanStatus::Solved, PlanStatus::GoalRegion] {
+            assert_eq!(outcome(s, true).normalised().status, s);
+        }
+    }
 }

@@ -212,6 +212,10 @@ fn with_suggestion(message: &str) -> String {
     }
 }
 
+/// Largest coordinate the bounds may have, m (1000 km): far beyond any
+/// flight, small enough that volumes, pool sizes and distances stay finite.
+pub const MAX_COORDINATE: f64 = 1e6;
+
 impl Problem {
     /// A problem built in code. `bounds: None` takes the scene, start and
     /// goal padded by [`DEFAULT_BOUNDS_PADDING`]. Fails with every problem
@@ -288,11 +292,11 @@ impl Problem {
             .min
             .iter()
             .chain(&self.bounds.max)
-            .any(|v| !v.is_finite())
+            .any(|v| !v.is_finite() || v.abs() > MAX_COORDINATE)
             || (0..3).any(|i| self.bounds.max[i] <= self.bounds.min[i])
         {
             errors.push(format!(
-                "scene.bounds {:?}–{:?} must be finite with max above min on every axis",
+                "scene.bounds {:?}–{:?} must be finite, within ±{MAX_COORDINATE:e} m, with max above min on every axis",
                 self.bounds.min, self.bounds.max
             ));
         }
@@ -634,5 +638,13 @@ position = [0.0, 0.0, 2.0]
             e.contains("quad.toml:1:1: start") && e.contains("penetrates"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn absurd_bounds_are_rejected_at_load() {
+        let text = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n[scene]\nbounds = { min = [-1e300, -1.0, 0.0], max = [1e300, 1.0, 2.0] }\n";
+        let e = parse(text).unwrap_err().to_string();
+        assert!(e.contains("quad.toml") && e.contains("scene.bounds") && e.contains("within"), "{e}");
+        assert!(parse(&text.replace("1e300", "1e5")).is_ok());
     }
 }

@@ -12,7 +12,7 @@
 use crate::kdtree::KdTree;
 use crate::rng::Rng;
 use quadplan_core::math::Vec3;
-use quadplan_core::{Actuators, CancelToken, ClearanceRule, Problem, Segment, Simulator, State};
+use quadplan_core::{Actuators, ClearanceRule, Problem, Segment, Simulator, State, Termination};
 use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -91,13 +91,13 @@ pub fn generate(
     seed: u64,
     first: usize,
     count: usize,
-    cancel: &CancelToken,
+    stop: &Termination,
 ) -> Vec<PoolSegment> {
     let b = problem.bounds;
     (first..first + count)
         .into_par_iter()
         .filter_map(|i| {
-            if cancel.is_cancelled() {
+            if stop.should_stop() {
                 return None;
             }
             let mut rng = Rng::for_item(seed, 1, i as u64);
@@ -149,9 +149,9 @@ pub enum PathStep {
 }
 
 impl Graph {
-    /// Builds the graph. Once `cancel` is set, the remaining nodes get no
+    /// Builds the graph. Once `stop` fires, the remaining nodes get no
     /// neighbour edges (the caller then stops).
-    pub fn new(problem: &Problem, pool: &[PoolSegment], k: usize, cancel: &CancelToken) -> Self {
+    pub fn new(problem: &Problem, pool: &[PoolSegment], k: usize, stop: &Termination) -> Self {
         let mut nodes = vec![problem.start, problem.goal];
         for p in pool {
             nodes.push(p.segment.start);
@@ -161,7 +161,7 @@ impl Graph {
         let neighbours: Vec<Vec<(usize, f64)>> = nodes
             .par_iter()
             .map(|s| {
-                if cancel.is_cancelled() {
+                if stop.should_stop() {
                     Vec::new()
                 } else {
                     tree.nearest(&scaled(s), k + 1)

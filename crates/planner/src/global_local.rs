@@ -12,7 +12,7 @@ use quadplan_core::validity::ClearanceRule;
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
     PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
-    StepKind,
+    StepKind, Stop, Termination,
 };
 use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::Instant;
@@ -20,6 +20,11 @@ use std::time::Instant;
 /// While the pool has fewer segments than this, a round without a clear
 /// path grows it geometrically (by a quarter); beyond, by `added_segments`.
 const MAX_GROWTH_POOL: usize = 50_000;
+
+/// Most segments the pool is ever generated to (the first generation and
+/// every growth together): beyond it the run ends `NotFound` and says so.
+/// About 200 MB of pool and graph.
+pub const MAX_POOL_SEGMENTS: usize = 1_000_000;
 
 /// Settings of [`GlobalLocal`], one field per parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -294,7 +299,8 @@ impl GlobalLocal {
         threads: &rayon::ThreadPool,
     ) -> (PlanOutcome, TimeBreakdown) {
         let t_start = Instant::now();
-        let deadline = t_start + std::time::Duration::from_secs_f64(s.time_limit);
+        let stop = Termination::with_time_limit(cancel.clone(), s.time_limit);
+        let deadline = stop.deadline().unwrap_or(t_start + std::time::Duration::from_secs(1 << 40));
         let elapsed = || t_start.elapsed().as_secs_f64();
         let mut times = TimeBreakdown::default();
         let quad = &problem.quadrotor;
@@ -338,12 +344,17 @@ impl GlobalLocal {
                     s.seed,
                     first,
                     count,
-                    cancel,
+                    &stop,
                 )
             })
         };
         let t = Instant::now();
-        let count = (s.segments_per_cubic_metre * problem.bounds.volume()).ceil() as usize;
+        let wanted = (s.segments_per_cubic_metre * problem.bounds.volume()).ceil();
+        let count = if wanted.is_finite() {
+            (wanted as usize).min(MAX_POOL_SEGMENTS)
+        } else {
+            MAX_POOL_SEGMENTS
+        };
         let mut pool = generate_from(0, count);
         let mut generated = count;
         times.generation += t.elapsed().as_secs_f64();
@@ -366,27 +377,31 @@ impl GlobalLocal {
         // the pool and do not count (a narrow passage, such as a window,
         // may need many more segments than the first generation).
         let mut round = 0;
+        let mut capped = false;
         loop {
             if round >= s.max_iterations {
                 break;
             }
-            if cancel.is_cancelled() {
-                status = PlanStatus::Cancelled;
-                break;
-            }
-            if Instant::now() >= deadline {
-                status = PlanStatus::TimeLimit;
-                break;
+            match stop.stop() {
+                Some(Stop::Cancelled) => {
+                    status = PlanStatus::Cancelled;
+                    break;
+                }
+                Some(Stop::TimeLimit) => {
+                    status = PlanStatus::TimeLimit;
+                    break;
+                }
+                None => {}
             }
             // Graph and cheapest clear path (edges checked lazily).
             let t = Instant::now();
-            let mut graph = threads.install(|| Graph::new(problem, &pool, s.neighbours, cancel));
+            let mut graph = threads.install(|| Graph::new(problem, &pool, s.neighbours, &stop));
             for &(a, b) in &penalties {
                 graph.penalise(a, b, 3.0);
             }
             let mut removed = 0;
             let path = loop {
-                if cancel.is_cancelled() {
+                if stop.should_stop() {
                     break None;
                 }
                 let Some((path, cost)) = graph.shortest_path() else {
@@ -408,11 +423,23 @@ impl GlobalLocal {
                 }
             };
             times.graph += t.elapsed().as_secs_f64();
-            if cancel.is_cancelled() {
-                status = PlanStatus::Cancelled;
-                break;
+            match stop.stop() {
+                Some(Stop::Cancelled) => {
+                    status = PlanStatus::Cancelled;
+                    break;
+                }
+                Some(Stop::TimeLimit) => {
+                    status = PlanStatus::TimeLimit;
+                    break;
+                }
+                None => {}
             }
             let Some((path, cost)) = path else {
+                if generated >= MAX_POOL_SEGMENTS {
+                    status = PlanStatus::NotFound;
+                    capped = true;
+                    break;
+                }
                 let t = Instant::now();
                 // Grow by a quarter of what was generated, up to
                 // MAX_GROWTH_POOL segments; then by `added_segments`.
@@ -420,7 +447,8 @@ impl GlobalLocal {
                     (generated / 4).max(s.added_segments).max(1)
                 } else {
                     s.added_segments.max(1)
-                };
+                }
+                .min(MAX_POOL_SEGMENTS - generated);
                 let added = generate_from(generated, more);
                 let mut e = StepEvent::note(
                     StepKind::ShortestPath,
@@ -535,8 +563,9 @@ impl GlobalLocal {
             }));
             let t = Instant::now();
             let before = pool.len();
-            pool.extend(generate_from(generated, s.added_segments));
-            generated += s.added_segments;
+            let more = s.added_segments.min(MAX_POOL_SEGMENTS - generated);
+            pool.extend(generate_from(generated, more));
+            generated += more;
             times.generation += t.elapsed().as_secs_f64();
             let mut e = StepEvent::note(
                 StepKind::AddSegments,
@@ -555,7 +584,12 @@ impl GlobalLocal {
         }
         times.total = elapsed();
         let mut reason = None;
-        if best.is_none() && status == PlanStatus::TimeLimit {
+        if capped {
+            reason = Some(format!(
+                "no clear path from start to goal: the pool reached its cap of {MAX_POOL_SEGMENTS} segments ({} clear)",
+                pool.len()
+            ));
+        } else if best.is_none() && status == PlanStatus::TimeLimit {
             // No candidate at all before the time limit.
             status = PlanStatus::NotFound;
             reason = Some(format!(
@@ -602,7 +636,8 @@ impl GlobalLocal {
                 status,
                 plan,
                 reason,
-            },
+            }
+            .normalised(),
             times,
         )
     }

@@ -35,7 +35,8 @@
 //! `max |∂Φ/∂x0|` exceeds [`LocalSettings::max_sensitivity`], up to
 //! [`LocalSettings::max_segments`] segments.
 
-use quadplan_core::check::check_plan;
+use quadplan_core::check::check_plan_with;
+use quadplan_core::{Stop, Termination};
 use quadplan_core::event::Violations;
 use quadplan_core::{
     CancelToken, ClearanceRule, Plan, Problem, Segment, Sensitivities, Simulator, State,
@@ -400,6 +401,9 @@ pub fn local_search_observed(
     let hover = quad.hover_actuator();
     let max_actuator = quad.actuator_limit();
     let rule = ClearanceRule::new(problem, s.clearance_margin);
+    // One stop condition for the iterations, the line search, the QP solver
+    // and the final certified check.
+    let stop = Termination::new(cancel.clone()).until(Some(s.deadline));
     let tilt_limit = tilt_limits(problem, s.max_tilt);
     let m = s.samples_per_segment.max(1);
     let cap = s.activation_distance.max(s.clearance_margin * 2.0);
@@ -470,8 +474,12 @@ pub fn local_search_observed(
         {
             // Verify with the fine check; refine the sampling if it fails.
             let plan = Plan::from_segments(segs.clone());
-            match check_plan(problem, sim, &plan) {
-                Ok(chk) if chk.touching_samples == 0 && chk.outside_samples == 0 => {
+            match check_plan_with(problem, sim, &plan, &stop, &mut |_| {}) {
+                Ok(chk)
+                    if chk.touching_samples == 0
+                        && chk.outside_samples == 0
+                        && chk.certificate.certified() =>
+                {
                     return finish(
                         problem,
                         segs,
@@ -506,10 +514,11 @@ pub fn local_search_observed(
                 _ => {}
             }
         }
-        let status = if cancel.is_cancelled() {
-            Some(LocalStatus::Cancelled)
-        } else if Instant::now() >= s.deadline {
-            Some(LocalStatus::TimeLimit)
+        let status = if let Some(why) = stop.stop() {
+            Some(match why {
+                Stop::Cancelled => LocalStatus::Cancelled,
+                Stop::TimeLimit => LocalStatus::TimeLimit,
+            })
         } else if iterations >= s.max_iterations {
             Some(LocalStatus::IterationLimit)
         } else {
@@ -728,7 +737,11 @@ pub fn local_search_observed(
                     ..DefaultSettings::default()
                 };
                 match DefaultSolver::new(&pm, &q, &am, &b, &cones, settings) {
-                    Ok(sv) => solver_cache = Some((key, sv)),
+                    Ok(mut sv) => {
+                        let stop = stop.clone();
+                        sv.set_termination_callback(move |_| stop.should_stop());
+                        solver_cache = Some((key, sv));
+                    }
                     Err(_) => {
                         return finish(
                             problem,
@@ -771,6 +784,9 @@ pub fn local_search_observed(
         let mut alpha = 1.0;
         let mut accepted = None;
         for _ in 0..8 {
+            if stop.should_stop() {
+                break;
+            }
             let trial: Vec<Segment> = segs
                 .iter()
                 .enumerate()

@@ -49,7 +49,7 @@ use crate::rng::Rng;
 use quadplan_core::check::sample_plan;
 use quadplan_core::math::Vec3;
 use quadplan_core::{
-    Actuators, CancelToken, Capabilities, ClearanceRule, EventSink, ParamDescriptor, ParamValues,
+    Actuators, CancelToken, Capabilities, ClearanceRule, Stop, Termination, EventSink, ParamDescriptor, ParamValues,
     Plan, PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State,
     StepEvent, StepKind,
 };
@@ -702,9 +702,8 @@ pub(crate) struct TreeResult {
 pub(crate) fn grow_rrt(
     space: &Space<'_>,
     round: u64,
-    deadline: Instant,
+    stop: &Termination,
     t_start: Instant,
-    cancel: &CancelToken,
     events: &mut dyn EventSink,
 ) -> TreeResult {
     let s = space.s;
@@ -729,11 +728,10 @@ pub(crate) fn grow_rrt(
     // Nodes before this one were sent as exploration lines.
     let mut sent = 1usize;
     let status = loop {
-        if cancel.is_cancelled() {
-            break PlanStatus::Cancelled;
-        }
-        if Instant::now() >= deadline {
-            break PlanStatus::TimeLimit;
+        match stop.stop() {
+            Some(Stop::Cancelled) => break PlanStatus::Cancelled,
+            Some(Stop::TimeLimit) => break PlanStatus::TimeLimit,
+            None => {}
         }
         if nodes.len() >= s.max_nodes {
             break PlanStatus::IterationLimit;
@@ -762,7 +760,7 @@ pub(crate) fn grow_rrt(
             }
             if ext.reaches_goal {
                 return TreeResult {
-                    status: PlanStatus::Solved,
+                    status: PlanStatus::GoalRegion,
                     segments: path_to(&nodes, i),
                     reached: true,
                     nodes: nodes.len(),
@@ -857,6 +855,7 @@ pub(crate) fn finish(
         plan,
         reason,
     }
+    .normalised()
 }
 
 /// [`already_at_goal`] for the sampling planners: the start lies in the
@@ -941,8 +940,8 @@ impl Rrt {
             return Ok(done);
         }
         let space = Space::new(problem, sim, s, hover);
-        let deadline = deadline_after(t_start, s.time_limit);
-        let r = grow_rrt(&space, 0, deadline, t_start, cancel, events);
+        let stop = Termination::with_time_limit(cancel.clone(), s.time_limit);
+        let r = grow_rrt(&space, 0, &stop, t_start, events);
         let total = t_start.elapsed().as_secs_f64();
         let plan = (!r.segments.is_empty())
             .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, r.reached));

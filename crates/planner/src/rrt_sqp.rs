@@ -13,8 +13,8 @@
 //! round reaches the goal region before its time limit.
 //!
 //! At the time limit without a snapped plan, the run reports the best RRT
-//! plan: status `Approximate` when it lies in the goal region (but not at
-//! the exact goal), else `TimeLimit`.
+//! plan: status `GoalRegion` when it lies in the goal region (but not at
+//! the exact goal), else `Approximate` (the time limit in its reason).
 
 use crate::global_local::{finished_plan, start_within_tolerance};
 use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
@@ -23,7 +23,7 @@ use crate::rrt::{
 };
 use quadplan_core::{
     CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome,
-    PlanStatus, Planner, PlannerError, Problem, Simulator, StepEvent, StepKind,
+    PlanStatus, Planner, PlannerError, Problem, Simulator, StepEvent, StepKind, Termination,
 };
 use std::time::Instant;
 
@@ -142,8 +142,11 @@ impl RrtSqp {
             }
             let remaining = deadline.duration_since(now).as_secs_f64();
             let t_rrt = Instant::now();
-            let rrt_deadline = deadline_after(now, s.rrt_time_limit.min(0.5 * remaining));
-            let r = grow_rrt(&space, round, rrt_deadline, t_start, cancel, events);
+            let rrt_stop = Termination::with_time_limit(
+                cancel.clone(),
+                s.rrt_time_limit.min(0.5 * remaining),
+            );
+            let r = grow_rrt(&space, round, &rrt_stop, t_start, events);
             rrt_secs += t_rrt.elapsed().as_secs_f64();
             let rrt_plan = (!r.segments.is_empty())
                 .then(|| finished_plan(problem, sim, r.segments.clone(), self.name(), seed, false));
@@ -249,7 +252,7 @@ impl RrtSqp {
             (Some(p), _) => (status, Some(p), "snapped to the exact goal"),
             (None, Some((_, reached, p))) => {
                 let status = if reached && status == PlanStatus::TimeLimit {
-                    PlanStatus::Approximate
+                    PlanStatus::GoalRegion
                 } else {
                     status
                 };

@@ -35,13 +35,13 @@ use crate::global_local::finished_plan;
 use crate::nn::NearIndex;
 use crate::rng::Rng;
 use crate::rrt::{
-    Node, SamplingSettings, Space, attaching, deadline_after, finish, path_to, prepare,
+    Node, SamplingSettings, Space, attaching, finish, path_to, prepare,
     start_in_goal_region, tree_lines, validate_params,
 };
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
     PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, StepEvent,
-    StepKind,
+    StepKind, Stop, Termination,
 };
 use std::time::Instant;
 
@@ -177,7 +177,7 @@ impl Sst {
             return Ok(done);
         }
         let space = Space::new(problem, sim, ss, hover);
-        let deadline = deadline_after(t_start, ss.time_limit);
+        let stop = Termination::with_time_limit(cancel.clone(), ss.time_limit);
         let mut rng = Rng::for_item(ss.seed, 4, 0);
         let root_point = space.scaled(&problem.start);
         let mut f = Forest {
@@ -209,11 +209,10 @@ impl Sst {
         // nodes stay drawn: the lines show what was explored).
         let mut sent = 1usize;
         let status = loop {
-            if cancel.is_cancelled() {
-                break PlanStatus::Cancelled;
-            }
-            if Instant::now() >= deadline {
-                break PlanStatus::TimeLimit;
+            match stop.stop() {
+                Some(Stop::Cancelled) => break PlanStatus::Cancelled,
+                Some(Stop::TimeLimit) => break PlanStatus::TimeLimit,
+                None => {}
             }
             if (s.max_iterations > 0 && iterations >= s.max_iterations)
                 || f.nodes.len() >= ss.max_nodes
@@ -305,13 +304,10 @@ impl Sst {
         let total = elapsed();
         let (status, plan) = match best {
             Some((_, segments)) => {
-                let status = if status == PlanStatus::Cancelled {
-                    status
-                } else {
-                    PlanStatus::Solved
-                };
+                // In the goal region, whatever stopped the run.
+                let _ = status;
                 (
-                    status,
+                    PlanStatus::GoalRegion,
                     Some(finished_plan(
                         problem,
                         sim,
