@@ -78,7 +78,10 @@ fn an_arm_sweeping_through_a_pole_between_samples_fails_the_check_with_the_inter
     );
     assert!(first.to_secs - first.from_secs <= 0.005);
     let text = first.to_string();
-    assert!(text.contains("segment 0") && text.contains("closer than allowed"), "{text}");
+    assert!(
+        text.contains("segment 0") && text.contains("closer than allowed"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -98,7 +101,8 @@ fn a_body_grazing_the_pole_is_still_proved_clear_by_bisection() {
     // cannot prove it (the body moves 0.1 m in 5 ms), bisection can.
     let corner = (0.15f64 * 0.15 * 2.0).sqrt();
     let angle = std::f64::consts::FRAC_PI_4 + 0.25;
-    let (problem, plan) = spin_beside_a_pole(100.0, corner + POLE_HALF_WIDTH * 2f64.sqrt() + 0.002, angle);
+    let (problem, plan) =
+        spin_beside_a_pole(100.0, corner + POLE_HALF_WIDTH * 2f64.sqrt() + 0.002, angle);
     assert_eq!(penetrates_somewhere(&problem, &plan), None);
     let check = check_plan(&problem, &Rk45Simulator::default(), &plan).unwrap();
     assert!(check.certificate.certified(), "{:?}", check.certificate);

@@ -139,7 +139,11 @@ pub fn run(registry: &Registry, o: &OvershootOptions) -> Result<ExitCode> {
                 late.last().map_or(f64::NAN, |v| v * 1e3)
             )
             .expect("writing to a String");
-            eprintln!("{name} limit {limit} s: {} of {runs} runs used it, p99 late {:.1} ms", late.len(), ms(0.99));
+            eprintln!(
+                "{name} limit {limit} s: {} of {runs} runs used it, p99 late {:.1} ms",
+                late.len(),
+                ms(0.99)
+            );
         }
     }
     print!("{table}");

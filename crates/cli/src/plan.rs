@@ -177,7 +177,8 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         eprintln!(
             "interrupted (Ctrl-C): {}",
             match (&outcome.plan, &o.out) {
-                (Some(_), Some(path)) => format!("writing the best candidate to {}", path.display()),
+                (Some(_), Some(path)) =>
+                    format!("writing the best candidate to {}", path.display()),
                 (Some(_), None) => "printing the best candidate".to_string(),
                 (None, _) => "no candidate to write".to_string(),
             }
@@ -199,7 +200,8 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
                 plan.duration_secs(),
                 match outcome.status {
                     PlanStatus::Solved => " (exact: within tolerance of the goal state, certified)",
-                    PlanStatus::GoalRegion => " (approximate: inside the goal region, NOT at the goal state)",
+                    PlanStatus::GoalRegion =>
+                        " (approximate: inside the goal region, NOT at the goal state)",
                     _ => " (approximate: best candidate, NOT within tolerance)",
                 },
                 outcome

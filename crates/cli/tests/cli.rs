@@ -465,7 +465,7 @@ fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
     let out = tmp("interrupted.json");
     // A 0.1 mm goal region is not reached in seconds: the run is still
     // going when interrupted.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
+    let child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
         .args([
             "plan",
             &asset("wall.toml"),

@@ -43,8 +43,8 @@ pub mod termination;
 pub mod validity;
 pub mod view;
 
-pub use motion::{Certificate, MotionValidator};
 pub use event::{Exploration, ExplorationLayer, StepEvent, StepKind, Violations};
+pub use motion::{Certificate, MotionValidator};
 pub use params::{ParamDescriptor, ParamError, ParamKind, ParamValues};
 pub use plan::{Plan, PlanSample, Segment};
 pub use planner::{

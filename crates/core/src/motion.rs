@@ -269,17 +269,6 @@ impl<'a> MotionValidator<'a> {
         self.rule.is_valid(self.problem, state)
     }
 
-    /// Whether the straight line from `a` to `b`, the body at rest and level,
-    /// is valid at every point `step` metres apart (the global search's
-    /// edges between hover points).
-    pub fn straight_is_valid(&self, a: &crate::math::Vec3, b: &crate::math::Vec3, step: f64) -> bool {
-        let n = ((b - a).norm() / step.max(1e-6)).ceil().max(1.0) as usize;
-        (0..=n).all(|i| {
-            let p = a + (b - a) * (i as f64 / n as f64);
-            self.is_valid(&State::at_rest(p))
-        })
-    }
-
     /// The clearance slack of `state`: signed clearance from obstacles and
     /// bounds, less the required clearance, plus the contact tolerance.
     fn slack(&self, state: &State) -> f64 {

@@ -200,15 +200,26 @@ mod tests {
         assert_eq!(o.status, PlanStatus::Approximate);
         let r = o.reason.unwrap();
         assert!(r.starts_with("stopped by the time limit: why"), "{r}");
-        assert_eq!(outcome(PlanStatus::Cancelled, true).normalised().status, PlanStatus::Approximate);
+        assert_eq!(
+            outcome(PlanStatus::Cancelled, true).normalised().status,
+            PlanStatus::Approximate
+        );
     }
 
     #[test]
     fn statuses_that_promise_a_plan_without_one_become_not_found() {
-        for s in [PlanStatus::Solved, PlanStatus::GoalRegion, PlanStatus::Approximate] {
+        for s in [
+            PlanStatus::Solved,
+            PlanStatus::GoalRegion,
+            PlanStatus::Approximate,
+        ] {
             assert_eq!(outcome(s, false).normalised().status, PlanStatus::NotFound);
         }
-        for s in [PlanStatus::TimeLimit, PlanStatus::Cancelled, PlanStatus::IterationLimit] {
+        for s in [
+            PlanStatus::TimeLimit,
+            PlanStatus::Cancelled,
+            PlanStatus::IterationLimit,
+        ] {
             assert_eq!(outcome(s, false).normalised().status, s);
         }
         for s in [PlanStatus::Solved, PlanStatus::GoalRegion] {

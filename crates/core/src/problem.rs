@@ -216,6 +216,22 @@ fn with_suggestion(message: &str) -> String {
 /// flight, small enough that volumes, pool sizes and distances stay finite.
 pub const MAX_COORDINATE: f64 = 1e6;
 
+/// What is wrong with `b` as a problem's bounds, if anything.
+fn bounds_error(b: &Bounds) -> Option<String> {
+    let bad = b
+        .min
+        .iter()
+        .chain(&b.max)
+        .any(|v| !v.is_finite() || v.abs() > MAX_COORDINATE)
+        || (0..3).any(|i| b.max[i] <= b.min[i]);
+    bad.then(|| {
+        format!(
+            "scene.bounds {:?}–{:?} must be finite, within ±{MAX_COORDINATE:e} m, with max above min on every axis",
+            b.min, b.max
+        )
+    })
+}
+
 impl Problem {
     /// A problem built in code. `bounds: None` takes the scene, start and
     /// goal padded by [`DEFAULT_BOUNDS_PADDING`]. Fails with every problem
@@ -287,19 +303,7 @@ impl Problem {
     /// close to one is fine; see [`crate::validity`]).
     pub fn validate(&self) -> Vec<String> {
         let mut errors = self.quadrotor.validate().err().unwrap_or_default();
-        if self
-            .bounds
-            .min
-            .iter()
-            .chain(&self.bounds.max)
-            .any(|v| !v.is_finite() || v.abs() > MAX_COORDINATE)
-            || (0..3).any(|i| self.bounds.max[i] <= self.bounds.min[i])
-        {
-            errors.push(format!(
-                "scene.bounds {:?}–{:?} must be finite, within ±{MAX_COORDINATE:e} m, with max above min on every axis",
-                self.bounds.min, self.bounds.max
-            ));
-        }
+        errors.extend(bounds_error(&self.bounds));
         for (which, s) in [("start", &self.start), ("goal", &self.goal)] {
             errors.extend(self.check_state(which, s));
         }
@@ -398,13 +402,8 @@ impl Problem {
             }
             if let Some(b) = &scene.bounds {
                 let v = b.get_ref();
-                if v.min.iter().chain(&v.max).any(|x| !x.is_finite())
-                    || (0..3).any(|i| v.max[i] <= v.min[i])
-                {
-                    errors.push((place(b.span()), format!(
-                        "scene.bounds {:?}–{:?} must be finite with max above min on every axis",
-                        v.min, v.max
-                    )));
+                if let Some(e) = bounds_error(v) {
+                    errors.push((place(b.span()), e));
                 }
                 source.bounds = Some(*v);
             }
@@ -420,6 +419,7 @@ impl Problem {
             file.file_stem()
                 .map_or("problem".into(), |s| s.to_string_lossy().into_owned())
         });
+        let source_bounds_missing = source.bounds.is_none();
         let problem = Self::assemble(
             name,
             quadrotor,
@@ -428,6 +428,10 @@ impl Problem {
             Scene::new(obstacles),
             source,
         );
+        if source_bounds_missing {
+            // Bounds derived from the scene (padded) must be sane too.
+            errors.extend(bounds_error(&problem.bounds).map(|e| (None, e)));
+        }
         for (which, s) in [("start", &raw.start), ("goal", &raw.goal)] {
             for m in problem.check_state(which, &problem.start_or_goal(which)) {
                 errors.push((place(s.span()), m));
@@ -644,7 +648,10 @@ position = [0.0, 0.0, 2.0]
     fn absurd_bounds_are_rejected_at_load() {
         let text = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n[scene]\nbounds = { min = [-1e300, -1.0, 0.0], max = [1e300, 1.0, 2.0] }\n";
         let e = parse(text).unwrap_err().to_string();
-        assert!(e.contains("quad.toml") && e.contains("scene.bounds") && e.contains("within"), "{e}");
+        assert!(
+            e.contains("quad.toml") && e.contains("scene.bounds") && e.contains("within"),
+            "{e}"
+        );
         assert!(parse(&text.replace("1e300", "1e5")).is_ok());
     }
 }

@@ -123,7 +123,11 @@ mod tests {
         let token = CancelToken::new();
         let t = Termination::with_time_limit(token.clone(), 0.0);
         let inner = t.within(100.0);
-        assert_eq!(inner.deadline(), t.deadline(), "the sooner deadline is kept");
+        assert_eq!(
+            inner.deadline(),
+            t.deadline(),
+            "the sooner deadline is kept"
+        );
         token.cancel();
         assert_eq!(inner.stop(), Some(Stop::Cancelled));
         assert!(t.is_cancelled());

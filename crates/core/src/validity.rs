@@ -98,6 +98,21 @@ impl ClearanceRule {
     pub fn is_valid(&self, problem: &Problem, state: &State) -> bool {
         problem.bounds.contains(&state.pos_in_world) && self.is_clear(problem, state)
     }
+
+    /// Whether the straight move of the body from `a` to `b` (at rest and
+    /// level, sampled every `step` metres, both ends included) is valid:
+    /// the global search's edges between hover points.
+    pub fn straight_is_valid(&self, problem: &Problem, a: &Vec3, b: &Vec3, step: f64) -> bool {
+        let n = ((b - a).norm() / step.max(1e-6)).ceil().max(1.0);
+        if !n.is_finite() || n > 1e7 {
+            return false;
+        }
+        let n = n as usize;
+        (0..=n).all(|k| {
+            let p = a + (b - a) * (k as f64 / n as f64);
+            self.is_valid(problem, &State::at_rest(p))
+        })
+    }
 }
 
 /// Whether the body at `state` penetrates an obstacle deeper than

@@ -58,23 +58,6 @@ pub fn pattern(index: usize, hover: f64, variation: f64) -> Actuators {
     })
 }
 
-/// Whether the straight move of the body from `a` to `b` (level, sampled
-/// every `step` metres) is valid by `rule` (clear by the required
-/// clearance, inside the bounds).
-pub fn straight_is_clear(
-    problem: &Problem,
-    rule: &ClearanceRule,
-    a: &Vec3,
-    b: &Vec3,
-    step: f64,
-) -> bool {
-    let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
-    (0..=n).all(|k| {
-        let p = a + (b - a) * (k as f64 / n as f64);
-        rule.is_valid(problem, &State::at_rest(p))
-    })
-}
-
 /// Generates segments `first..first + count` of the run seeded `seed`:
 /// random start positions in the bounds, at rest, level, random yaw; one of
 /// the six patterns; `duration` seconds. Drops those that `rule` finds

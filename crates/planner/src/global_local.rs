@@ -2,7 +2,7 @@
 //! random short segments, the cheapest path through their graph as the
 //! candidate, and local search (SQP) that closes the candidate's gaps.
 
-use crate::global::{Graph, PathStep, PoolSegment, generate, straight_is_clear};
+use crate::global::{Graph, PathStep, PoolSegment, generate};
 use crate::local::{
     LocalResult, LocalSettings, LocalStatus, SqpIterate, local_search_observed, sqp_iteration_event,
 };
@@ -300,7 +300,9 @@ impl GlobalLocal {
     ) -> (PlanOutcome, TimeBreakdown) {
         let t_start = Instant::now();
         let stop = Termination::with_time_limit(cancel.clone(), s.time_limit);
-        let deadline = stop.deadline().unwrap_or(t_start + std::time::Duration::from_secs(1 << 40));
+        let deadline = stop
+            .deadline()
+            .unwrap_or(t_start + std::time::Duration::from_secs(1 << 40));
         let elapsed = || t_start.elapsed().as_secs_f64();
         let mut times = TimeBreakdown::default();
         let quad = &problem.quadrotor;
@@ -411,7 +413,7 @@ impl GlobalLocal {
                 for step in &path {
                     if let PathStep::Gap(a, b) = *step {
                         let (pa, pb) = (graph.node(a).pos_in_world, graph.node(b).pos_in_world);
-                        if !straight_is_clear(problem, &rule, &pa, &pb, 0.05) {
+                        if !rule.straight_is_valid(problem, &pa, &pb, 0.05) {
                             graph.penalise(a, b, f64::INFINITY);
                             removed += 1;
                             clear = false;

@@ -36,11 +36,11 @@
 //! [`LocalSettings::max_segments`] segments.
 
 use quadplan_core::check::check_plan_with;
-use quadplan_core::{Stop, Termination};
 use quadplan_core::event::Violations;
 use quadplan_core::{
     CancelToken, ClearanceRule, Plan, Problem, Segment, Sensitivities, Simulator, State,
 };
+use quadplan_core::{Stop, Termination};
 use rayon::prelude::*;
 use std::time::Instant;
 

@@ -49,9 +49,9 @@ use crate::rng::Rng;
 use quadplan_core::check::sample_plan;
 use quadplan_core::math::Vec3;
 use quadplan_core::{
-    Actuators, CancelToken, Capabilities, ClearanceRule, Stop, Termination, EventSink, ParamDescriptor, ParamValues,
+    Actuators, CancelToken, Capabilities, ClearanceRule, EventSink, ParamDescriptor, ParamValues,
     Plan, PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State,
-    StepEvent, StepKind,
+    StepEvent, StepKind, Stop, Termination,
 };
 use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::{Duration, Instant};
@@ -944,7 +944,8 @@ impl Rrt {
         let r = grow_rrt(&space, 0, &stop, t_start, events);
         let total = t_start.elapsed().as_secs_f64();
         let plan = (!r.segments.is_empty())
-            .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, r.reached));
+            // A region plan is not within tolerance of the goal state.
+            .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, false));
         let description = format!(
             "finished: {:?} in {total:.3} s after {} iterations, tree of {} nodes{}",
             r.status,

@@ -142,10 +142,8 @@ impl RrtSqp {
             }
             let remaining = deadline.duration_since(now).as_secs_f64();
             let t_rrt = Instant::now();
-            let rrt_stop = Termination::with_time_limit(
-                cancel.clone(),
-                s.rrt_time_limit.min(0.5 * remaining),
-            );
+            let rrt_stop =
+                Termination::with_time_limit(cancel.clone(), s.rrt_time_limit.min(0.5 * remaining));
             let r = grow_rrt(&space, round, &rrt_stop, t_start, events);
             rrt_secs += t_rrt.elapsed().as_secs_f64();
             let rrt_plan = (!r.segments.is_empty())

@@ -35,8 +35,8 @@ use crate::global_local::finished_plan;
 use crate::nn::NearIndex;
 use crate::rng::Rng;
 use crate::rrt::{
-    Node, SamplingSettings, Space, attaching, finish, path_to, prepare,
-    start_in_goal_region, tree_lines, validate_params,
+    Node, SamplingSettings, Space, attaching, finish, path_to, prepare, start_in_goal_region,
+    tree_lines, validate_params,
 };
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
@@ -308,13 +308,14 @@ impl Sst {
                 let _ = status;
                 (
                     PlanStatus::GoalRegion,
+                    // Not within tolerance of the goal state: in its region.
                     Some(finished_plan(
                         problem,
                         sim,
                         segments,
                         self.name(),
                         ss.seed,
-                        true,
+                        false,
                     )),
                 )
             }

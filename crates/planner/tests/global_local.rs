@@ -11,21 +11,31 @@ use common::{asset, params, sealed, sim};
 
 #[test]
 fn same_seed_gives_the_same_plan_bit_for_bit_on_one_and_two_threads() {
-    let problem = asset("wall.toml");
+    // The window: the pool grows several times in parallel before a clear
+    // path exists, then an SQP of some 25 iterations; long enough that a
+    // thread-dependent loop would show.
+    let problem = asset("window.toml");
     let run = |threads: f64| {
+        let mut events: Vec<StepEvent> = Vec::new();
         let outcome = GlobalLocal
             .solve(
                 &problem,
                 sim().as_ref(),
-                &params(&[("seed", 5.0), ("threads", threads)]),
+                &params(&[("seed", 5.0), ("threads", threads), ("time_limit", 600.0)]),
                 &CancelToken::new(),
-                &mut Vec::new(),
+                &mut events,
             )
             .unwrap();
         assert!(outcome.status.is_solved());
-        outcome.plan.unwrap().to_json()
+        let rounds = events
+            .iter()
+            .filter(|e| e.kind == StepKind::ShortestPath)
+            .count();
+        (outcome.plan.unwrap().to_json(), rounds)
     };
-    assert_eq!(run(1.0), run(2.0));
+    let (one, rounds) = run(1.0);
+    assert!(rounds >= 3, "the pool grew {rounds} times");
+    assert_eq!((one, rounds), run(2.0));
 }
 
 #[test]

@@ -31,7 +31,13 @@ fn solve(
 /// are the simulated ends), no sample touching or outside, and the end in
 /// `region`.
 fn assert_region_plan(problem: &Problem, outcome: &PlanOutcome, region: GoalRegion, what: &str) {
-    assert_eq!(outcome.status, PlanStatus::Solved, "{what}");
+    // Inside a goal region is an approximate solution, never `Solved`.
+    assert_eq!(
+        outcome.status,
+        PlanStatus::GoalRegion,
+        "{what}: {:?}",
+        outcome.reason
+    );
     let plan = outcome.plan.as_ref().unwrap();
     let check = check_plan(problem, sim().as_ref(), plan).unwrap();
     assert_eq!(check.violations.start, 0.0, "{what}");
@@ -50,7 +56,8 @@ fn assert_region_plan(problem: &Problem, outcome: &PlanOutcome, region: GoalRegi
     assert!(region.contains(&problem.goal, end), "{what}: end {end:?}");
     assert_eq!(plan.metrics.goal_gap, Some(check.violations.goal), "{what}");
     assert_eq!(plan.metrics.touching_samples, Some(0), "{what}");
-    assert_eq!(plan.within_tolerance, Some(true), "{what}");
+    // In the region, not within tolerance of the goal state.
+    assert_eq!(plan.within_tolerance, Some(false), "{what}");
 }
 
 /// At the default goal region (0.5 m, 1 m/s, 0.5 rad) `rrt` reaches the
@@ -65,7 +72,9 @@ fn rrt_reaches_the_goal_region_on_wall_and_clear() {
     for (problem, seed, radius) in runs {
         let p = params(&[
             ("seed", seed),
-            ("time_limit", 30.0),
+            // The runs are deterministic: the limit only guards a loaded
+            // machine (seed 1 on the wall needs some 250k iterations).
+            ("time_limit", 600.0),
             ("goal_radius", radius),
         ]);
         let (outcome, events) = solve(&Rrt, problem, &p);
@@ -77,7 +86,7 @@ fn rrt_reaches_the_goal_region_on_wall_and_clear() {
         assert_region_plan(problem, &outcome, region, &what);
         let last = events.last().unwrap();
         assert_eq!(last.kind, StepKind::Finished);
-        assert!(last.within_tolerance && last.plan.is_some());
+        assert!(!last.within_tolerance && last.plan.is_some());
         assert!(
             events[..events.len() - 1]
                 .iter()
@@ -208,7 +217,20 @@ fn cancel_returns_promptly_with_cancelled_status() {
         cancel.cancel();
         let (out, done) = handle.join().unwrap();
         let out = out.unwrap();
-        assert_eq!(out.status, PlanStatus::Cancelled, "{}", planner.name());
+        // With a candidate in hand a cancelled run is approximate and says
+        // it was cancelled; without one it is `Cancelled`.
+        match out.status {
+            PlanStatus::Cancelled => assert!(out.plan.is_none()),
+            PlanStatus::Approximate => assert!(
+                out.reason
+                    .as_deref()
+                    .is_some_and(|r| r.starts_with("cancelled")),
+                "{}: {:?}",
+                planner.name(),
+                out.reason
+            ),
+            other => panic!("{}: {other:?}", planner.name()),
+        }
         assert!(
             done.duration_since(asked) < Duration::from_secs(2),
             "{}",
@@ -225,7 +247,9 @@ fn sealed_goal_ends_at_the_time_limit_with_the_nearest_node() {
     let problem = sealed();
     let start = Instant::now();
     let (outcome, events) = solve(&Rrt, &problem, &params(&[("time_limit", 0.5)]));
-    assert_eq!(outcome.status, PlanStatus::TimeLimit);
+    assert_eq!(outcome.status, PlanStatus::Approximate);
+    let reason = outcome.reason.as_deref().unwrap();
+    assert!(reason.starts_with("stopped by the time limit"), "{reason}");
     assert!(start.elapsed() < Duration::from_secs(5));
     let plan = outcome.plan.unwrap();
     assert_eq!(plan.within_tolerance, Some(false));
@@ -332,7 +356,7 @@ fn rrt_plan_with_rk4_joins_within_rk4_accuracy_under_rk45() {
             &mut Vec::new(),
         )
         .unwrap();
-    assert_eq!(outcome.status, PlanStatus::Solved);
+    assert_eq!(outcome.status, PlanStatus::GoalRegion);
     let plan = outcome.plan.unwrap();
     let exact = check_plan(&problem, rk4.as_ref(), &plan).unwrap();
     assert_eq!(exact.violations.max_joint(), 0.0);
