@@ -83,7 +83,7 @@ pub fn run(registry: &Registry, o: &OvershootOptions) -> Result<ExitCode> {
         .simulator("rk45", &ParamValues::default())
         .map_err(|_| bad("the rk45 simulator is missing"))?;
     let mut table = String::from(
-        "| planner | limit (s) | runs | used the whole limit | p50 late (ms) | p90 late (ms) | p99 late (ms) | max late (ms) |\n|---|---|---|---|---|---|---|---|\n",
+        "| planner | limit (s) | runs | used the whole limit | p50 late (ms) | p90 late (ms) | p99 late (ms) | max late (ms) | latest run |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut all_ok = true;
     for name in &planners {
@@ -92,6 +92,7 @@ pub fn run(registry: &Registry, o: &OvershootOptions) -> Result<ExitCode> {
         for &limit in &o.limits {
             let mut late = Vec::new();
             let mut runs = 0;
+            let mut worst = (0.0, String::new());
             for (problem_name, problem) in &problems {
                 for seed in 0..o.seeds {
                     let mut values = ParamValues::default();
@@ -114,7 +115,11 @@ pub fn run(registry: &Registry, o: &OvershootOptions) -> Result<ExitCode> {
                     runs += 1;
                     match outcome {
                         Ok(out) if !out.status.is_solved() || wall >= limit => {
-                            late.push((wall - limit).max(0.0));
+                            let l = (wall - limit).max(0.0);
+                            if l >= worst.0 {
+                                worst = (l, format!("{problem_name} seed {seed}"));
+                            }
+                            late.push(l);
                         }
                         Ok(_) => {}
                         Err(e) => {
@@ -131,12 +136,13 @@ pub fn run(registry: &Registry, o: &OvershootOptions) -> Result<ExitCode> {
             }
             writeln!(
                 table,
-                "| {name} | {limit} | {runs} | {} | {:.1} | {:.1} | {:.1} | {:.1} |",
+                "| {name} | {limit} | {runs} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {} |",
                 late.len(),
                 ms(0.5),
                 ms(0.9),
                 ms(0.99),
-                late.last().map_or(f64::NAN, |v| v * 1e3)
+                late.last().map_or(f64::NAN, |v| v * 1e3),
+                worst.1
             )
             .expect("writing to a String");
             eprintln!(

@@ -438,7 +438,7 @@ impl<'v, 'a> SegmentRun<'v, 'a> {
                 self.report(a.t, b.t, why);
                 continue;
             }
-            if self.intervals % 64 == 0
+            if self.intervals.is_multiple_of(64)
                 && let Some(stop) = termination.stop()
             {
                 self.cert.stopped = Some(stop);

@@ -21,6 +21,9 @@ use std::time::Instant;
 /// path grows it geometrically (by a quarter); beyond, by `added_segments`.
 const MAX_GROWTH_POOL: usize = 50_000;
 
+/// Least time the final check of a plan gets after the run's deadline, s.
+const FINISH_CHECK_SECS: f64 = 0.01;
+
 /// Most segments the pool is ever generated to (the first generation and
 /// every growth together): beyond it the run ends `NotFound` and says so.
 /// About 200 MB of pool and graph.
@@ -601,8 +604,8 @@ impl GlobalLocal {
             ));
         }
 
-        let plan =
-            best.map(|(_, segs)| self.finish_plan(problem, sim, segs, s, status.is_solved()));
+        let plan = best
+            .map(|(_, segs)| self.finish_plan(problem, sim, segs, s, status.is_solved(), &stop));
         if plan.is_some() && !status.is_solved() && status == PlanStatus::IterationLimit {
             status = PlanStatus::Approximate;
         }
@@ -651,8 +654,9 @@ impl GlobalLocal {
         segments: Vec<Segment>,
         s: &GlobalLocalSettings,
         solved: bool,
+        stop: &Termination,
     ) -> Plan {
-        finished_plan(problem, sim, segments, self.name(), s.seed, solved)
+        finished_plan(problem, sim, segments, self.name(), s.seed, solved, stop)
     }
 
     /// Runs with settings and returns where the time went too (for benches).
@@ -723,7 +727,15 @@ pub(crate) fn already_at_goal(
         actuators: Actuators::uniform(problem.quadrotor.hover_actuator()),
         duration: 0.0,
     };
-    let plan = finished_plan(problem, sim, vec![segment], planner, seed, true);
+    let plan = finished_plan(
+        problem,
+        sim,
+        vec![segment],
+        planner,
+        seed,
+        true,
+        &Termination::never(),
+    );
     events.event(StepEvent {
         kind: StepKind::Finished,
         elapsed_secs: 0.0,
@@ -816,7 +828,15 @@ pub(crate) fn finished_plan(
     planner: &str,
     seed: u64,
     solved: bool,
+    stop: &Termination,
 ) -> Plan {
+    // The check may use what is left of the run's time, and at least
+    // FINISH_CHECK_SECS; cut short, the plan has no metrics.
+    let budget = stop
+        .remaining_secs()
+        .unwrap_or(f64::INFINITY)
+        .max(FINISH_CHECK_SECS);
+    let check_stop = Termination::never().within(budget);
     let mut plan = Plan::from_segments(segments);
     plan.planner = Some(planner.to_string());
     plan.seed = Some(seed);
@@ -827,22 +847,19 @@ pub(crate) fn finished_plan(
     let mut shown = Vec::new();
     let mut count = 0usize;
     let mut last = None;
-    let checked = quadplan_core::check::check_plan_with(
-        problem,
-        sim,
-        &plan,
-        &quadplan_core::Termination::never(),
-        &mut |s| {
-            if count % every == 0 || s.time_secs == 0.0 {
+    let checked =
+        quadplan_core::check::check_plan_with(problem, sim, &plan, &check_stop, &mut |s| {
+            if count.is_multiple_of(every) || s.time_secs == 0.0 {
                 shown.push(*s);
                 last = None;
             } else {
                 last = Some(*s);
             }
             count += 1;
-        },
-    );
-    if let Ok(check) = checked {
+        });
+    if let Ok(check) = checked
+        && check.certificate.stopped.is_none()
+    {
         plan.metrics = PlanMetrics {
             start_gap: Some(check.violations.start),
             max_joint_gap: Some(check.violations.max_joint()),

@@ -515,10 +515,7 @@ pub fn local_search_observed(
             }
         }
         let status = if let Some(why) = stop.stop() {
-            Some(match why {
-                Stop::Cancelled => LocalStatus::Cancelled,
-                Stop::TimeLimit => LocalStatus::TimeLimit,
-            })
+            Some(stopped_status(why))
         } else if iterations >= s.max_iterations {
             Some(LocalStatus::IterationLimit)
         } else {
@@ -580,6 +577,19 @@ pub fn local_search_observed(
             );
         };
 
+        if let Some(why) = stop.stop() {
+            // The sensitivities took the rest of the time.
+            return finish(
+                problem,
+                segs,
+                Some(&evals),
+                iterations,
+                stopped_status(why),
+                cur.min_clearance,
+                sens_secs,
+                qp_secs,
+            );
+        }
         let k = segs.len();
         let nz = NV * k;
         let me = 12 * (k + 1);
@@ -859,6 +869,14 @@ pub fn local_search_observed(
                 }
             }
         }
+    }
+}
+
+/// The local search's status when its termination fired.
+fn stopped_status(why: Stop) -> LocalStatus {
+    match why {
+        Stop::Cancelled => LocalStatus::Cancelled,
+        Stop::TimeLimit => LocalStatus::TimeLimit,
     }
 }
 

@@ -945,7 +945,7 @@ impl Rrt {
         let total = t_start.elapsed().as_secs_f64();
         let plan = (!r.segments.is_empty())
             // A region plan is not within tolerance of the goal state.
-            .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, false));
+            .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, false, &stop));
         let description = format!(
             "finished: {:?} in {total:.3} s after {} iterations, tree of {} nodes{}",
             r.status,

@@ -124,6 +124,7 @@ impl RrtSqp {
         }
         let space = Space::new(problem, sim, &s.rrt, hover);
         let deadline = deadline_after(t_start, s.rrt.time_limit);
+        let stop = Termination::new(cancel.clone()).until(Some(deadline));
         let (mut rrt_secs, mut local_secs) = (0.0, 0.0);
         // The fallback: the RRT plan nearest the goal so far, and whether it
         // is in the goal region.
@@ -146,8 +147,17 @@ impl RrtSqp {
                 Termination::with_time_limit(cancel.clone(), s.rrt_time_limit.min(0.5 * remaining));
             let r = grow_rrt(&space, round, &rrt_stop, t_start, events);
             rrt_secs += t_rrt.elapsed().as_secs_f64();
-            let rrt_plan = (!r.segments.is_empty())
-                .then(|| finished_plan(problem, sim, r.segments.clone(), self.name(), seed, false));
+            let rrt_plan = (!r.segments.is_empty()).then(|| {
+                finished_plan(
+                    problem,
+                    sim,
+                    r.segments.clone(),
+                    self.name(),
+                    seed,
+                    false,
+                    &stop,
+                )
+            });
             let mut e = StepEvent::note(
                 StepKind::Progress,
                 elapsed(),
@@ -233,6 +243,7 @@ impl RrtSqp {
                     self.name(),
                     seed,
                     true,
+                    &stop,
                 ));
                 break;
             }

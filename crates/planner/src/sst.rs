@@ -316,6 +316,7 @@ impl Sst {
                         self.name(),
                         ss.seed,
                         false,
+                        &stop,
                     )),
                 )
             }
@@ -324,7 +325,7 @@ impl Sst {
                 (
                     status,
                     (!segments.is_empty()).then(|| {
-                        finished_plan(problem, sim, segments, self.name(), ss.seed, false)
+                        finished_plan(problem, sim, segments, self.name(), ss.seed, false, &stop)
                     }),
                 )
             }
