@@ -1,6 +1,6 @@
 //! The motion validator: whether the body stays clear and in bounds along a
 //! segment, between its samples as well as at them (OMPL's
-//! `MotionValidator`, beside the state validity rule of [`validity`]).
+//! `MotionValidator`, beside the state validity rule of [`validity`](crate::validity)).
 //!
 //! # The continuous-time certificate
 //!
