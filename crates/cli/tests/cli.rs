@@ -497,3 +497,22 @@ fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
     );
     assert!(read(&out).contains("\"segments\""));
 }
+
+/// Issue 9's case: samples alone pass it; the certificate does not, and
+/// `check` names the intervals where the arm sweeps through the pole.
+#[test]
+fn check_fails_a_spin_through_a_pole_between_samples_and_names_the_interval() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/plans");
+    let plan = dir.join("spin-beside-a-pole.json");
+    let problem = dir.join("spin-beside-a-pole.toml");
+    let o = cli(&["check", plan.to_str().unwrap(), problem.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("colliding samples  0 of 5"), "{out}");
+    assert!(out.contains("certified          NO: 2 intervals"), "{out}");
+    assert!(
+        out.contains("segment 0 from t = 0.000000 s to 0.005000 s")
+            && out.contains("segment 0 from t = 0.015000 s to 0.020000 s"),
+        "{out}"
+    );
+}
