@@ -606,9 +606,15 @@ impl GlobalLocal {
 
         let plan = best
             .map(|(_, segs)| self.finish_plan(problem, sim, segs, s, status.is_solved(), &stop));
-        if plan.is_some() && !status.is_solved() && status == PlanStatus::IterationLimit {
-            status = PlanStatus::Approximate;
+        // The statuses' rule (a candidate stopped by a limit is approximate,
+        // the limit in its reason), applied before the last event says it.
+        let outcome = PlanOutcome {
+            status,
+            plan,
+            reason,
         }
+        .normalised();
+        let (status, plan, reason) = (outcome.status, &outcome.plan, &outcome.reason);
         events.event(StepEvent {
             kind: StepKind::Finished,
             elapsed_secs: elapsed(),
@@ -636,15 +642,7 @@ impl GlobalLocal {
             .map(|(k, v)| (k.to_string(), v))
             .collect(),
         });
-        (
-            PlanOutcome {
-                status,
-                plan,
-                reason,
-            }
-            .normalised(),
-            times,
-        )
+        (outcome, times)
     }
 
     fn finish_plan(

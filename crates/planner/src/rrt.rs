@@ -826,7 +826,9 @@ pub(crate) fn attaching(
     }
 }
 
-/// Emits the `Finished` event for `plan` and returns the outcome.
+/// Emits the `Finished` event for `plan` and returns the outcome, its
+/// status by [`PlanOutcome::normalised`]'s rule (the event says both when
+/// they differ: "finished: Approximate (TimeLimit) ...").
 pub(crate) fn finish(
     events: &mut dyn EventSink,
     t_start: Instant,
@@ -839,23 +841,33 @@ pub(crate) fn finish(
     // nearest node is from the goal).
     let reason =
         (!status.is_solved()).then(|| description.trim_start_matches("finished: ").to_string());
+    let outcome = PlanOutcome {
+        status,
+        plan,
+        reason,
+    }
+    .normalised();
+    let description = if outcome.status == status {
+        description
+    } else {
+        description.replacen(
+            &format!("finished: {status:?}"),
+            &format!("finished: {:?} ({status:?})", outcome.status),
+            1,
+        )
+    };
     let mut e = StepEvent::note(
         StepKind::Finished,
         t_start.elapsed().as_secs_f64(),
         description,
     );
-    e.violations = plan.as_ref().and_then(metrics_violations);
-    e.plan_duration_secs = plan.as_ref().map(Plan::duration_secs);
-    e.within_tolerance = status.is_solved();
-    e.plan = plan.clone();
+    e.violations = outcome.plan.as_ref().and_then(metrics_violations);
+    e.plan_duration_secs = outcome.plan.as_ref().map(Plan::duration_secs);
+    e.within_tolerance = outcome.status.is_solved();
+    e.plan = outcome.plan.clone();
     e.timings = timings.iter().map(|(k, v)| (k.to_string(), *v)).collect();
     events.event(e);
-    PlanOutcome {
-        status,
-        plan,
-        reason,
-    }
-    .normalised()
+    outcome
 }
 
 /// [`already_at_goal`] for the sampling planners: the start lies in the

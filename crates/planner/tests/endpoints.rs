@@ -113,10 +113,12 @@ fn an_enclosed_goal_is_not_found_within_the_time_limit_with_a_reason_by_every_pl
                 planner.name()
             );
         }
-        // The reason holds what the last event says (after "finished: ").
-        let said = last.description.trim_start_matches("finished: ");
+        // The last event says the reason, or both say the same after the
+        // status ("... in 0.504 s after 3634 iterations, ...").
+        let after_status = |t: &str| t.split_once(" in ").map(|(_, rest)| rest.to_string());
         assert!(
-            last.description.contains(&reason) || reason.contains(said),
+            last.description.contains(&reason)
+                || after_status(&last.description).is_some_and(|d| reason.contains(&d)),
             "{}: {} / {reason}",
             planner.name(),
             last.description
