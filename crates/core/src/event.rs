@@ -1,6 +1,7 @@
 //! Planner step events: what each step did, for the app's steps tab, the
 //! CLI's step log (one JSON object per line) and replay.
 
+use crate::math::max_or_nan;
 use crate::plan::Plan;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -40,17 +41,18 @@ pub struct Violations {
 }
 
 impl Violations {
-    /// The largest of all.
+    /// The largest of all; NaN when any gap is NaN (a gap that cannot be
+    /// measured never passes a tolerance).
     pub fn max(&self) -> f64 {
         self.joints
             .iter()
             .copied()
-            .fold(self.start.max(self.goal), f64::max)
+            .fold(max_or_nan(self.start, self.goal), max_or_nan)
     }
 
-    /// The largest joint gap (0 without joints).
+    /// The largest joint gap (0 without joints; NaN when any is NaN).
     pub fn max_joint(&self) -> f64 {
-        self.joints.iter().copied().fold(0.0, f64::max)
+        self.joints.iter().copied().fold(0.0, max_or_nan)
     }
 }
 
@@ -158,5 +160,29 @@ impl StepEvent {
     /// One line of the step log.
     pub fn to_json_line(&self) -> String {
         serde_json::to_string(self).expect("an event always serialises")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_nan_gap_anywhere_makes_the_largest_nan() {
+        let v = |start: f64, joints: Vec<f64>, goal: f64| Violations {
+            start,
+            joints,
+            goal,
+        };
+        assert!(v(f64::NAN, vec![1.0], 0.0).max().is_nan());
+        assert!(v(0.0, vec![1.0], f64::NAN).max().is_nan());
+        assert!(v(0.0, vec![f64::NAN, 2.0], 0.0).max().is_nan());
+        assert!(v(0.0, vec![2.0, f64::NAN], 0.0).max().is_nan());
+        assert!(v(0.0, vec![2.0, f64::NAN], 0.0).max_joint().is_nan());
+        // NaN never passes a tolerance.
+        assert!(!(v(0.0, vec![f64::NAN], 0.0).max() <= 1e-6));
+        assert_eq!(v(0.5, vec![2.0, 1.0], 3.0).max(), 3.0);
+        assert_eq!(v(0.5, vec![2.0, 1.0], 3.0).max_joint(), 2.0);
+        assert_eq!(v(0.5, vec![], 0.0).max_joint(), 0.0);
     }
 }

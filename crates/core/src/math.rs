@@ -39,6 +39,17 @@ pub fn world_from_body_derivatives(rotation: &Vec3) -> [Mat3; 3] {
     [rz * ry * drx, rz * dry * rx, drz * ry * rx]
 }
 
+/// The larger of `a` and `b`, NaN when either is NaN (`f64::max` returns
+/// the other number and so hides a NaN). For gaps and violations, where a
+/// NaN must never look like 0 or pass a tolerance.
+pub fn max_or_nan(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
 /// Converts to the vector type of parry3d.
 pub fn to_parry(v: &Vec3) -> parry3d_f64::math::Vector {
     parry3d_f64::math::Vector::new(v.x, v.y, v.z)
@@ -72,6 +83,14 @@ mod tests {
         let r = world_from_body(&Vec3::new(0.0, 0.0, std::f64::consts::FRAC_PI_2));
         let forward = r * Vec3::x();
         assert!((forward - Vec3::y()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn max_or_nan_propagates_nan_from_either_side() {
+        assert!(max_or_nan(f64::NAN, 1.0).is_nan());
+        assert!(max_or_nan(1.0, f64::NAN).is_nan());
+        assert_eq!(max_or_nan(1.0, 2.0), 2.0);
+        assert_eq!(max_or_nan(-0.5, f64::NEG_INFINITY), -0.5);
     }
 
     #[test]

@@ -181,9 +181,18 @@ impl Quadrotor {
         ]))
     }
 
+    /// Smallest gravitational acceleration a problem may have, m/s². Every
+    /// planner flies around the hover thrust, which gravity sets (the local
+    /// search scales its actuator steps by it, the global search and the
+    /// sampling planners vary the actuators around it); with no gravity
+    /// there is no hover thrust to fly around. 0.1 m/s² is well below any
+    /// moon a quadcopter flies on (Titan 1.35, the Moon 1.62).
+    pub const MIN_GRAVITY: f64 = 0.1;
+
     /// Every problem with the properties at once: non-finite numbers,
     /// non-positive masses, lengths and coefficients (gravity may be zero,
-    /// rotor mass may be zero).
+    /// rotor mass may be zero). This is what a simulator needs; a problem
+    /// needs [`Self::planning_errors`] too.
     pub fn validate(&self) -> Result<(), Vec<String>> {
         let mut errors = Vec::new();
         for (key, v) in Self::KEYS.iter().zip(self.values()) {
@@ -197,6 +206,7 @@ impl Quadrotor {
         }
         // The hover value is only meaningful with valid masses and k1.
         let hover_known = errors.is_empty();
+        let hover = self.hover_actuator();
         if let Some(j) = self.inertia {
             if j.iter().any(|v| !v.is_finite() || *v <= 0.0) {
                 errors.push(format!(
@@ -209,7 +219,6 @@ impl Quadrotor {
             }
         }
         if let Some(d) = self.max_actuator {
-            let hover = self.hover_actuator();
             if !d.is_finite() || d <= 0.0 {
                 errors.push(format!(
                     "quadrotor.max_actuator is {d}; it must be a finite number > 0"
@@ -235,6 +244,30 @@ impl Quadrotor {
         } else {
             Err(errors)
         }
+    }
+
+    /// What planning needs beyond [`Self::validate`] (empty when it is
+    /// fine or when `validate` already fails): gravity of at least
+    /// [`Self::MIN_GRAVITY`], and a hover value the planners can scale by
+    /// (the local search divides by its square).
+    pub fn planning_errors(&self) -> Vec<String> {
+        if self.validate().is_err() {
+            return Vec::new();
+        }
+        if self.gravity < Self::MIN_GRAVITY {
+            return vec![format!(
+                "quadrotor.gravity is {}; planning needs at least {} m/s² (the planners fly around the hover thrust, which gravity sets)",
+                self.gravity,
+                Self::MIN_GRAVITY
+            )];
+        }
+        let hover = self.hover_actuator();
+        if !(hover > 1e-100 && hover < 1e100) {
+            return vec![format!(
+                "quadrotor: the hover actuator value mt·g/(4·k1) = {hover:e} is out of range (1e-100 to 1e100): check center_mass, rotor_mass, gravity and k1"
+            )];
+        }
+        Vec::new()
     }
 }
 
@@ -293,6 +326,31 @@ mod tests {
             ..Quadrotor::default()
         };
         assert_eq!(nan.validate().unwrap_err().len(), 2);
+    }
+
+    #[test]
+    fn a_hover_value_out_of_floating_point_range_is_rejected() {
+        let feather = Quadrotor {
+            center_mass: 1e-200,
+            rotor_mass: 0.0,
+            ..Quadrotor::default()
+        };
+        assert!(feather.validate().is_ok());
+        let errors = feather.planning_errors();
+        assert!(errors[0].contains("hover actuator value"), "{errors:?}");
+        // No gravity: a simulator can fly it, a planner cannot.
+        let weightless = Quadrotor {
+            gravity: 0.0,
+            ..Quadrotor::default()
+        };
+        assert!(weightless.validate().is_ok());
+        let errors = weightless.planning_errors();
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert!(
+            errors[0].starts_with("quadrotor.gravity is 0;"),
+            "{errors:?}"
+        );
+        assert!(Quadrotor::default().planning_errors().is_empty());
     }
 
     #[test]

@@ -34,6 +34,14 @@ pub enum SimError {
         /// Time at which it happened, s.
         time_secs: f64,
     },
+    /// The integrator took its largest number of steps before the end.
+    #[error("too many steps: the integrator took its limit of {steps} steps by t = {time_secs} s")]
+    TooManySteps {
+        /// Time reached, s.
+        time_secs: f64,
+        /// The step limit.
+        steps: u64,
+    },
 }
 
 /// A simulator of the quadrotor model. Object-safe; `Send + Sync` so

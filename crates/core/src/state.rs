@@ -11,6 +11,12 @@ pub const STATE_NAMES: [&str; STATE_DIM] = [
     "x", "y", "z", "roll", "pitch", "yaw", "u", "v", "w", "p", "q", "r",
 ];
 
+/// Largest pitch magnitude at which the Euler-angle model is defined, rad:
+/// `π/2 − 1e-9` (the Euler-rate matrix divides by `cos θ`). Problem
+/// validation accepts a start or goal only below it, and the simulators
+/// report divergence at it, so the two always agree.
+pub const MAX_ABS_PITCH: f64 = std::f64::consts::FRAC_PI_2 - 1e-9;
+
 /// The quadrotor's state. Serialised as an array of 12 numbers in the order
 /// of [`STATE_NAMES`].
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
@@ -68,13 +74,15 @@ impl State {
         self.to_array().iter().all(|v| v.is_finite())
     }
 
-    /// Largest absolute difference over the 12 variables (max norm).
+    /// Largest absolute difference over the 12 variables (max norm). NaN
+    /// when any difference is NaN: a gap that cannot be measured never
+    /// passes a tolerance.
     pub fn max_abs_diff(&self, other: &State) -> f64 {
         let (a, b) = (self.to_array(), other.to_array());
         a.iter()
             .zip(b.iter())
             .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
+            .fold(0.0, crate::math::max_or_nan)
     }
 }
 
@@ -101,6 +109,20 @@ mod tests {
         assert_eq!(s.rotation, Vec3::new(3.0, 4.0, 5.0));
         assert_eq!(s.ang_vel_in_body.z, 11.0);
         assert_eq!(s.to_array(), a);
+    }
+
+    #[test]
+    fn a_nan_difference_is_nan_not_zero() {
+        let a = State::default();
+        let mut b = State::default();
+        b.vel_in_body.y = f64::NAN;
+        assert!(a.max_abs_diff(&b).is_nan());
+        assert!(b.max_abs_diff(&a).is_nan());
+        // A NaN before a larger gap and after it: still NaN.
+        b.pos_in_world.x = 5.0;
+        assert!(a.max_abs_diff(&b).is_nan());
+        b.vel_in_body.y = 0.0;
+        assert_eq!(a.max_abs_diff(&b), 5.0);
     }
 
     #[test]

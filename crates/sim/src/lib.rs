@@ -158,10 +158,11 @@ fn run<const N: usize, S: OdeSystem<N>>(
     };
     result.map_err(|e| match e {
         IntegrationError::Diverged(time_secs) => SimError::Diverged { time_secs },
-        // Core has no "too many steps" error; the average step was too small.
-        IntegrationError::StepUnderflow(time_secs) | IntegrationError::TooManySteps(time_secs) => {
-            SimError::StepUnderflow { time_secs }
-        }
+        IntegrationError::StepUnderflow(time_secs) => SimError::StepUnderflow { time_secs },
+        IntegrationError::TooManySteps(time_secs) => SimError::TooManySteps {
+            time_secs,
+            steps: control.max_steps,
+        },
     })
 }
 

@@ -81,8 +81,8 @@ pub trait Dynamics {
 
 /// Largest pitch magnitude at which the Euler-angle model is still
 /// considered defined, rad: `π/2 − 1e-9` (the Euler-rate matrix divides by
-/// `cos θ`).
-pub const MAX_ABS_PITCH: f64 = std::f64::consts::FRAC_PI_2 - 1e-9;
+/// `cos θ`). The same constant as problem validation's.
+pub use quadplan_core::state::MAX_ABS_PITCH;
 
 /// The SPEC model for one quadrotor, with its constants precomputed.
 #[derive(Clone, Copy, Debug, PartialEq)]

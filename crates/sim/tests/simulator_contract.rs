@@ -172,7 +172,8 @@ fn tipping_over_to_ninety_degrees_pitch_is_divergence() {
     assert_eq!(r, Err(SimError::Diverged { time_secs: 0.0 }));
 }
 
-/// A step budget that is too small fails cleanly.
+/// A step budget that is too small fails cleanly, as too many steps (not
+/// as a step underflow: the steps were of a normal size).
 #[test]
 fn exhausted_step_budget_is_an_error() {
     let sim = Rk45Simulator::new(Rk45Settings {
@@ -181,7 +182,17 @@ fn exhausted_step_budget_is_an_error() {
     })
     .unwrap();
     let r = sim.end_state(&Quadrotor::default(), &moving_segment(3.0));
-    assert!(matches!(r, Err(SimError::StepUnderflow { .. })), "{r:?}");
+    assert!(
+        matches!(r, Err(SimError::TooManySteps { steps: 5, time_secs }) if time_secs > 0.0 && time_secs < 3.0),
+        "{r:?}"
+    );
+    let shown = r.unwrap_err().to_string();
+    assert!(
+        shown.contains("too many steps") && shown.contains("5 steps"),
+        "{shown}"
+    );
+    let r = sim.end_state_with_sensitivities(&Quadrotor::default(), &moving_segment(3.0));
+    assert!(matches!(r, Err(SimError::TooManySteps { .. })), "{r:?}");
 }
 
 /// SPEC planner step 1: bisection with a generic simulator finds the
@@ -235,4 +246,55 @@ fn registry_builds_rk45_from_params() {
     assert!((end.pos_in_world - Vec3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
     params.set("rel_tol", 0.0);
     assert!(registry.simulator("rk45", &params).is_err());
+}
+
+/// A step that must shrink below the smallest allowed is a step underflow,
+/// told apart from too many steps.
+#[test]
+fn a_step_below_the_minimum_is_a_step_underflow() {
+    let sim = Rk45Simulator::new(Rk45Settings {
+        rel_tol: 1e-12,
+        abs_tol: 1e-14,
+        min_step_secs: 0.5,
+        initial_step_secs: 0.6,
+        ..Rk45Settings::default()
+    })
+    .unwrap();
+    let r = sim.end_state(&Quadrotor::default(), &moving_segment(3.0));
+    assert!(matches!(r, Err(SimError::StepUnderflow { .. })), "{r:?}");
+}
+
+/// Problem validation and the simulator agree on the pitch: a start the
+/// problem accepts simulates, and the first pitch it refuses is the one
+/// the simulator calls diverged.
+#[test]
+fn validation_and_the_simulator_agree_on_the_largest_pitch() {
+    let sim = Rk45Simulator::default();
+    let quad = Quadrotor::default();
+    let with_pitch = |pitch: f64| {
+        let mut s = at_rest();
+        s.rotation.y = pitch;
+        s
+    };
+    let goal = State::at_rest(Vec3::new(1.0, 0.0, 1.0));
+    let problem = |pitch: f64| {
+        quadplan_core::Problem::new("pitch", quad, with_pitch(pitch), goal, Vec::new(), None)
+    };
+    let hover = [quad.hover_actuator(); 4];
+    let inside = quadplan_core::state::MAX_ABS_PITCH - 1e-12;
+    assert!(problem(inside).is_ok());
+    assert!(
+        sim.end_state(&quad, &segment(with_pitch(inside), hover, 0.0))
+            .is_ok()
+    );
+    for pitch in [
+        quadplan_core::state::MAX_ABS_PITCH,
+        std::f64::consts::FRAC_PI_2 - 5e-10,
+    ] {
+        assert!(problem(pitch).is_err(), "{pitch}");
+        assert_eq!(
+            sim.end_state(&quad, &segment(with_pitch(pitch), hover, 0.1)),
+            Err(SimError::Diverged { time_secs: 0.0 })
+        );
+    }
 }
