@@ -49,37 +49,20 @@ pub fn parse_params(
     pairs: &[String],
     descriptors: &[quadplan_core::ParamDescriptor],
 ) -> Result<ParamValues, Vec<String>> {
-    let mut values = ParamValues::default();
-    let mut errors = Vec::new();
-    for pair in pairs {
-        let Some((name, text)) = pair.split_once('=') else {
-            errors.push(format!("--param {pair:?}: expected NAME=VALUE"));
-            continue;
-        };
-        let name = name.trim();
-        match descriptors.iter().find(|d| d.name == name) {
-            Some(d) => match d.parse(text) {
-                Ok(v) => {
-                    values.set(name, v);
+    ParamValues::parse_assignments(pairs, descriptors).map_err(|errors| {
+        errors
+            .into_iter()
+            .map(|e| {
+                let unknown = !descriptors.iter().any(|d| d.name == e.name)
+                    && e.message.starts_with("unknown parameter");
+                if unknown {
+                    format!("--param: {} (see `quadplan-cli list`)", e.message)
+                } else {
+                    format!("--param {}", e.message)
                 }
-                Err(e) => errors.push(format!("--param {e}")),
-            },
-            None => {
-                let names: Vec<&str> = descriptors.iter().map(|d| d.name.as_str()).collect();
-                let hint = quadplan_core::params::nearest(name, &names)
-                    .map(|n| format!("; did you mean {n:?}?"))
-                    .unwrap_or_default();
-                errors.push(format!(
-                    "--param: unknown parameter {name:?}{hint} (see `quadplan-cli list`)"
-                ));
-            }
-        }
-    }
-    if errors.is_empty() {
-        Ok(values)
-    } else {
-        Err(errors)
-    }
+            })
+            .collect()
+    })
 }
 
 pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<ExitCode> {

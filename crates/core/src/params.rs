@@ -166,6 +166,48 @@ impl ParamValues {
         })
     }
 
+    /// Parses `NAME=VALUE` assignments (as the CLI's `--param` takes them)
+    /// against `descriptors`; every error at once, each naming the
+    /// assignment or the parameter. Unknown names get the nearest valid one
+    /// as a hint; an error whose `name` is not among `descriptors` is such
+    /// an unknown name (or an assignment without `=`, whose `name` is the
+    /// whole text).
+    pub fn parse_assignments<S: AsRef<str>>(
+        pairs: &[S],
+        descriptors: &[ParamDescriptor],
+    ) -> Result<Self, Vec<ParamError>> {
+        let mut values = Self::default();
+        let mut errors = Vec::new();
+        for pair in pairs {
+            let pair = pair.as_ref();
+            let Some((name, text)) = pair.split_once('=') else {
+                errors.push(ParamError {
+                    name: pair.to_string(),
+                    message: format!("{pair:?}: expected NAME=VALUE"),
+                });
+                continue;
+            };
+            let name = name.trim();
+            match descriptors.iter().find(|d| d.name == name) {
+                Some(d) => match d.parse(text) {
+                    Ok(v) => {
+                        values.set(name, v);
+                    }
+                    Err(message) => errors.push(ParamError {
+                        name: name.to_string(),
+                        message,
+                    }),
+                },
+                None => errors.push(unknown(name, descriptors)),
+            }
+        }
+        if errors.is_empty() {
+            Ok(values)
+        } else {
+            Err(errors)
+        }
+    }
+
     /// Checks every value: unknown names (with the nearest valid one),
     /// non-finite numbers, values out of range. Returns every error.
     pub fn validate(&self, descriptors: &[ParamDescriptor]) -> Result<(), Vec<ParamError>> {
@@ -180,16 +222,7 @@ impl ParamValues {
                         });
                     }
                 }
-                None => {
-                    let names: Vec<&str> = descriptors.iter().map(|d| d.name.as_str()).collect();
-                    let hint = nearest(name, &names)
-                        .map(|n| format!("; did you mean {n:?}?"))
-                        .unwrap_or_default();
-                    errors.push(ParamError {
-                        name: name.clone(),
-                        message: format!("unknown parameter {name:?}{hint}"),
-                    });
-                }
+                None => errors.push(unknown(name, descriptors)),
             }
         }
         if errors.is_empty() {
@@ -197,6 +230,18 @@ impl ParamValues {
         } else {
             Err(errors)
         }
+    }
+}
+
+/// "unknown parameter", with the nearest valid name as a hint.
+fn unknown(name: &str, descriptors: &[ParamDescriptor]) -> ParamError {
+    let names: Vec<&str> = descriptors.iter().map(|d| d.name.as_str()).collect();
+    let hint = nearest(name, &names)
+        .map(|n| format!("; did you mean {n:?}?"))
+        .unwrap_or_default();
+    ParamError {
+        name: name.to_string(),
+        message: format!("unknown parameter {name:?}{hint}"),
     }
 }
 
@@ -251,6 +296,27 @@ mod tests {
             unknown.message.contains("did you mean \"tolerance\""),
             "{}",
             unknown.message
+        );
+    }
+
+    #[test]
+    fn assignments_are_parsed_with_every_error_at_once() {
+        let d = descriptors();
+        let v = ParamValues::parse_assignments(&["tolerance=1e-3", " verbose = on"], &d).unwrap();
+        assert_eq!(v.get(&d, "tolerance"), 1e-3);
+        assert_eq!(v.get(&d, "verbose"), 1.0);
+        let e = ParamValues::parse_assignments(&["tolerence=1", "max_iterations=x", "nothing"], &d)
+            .unwrap_err();
+        assert_eq!(e.len(), 3, "{e:?}");
+        assert!(e[0].message.contains("did you mean \"tolerance\""), "{e:?}");
+        assert!(
+            e[1].message
+                .contains("max_iterations = \"x\" is not a number"),
+            "{e:?}"
+        );
+        assert!(
+            e[2].message.contains("\"nothing\": expected NAME=VALUE"),
+            "{e:?}"
         );
     }
 

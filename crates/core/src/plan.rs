@@ -90,7 +90,15 @@ impl Plan {
     /// Parses a plan from JSON text; `file` names it in errors.
     pub fn from_json_str(text: &str, file: &Path) -> Result<Self, LoadError> {
         let plan: Plan = serde_json::from_str(text)
-            .map_err(|e| LoadError::at(file, Some((e.line(), e.column())), e.to_string()))?;
+            // serde_json counts columns from 1 but says 0 at the start of
+            // a line (an empty file, an end inside a line break).
+            .map_err(|e| {
+                LoadError::at(
+                    file,
+                    Some((e.line().max(1), e.column().max(1))),
+                    e.to_string(),
+                )
+            })?;
         for (i, s) in plan.segments.iter().enumerate() {
             let bad = !s.start.is_finite()
                 || s.actuators.0.iter().any(|d| !d.is_finite() || *d < 0.0)
@@ -172,6 +180,17 @@ mod tests {
         let err = Plan::from_json_str(text, Path::new("bad.json")).unwrap_err();
         let msg = err.to_string();
         assert!(msg.starts_with("bad.json:2:"), "{msg}");
+    }
+
+    #[test]
+    fn an_empty_or_cut_off_file_names_a_real_column() {
+        // serde_json says column 0 here (found by fuzzing).
+        for text in ["", "{\"segments\": [\n"] {
+            let err = Plan::from_json_str(text, Path::new("cut.json")).unwrap_err();
+            let (place, _) = &err.errors[0];
+            let (line, column) = place.unwrap();
+            assert!(line >= 1 && column >= 1, "{err}");
+        }
     }
 
     #[test]

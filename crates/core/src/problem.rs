@@ -283,6 +283,7 @@ impl Problem {
     /// close to one is fine; see [`crate::validity`]).
     pub fn validate(&self) -> Vec<String> {
         let mut errors = self.quadrotor.validate().err().unwrap_or_default();
+        errors.extend(self.quadrotor.planning_errors());
         if self
             .bounds
             .min
@@ -314,9 +315,10 @@ impl Problem {
                 p.x, p.y, p.z, self.bounds.min, self.bounds.max
             ));
         }
-        if s.rotation.y.abs() >= std::f64::consts::FRAC_PI_2 {
+        if s.rotation.y.abs() >= crate::state::MAX_ABS_PITCH {
             errors.push(format!(
-                "{which} pitch must lie strictly between -π/2 and π/2"
+                "{which} pitch {} must lie strictly between -(π/2 − 1e-9) and π/2 − 1e-9, where the simulators are defined",
+                s.rotation.y
             ));
         }
         if self.quadrotor.validate().is_ok() && crate::validity::penetrates(self, s) {
@@ -361,9 +363,11 @@ impl Problem {
             .as_ref()
             .map(|q| *q.get_ref())
             .unwrap_or_default();
-        if let (Some(q), Err(list)) = (&raw.quadrotor, quadrotor.validate()) {
+        if let Some(q) = &raw.quadrotor {
+            let list = quadrotor.validate().err().unwrap_or_default();
             errors.extend(
                 list.into_iter()
+                    .chain(quadrotor.planning_errors())
                     .map(|m| (place(key_span(text, q.span(), &m)), m)),
             );
         }
@@ -514,15 +518,143 @@ pub fn load_problem(path: &Path) -> Result<Problem, LoadError> {
     Problem::from_toml_str(&text, path)
 }
 
-/// Reads a Wavefront OBJ file as one mesh obstacle per object.
+/// Reads a Wavefront OBJ file as one mesh obstacle per object (and per
+/// material, where the file names a material library beside it).
 pub fn load_obj(path: &Path) -> Result<Vec<Obstacle>, String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("cannot load OBJ file {}: {e}", path.display()))?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    obj_from_bytes(&bytes, path, |mtl| tobj::load_mtl(dir.join(mtl)))
+}
+
+/// Parses OBJ text already in memory as [`load_obj`] does; `path` names it
+/// in errors. Material libraries are not read (materials are not used), so
+/// an object is one obstacle whatever materials it names.
+pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<Vec<Obstacle>, String> {
+    obj_from_bytes(bytes, path, |_| Ok((Vec::new(), Default::default())))
+}
+
+fn obj_from_bytes(
+    bytes: &[u8],
+    path: &Path,
+    materials: impl Fn(&Path) -> tobj::MTLLoadResult,
+) -> Result<Vec<Obstacle>, String> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..tobj::LoadOptions::default()
     };
-    let (models, _materials) = tobj::load_obj(path, &options)
-        .map_err(|e| format!("cannot load OBJ file {}: {e}", path.display()))?;
+    check_obj_indices(bytes, path)?;
+    let mut reader = LineCounter {
+        rest: bytes,
+        newlines: 0,
+        line: 1,
+    };
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut reader, &options, materials).map_err(|e| {
+            format!(
+                "{}:{}: cannot load OBJ file: {e}",
+                path.display(),
+                reader.line
+            )
+        })?;
+    obstacles_from_models(models, path)
+}
+
+/// Checks that every face and line index of an OBJ file refers to an
+/// element that exists, naming the line where one does not. tobj 4.0.5
+/// does not check a relative (negative) index that reaches before the
+/// first element, nor a zero texture or normal index: its arithmetic on
+/// them overflows (a panic, or a wrong index that is then out of bounds).
+fn check_obj_indices(bytes: &[u8], path: &Path) -> Result<(), String> {
+    const KINDS: [(&str, &str); 3] = [
+        ("v", "vertex"),
+        ("vt", "texture coordinate"),
+        ("vn", "normal"),
+    ];
+    let text = String::from_utf8_lossy(bytes);
+    let kind_of = |line: &str| {
+        let first = line.split_whitespace().next()?;
+        KINDS.iter().position(|(k, _)| *k == first)
+    };
+    let mut totals = [0usize; 3];
+    for line in text.lines() {
+        if let Some(k) = kind_of(line) {
+            totals[k] += 1;
+        }
+    }
+    let mut seen = [0usize; 3];
+    for (number, line) in text.lines().enumerate() {
+        if let Some(k) = kind_of(line) {
+            seen[k] += 1;
+            continue;
+        }
+        let mut words = line.split_whitespace();
+        if !matches!(words.next(), Some("f" | "l")) {
+            continue;
+        }
+        for word in words {
+            for (k, part) in word.split('/').enumerate().take(3) {
+                let Ok(x) = part.parse::<isize>() else {
+                    // Empty (`1//3`) or not a number: tobj reports it.
+                    continue;
+                };
+                let (_, what) = KINDS[k];
+                let bad = if x == 0 {
+                    Some("indices start at 1".to_string())
+                } else if x < 0 {
+                    (x.unsigned_abs() > seen[k])
+                        .then(|| format!("only {} come before this line", seen[k]))
+                } else {
+                    (x.unsigned_abs() > totals[k]).then(|| format!("the file has {}", totals[k]))
+                };
+                if let Some(why) = bad {
+                    return Err(format!(
+                        "{}:{}: cannot load OBJ file: {what} index {x} refers to no {what} ({why})",
+                        path.display(),
+                        number + 1
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A reader over bytes that knows which line it read last (tobj's errors
+/// do not say).
+struct LineCounter<'a> {
+    rest: &'a [u8],
+    newlines: usize,
+    /// The line (from 1) the last read started on.
+    line: usize,
+}
+
+impl std::io::Read for LineCounter<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.rest.len().min(buf.len());
+        buf[..n].copy_from_slice(&self.rest[..n]);
+        std::io::BufRead::consume(self, n);
+        Ok(n)
+    }
+}
+
+impl std::io::BufRead for LineCounter<'_> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        Ok(self.rest)
+    }
+
+    fn consume(&mut self, n: usize) {
+        if n == 0 {
+            return;
+        }
+        self.line = self.newlines + 1;
+        self.newlines += self.rest[..n].iter().filter(|&&b| b == b'\n').count();
+        self.rest = &self.rest[n..];
+    }
+}
+
+fn obstacles_from_models(models: Vec<tobj::Model>, path: &Path) -> Result<Vec<Obstacle>, String> {
     let file = path
         .file_name()
         .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
@@ -617,6 +749,67 @@ position = [0.0, 0.0, 2.0]
             .unwrap_err()
             .to_string();
         assert!(e.contains("quad.toml:3:") && e.contains("cone"), "{e}");
+    }
+
+    #[test]
+    fn a_pitch_the_simulator_rejects_does_not_validate() {
+        let at = |pitch: f64| {
+            parse(&format!(
+                "[start]\nposition = [0.0, 0.0, 1.0]\nrotation = [0.0, {pitch:?}, 0.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n"
+            ))
+        };
+        let just_inside = crate::state::MAX_ABS_PITCH - 1e-12;
+        assert!(at(just_inside).is_ok());
+        assert!(at(-just_inside).is_ok());
+        // Between π/2 − 1e-9 and π/2: the simulators call it diverged.
+        for pitch in [
+            std::f64::consts::FRAC_PI_2 - 5e-10,
+            crate::state::MAX_ABS_PITCH,
+            -(std::f64::consts::FRAC_PI_2 - 5e-10),
+        ] {
+            let e = at(pitch).unwrap_err().to_string();
+            assert!(e.contains("quad.toml:1:1: start pitch"), "{e}");
+        }
+    }
+
+    #[test]
+    fn no_or_tiny_gravity_is_rejected_at_its_key() {
+        let with = |g: &str| {
+            parse(&format!(
+                "[quadrotor]\narm_length = 0.15\ngravity = {g}\n[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n"
+            ))
+        };
+        assert!(with("9.81").is_ok());
+        assert!(with("1.62").is_ok());
+        for g in ["0.0", "-9.81", "1e-300", "0.001"] {
+            let e = with(g).unwrap_err().to_string();
+            assert!(e.contains("quad.toml:3:1: quadrotor.gravity"), "{g}: {e}");
+        }
+    }
+
+    #[test]
+    fn obj_errors_name_the_file_and_line() {
+        let file = Path::new("scene.obj");
+        let e = parse_obj(b"o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", file).unwrap_err();
+        assert!(e.starts_with("scene.obj:5: cannot load OBJ file"), "{e}");
+        let e = parse_obj(b"# nothing\n", file).unwrap_err();
+        assert!(e.contains("scene.obj has no triangles"), "{e}");
+        let e = parse_obj(b"o a\nv 0 0 NaN\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", file).unwrap_err();
+        assert!(e.contains("scene.obj: a: a vertex is not finite"), "{e}");
+        // Indices tobj's arithmetic overflows on (found by fuzzing).
+        for (face, what) in [
+            ("f 1/-9/1 2/-9/1 3/-9/1", "texture coordinate index -9"),
+            ("f -4 -2 -1", "vertex index -4"),
+            ("f 1/0 2/0 3/0", "texture coordinate index 0"),
+            ("f 1//7 2//7 3//7", "normal index 7"),
+        ] {
+            let text = format!("o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\n{face}\n");
+            let e = parse_obj(text.as_bytes(), file).unwrap_err();
+            assert!(e.starts_with("scene.obj:7: cannot load OBJ file"), "{e}");
+            assert!(e.contains(what), "{e}");
+        }
+        let ok = parse_obj(b"o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", file).unwrap();
+        assert_eq!(ok.len(), 1);
     }
 
     #[test]
