@@ -4,6 +4,8 @@
 
 use std::path::PathBuf;
 
+pub mod fuzz;
+
 /// The demo problems in `assets/problems/`, by file stem, sorted.
 pub fn demo_problems() -> Vec<PathBuf> {
     problems_in("../assets/problems")
