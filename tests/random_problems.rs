@@ -17,6 +17,10 @@ use std::time::{Duration, Instant};
 
 /// Each planner's time limit, s.
 const TIME_LIMIT: f64 = 0.2;
+/// The limit of the exact-goal planners on a short hop: on this 2-core
+/// machine global-local joins even a 0.4 m hop at 1e-6 in about 0.9 s, so
+/// at 0.2 s no plan of theirs would ever reach the check.
+const HOP_TIME_LIMIT: f64 = 1.5;
 /// How late a run may return past its limit here before the test fails.
 const LATE: Duration = Duration::from_secs(2);
 /// Gap tolerance of the planners that have one, and of the check.
@@ -81,7 +85,9 @@ fn state_in(size: [f64; 3]) -> impl Strategy<Value = State> {
         })
 }
 
-fn problem() -> impl Strategy<Value = Problem> {
+/// A random valid problem, and whether its goal is a short hop from the
+/// start.
+fn problem() -> impl Strategy<Value = (Problem, bool)> {
     [2.0..6.0f64, 2.0..6.0f64, 1.5..3.0f64]
         .prop_flat_map(|size| {
             let boxes = prop::collection::vec(
@@ -111,16 +117,26 @@ fn problem() -> impl Strategy<Value = Problem> {
                 state_in(size),
                 state_in(size),
                 boxes,
+                prop::option::of([-0.4..0.4f64, -0.4..0.4f64, -0.3..0.3f64]),
             )
         })
         .prop_filter_map(
-            "start or goal inside a box",
-            |(size, quad, start, goal, boxes)| {
+            "start or goal inside a box or the bounds",
+            |(size, quad, start, goal, boxes, near)| {
+                // Some goals a short hop from the start, at rest, so that
+                // some runs solve within the short limit and their plans
+                // get checked.
+                let goal = match near {
+                    Some(d) => State::at_rest(start.pos_in_world + Vec3::from(d)),
+                    None => goal,
+                };
                 let bounds = Bounds {
                     min: [0.0; 3],
                     max: size,
                 };
-                Problem::new("random", quad, start, goal, boxes, Some(bounds)).ok()
+                Problem::new("random", quad, start, goal, boxes, Some(bounds))
+                    .ok()
+                    .map(|p| (p, near.is_some()))
             },
         )
 }
@@ -160,11 +176,16 @@ fn judge(
     }
 }
 
-fn run(planner: &dyn Planner, problem: &Problem, sim: &dyn Simulator, seed: u64) {
+fn run(planner: &dyn Planner, problem: &Problem, sim: &dyn Simulator, seed: u64, hop: bool) {
     let descriptors = planner.parameters();
     let mut params = ParamValues::default();
+    let limit = if hop && planner.capabilities().exact_goal {
+        HOP_TIME_LIMIT
+    } else {
+        TIME_LIMIT
+    };
     for (name, v) in [
-        ("time_limit", TIME_LIMIT),
+        ("time_limit", limit),
         ("seed", seed as f64),
         ("threads", 1.0),
         ("tolerance", TOLERANCE),
@@ -181,11 +202,12 @@ fn run(planner: &dyn Planner, problem: &Problem, sim: &dyn Simulator, seed: u64)
     .unwrap_or_else(|_| panic!("{name} panicked on\n{}", problem.to_toml()));
     let took = t0.elapsed();
     assert!(
-        took <= Duration::from_secs_f64(TIME_LIMIT) + LATE,
-        "{name} returned {took:?} after a {TIME_LIMIT} s limit on\n{}",
+        took <= Duration::from_secs_f64(limit) + LATE,
+        "{name} returned {took:?} after a {limit} s limit on\n{}",
         problem.to_toml()
     );
     let outcome = outcome.unwrap_or_else(|e| panic!("{name} refused a valid problem: {e}"));
+    eprintln!("{name}: {:?} in {took:.2?}", outcome.status);
     if outcome.status == PlanStatus::Solved {
         let plan = outcome
             .plan
@@ -202,7 +224,7 @@ fn run(planner: &dyn Planner, problem: &Problem, sim: &dyn Simulator, seed: u64)
 
 proptest! {
     #![proptest_config(Config {
-        cases: 6,
+        cases: 10,
         failure_persistence: None,
         rng_seed: RngSeed::Fixed(20261214),
         // A failing case is reported as it is; shrinking reruns planners.
@@ -211,11 +233,11 @@ proptest! {
     })]
 
     #[test]
-    fn every_planner_survives_random_valid_problems(problem in problem(), seed in 0..1000u64) {
+    fn every_planner_survives_random_valid_problems((problem, hop) in problem(), seed in 0..1000u64) {
         let registry = quadplan_planner::builtin_registry();
         let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
         for planner in registry.planners() {
-            run(planner.as_ref(), &problem, sim.as_ref(), seed);
+            run(planner.as_ref(), &problem, sim.as_ref(), seed, hop);
         }
     }
 }
