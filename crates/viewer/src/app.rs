@@ -7,6 +7,7 @@ use crate::exploration::ExplorationLines;
 use crate::files::{Dialog, DialogResult, FileRequest};
 use crate::params_ui::ParamEditor;
 use crate::playback::{Playback, ShownPlan};
+use crate::sampling::{OnArrival, PlanSampler, Purpose, Sampled};
 use crate::table::{SegmentRows, plan_rows, to_csv, value_columns};
 use crate::view3d::Scene3dState;
 use crate::worker::{PlannerRun, WorkerMessage};
@@ -225,6 +226,18 @@ pub struct QuadplanApp {
     shown: Option<ShownPlan>,
     shown_rev: u64,
     shown_step: Option<usize>,
+    /// Samples plans for display off the UI thread (`None`: the thread
+    /// could not start; plans are then sampled in place).
+    sampler: Option<PlanSampler>,
+    /// The newest plan asked to be shown, still being sampled.
+    pending_show: Option<u64>,
+    /// Table windows whose samples are still being made.
+    pending_tables: usize,
+    /// How long a frame may wait for pending samples (zero: never).
+    sample_wait: std::time::Duration,
+    /// The problem as the sampler sees it, with the revision it was taken at.
+    problem_snapshot: Option<(u64, Arc<Problem>)>,
+    sampler_woken: bool,
     playback: Playback,
     tables: Vec<TableWindow>,
     next_table_id: u64,
@@ -367,6 +380,12 @@ impl QuadplanApp {
             shown: None,
             shown_rev: 1,
             shown_step: None,
+            sampler: PlanSampler::new().ok(),
+            pending_show: None,
+            pending_tables: 0,
+            sample_wait: std::time::Duration::ZERO,
+            problem_snapshot: None,
+            sampler_woken: false,
             playback: Playback::default(),
             tables: Vec::new(),
             next_table_id: 1,
@@ -514,6 +533,11 @@ impl QuadplanApp {
         self.tab = tab;
     }
 
+    /// The tab shown in the left panel.
+    pub fn tab(&self) -> Tab {
+        self.tab
+    }
+
     /// How the 3D view draws the quadcopter and the trajectory.
     pub fn style(&self) -> &ViewStyle {
         &self.style
@@ -599,7 +623,12 @@ impl QuadplanApp {
         self.tab = Tab::Steps;
         if let Some(i) = self.steps.iter().rposition(|e| e.plan.is_some()) {
             let plan = self.steps[i].plan.clone().expect("has a plan");
-            self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
+            self.show_plan(
+                step_label(i, &self.steps[i]),
+                plan,
+                Some(i),
+                OnArrival::Keep,
+            );
         }
         self.message = Some((format!("Opened {}", path.display()), false));
     }
@@ -651,6 +680,8 @@ impl QuadplanApp {
         self.shown = None;
         self.shown_step = None;
         self.shown_rev += 1;
+        // A plan of the old problem still being sampled is not shown.
+        self.pending_show = None;
         self.playback = Playback::default();
         self.scene3d.reframe(&self.problem.bounds);
         self.bump_problem();
@@ -670,15 +701,13 @@ impl QuadplanApp {
                 .map_or(ends, |b| b.union(&ends))
                 .padded(DEFAULT_BOUNDS_PADDING);
         }
-        if let Some(s) = self.shown.take() {
-            let sim = self.simulator();
-            self.shown = Some(match sim {
-                Ok(sim) => ShownPlan::new(s.label, s.plan, &self.problem, sim.as_ref()),
-                Err(_) => s,
-            });
-            self.shown_rev += 1;
-        }
         self.bump_problem();
+        // The shown plan is sampled again against the edited problem; the
+        // old samples stay in view until the new ones arrive.
+        if let Some(s) = &self.shown {
+            let (label, plan) = (s.label.clone(), s.plan.clone());
+            let _ = self.request_show(label, plan, self.shown_step, OnArrival::Keep);
+        }
     }
 
     fn bump_problem(&mut self) {
@@ -745,7 +774,7 @@ impl QuadplanApp {
                     || path.display().to_string(),
                     |f| f.to_string_lossy().into_owned(),
                 );
-                self.show_plan(label, plan, None);
+                self.show_plan(label, plan, None, OnArrival::Keep);
                 self.message = Some((format!("Opened {}", path.display()), false));
             }
             Err(e) => self.message = Some((e.to_string(), true)),
@@ -777,16 +806,138 @@ impl QuadplanApp {
             .map_err(|e| e.into_iter().map(|e| e.message).collect())
     }
 
-    fn show_plan(&mut self, label: String, plan: Plan, step: Option<usize>) {
-        match self.simulator() {
-            Ok(sim) => {
-                self.shown = Some(ShownPlan::new(label, plan, &self.problem, sim.as_ref()));
+    /// Shows `plan` once it is sampled (off the UI thread), then sets the
+    /// clock as `then` says. A newer request supersedes one not yet shown.
+    fn show_plan(&mut self, label: String, plan: Plan, step: Option<usize>, then: OnArrival) {
+        if let Err(e) = self.request_show(label, plan, step, then) {
+            self.message = Some((format!("cannot simulate: {}", e.join("; ")), true));
+        }
+    }
+
+    fn request_show(
+        &mut self,
+        label: String,
+        plan: Plan,
+        step: Option<usize>,
+        then: OnArrival,
+    ) -> Result<(), Vec<String>> {
+        let id = self.request_samples(label, plan, Purpose::Show { step, then })?;
+        self.pending_show = Some(id);
+        Ok(())
+    }
+
+    /// Hands `plan` to the sampling thread (or, without one, samples it
+    /// here and applies it at once).
+    fn request_samples(
+        &mut self,
+        label: String,
+        plan: Plan,
+        purpose: Purpose,
+    ) -> Result<u64, Vec<String>> {
+        let sim = self.simulator()?;
+        let problem = match &self.problem_snapshot {
+            Some((rev, p)) if *rev == self.problem_rev => p.clone(),
+            _ => {
+                let p = Arc::new(self.problem.clone());
+                self.problem_snapshot = Some((self.problem_rev, p.clone()));
+                p
+            }
+        };
+        if matches!(purpose, Purpose::Table) {
+            self.pending_tables += 1;
+        }
+        match &mut self.sampler {
+            Some(sampler) => Ok(sampler.submit(label, plan, problem, sim, purpose)),
+            None => {
+                let shown = ShownPlan::new(label, plan, &problem, sim.as_ref());
+                self.pending_show = None;
+                self.apply_sampled(Sampled {
+                    id: 0,
+                    shown,
+                    purpose,
+                });
+                Ok(0)
+            }
+        }
+    }
+
+    fn apply_sampled(&mut self, s: Sampled) {
+        match s.purpose {
+            Purpose::Show { step, then } => {
+                if self.sampler.is_some() && self.pending_show != Some(s.id) {
+                    return; // superseded
+                }
+                self.pending_show = None;
+                let d = s.shown.duration_secs();
+                self.shown = Some(s.shown);
                 self.shown_step = step;
                 self.shown_rev += 1;
-                let d = self.shown.as_ref().map_or(0.0, ShownPlan::duration_secs);
-                self.playback.seek(self.playback.time_secs, d);
+                match then {
+                    OnArrival::Keep => self.playback.seek(self.playback.time_secs, d),
+                    OnArrival::PauseAt(t) => {
+                        self.playback.seek(t, d);
+                        self.playback.playing = false;
+                    }
+                    OnArrival::PlayFromStart => self.playback.play_from_start(),
+                }
             }
-            Err(e) => self.message = Some((format!("cannot simulate: {}", e.join("; ")), true)),
+            Purpose::Table => {
+                self.pending_tables = self.pending_tables.saturating_sub(1);
+                self.open_table(s.shown.label, s.shown.samples);
+            }
+        }
+    }
+
+    /// Whether plans asked to be shown (or opened as tables) are still
+    /// being sampled.
+    pub fn is_sampling(&self) -> bool {
+        self.pending_show.is_some() || self.pending_tables > 0
+    }
+
+    /// Lets each frame wait up to `wait` for pending samples before it
+    /// draws (default zero: a frame never waits). For UI tests that step
+    /// frames faster than a plan samples and expect it shown.
+    pub fn with_sample_wait(mut self, wait: std::time::Duration) -> Self {
+        self.sample_wait = wait;
+        self
+    }
+
+    /// Blocks until every pending plan is sampled and applied, or `timeout`
+    /// passes; whether nothing is pending. Never called by the UI itself.
+    pub fn wait_for_samples(&mut self, timeout: std::time::Duration) -> bool {
+        let deadline = std::time::Instant::now() + timeout;
+        while self.is_sampling() {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            match self.sampler.as_ref().and_then(|s| s.wait(left)) {
+                Some(s) => self.apply_sampled(s),
+                None => break,
+            }
+        }
+        !self.is_sampling()
+    }
+
+    /// Applies the samples that have arrived (waiting up to `sample_wait`
+    /// for pending ones).
+    fn poll_sampler(&mut self, ctx: &egui::Context) {
+        let Some(sampler) = &self.sampler else {
+            return;
+        };
+        if !self.sampler_woken {
+            let ctx = ctx.clone();
+            sampler.set_wake(move || ctx.request_repaint());
+            self.sampler_woken = true;
+        }
+        for s in sampler.ready() {
+            self.apply_sampled(s);
+        }
+        if self.is_sampling() && !self.sample_wait.is_zero() {
+            self.wait_for_samples(self.sample_wait);
+        }
+        if self.is_sampling() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(50));
         }
     }
 
@@ -808,7 +959,13 @@ impl QuadplanApp {
         };
         self.sequence = None;
         self.follow_held = true;
-        self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
+        self.show_plan(
+            step_label(i, &self.steps[i]),
+            plan,
+            Some(i),
+            OnArrival::PlayFromStart,
+        );
+        // Playing now holds the follow checkbox while the plan samples.
         self.playback.play_from_start();
     }
 
@@ -820,7 +977,12 @@ impl QuadplanApp {
         };
         self.sequence = None;
         self.follow_held = true;
-        self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
+        self.show_plan(
+            step_label(i, &self.steps[i]),
+            plan,
+            Some(i),
+            OnArrival::PauseAt(0.0),
+        );
         self.playback.seek(0.0, 0.0);
         self.playback.playing = false;
     }
@@ -873,7 +1035,12 @@ impl QuadplanApp {
             return;
         };
         if let Some(plan) = self.steps.get(i).and_then(|e| e.plan.clone()) {
-            self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
+            self.show_plan(
+                step_label(i, &self.steps[i]),
+                plan,
+                Some(i),
+                OnArrival::PauseAt(0.0),
+            );
             self.playback.seek(0.0, 0.0);
             self.playback.playing = false;
         } else {
@@ -943,17 +1110,9 @@ impl QuadplanApp {
         let Some(plan) = self.steps.get(i).and_then(|e| e.plan.clone()) else {
             return;
         };
-        match self.simulator() {
-            Ok(sim) => {
-                let s = ShownPlan::new(
-                    step_label(i, &self.steps[i]),
-                    plan,
-                    &self.problem,
-                    sim.as_ref(),
-                );
-                self.open_table(s.label.clone(), s.samples);
-            }
-            Err(e) => self.message = Some((format!("cannot simulate: {}", e.join("; ")), true)),
+        let label = step_label(i, &self.steps[i]);
+        if let Err(e) = self.request_samples(label, plan, Purpose::Table) {
+            self.message = Some((format!("cannot simulate: {}", e.join("; ")), true));
         }
     }
 
@@ -1049,10 +1208,9 @@ impl QuadplanApp {
                             ));
                             if let Some(plan) = outcome.plan {
                                 let label = format!("result ({:?})", outcome.status);
-                                self.show_plan(label, plan, None);
+                                let at = OnArrival::PauseAt(self.show_result_at.unwrap_or(0.0));
+                                self.show_plan(label, plan, None, at);
                                 latest_plan = None;
-                                let d = self.shown.as_ref().map_or(0.0, ShownPlan::duration_secs);
-                                self.playback.seek(self.show_result_at.unwrap_or(0.0), d);
                                 self.playback.playing = false;
                             }
                         }
@@ -1071,7 +1229,12 @@ impl QuadplanApp {
         if let (Some(i), true, false) = (latest_plan, self.follow_latest, self.follow_held)
             && let Some(plan) = self.steps[i].plan.clone()
         {
-            self.show_plan(step_label(i, &self.steps[i]), plan, Some(i));
+            self.show_plan(
+                step_label(i, &self.steps[i]),
+                plan,
+                Some(i),
+                OnArrival::Keep,
+            );
         }
     }
 
@@ -2192,6 +2355,7 @@ impl eframe::App for QuadplanApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.poll_worker();
+        self.poll_sampler(&ctx);
         self.poll_dialog();
         if self.dialog.is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
@@ -2319,11 +2483,13 @@ mod tests {
             actuators: quadplan_core::Actuators::uniform(hover),
             duration: 1.0,
         }]);
-        a.show_plan("test".into(), plan.clone(), None);
+        a.show_plan("test".into(), plan.clone(), None, OnArrival::Keep);
+        assert!(a.wait_for_samples(std::time::Duration::from_secs(30)));
         let path = dir.join("p.json");
         a.save_plan_to(&path);
         a.shown = None;
         a.open_plan_file(&path);
+        assert!(a.wait_for_samples(std::time::Duration::from_secs(30)));
         let shown = a.shown().expect("shown");
         assert_eq!(shown.plan.segments, plan.segments);
         assert!((shown.duration_secs() - 1.0).abs() < 1e-9);

@@ -23,6 +23,7 @@ pub mod playback;
 pub mod plot;
 pub mod quadrotor_panel;
 pub mod render3d;
+pub mod sampling;
 pub mod table;
 pub mod view3d;
 pub mod worker;

@@ -14,7 +14,11 @@ fn harness() -> Harness<'static, QuadplanApp> {
     let mut h = Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .with_pixels_per_point(1.0)
-        .build_eframe(|cc| QuadplanApp::new(cc));
+        // Each frame waits for a plan's samples (made off the UI thread),
+        // as in ui.rs's flow tests.
+        .build_eframe(|cc| {
+            QuadplanApp::new(cc).with_sample_wait(std::time::Duration::from_secs(20))
+        });
     h.run_steps(3);
     h
 }

@@ -37,10 +37,17 @@ fn build(builder: HarnessBuilder<QuadplanApp>) -> Harness<'static, QuadplanApp> 
         .with_size(SIZE)
         .with_pixels_per_point(1.0)
         .with_step_dt(1.0 / 30.0)
-        .build_eframe(|cc| QuadplanApp::new(cc));
+        // Plans are sampled off the UI thread; these flow tests step frames
+        // faster than that and expect a plan shown the frame after it is
+        // asked for, so each frame waits for pending samples here.
+        // `a_large_plan_samples_off_the_ui_thread` runs without the wait.
+        .build_eframe(|cc| QuadplanApp::new(cc).with_sample_wait(SAMPLE_WAIT));
     h.run_steps(3);
     h
 }
+
+/// How long a flow test's frame may wait for a plan's samples.
+const SAMPLE_WAIT: Duration = Duration::from_secs(20);
 
 /// The app on a harness without a renderer: the UI flow, no pixels, no GPU.
 /// The app sees no wgpu render state and draws its 3D view as plain lines.
@@ -714,4 +721,50 @@ fn the_quadcopter_is_drawn_larger_by_default_and_its_collision_body_on_request()
         with > without + 30,
         "collision body drawn: {without} -> {with}"
     );
+}
+
+/// Opening a plan that takes a long time to sample (a 1000 s hover: 200 001
+/// samples at the check's 5 ms) does not block the frame: the frames after
+/// it return while the samples are still being made on their own thread,
+/// the UI keeps answering clicks, and the plan shows once sampled.
+#[test]
+fn a_large_plan_samples_off_the_ui_thread() {
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .with_pixels_per_point(1.0)
+        .build_eframe(|cc| QuadplanApp::new(cc));
+    h.run_steps(2);
+    let start = h.state().problem().start;
+    let hover = h.state().problem().quadrotor.hover_actuator();
+    let plan = quadplan_core::Plan::from_segments(vec![quadplan_core::Segment {
+        start,
+        actuators: quadplan_core::Actuators::uniform(hover),
+        duration: 1000.0,
+    }]);
+    let dir = std::env::temp_dir().join(format!("quadplan-large-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("large.json");
+    std::fs::write(&path, plan.to_json()).unwrap();
+
+    h.state_mut().open_plan_file(&path);
+    assert!(h.state().is_sampling());
+    h.step();
+    h.step();
+    assert!(
+        h.state().is_sampling() && h.state().shown().is_none(),
+        "two frames went by while the plan was still sampling"
+    );
+    // The UI still answers: a click switches tabs while it samples.
+    h.get_by_label("Quadrotor").click();
+    h.step();
+    h.step();
+    assert_eq!(h.state().tab(), Tab::Quadrotor);
+    let shown = step_until(&mut h, Duration::from_secs(120), |a| a.shown().is_some());
+    assert!(shown, "the plan never showed");
+    let s = h.state().shown().unwrap();
+    assert_eq!(s.plan.segments, plan.segments);
+    assert!(s.samples.len() > 200_000, "{}", s.samples.len());
+    assert!((s.duration_secs() - 1000.0).abs() < 1e-9);
+    assert!(!h.state().is_sampling());
+    std::fs::remove_dir_all(&dir).ok();
 }
