@@ -499,10 +499,9 @@ fn check_obj(input: &[u8]) -> Result<String, String> {
             // a body at a few places touches it and how far it is.
             let scene = Scene::new(obstacles);
             let quad = Quadrotor::default();
-            let centre = scene.bounds().map_or_else(
-                || Vec3::zeros(),
-                |b| (Vec3::from(b.min) + Vec3::from(b.max)) / 2.0,
-            );
+            let centre = scene.bounds().map_or_else(Vec3::zeros, |b| {
+                (Vec3::from(b.min) + Vec3::from(b.max)) / 2.0
+            });
             for pos in [centre, Vec3::zeros(), Vec3::new(0.5, 0.25, 0.125)] {
                 let mut s = State::at_rest(pos);
                 s.rotation = Vec3::new(0.3, -0.2, 1.0);

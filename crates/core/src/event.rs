@@ -180,7 +180,8 @@ mod tests {
         assert!(v(0.0, vec![2.0, f64::NAN], 0.0).max().is_nan());
         assert!(v(0.0, vec![2.0, f64::NAN], 0.0).max_joint().is_nan());
         // NaN never passes a tolerance.
-        assert!(!(v(0.0, vec![f64::NAN], 0.0).max() <= 1e-6));
+        let passes = v(0.0, vec![f64::NAN], 0.0).max() <= 1e-6;
+        assert!(!passes);
         assert_eq!(v(0.5, vec![2.0, 1.0], 3.0).max(), 3.0);
         assert_eq!(v(0.5, vec![2.0, 1.0], 3.0).max_joint(), 2.0);
         assert_eq!(v(0.5, vec![], 0.0).max_joint(), 0.0);

@@ -262,7 +262,7 @@ impl Quadrotor {
             )];
         }
         let hover = self.hover_actuator();
-        if !(hover > 1e-100 && hover < 1e100) {
+        if !(1e-100..1e100).contains(&hover) {
             return vec![format!(
                 "quadrotor: the hover actuator value mt·g/(4·k1) = {hover:e} is out of range (1e-100 to 1e100): check center_mass, rotor_mass, gravity and k1"
             )];

@@ -7,9 +7,9 @@
 
 use crate::playback::ShownPlan;
 use quadplan_core::{Plan, Problem, Simulator};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
+use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Name of the sampling thread.
 pub const SAMPLER_THREAD_NAME: &str = "quadplan-sampler";
@@ -161,13 +161,6 @@ impl PlanSampler {
 
     /// Waits up to `timeout` for the next result.
     pub fn wait(&self, timeout: Duration) -> Option<Sampled> {
-        let deadline = Instant::now() + timeout;
-        match self
-            .rx
-            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
-        {
-            Ok(s) => Some(s),
-            Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => None,
-        }
+        self.rx.recv_timeout(timeout).ok()
     }
 }
