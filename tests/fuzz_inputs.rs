@@ -6,16 +6,19 @@
 //! (`tests/fuzz/regressions/`) stays fixed.
 
 use proptest::prelude::*;
-use proptest::test_runner::Config;
+use proptest::test_runner::{Config, RngSeed};
 use quadplan_tests::fuzz::{self, Rng, Target, Verdict};
 
-/// Cases per target: each a few seconds in the test profile.
-const CASES: u32 = 1500;
+/// Cases per target: one to two seconds each in the test profile.
+const CASES: u32 = 5000;
 
+/// A fixed stream, so that a failure here fails every run alike; the
+/// long-running driver (docs/fuzzing.md) is what explores.
 fn config() -> Config {
     Config {
         cases: CASES,
         failure_persistence: None,
+        rng_seed: RngSeed::Fixed(0x5eed_f022),
         ..Config::default()
     }
 }
