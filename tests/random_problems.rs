@@ -21,8 +21,11 @@ const TIME_LIMIT: f64 = 0.2;
 /// machine global-local joins even a 0.4 m hop at 1e-6 in about 0.9 s, so
 /// at 0.2 s no plan of theirs would ever reach the check.
 const HOP_TIME_LIMIT: f64 = 1.5;
-/// How late a run may return past its limit here before the test fails.
-const LATE: Duration = Duration::from_secs(2);
+/// How late a run may return past its limit here before the test fails:
+/// a hang, not a measurement (runs here share two cores with the rest of
+/// the test suite; one returned 2.4 s late at a load average of 7.6). How
+/// late runs return is measured by `quadplan-cli bench overshoot`.
+const LATE: Duration = Duration::from_secs(5);
 /// Gap tolerance of the planners that have one, and of the check.
 const TOLERANCE: f64 = 1e-6;
 

@@ -700,7 +700,16 @@ pub(crate) fn start_within_tolerance(
 ) -> Option<PlanOutcome> {
     let at_goal = problem.start.max_abs_diff(&problem.goal) <= tolerance;
     let why = format!("within the tolerance {tolerance:.1e} of the goal");
-    already_at_goal(problem, sim, planner, seed, at_goal, &why, events)
+    already_at_goal(
+        problem,
+        sim,
+        planner,
+        seed,
+        at_goal,
+        &why,
+        PlanStatus::Solved,
+        events,
+    )
 }
 
 /// The answer when the start already counts as the goal (`at_goal`, for
@@ -715,11 +724,13 @@ pub(crate) fn already_at_goal(
     seed: u64,
     at_goal: bool,
     why: &str,
+    status: PlanStatus,
     events: &mut dyn EventSink,
 ) -> Option<PlanOutcome> {
     if !at_goal {
         return None;
     }
+    let exact = status.is_solved();
     let segment = Segment {
         start: problem.start,
         actuators: Actuators::uniform(problem.quadrotor.hover_actuator()),
@@ -731,20 +742,20 @@ pub(crate) fn already_at_goal(
         vec![segment],
         planner,
         seed,
-        true,
+        exact,
         &Termination::never(),
     );
     events.event(StepEvent {
         kind: StepKind::Finished,
         elapsed_secs: 0.0,
         description: format!(
-            "finished: Solved at once: the start is {why} (goal error {:.3e}); the plan is one segment of 0 s",
+            "finished: {status:?} at once: the start is {why} (goal error {:.3e}); the plan is one segment of 0 s",
             problem.start.max_abs_diff(&problem.goal)
         ),
         iterations: None,
         violations: metrics_violations(&plan),
         plan_duration_secs: Some(0.0),
-        within_tolerance: true,
+        within_tolerance: exact,
         plan: Some(plan.clone()),
         min_clearance_m: None,
         trust_radius: None,
@@ -752,9 +763,9 @@ pub(crate) fn already_at_goal(
         timings: Default::default(),
     });
     Some(PlanOutcome {
-        status: PlanStatus::Solved,
+        status,
         plan: Some(plan),
-        reason: None,
+        reason: (!exact).then(|| format!("the start is {why}, not at the goal state")),
     })
 }
 

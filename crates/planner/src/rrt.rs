@@ -870,6 +870,11 @@ pub(crate) fn finish(
     outcome
 }
 
+/// Largest gap between start and goal at which a start in the goal region
+/// counts as the exact goal state (the default tolerance of the exact-goal
+/// planners).
+const START_AT_GOAL_TOLERANCE: f64 = 1e-6;
+
 /// [`already_at_goal`] for the sampling planners: the start lies in the
 /// goal region.
 pub(crate) fn start_in_goal_region(
@@ -887,6 +892,12 @@ pub(crate) fn start_in_goal_region(
         s.seed,
         inside,
         "in the goal region",
+        // Exact only when the start is the goal state itself.
+        if problem.start.max_abs_diff(&problem.goal) <= START_AT_GOAL_TOLERANCE {
+            PlanStatus::Solved
+        } else {
+            PlanStatus::GoalRegion
+        },
         events,
     )
 }
