@@ -146,3 +146,34 @@ fn a_segment_that_passes_through_an_obstacle_between_coarse_samples_is_caught() 
         "{first}"
     );
 }
+
+#[test]
+fn a_spinning_collision_sphere_a_millimetre_from_a_wall_is_certified_without_bisection() {
+    // Turning leaves a ball in place: only its centre's motion counts.
+    let quad = Quadrotor {
+        collision: Some(quadplan_core::CollisionShape::Sphere(0.2)),
+        ..Quadrotor::default()
+    };
+    let wall = Bounds {
+        min: [0.201, -1.0, 0.0],
+        max: [0.3, 1.0, 2.0],
+    };
+    let start = State {
+        ang_vel_in_body: Vec3::new(0.0, 0.0, 100.0),
+        ..State::at_rest(Vec3::new(0.0, 0.0, 1.0))
+    };
+    let bounds = Bounds {
+        min: [-2.0, -2.0, 0.0],
+        max: [2.0, 2.0, 2.0],
+    };
+    let goal = State::at_rest(Vec3::new(-1.0, 0.0, 1.0));
+    let problem = Problem::new("ball", quad, start, goal, vec![wall], Some(bounds)).unwrap();
+    let plan = Plan::from_segments(vec![Segment {
+        start,
+        actuators: Actuators::uniform(problem.quadrotor.hover_actuator()),
+        duration: 0.02,
+    }]);
+    let check = check_plan(&problem, &Rk45Simulator::default(), &plan).unwrap();
+    assert!(check.certificate.certified(), "{:?}", check.certificate);
+    assert_eq!(check.certificate.proved, 4, "{:?}", check.certificate);
+}

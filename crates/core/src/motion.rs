@@ -168,7 +168,8 @@ struct SpeedBound {
     thrust: f64,
     /// g.
     gravity: f64,
-    /// ρ: the body's radius about its centre, m.
+    /// ρ: the body's radius about its centre, m (0 for a collision sphere,
+    /// which turning leaves in place).
     radius: f64,
 }
 
@@ -192,9 +193,15 @@ impl SpeedBound {
             gyro: gmax / 3f64.sqrt(),
             thrust: (quad.k1 * d.iter().sum::<f64>() / m).abs(),
             gravity: quad.gravity.abs(),
-            radius: crate::scene::body_shape(quad, &State::default(), 0.0)
-                .0
-                .radius(),
+            // A ball turns into itself: only its centre's motion counts.
+            radius: match quad.collision_shape() {
+                crate::quadrotor::CollisionShape::Sphere(_) => 0.0,
+                crate::quadrotor::CollisionShape::Box(_) => {
+                    crate::scene::body_shape(quad, &State::default(), 0.0)
+                        .0
+                        .radius()
+                }
+            },
         }
     }
 
