@@ -4,11 +4,15 @@
 //! Throughput is one element per segment, so criterion prints
 //! "segments per second" as `elem/s`.
 //!
+//! Each case runs for both pairs of the simulator: `dop853` (the default)
+//! and `dopri5` (the 5(4) pair, the default before), so one run gives the
+//! before and after.
+//!
 //! `cargo bench -p quadplan-sim -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use quadplan_core::{Actuators, Quadrotor, Segment, Simulator, State};
-use quadplan_sim::Rk45Simulator;
+use quadplan_sim::{Method, Rk45Settings, Rk45Simulator};
 use std::hint::black_box;
 
 /// A fixed set of segments (an LCG, so every run measures the same work).
@@ -40,10 +44,22 @@ fn segments(count: usize) -> Vec<Segment> {
 }
 
 fn bench(c: &mut Criterion) {
-    let sim = Rk45Simulator::default();
+    for (label, method) in [("dop853", Method::Dop853), ("dopri5", Method::Dopri5)] {
+        bench_method(c, label, method);
+    }
+}
+
+/// The default simulator with the pair `method`; `dop853` is the default,
+/// `dopri5` the 5(4) pair it replaced, measured in the same run.
+fn bench_method(c: &mut Criterion, label: &str, method: Method) {
+    let sim = Rk45Simulator::new(Rk45Settings {
+        method,
+        ..Rk45Settings::default()
+    })
+    .expect("default settings with either pair are valid");
     let quad = Quadrotor::default();
     let segs = segments(64);
-    let mut group = c.benchmark_group("one-second segment");
+    let mut group = c.benchmark_group(format!("one-second segment, {label}"));
     group.throughput(Throughput::Elements(1));
     let mut i = 0;
     group.bench_function("end_state", |b| {
@@ -69,16 +85,20 @@ fn bench(c: &mut Criterion) {
     });
     group.finish();
 
-    let steps: u64 = segs
-        .iter()
-        .map(|s| {
-            sim.simulate(&quad, s, false, None)
-                .map_or(0, |t| t.stats.accepted + t.stats.rejected)
-        })
-        .sum();
+    let (mut steps, mut rejected, mut evaluations) = (0, 0, 0);
+    for s in &segs {
+        if let Ok(t) = sim.simulate(&quad, s, false, None) {
+            steps += t.stats.accepted + t.stats.rejected;
+            rejected += t.stats.rejected;
+            evaluations += t.stats.evaluations;
+        }
+    }
+    let n = segs.len() as f64;
     println!(
-        "mean steps per one-second segment: {:.1}",
-        steps as f64 / segs.len() as f64
+        "{label}: per one-second segment {:.1} steps ({:.2} rejected), {:.1} evaluations",
+        steps as f64 / n,
+        rejected as f64 / n,
+        evaluations as f64 / n
     );
 }
 

@@ -15,8 +15,10 @@
 
 #![warn(missing_docs)]
 
+pub mod dop853;
 pub mod hover;
 pub mod model;
+pub mod packed;
 pub mod rk4;
 pub mod rk45;
 pub mod settings;
@@ -25,15 +27,17 @@ pub use hover::hover_actuator_by_bisection;
 pub use model::{Dynamics, QuadrotorModel};
 pub use rk4::{Rk4Settings, Rk4Simulator};
 pub use rk45::Stats;
-pub use settings::Rk45Settings;
+pub use settings::{Method, Rk45Settings};
 
+use dop853::Dop853Step;
+use packed::PackedVariationalSystem;
 use quadplan_core::registry::SimulatorFactory;
 use quadplan_core::simulator::check_segment;
 use quadplan_core::{
     ModuleInfo, ParamDescriptor, ParamError, ParamValues, PlanSample, Quadrotor, Segment,
     Sensitivities, SimError, Simulator, State,
 };
-use rk45::{DenseStep, IntegrationError, OdeSystem, Solution, StateSystem, VariationalSystem};
+use rk45::{DenseStep, IntegrationError, OdeSystem, Solution, StateSystem};
 use std::sync::Arc;
 
 /// Registry name of [`Rk45Simulator`].
@@ -103,34 +107,30 @@ impl Rk45Simulator {
         let x0 = segment.start.to_array();
         let d = segment.actuators.0;
         let control = self.settings.control(with_sensitivities);
+        let method = self.settings.method;
         let t_end = segment.duration;
         let (end, sensitivities, stats) = if with_sensitivities {
-            let sys = VariationalSystem {
-                dynamics: &model,
+            let sys = PackedVariationalSystem {
+                model: &model,
                 actuators: d,
             };
             let sol = run(
                 &sys,
-                &rk45::augmented_start(&x0),
+                &packed::packed_start(&x0),
                 t_end,
                 &control,
+                method,
                 sampler.as_mut(),
             )?;
-            let (x, s) = rk45::split_augmented(&sol.y);
-            let sens = Sensitivities {
-                wrt_start: std::array::from_fn(|i| std::array::from_fn(|j| s[i][j])),
-                wrt_actuators: std::array::from_fn(|i| {
-                    std::array::from_fn(|j| s[i][model::STATE_DIM + j])
-                }),
-                wrt_duration: std::array::from_fn(|i| sol.dy[i]),
-            };
+            let dx = sol.dy.first_chunk().expect("the state leads");
+            let (x, sens) = packed::unpack(&sol.y, &x0, dx);
             (x, Some(sens), sol.stats)
         } else {
             let sys = StateSystem {
                 dynamics: &model,
                 actuators: d,
             };
-            let sol = run(&sys, &x0, t_end, &control, sampler.as_mut())?;
+            let sol = run(&sys, &x0, t_end, &control, method, sampler.as_mut())?;
             (sol.y, None, sol.stats)
         };
         let end = State::from_array(end);
@@ -144,17 +144,25 @@ impl Rk45Simulator {
     }
 }
 
-/// Runs the integrator, feeding the sampler, and maps its errors.
+/// Runs the integrator of this `method`,
+/// feeding the sampler, and maps its errors.
 fn run<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     y0: &[f64; N],
     t_end: f64,
     control: &rk45::Control,
+    method: Method,
     sampler: Option<&mut Sampler>,
 ) -> Result<Solution<N>, SimError> {
-    let result = match sampler {
-        Some(sampler) => rk45::integrate(sys, y0, t_end, control, |step| sampler.observe(step)),
-        None => rk45::integrate(sys, y0, t_end, control, |_| {}),
+    let result = match (method, sampler) {
+        (Method::Dopri5, Some(sampler)) => {
+            rk45::integrate(sys, y0, t_end, control, |step| sampler.observe_dopri5(step))
+        }
+        (Method::Dopri5, None) => rk45::integrate(sys, y0, t_end, control, |_| {}),
+        (Method::Dop853, Some(sampler)) => {
+            dop853::integrate(sys, y0, t_end, control, |step| sampler.observe_dop853(step))
+        }
+        (Method::Dop853, None) => dop853::integrate(sys, y0, t_end, control, |_| {}),
     };
     result.map_err(|e| match e {
         IntegrationError::Diverged(time_secs) => SimError::Diverged { time_secs },
@@ -212,18 +220,40 @@ impl Sampler {
         k as f64 * self.step
     }
 
-    fn observe<const N: usize>(&mut self, s: &DenseStep<'_, N>) {
-        let t1 = s.t0 + s.h;
-        while self.time(self.next) < self.cutoff && self.time(self.next) <= t1 {
+    /// Whether a regular sample falls in the step `[t0, t0 + h]`.
+    fn wants(&self, t0: f64, h: f64) -> bool {
+        let t = self.time(self.next);
+        t < self.cutoff && t <= t0 + h
+    }
+
+    /// Takes the regular samples of the step `[t0, t0 + h]` from its
+    /// interpolant `at(θ)`.
+    fn take(&mut self, t0: f64, h: f64, at: impl Fn(f64) -> model::StateVec) {
+        while self.wants(t0, h) {
             let t = self.time(self.next);
-            let theta = ((t - s.t0) / s.h).clamp(0.0, 1.0);
+            let theta = ((t - t0) / h).clamp(0.0, 1.0);
             self.samples.push(PlanSample {
                 time_secs: t,
                 segment: 0,
-                state: State::from_array(s.interpolate::<{ model::STATE_DIM }>(theta)),
+                state: State::from_array(at(theta)),
                 actuators: self.actuators,
             });
             self.next += 1;
+        }
+    }
+
+    fn observe_dopri5<const N: usize>(&mut self, s: &DenseStep<'_, N>) {
+        self.take(s.t0, s.h, |theta| {
+            s.interpolate::<{ model::STATE_DIM }>(theta)
+        });
+    }
+
+    /// The dense output costs three evaluations: only for steps with a
+    /// sample in them.
+    fn observe_dop853<const N: usize, S: OdeSystem<N>>(&mut self, s: &Dop853Step<'_, N, S>) {
+        if self.wants(s.t0, s.h) {
+            let dense = s.dense::<{ model::STATE_DIM }>();
+            self.take(s.t0, s.h, |theta| dense.at(theta));
         }
     }
 

@@ -102,7 +102,7 @@ pub struct QuadrotorModel {
 }
 
 /// Sines, cosines and derived terms of the attitude, computed once per call.
-struct Attitude {
+pub(crate) struct Attitude {
     sf: f64,
     cf: f64,
     st: f64,
@@ -119,10 +119,10 @@ struct Attitude {
 
 impl Attitude {
     #[inline(always)]
-    fn new(x: &StateVec) -> Self {
-        let (sf, cf) = x[3].sin_cos();
-        let (st, ct) = x[4].sin_cos();
-        let (sp, cp) = x[5].sin_cos();
+    pub(crate) fn new(x: &StateVec) -> Self {
+        let (sf, cf) = sin_cos(x[3]);
+        let (st, ct) = sin_cos(x[4]);
+        let (sp, cp) = sin_cos(x[5]);
         let sec = 1.0 / ct;
         let r = [
             [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
@@ -145,29 +145,29 @@ impl Attitude {
 
 /// The nonzero entries of `A = ∂f/∂x`, by block. Position (0..3) never
 /// appears on the right-hand side, so its columns are zero.
-struct Partials {
+pub(crate) struct Partials {
     /// `∂(pos')/∂(φ, θ, ψ)`, rows x, y, z.
-    pos_att: [[f64; 3]; 3],
+    pub(crate) pos_att: [[f64; 3]; 3],
     /// `∂(pos')/∂(u, v, w)` = `world_from_body`.
-    pos_vel: [[f64; 3]; 3],
+    pub(crate) pos_vel: [[f64; 3]; 3],
     /// `∂φ'/∂φ`, `∂φ'/∂θ` (`∂φ'/∂p = 1`).
-    roll_att: [f64; 2],
+    pub(crate) roll_att: [f64; 2],
     /// `∂φ'/∂q`, `∂φ'/∂r`.
-    roll_rate: [f64; 2],
+    pub(crate) roll_rate: [f64; 2],
     /// `∂θ'/∂φ`.
-    pitch_roll: f64,
+    pub(crate) pitch_roll: f64,
     /// `∂θ'/∂q`, `∂θ'/∂r`.
-    pitch_rate: [f64; 2],
+    pub(crate) pitch_rate: [f64; 2],
     /// `∂ψ'/∂φ`, `∂ψ'/∂θ`.
-    yaw_att: [f64; 2],
+    pub(crate) yaw_att: [f64; 2],
     /// `∂ψ'/∂q`, `∂ψ'/∂r`.
-    yaw_rate: [f64; 2],
+    pub(crate) yaw_rate: [f64; 2],
     /// `∂u'/∂θ`; `∂v'/∂φ`, `∂v'/∂θ`; `∂w'/∂φ`, `∂w'/∂θ` (gravity terms).
-    du_dtheta: f64,
-    dv_datt: [f64; 2],
-    dw_datt: [f64; 2],
+    pub(crate) du_dtheta: f64,
+    pub(crate) dv_datt: [f64; 2],
+    pub(crate) dw_datt: [f64; 2],
     /// `∂ω'/∂ω` off-diagonal: `∂p'/∂q, ∂p'/∂r`; `∂q'/∂p, ∂q'/∂r`; `∂r'/∂p, ∂r'/∂q`.
-    rate_rate: [[f64; 2]; 3],
+    pub(crate) rate_rate: [[f64; 2]; 3],
 }
 
 impl QuadrotorModel {
@@ -189,7 +189,7 @@ impl QuadrotorModel {
     }
 
     #[inline(always)]
-    fn rhs_with(&self, x: &StateVec, d: &ActuatorVec, att: &Attitude) -> StateVec {
+    pub(crate) fn rhs_with(&self, x: &StateVec, d: &ActuatorVec, att: &Attitude) -> StateVec {
         let [u, v, w, p, q, r] = [x[6], x[7], x[8], x[9], x[10], x[11]];
         let rm = &att.r;
         let g = self.gravity;
@@ -213,7 +213,7 @@ impl QuadrotorModel {
     }
 
     #[inline(always)]
-    fn partials(&self, x: &StateVec, att: &Attitude, pos_rate: [f64; 3]) -> Partials {
+    pub(crate) fn partials(&self, x: &StateVec, att: &Attitude, pos_rate: [f64; 3]) -> Partials {
         let [u, v, w, p, q, r] = [x[6], x[7], x[8], x[9], x[10], x[11]];
         let rm = &att.r;
         let g = self.gravity;
@@ -257,7 +257,7 @@ impl QuadrotorModel {
     }
 
     /// `B = ∂f/∂d`, constant for this model: rows w, p, q, r only.
-    fn actuator_rows(&self) -> [(usize, [f64; ACTUATOR_DIM]); 4] {
+    pub(crate) fn actuator_rows(&self) -> [(usize, [f64; ACTUATOR_DIM]); 4] {
         let (t, ro, pi, ya) = (
             self.thrust_accel,
             self.roll_accel,
@@ -442,9 +442,132 @@ impl Dynamics for QuadrotorModel {
     }
 }
 
+/// Arguments up to this size take [`sin_cos`]'s own reduction; larger ones
+/// (and non-finite ones) the standard library's.
+const FAST_TRIG_LIMIT: f64 = 1e5;
+
+/// `(sin x, cos x)`, inlined: the libm call was half the time of a
+/// state-only integration.
+///
+/// For `|x| ≤ 1e5` the argument is reduced by `x − n·π/2` with `π/2` in two
+/// parts (Cody–Waite; the first has 33 bits, so `n·π/2_hi` is exact for
+/// `|n| < 2²⁰`), which leaves an absolute error below `|n|·2e-21 + 2⁻⁵⁴`;
+/// the kernels on `[−π/4, π/4]` are the minimax polynomials of Sun's fdlibm
+/// (`k_sin.c`, `k_cos.c`, in musl's form), accurate to under an ulp. Within
+/// 2 ulp of the standard library's on the whole range (tested); larger
+/// arguments fall back to it.
+#[inline(always)]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    // This comparison is false for NaN, which takes the fallback.
+    if !(x.abs() <= FAST_TRIG_LIMIT) {
+        return x.sin_cos();
+    }
+    const FRAC_2_PI: f64 = 6.366_197_723_675_813_824_33e-1;
+    // π/2 = PIO2_HI + PIO2_LO (to about 2e-21).
+    const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
+    const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
+    // Adding and subtracting 1.5·2⁵² rounds to the nearest integer.
+    const TO_INT: f64 = 1.5 / f64::EPSILON;
+    let n = (x * FRAC_2_PI + TO_INT) - TO_INT;
+    let hi = x - n * PIO2_HI;
+    let w = n * PIO2_LO;
+    let r = hi - w;
+    let tail = (hi - r) - w;
+    let (s, c) = (kernel_sin(r, tail), kernel_cos(r, tail));
+    // |n| ≤ 1e5·2/π, exact as an integer.
+    match (n as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// `sin(r + tail)` for `|r| ≤ π/4`, `|tail|` below an ulp of `r`.
+#[inline(always)]
+fn kernel_sin(r: f64, tail: f64) -> f64 {
+    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    let z = r * r;
+    let w = z * z;
+    let p = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * r;
+    r - ((z * (0.5 * tail - v * p) - tail) - v * S1)
+}
+
+/// `cos(r + tail)` for `|r| ≤ π/4`, `|tail|` below an ulp of `r`.
+#[inline(always)]
+fn kernel_cos(r: f64, tail: f64) -> f64 {
+    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    let z = r * r;
+    let w = z * z;
+    let p = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let one_less = 1.0 - hz;
+    one_less + (((1.0 - one_less) - hz) + (z * p - r * tail))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The inlined sine and cosine against the standard library's, within
+    /// 2 ulp on small, moderate and large arguments, near multiples of π/2
+    /// and across the fallback limit.
+    #[test]
+    fn fast_sin_cos_matches_the_standard_library() {
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut args: Vec<f64> = vec![0.0, -0.0, 1e-300, -1e-20, 1.0, f64::MIN_POSITIVE];
+        for k in -40..=40 {
+            let base = k as f64 * std::f64::consts::FRAC_PI_2;
+            args.extend([
+                base,
+                base + 1e-9,
+                base - 1e-13,
+                base.next_up(),
+                base.next_down(),
+            ]);
+        }
+        for scale in [1e-6, 0.1, 1.0, 2.0, 10.0, 1e3, 9.9e4, 1e5, 2e5, 1e9] {
+            for _ in 0..20_000 {
+                args.push((2.0 * next() - 1.0) * scale);
+            }
+        }
+        // Error in ulps of the value, where the reduction's absolute error
+        // |x|·1e-20 is granted on top (it matters only near zeros).
+        let ulps = |got: f64, want: f64, x: f64| {
+            let ulp = (want.abs() * f64::EPSILON).max(f64::MIN_POSITIVE);
+            ((got - want).abs() - x.abs().min(FAST_TRIG_LIMIT) * 1e-20).max(0.0) / ulp
+        };
+        let worst = args
+            .iter()
+            .map(|&x| {
+                let (s, c) = sin_cos(x);
+                let (s0, c0) = x.sin_cos();
+                ulps(s, s0, x).max(ulps(c, c0, x))
+            })
+            .fold(0.0, f64::max);
+        assert!(worst <= 2.0, "worst {worst} ulp");
+        let (s, c) = sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
+        let (s, c) = sin_cos(f64::INFINITY);
+        assert!(s.is_nan() && c.is_nan());
+    }
 
     fn model() -> QuadrotorModel {
         QuadrotorModel::new(&Quadrotor {

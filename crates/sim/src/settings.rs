@@ -1,7 +1,7 @@
 //! Settings of the RK45 simulator, described to front ends as parameters.
 
 use crate::model::STATE_DIM;
-use crate::rk45::AUGMENTED_DIM;
+use crate::packed::PACKED_DIM;
 use crate::rk45::Control;
 use quadplan_core::{ParamDescriptor, ParamError, ParamValues};
 
@@ -46,6 +46,22 @@ pub struct Rk45Settings {
     /// default tolerances; on, they are about 10× more accurate for about
     /// 50% more steps.
     pub sensitivity_error_control: bool,
+    /// The embedded Runge–Kutta pair; parameter `dop853`, a flag, on for
+    /// [`Method::Dop853`] (default: [`Method::Dop853`]).
+    pub method: Method,
+}
+
+/// The embedded Runge–Kutta pair of [`Rk45Settings::method`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Dormand–Prince 5(4) with its 4th-order dense output (Hairer's
+    /// `dopri5`; [`crate::rk45`]).
+    Dopri5,
+    /// Dormand–Prince 8(5,3) with its 7th-order dense output (Hairer's
+    /// `dop853`; [`crate::dop853`]): at the default tolerance about a
+    /// quarter of the steps and half the evaluations of the 5(4) pair.
+    #[default]
+    Dop853,
 }
 
 impl Default for Rk45Settings {
@@ -62,6 +78,7 @@ impl Default for Rk45Settings {
             max_factor: 10.0,
             beta: 0.04,
             sensitivity_error_control: false,
+            method: Method::Dop853,
         }
     }
 }
@@ -159,6 +176,11 @@ impl Rk45Settings {
                 "Whether the sensitivities, not only the state, enter the error norm.",
                 self.sensitivity_error_control,
             ),
+            ParamDescriptor::flag(
+                "dop853",
+                "Whether to integrate with the Dormand–Prince 8(5,3) pair (on) or the 5(4) pair (off).",
+                self.method == Method::Dop853,
+            ),
         ]
     }
 
@@ -181,6 +203,11 @@ impl Rk45Settings {
             max_factor: get("max_factor"),
             beta: get("beta"),
             sensitivity_error_control: get("sensitivity_error_control") != 0.0,
+            method: if get("dop853") != 0.0 {
+                Method::Dop853
+            } else {
+                Method::Dopri5
+            },
         })
     }
 
@@ -198,7 +225,7 @@ impl Rk45Settings {
     /// augmented run.
     pub(crate) fn control(&self, sensitivities: bool) -> Control {
         let error_dim = if sensitivities && self.sensitivity_error_control {
-            AUGMENTED_DIM
+            PACKED_DIM
         } else {
             STATE_DIM
         };

@@ -1,0 +1,413 @@
+//! The variational equations of the quadrotor model on their structure:
+//! only the entries of `S = [∂x/∂x0 | ∂x/∂d]` that can be nonzero are
+//! integrated, 120 of its 192.
+//!
+//! What the model's right-hand side depends on fixes which entries of `S`
+//! ever leave zero (or their start value):
+//!
+//! * Position appears nowhere on the right-hand side, so `∂x/∂(x0, y0, z0)`
+//!   stays `[I; 0]`.
+//! * Yaw appears only in the position rates, through `R`:
+//!   `∂(ẋ, ẏ)/∂ψ = (−ẏ, ẋ)`. So `∂x/∂ψ0` is `(−(y − y0), x − x0, 0)` in
+//!   position, 1 in yaw and 0 elsewhere, in closed form (the Runge–Kutta
+//!   step of that column computes exactly this increment).
+//! * The body rates depend only on the rates and the actuators, so their
+//!   rows are nonzero only in the columns of `p0, q0, r0, d1..d4` (7).
+//! * The attitude depends on roll, pitch and the rates, so its rows are
+//!   nonzero only in the columns of `φ0, θ0`, the rates and the actuators (9).
+//! * Position and velocity rows can be nonzero in all 12 remaining columns.
+//!
+//! Ordering the 12 columns as `u0, v0, w0, φ0, θ0, p0, q0, r0, d1..d4`
+//! makes each row's pattern a suffix: rows store 12, 9 or 7 entries. The
+//! products `A·S` then skip every structural zero, of `A` (53 of 144
+//! entries are nonzero) and of `S`. The sensitivities are the same numbers
+//! as those of the dense variational equations (to rounding: the same
+//! products, summed over fewer zeros), in the same steps.
+
+use crate::model::{ActuatorVec, QuadrotorModel, STATE_DIM, StateVec};
+use crate::model::{Attitude, Dynamics};
+use crate::rk45::OdeSystem;
+use quadplan_core::Sensitivities;
+
+/// Length of the packed augmented state: the 12 states, then the 120
+/// integrated entries of `S` row by row.
+pub const PACKED_DIM: usize = STATE_DIM + 3 * 12 + 3 * 9 + 3 * 12 + 3 * 7;
+
+/// Packed column of each start-state variable that is integrated (`None`:
+/// position and yaw, in closed form), in SPEC state order.
+const START_COLUMN: [Option<usize>; STATE_DIM] = [
+    None,
+    None,
+    None,
+    Some(3),
+    Some(4),
+    None,
+    Some(0),
+    Some(1),
+    Some(2),
+    Some(5),
+    Some(6),
+    Some(7),
+];
+/// Packed column of actuator `d1`; `d2..d4` follow.
+const ACTUATOR_COLUMN: usize = 8;
+
+/// First packed column stored in each state row (12 minus its width).
+const ROW_START: [usize; STATE_DIM] = [0, 0, 0, 3, 3, 3, 0, 0, 0, 5, 5, 5];
+
+/// Offset of each state row's entries in the packed vector.
+const ROW_OFFSET: [usize; STATE_DIM] = {
+    let mut off = [0; STATE_DIM];
+    let mut at = STATE_DIM;
+    let mut i = 0;
+    while i < STATE_DIM {
+        off[i] = at;
+        at += 12 - ROW_START[i];
+        i += 1;
+    }
+    off
+};
+
+/// `S` in its packed rows.
+/// (Nothing depends on the position rows, so they are not read.)
+struct Rows<'a> {
+    att: [&'a [f64; 9]; 3],
+    vel: [&'a [f64; 12]; 3],
+    rate: [&'a [f64; 7]; 3],
+}
+
+/// `N` rows of width `W` from `y[at..]`.
+#[inline(always)]
+fn block<const W: usize, const N: usize>(y: &[f64; PACKED_DIM], at: usize) -> &[[f64; W]; N] {
+    y[at..at + W * N]
+        .as_chunks::<W>()
+        .0
+        .try_into()
+        .expect("the packed layout is fixed")
+}
+
+/// The state and the rows of a packed vector.
+#[inline(always)]
+fn rows(y: &[f64; PACKED_DIM]) -> (&StateVec, Rows<'_>) {
+    let x = y.first_chunk::<STATE_DIM>().expect("PACKED_DIM > 12");
+    let att = block::<9, 3>(y, ROW_OFFSET[3]);
+    let vel = block::<12, 3>(y, ROW_OFFSET[6]);
+    let rate = block::<7, 3>(y, ROW_OFFSET[9]);
+    (
+        x,
+        Rows {
+            att: [&att[0], &att[1], &att[2]],
+            vel: [&vel[0], &vel[1], &vel[2]],
+            rate: [&rate[0], &rate[1], &rate[2]],
+        },
+    )
+}
+
+/// `out[W − K..] += c · row`: a term of row `i` of `A·S` from a row `k`
+/// whose pattern is a suffix of row `i`'s.
+#[inline(always)]
+fn add<const W: usize, const K: usize>(out: &mut [f64; W], c: f64, row: &[f64; K]) {
+    for (o, s) in out[W - K..].iter_mut().zip(row) {
+        *o += c * s;
+    }
+}
+
+/// The state with its packed variational equations:
+/// `x' = f(x, d)`, `S' = A(x, d)·S + [0 | B]` on the entries of `S` that
+/// can be nonzero.
+#[derive(Clone, Copy, Debug)]
+pub struct PackedVariationalSystem<'a> {
+    /// The model.
+    pub model: &'a QuadrotorModel,
+    /// The constant actuators.
+    pub actuators: ActuatorVec,
+}
+
+impl OdeSystem<PACKED_DIM> for PackedVariationalSystem<'_> {
+    #[inline]
+    fn eval(&self, y: &[f64; PACKED_DIM], dy: &mut [f64; PACKED_DIM]) {
+        let m = self.model;
+        let (x, s) = rows(y);
+        let att = Attitude::new(x);
+        let f = m.rhs_with(x, &self.actuators, &att);
+        let pd = m.partials(x, &att, [f[0], f[1], f[2]]);
+        let [u, v, w, p, q, r] = [x[6], x[7], x[8], x[9], x[10], x[11]];
+        let [s_roll, s_pitch, s_yaw] = s.att;
+        let [s_u, s_v, s_w] = s.vel;
+        let [s_p, s_q, s_r] = s.rate;
+
+        let mut pos = [[0.0; 12]; 3];
+        for (o, (&[da, db, dc], &[ra, rb, rc])) in
+            pos.iter_mut().zip(pd.pos_att.iter().zip(&pd.pos_vel))
+        {
+            add(o, da, s_roll);
+            add(o, db, s_pitch);
+            add(o, dc, s_yaw);
+            add(o, ra, s_u);
+            add(o, rb, s_v);
+            add(o, rc, s_w);
+        }
+        let mut att_rows = [[0.0; 9]; 3];
+        add(&mut att_rows[0], pd.roll_att[0], s_roll);
+        add(&mut att_rows[0], pd.roll_att[1], s_pitch);
+        add(&mut att_rows[0], 1.0, s_p);
+        add(&mut att_rows[0], pd.roll_rate[0], s_q);
+        add(&mut att_rows[0], pd.roll_rate[1], s_r);
+        add(&mut att_rows[1], pd.pitch_roll, s_roll);
+        add(&mut att_rows[1], pd.pitch_rate[0], s_q);
+        add(&mut att_rows[1], pd.pitch_rate[1], s_r);
+        add(&mut att_rows[2], pd.yaw_att[0], s_roll);
+        add(&mut att_rows[2], pd.yaw_att[1], s_pitch);
+        add(&mut att_rows[2], pd.yaw_rate[0], s_q);
+        add(&mut att_rows[2], pd.yaw_rate[1], s_r);
+        let mut vel = [[0.0; 12]; 3];
+        // u' = r v − q w + g sθ
+        add(&mut vel[0], pd.du_dtheta, s_pitch);
+        add(&mut vel[0], r, s_v);
+        add(&mut vel[0], -q, s_w);
+        add(&mut vel[0], -w, s_q);
+        add(&mut vel[0], v, s_r);
+        // v' = p w − r u − g cθ sφ
+        add(&mut vel[1], pd.dv_datt[0], s_roll);
+        add(&mut vel[1], pd.dv_datt[1], s_pitch);
+        add(&mut vel[1], -r, s_u);
+        add(&mut vel[1], p, s_w);
+        add(&mut vel[1], w, s_p);
+        add(&mut vel[1], -u, s_r);
+        // w' = q u − p v − g cθ cφ + F/mt
+        add(&mut vel[2], pd.dw_datt[0], s_roll);
+        add(&mut vel[2], pd.dw_datt[1], s_pitch);
+        add(&mut vel[2], q, s_u);
+        add(&mut vel[2], -p, s_v);
+        add(&mut vel[2], -v, s_p);
+        add(&mut vel[2], u, s_q);
+        let mut rate = [[0.0; 7]; 3];
+        add(&mut rate[0], pd.rate_rate[0][0], s_q);
+        add(&mut rate[0], pd.rate_rate[0][1], s_r);
+        add(&mut rate[1], pd.rate_rate[1][0], s_p);
+        add(&mut rate[1], pd.rate_rate[1][1], s_r);
+        add(&mut rate[2], pd.rate_rate[2][0], s_p);
+        add(&mut rate[2], pd.rate_rate[2][1], s_q);
+        // B = ∂f/∂d: rows w, p, q, r, in the actuator columns.
+        for (row, b) in m.actuator_rows() {
+            let (out, start): (&mut [f64], usize) = match row {
+                8 => (&mut vel[2], 0),
+                9..=11 => (&mut rate[row - 9], 5),
+                _ => unreachable!("B has rows w, p, q, r only"),
+            };
+            for (o, b) in out[ACTUATOR_COLUMN - start..].iter_mut().zip(b) {
+                *o += b;
+            }
+        }
+
+        dy[..STATE_DIM].copy_from_slice(&f);
+        dy[ROW_OFFSET[0]..ROW_OFFSET[3]].copy_from_slice(pos.as_flattened());
+        dy[ROW_OFFSET[3]..ROW_OFFSET[6]].copy_from_slice(att_rows.as_flattened());
+        dy[ROW_OFFSET[6]..ROW_OFFSET[9]].copy_from_slice(vel.as_flattened());
+        dy[ROW_OFFSET[9]..].copy_from_slice(rate.as_flattened());
+    }
+
+    fn is_admissible(&self, y: &[f64; PACKED_DIM]) -> bool {
+        let x: &StateVec = y.first_chunk().expect("PACKED_DIM > 12");
+        self.model.is_admissible(x) && y[STATE_DIM..].iter().all(|v| v.is_finite())
+    }
+}
+
+/// `[x0, I | 0]` packed: the start of [`PackedVariationalSystem`].
+pub fn packed_start(x0: &StateVec) -> [f64; PACKED_DIM] {
+    let mut y = [0.0; PACKED_DIM];
+    y[..STATE_DIM].copy_from_slice(x0);
+    for (i, col) in START_COLUMN.iter().enumerate() {
+        if let Some(col) = col {
+            y[ROW_OFFSET[i] + col - ROW_START[i]] = 1.0;
+        }
+    }
+    y
+}
+
+/// The end state and `∂x/∂x0`, `∂x/∂d` of a packed vector that started at
+/// `x0`, with the closed-form columns filled in. `wrt_duration` is `dx`,
+/// the right-hand side at the end.
+pub fn unpack(y: &[f64; PACKED_DIM], x0: &StateVec, dx: &StateVec) -> (StateVec, Sensitivities) {
+    let x: StateVec = *y.first_chunk().expect("PACKED_DIM > 12");
+    let entry = |i: usize, col: usize| {
+        if col < ROW_START[i] {
+            0.0
+        } else {
+            y[ROW_OFFSET[i] + col - ROW_START[i]]
+        }
+    };
+    let mut wrt_start = [[0.0; STATE_DIM]; STATE_DIM];
+    let mut wrt_actuators = [[0.0; 4]; STATE_DIM];
+    for i in 0..STATE_DIM {
+        for (j, col) in START_COLUMN.iter().enumerate() {
+            if let Some(col) = col {
+                wrt_start[i][j] = entry(i, *col);
+            }
+        }
+        for (j, a) in wrt_actuators[i].iter_mut().enumerate() {
+            *a = entry(i, ACTUATOR_COLUMN + j);
+        }
+    }
+    for (i, row) in wrt_start.iter_mut().enumerate().take(3) {
+        row[i] = 1.0;
+    }
+    wrt_start[0][5] = -(x[1] - x0[1]);
+    wrt_start[1][5] = x[0] - x0[0];
+    wrt_start[5][5] = 1.0;
+    (
+        x,
+        Sensitivities {
+            wrt_start,
+            wrt_actuators,
+            wrt_duration: *dx,
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{SENS_COLS, SensMatrix};
+    use crate::rk45::{self, VariationalSystem};
+    use quadplan_core::Quadrotor;
+
+    fn model() -> QuadrotorModel {
+        QuadrotorModel::new(&Quadrotor {
+            arm_length: 0.2,
+            center_mass: 0.7,
+            k2: 0.6,
+            ..Quadrotor::default()
+        })
+    }
+
+    /// A dense `S` that has the packed structure, and its packed form.
+    fn structured(x: &StateVec) -> (SensMatrix, [f64; PACKED_DIM]) {
+        let mut packed = [0.0; PACKED_DIM];
+        packed[..STATE_DIM].copy_from_slice(x);
+        for (k, v) in packed[STATE_DIM..].iter_mut().enumerate() {
+            *v = ((k as f64) * 0.37).sin();
+        }
+        let (_, sens) = unpack(&packed, &[0.0; 12], &[0.0; 12]);
+        let dense = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                if j < STATE_DIM {
+                    sens.wrt_start[i][j]
+                } else {
+                    sens.wrt_actuators[i][j - STATE_DIM]
+                }
+            })
+        });
+        (dense, packed)
+    }
+
+    /// The packed right-hand side equals the dense one on every entry, and
+    /// the dense one keeps the structural zeros zero.
+    #[test]
+    fn packed_rhs_equals_dense_variational_rhs() {
+        let m = model();
+        let x = [
+            0.3, -1.2, 2.0, 0.31, -0.42, 1.7, 0.8, -0.5, 0.35, 0.9, -0.6, 1.3,
+        ];
+        let d = [2.1, 2.4, 2.0, 2.6];
+        let (dense, packed) = structured(&x);
+        let mut ds = [[0.0; SENS_COLS]; STATE_DIM];
+        let f = m.variational_rhs(&x, &d, &dense, &mut ds);
+        let sys = PackedVariationalSystem {
+            model: &m,
+            actuators: d,
+        };
+        let mut dy = [0.0; PACKED_DIM];
+        sys.eval(&packed, &mut dy);
+        assert_eq!(dy[..STATE_DIM], f);
+        for i in 0..STATE_DIM {
+            for j in 0..SENS_COLS {
+                let col = if j < STATE_DIM {
+                    START_COLUMN[j]
+                } else {
+                    Some(ACTUATOR_COLUMN + j - STATE_DIM)
+                };
+                let got = match col {
+                    Some(c) if c >= ROW_START[i] => dy[ROW_OFFSET[i] + c - ROW_START[i]],
+                    // Not integrated: the dense derivative must be zero
+                    // (the closed-form columns are constant, or for yaw,
+                    // checked below).
+                    _ if j == 5 && i < 2 => continue,
+                    _ => 0.0,
+                };
+                assert!(
+                    (got - ds[i][j]).abs() < 1e-12,
+                    "[{i}][{j}]: packed {got}, dense {}",
+                    ds[i][j]
+                );
+            }
+        }
+        // The yaw column's position rows change by (−ẏ, ẋ).
+        assert!((ds[0][5] + f[1]).abs() < 1e-12 && (ds[1][5] - f[0]).abs() < 1e-12);
+    }
+
+    /// Integrated in the same steps, the packed system gives the dense
+    /// system's end state bit for bit and its sensitivities to rounding.
+    #[test]
+    fn packed_integration_equals_dense_integration() {
+        let m = model();
+        let x0 = [
+            1.0, 2.0, 0.5, 0.2, -0.3, 2.5, 0.6, -0.4, 0.3, 0.7, -0.9, 1.1,
+        ];
+        let d = [2.5, 2.2, 2.6, 2.4];
+        let control = rk45::Control {
+            rel_tol: 1e-9,
+            abs_tol: 1e-9,
+            max_steps: 100_000,
+            min_step: 1e-12,
+            max_step: f64::INFINITY,
+            initial_step: 0.0,
+            safety: 0.9,
+            min_factor: 0.2,
+            max_factor: 10.0,
+            beta: 0.04,
+            error_dim: STATE_DIM,
+        };
+        let dense = rk45::integrate(
+            &VariationalSystem {
+                dynamics: &m,
+                actuators: d,
+            },
+            &rk45::augmented_start(&x0),
+            1.3,
+            &control,
+            |_| {},
+        )
+        .unwrap();
+        let packed = rk45::integrate(
+            &PackedVariationalSystem {
+                model: &m,
+                actuators: d,
+            },
+            &packed_start(&x0),
+            1.3,
+            &control,
+            |_| {},
+        )
+        .unwrap();
+        let (xd, sd) = rk45::split_augmented(&dense.y);
+        let dx: StateVec = *packed.dy.first_chunk().unwrap();
+        let (xp, sens) = unpack(&packed.y, &x0, &dx);
+        assert_eq!(xd, xp);
+        assert_eq!(dense.stats, packed.stats);
+        for i in 0..STATE_DIM {
+            for j in 0..SENS_COLS {
+                let got = if j < STATE_DIM {
+                    sens.wrt_start[i][j]
+                } else {
+                    sens.wrt_actuators[i][j - STATE_DIM]
+                };
+                assert!(
+                    (got - sd[i][j]).abs() < 1e-12 * sd[i][j].abs().max(1.0),
+                    "[{i}][{j}]: packed {got}, dense {}",
+                    sd[i][j]
+                );
+            }
+        }
+    }
+}
