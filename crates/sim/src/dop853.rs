@@ -394,79 +394,92 @@ where
         }
 
         let [k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12] = &mut k;
+        // The stage coefficients times h, once per step.
+        #[rustfmt::skip]
+        let [
+            a10, a20, a21, a30, a32, a40, a42, a43, a50, a53, a54, a60, a63, a64, a65, a70, a73,
+            a74, a75, a76, a80, a83, a84, a85, a86, a87, a90, a93, a94, a95, a96, a97, a98, a100,
+            a103, a104, a105, a106, a107, a108, a109, a110, a113, a114, a115, a116, a117, a118,
+            a119, a1110,
+        ] = [
+            A10, A20, A21, A30, A32, A40, A42, A43, A50, A53, A54, A60, A63, A64, A65, A70, A73,
+            A74, A75, A76, A80, A83, A84, A85, A86, A87, A90, A93, A94, A95, A96, A97, A98, A100,
+            A103, A104, A105, A106, A107, A108, A109, A110, A113, A114, A115, A116, A117, A118,
+            A119, A1110,
+        ]
+        .map(|a| h * a);
         for i in 0..N {
-            yt[i] = y[i] + h * A10 * k0[i];
+            yt[i] = y[i] + a10 * k0[i];
         }
         sys.eval(&yt, k1);
         for i in 0..N {
-            yt[i] = y[i] + h * (A20 * k0[i] + A21 * k1[i]);
+            yt[i] = y[i] + (a20 * k0[i] + a21 * k1[i]);
         }
         sys.eval(&yt, k2);
         for i in 0..N {
-            yt[i] = y[i] + h * (A30 * k0[i] + A32 * k2[i]);
+            yt[i] = y[i] + (a30 * k0[i] + a32 * k2[i]);
         }
         sys.eval(&yt, k3);
         for i in 0..N {
-            yt[i] = y[i] + h * (A40 * k0[i] + A42 * k2[i] + A43 * k3[i]);
+            yt[i] = y[i] + (a40 * k0[i] + a42 * k2[i] + a43 * k3[i]);
         }
         sys.eval(&yt, k4);
         for i in 0..N {
-            yt[i] = y[i] + h * (A50 * k0[i] + A53 * k3[i] + A54 * k4[i]);
+            yt[i] = y[i] + (a50 * k0[i] + a53 * k3[i] + a54 * k4[i]);
         }
         sys.eval(&yt, k5);
         for i in 0..N {
-            yt[i] = y[i] + h * (A60 * k0[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            yt[i] = y[i] + (a60 * k0[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
         }
         sys.eval(&yt, k6);
         for i in 0..N {
-            yt[i] =
-                y[i] + h * (A70 * k0[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            yt[i] = y[i] + (a70 * k0[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] + a76 * k6[i]);
         }
         sys.eval(&yt, k7);
         for i in 0..N {
             yt[i] = y[i]
-                + h * (A80 * k0[i]
-                    + A83 * k3[i]
-                    + A84 * k4[i]
-                    + A85 * k5[i]
-                    + A86 * k6[i]
-                    + A87 * k7[i]);
+                + (a80 * k0[i]
+                    + a83 * k3[i]
+                    + a84 * k4[i]
+                    + a85 * k5[i]
+                    + a86 * k6[i]
+                    + a87 * k7[i]);
         }
         sys.eval(&yt, k8);
         for i in 0..N {
             yt[i] = y[i]
-                + h * (A90 * k0[i]
-                    + A93 * k3[i]
-                    + A94 * k4[i]
-                    + A95 * k5[i]
-                    + A96 * k6[i]
-                    + A97 * k7[i]
-                    + A98 * k8[i]);
+                + (a90 * k0[i]
+                    + a93 * k3[i]
+                    + a94 * k4[i]
+                    + a95 * k5[i]
+                    + a96 * k6[i]
+                    + a97 * k7[i]
+                    + a98 * k8[i]);
         }
         sys.eval(&yt, k9);
         for i in 0..N {
             yt[i] = y[i]
-                + h * (A100 * k0[i]
-                    + A103 * k3[i]
-                    + A104 * k4[i]
-                    + A105 * k5[i]
-                    + A106 * k6[i]
-                    + A107 * k7[i]
-                    + A108 * k8[i]
-                    + A109 * k9[i]);
+                + (a100 * k0[i]
+                    + a103 * k3[i]
+                    + a104 * k4[i]
+                    + a105 * k5[i]
+                    + a106 * k6[i]
+                    + a107 * k7[i]
+                    + a108 * k8[i]
+                    + a109 * k9[i]);
         }
         sys.eval(&yt, k10);
         for i in 0..N {
             yt[i] = y[i]
-                + h * (A110 * k0[i]
-                    + A113 * k3[i]
-                    + A114 * k4[i]
-                    + A115 * k5[i]
-                    + A116 * k6[i]
-                    + A117 * k7[i]
-                    + A118 * k8[i]
-                    + A119 * k9[i]
-                    + A1110 * k10[i]);
+                + (a110 * k0[i]
+                    + a113 * k3[i]
+                    + a114 * k4[i]
+                    + a115 * k5[i]
+                    + a116 * k6[i]
+                    + a117 * k7[i]
+                    + a118 * k8[i]
+                    + a119 * k9[i]
+                    + a1110 * k10[i]);
         }
         sys.eval(&yt, k11);
         // The 8th-order increment, kept in `yt` for the 3rd-order estimate.

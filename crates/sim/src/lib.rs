@@ -123,7 +123,7 @@ impl Rk45Simulator {
                 sampler.as_mut(),
             )?;
             let dx = sol.dy.first_chunk().expect("the state leads");
-            let (x, sens) = packed::unpack(&sol.y, &x0, dx);
+            let (x, sens) = packed::unpack(&model, &sol.y, &x0, dx);
             (x, Some(sens), sol.stats)
         } else {
             let sys = StateSystem {

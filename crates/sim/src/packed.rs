@@ -1,9 +1,15 @@
 //! The variational equations of the quadrotor model on their structure:
 //! only the entries of `S = [∂x/∂x0 | ∂x/∂d]` that can be nonzero are
-//! integrated, 120 of its 192.
+//! integrated, 114 of its 192.
 //!
-//! What the model's right-hand side depends on fixes which entries of `S`
-//! ever leave zero (or their start value):
+//! The actuators enter the model only through four generalised inputs,
+//! `v = M·d`: the vertical acceleration `k1/mt · Σd` and the three angular
+//! accelerations `l k1/Jx (d4 − d2)`, `l k1/Jy (d3 − d1)`, `k2/Jz (d1 − d2 +
+//! d3 − d4)`. Each drives one row (w, p, q, r) with coefficient 1, so the
+//! sensitivities to `v` are integrated and `∂x/∂d = ∂x/∂v · M` at the end
+//! (exactly the same linear equations, regrouped). What the right-hand
+//! side depends on then fixes which entries of `S` ever leave zero (or
+//! their start value):
 //!
 //! * Position appears nowhere on the right-hand side, so `∂x/∂(x0, y0, z0)`
 //!   stays `[I; 0]`.
@@ -11,27 +17,33 @@
 //!   `∂(ẋ, ẏ)/∂ψ = (−ẏ, ẋ)`. So `∂x/∂ψ0` is `(−(y − y0), x − x0, 0)` in
 //!   position, 1 in yaw and 0 elsewhere, in closed form (the Runge–Kutta
 //!   step of that column computes exactly this increment).
-//! * The body rates depend only on the rates and the actuators, so their
-//!   rows are nonzero only in the columns of `p0, q0, r0, d1..d4` (7).
+//! * The body rates depend only on the rates and the torques, so their rows
+//!   are nonzero only in the columns of `p0, q0, r0` and the three torques (6).
 //! * The attitude depends on roll, pitch and the rates, so its rows are
-//!   nonzero only in the columns of `φ0, θ0`, the rates and the actuators (9).
-//! * Position and velocity rows can be nonzero in all 12 remaining columns.
+//!   nonzero only in those and the columns of `φ0, θ0` (8).
+//! * Position and velocity rows can be nonzero in all 12 remaining columns
+//!   (the thrust reaches only these).
 //!
-//! Ordering the 12 columns as `u0, v0, w0, φ0, θ0, p0, q0, r0, d1..d4`
-//! makes each row's pattern a suffix: rows store 12, 9 or 7 entries. The
-//! products `A·S` then skip every structural zero, of `A` (53 of 144
-//! entries are nonzero) and of `S`. The sensitivities are the same numbers
-//! as those of the dense variational equations (to rounding: the same
+//! Ordering the 12 columns as `u0, v0, w0, thrust, φ0, θ0, p0, q0, r0,
+//! τx, τy, τz` makes each row's pattern a suffix of even length: rows store
+//! 12, 8 or 6 entries. The products `A·S` then skip every structural zero,
+//! of `A` (53 of 144 entries are nonzero) and of `S`. The sensitivities are
+//! those of the dense variational equations (to rounding: the same
 //! products, summed over fewer zeros), in the same steps.
 
-use crate::model::{ActuatorVec, QuadrotorModel, STATE_DIM, StateVec};
+use crate::model::{ActuatorVec, QuadrotorModel, STATE_DIM, SensMatrix, StateVec};
 use crate::model::{Attitude, Dynamics};
 use crate::rk45::OdeSystem;
 use quadplan_core::Sensitivities;
 
-/// Length of the packed augmented state: the 12 states, then the 120
-/// integrated entries of `S` row by row.
-pub const PACKED_DIM: usize = STATE_DIM + 3 * 12 + 3 * 9 + 3 * 12 + 3 * 7;
+/// Length of the packed augmented state: the 12 states, then the 114
+/// entries of `S` row by row.
+pub const PACKED_DIM: usize = STATE_DIM + 3 * 12 + 3 * ATT_WIDTH + 3 * 12 + 3 * RATE_WIDTH;
+
+/// Entries stored per attitude row.
+const ATT_WIDTH: usize = 8;
+/// Entries stored per body-rate row.
+const RATE_WIDTH: usize = 6;
 
 /// Packed column of each start-state variable that is integrated (`None`:
 /// position and yaw, in closed form), in SPEC state order.
@@ -39,21 +51,35 @@ const START_COLUMN: [Option<usize>; STATE_DIM] = [
     None,
     None,
     None,
-    Some(3),
     Some(4),
+    Some(5),
     None,
     Some(0),
     Some(1),
     Some(2),
-    Some(5),
     Some(6),
     Some(7),
+    Some(8),
 ];
-/// Packed column of actuator `d1`; `d2..d4` follow.
-const ACTUATOR_COLUMN: usize = 8;
+/// Packed column of each generalised input (thrust, roll, pitch, yaw), in
+/// the order of [`QuadrotorModel::actuator_rows`], whose rows they drive.
+const INPUT_COLUMN: [usize; 4] = [3, 9, 10, 11];
 
 /// First packed column stored in each state row (12 minus its width).
-const ROW_START: [usize; STATE_DIM] = [0, 0, 0, 3, 3, 3, 0, 0, 0, 5, 5, 5];
+const ROW_START: [usize; STATE_DIM] = [
+    0,
+    0,
+    0,
+    12 - ATT_WIDTH,
+    12 - ATT_WIDTH,
+    12 - ATT_WIDTH,
+    0,
+    0,
+    0,
+    12 - RATE_WIDTH,
+    12 - RATE_WIDTH,
+    12 - RATE_WIDTH,
+];
 
 /// Offset of each state row's entries in the packed vector.
 const ROW_OFFSET: [usize; STATE_DIM] = {
@@ -71,9 +97,9 @@ const ROW_OFFSET: [usize; STATE_DIM] = {
 /// `S` in its packed rows.
 /// (Nothing depends on the position rows, so they are not read.)
 struct Rows<'a> {
-    att: [&'a [f64; 9]; 3],
+    att: [&'a [f64; ATT_WIDTH]; 3],
     vel: [&'a [f64; 12]; 3],
-    rate: [&'a [f64; 7]; 3],
+    rate: [&'a [f64; RATE_WIDTH]; 3],
 }
 
 /// `N` rows of width `W` from `y[at..]`.
@@ -90,9 +116,9 @@ fn block<const W: usize, const N: usize>(y: &[f64; PACKED_DIM], at: usize) -> &[
 #[inline(always)]
 fn rows(y: &[f64; PACKED_DIM]) -> (&StateVec, Rows<'_>) {
     let x = y.first_chunk::<STATE_DIM>().expect("PACKED_DIM > 12");
-    let att = block::<9, 3>(y, ROW_OFFSET[3]);
+    let att = block::<ATT_WIDTH, 3>(y, ROW_OFFSET[3]);
     let vel = block::<12, 3>(y, ROW_OFFSET[6]);
-    let rate = block::<7, 3>(y, ROW_OFFSET[9]);
+    let rate = block::<RATE_WIDTH, 3>(y, ROW_OFFSET[9]);
     (
         x,
         Rows {
@@ -147,7 +173,7 @@ impl OdeSystem<PACKED_DIM> for PackedVariationalSystem<'_> {
             add(o, rb, s_v);
             add(o, rc, s_w);
         }
-        let mut att_rows = [[0.0; 9]; 3];
+        let mut att_rows = [[0.0; ATT_WIDTH]; 3];
         add(&mut att_rows[0], pd.roll_att[0], s_roll);
         add(&mut att_rows[0], pd.roll_att[1], s_pitch);
         add(&mut att_rows[0], 1.0, s_p);
@@ -181,25 +207,18 @@ impl OdeSystem<PACKED_DIM> for PackedVariationalSystem<'_> {
         add(&mut vel[2], -p, s_v);
         add(&mut vel[2], -v, s_p);
         add(&mut vel[2], u, s_q);
-        let mut rate = [[0.0; 7]; 3];
+        let mut rate = [[0.0; RATE_WIDTH]; 3];
         add(&mut rate[0], pd.rate_rate[0][0], s_q);
         add(&mut rate[0], pd.rate_rate[0][1], s_r);
         add(&mut rate[1], pd.rate_rate[1][0], s_p);
         add(&mut rate[1], pd.rate_rate[1][1], s_r);
         add(&mut rate[2], pd.rate_rate[2][0], s_p);
         add(&mut rate[2], pd.rate_rate[2][1], s_q);
-        // B = ∂f/∂d: rows w, p, q, r, in the actuator columns.
-        for (row, b) in m.actuator_rows() {
-            let (out, start): (&mut [f64], usize) = match row {
-                8 => (&mut vel[2], 0),
-                9..=11 => (&mut rate[row - 9], 5),
-                _ => unreachable!("B has rows w, p, q, r only"),
-            };
-            for (o, b) in out[ACTUATOR_COLUMN - start..].iter_mut().zip(b) {
-                *o += b;
-            }
+        // ∂f/∂v: 1 in rows w, p, q, r, in the inputs' columns.
+        vel[2][INPUT_COLUMN[0] - ROW_START[8]] += 1.0;
+        for (k, row) in rate.iter_mut().enumerate() {
+            row[INPUT_COLUMN[k + 1] - ROW_START[9 + k]] += 1.0;
         }
-
         dy[..STATE_DIM].copy_from_slice(&f);
         dy[ROW_OFFSET[0]..ROW_OFFSET[3]].copy_from_slice(pos.as_flattened());
         dy[ROW_OFFSET[3]..ROW_OFFSET[6]].copy_from_slice(att_rows.as_flattened());
@@ -225,11 +244,9 @@ pub fn packed_start(x0: &StateVec) -> [f64; PACKED_DIM] {
     y
 }
 
-/// The end state and `∂x/∂x0`, `∂x/∂d` of a packed vector that started at
-/// `x0`, with the closed-form columns filled in. `wrt_duration` is `dx`,
-/// the right-hand side at the end.
-pub fn unpack(y: &[f64; PACKED_DIM], x0: &StateVec, dx: &StateVec) -> (StateVec, Sensitivities) {
-    let x: StateVec = *y.first_chunk().expect("PACKED_DIM > 12");
+/// The integrated columns of a packed vector as the dense 12 × 16
+/// `[∂x/∂x0 | ∂x/∂d]` (the closed-form columns zero), for `model`.
+fn dense_columns(model: &QuadrotorModel, y: &[f64; PACKED_DIM]) -> SensMatrix {
     let entry = |i: usize, col: usize| {
         if col < ROW_START[i] {
             0.0
@@ -237,18 +254,31 @@ pub fn unpack(y: &[f64; PACKED_DIM], x0: &StateVec, dx: &StateVec) -> (StateVec,
             y[ROW_OFFSET[i] + col - ROW_START[i]]
         }
     };
-    let mut wrt_start = [[0.0; STATE_DIM]; STATE_DIM];
-    let mut wrt_actuators = [[0.0; 4]; STATE_DIM];
-    for i in 0..STATE_DIM {
-        for (j, col) in START_COLUMN.iter().enumerate() {
-            if let Some(col) = col {
-                wrt_start[i][j] = entry(i, *col);
-            }
-        }
-        for (j, a) in wrt_actuators[i].iter_mut().enumerate() {
-            *a = entry(i, ACTUATOR_COLUMN + j);
-        }
-    }
+    let mixing = model.actuator_rows().map(|(_, m)| m);
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| match j {
+            0..STATE_DIM => START_COLUMN[j].map_or(0.0, |col| entry(i, col)),
+            _ => (0..4)
+                .map(|k| entry(i, INPUT_COLUMN[k]) * mixing[k][j - STATE_DIM])
+                .sum(),
+        })
+    })
+}
+
+/// The end state and `∂x/∂x0`, `∂x/∂d` of a packed vector that started at
+/// `x0` under `model`, with the closed-form columns filled in.
+/// `wrt_duration` is `dx`, the right-hand side at the end.
+pub fn unpack(
+    model: &QuadrotorModel,
+    y: &[f64; PACKED_DIM],
+    x0: &StateVec,
+    dx: &StateVec,
+) -> (StateVec, Sensitivities) {
+    let x: StateVec = *y.first_chunk().expect("PACKED_DIM > 12");
+    let s = dense_columns(model, y);
+    let mut wrt_start: [[f64; STATE_DIM]; STATE_DIM] =
+        std::array::from_fn(|i| *s[i].first_chunk().expect("16 columns"));
+    let wrt_actuators = std::array::from_fn(|i| *s[i].last_chunk().expect("16 columns"));
     for (i, row) in wrt_start.iter_mut().enumerate().take(3) {
         row[i] = 1.0;
     }
@@ -268,7 +298,7 @@ pub fn unpack(y: &[f64; PACKED_DIM], x0: &StateVec, dx: &StateVec) -> (StateVec,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{SENS_COLS, SensMatrix};
+    use crate::model::SENS_COLS;
     use crate::rk45::{self, VariationalSystem};
     use quadplan_core::Quadrotor;
 
@@ -281,28 +311,9 @@ mod tests {
         })
     }
 
-    /// A dense `S` that has the packed structure, and its packed form.
-    fn structured(x: &StateVec) -> (SensMatrix, [f64; PACKED_DIM]) {
-        let mut packed = [0.0; PACKED_DIM];
-        packed[..STATE_DIM].copy_from_slice(x);
-        for (k, v) in packed[STATE_DIM..].iter_mut().enumerate() {
-            *v = ((k as f64) * 0.37).sin();
-        }
-        let (_, sens) = unpack(&packed, &[0.0; 12], &[0.0; 12]);
-        let dense = std::array::from_fn(|i| {
-            std::array::from_fn(|j| {
-                if j < STATE_DIM {
-                    sens.wrt_start[i][j]
-                } else {
-                    sens.wrt_actuators[i][j - STATE_DIM]
-                }
-            })
-        });
-        (dense, packed)
-    }
-
-    /// The packed right-hand side equals the dense one on every entry, and
-    /// the dense one keeps the structural zeros zero.
+    /// The packed right-hand side equals the dense one on every entry of
+    /// `S` (a random packed `S`, mapped to dense), and the dense one keeps
+    /// the structural zeros zero.
     #[test]
     fn packed_rhs_equals_dense_variational_rhs() {
         let m = model();
@@ -310,7 +321,12 @@ mod tests {
             0.3, -1.2, 2.0, 0.31, -0.42, 1.7, 0.8, -0.5, 0.35, 0.9, -0.6, 1.3,
         ];
         let d = [2.1, 2.4, 2.0, 2.6];
-        let (dense, packed) = structured(&x);
+        let mut packed = [0.0; PACKED_DIM];
+        packed[..STATE_DIM].copy_from_slice(&x);
+        for (k, v) in packed[STATE_DIM..].iter_mut().enumerate() {
+            *v = ((k as f64) * 0.37).sin();
+        }
+        let dense = dense_columns(&m, &packed);
         let mut ds = [[0.0; SENS_COLS]; STATE_DIM];
         let f = m.variational_rhs(&x, &d, &dense, &mut ds);
         let sys = PackedVariationalSystem {
@@ -320,30 +336,35 @@ mod tests {
         let mut dy = [0.0; PACKED_DIM];
         sys.eval(&packed, &mut dy);
         assert_eq!(dy[..STATE_DIM], f);
+        let got = dense_columns(&m, &dy);
         for i in 0..STATE_DIM {
             for j in 0..SENS_COLS {
-                let col = if j < STATE_DIM {
-                    START_COLUMN[j]
-                } else {
-                    Some(ACTUATOR_COLUMN + j - STATE_DIM)
-                };
-                let got = match col {
-                    Some(c) if c >= ROW_START[i] => dy[ROW_OFFSET[i] + c - ROW_START[i]],
-                    // Not integrated: the dense derivative must be zero
-                    // (the closed-form columns are constant, or for yaw,
-                    // checked below).
-                    _ if j == 5 && i < 2 => continue,
-                    _ => 0.0,
-                };
+                let want = ds[i][j];
                 assert!(
-                    (got - ds[i][j]).abs() < 1e-12,
-                    "[{i}][{j}]: packed {got}, dense {}",
-                    ds[i][j]
+                    (got[i][j] - want).abs() < 1e-12,
+                    "[{i}][{j}]: packed {}, dense {want}",
+                    got[i][j]
                 );
             }
         }
-        // The yaw column's position rows change by (−ẏ, ẋ).
-        assert!((ds[0][5] + f[1]).abs() < 1e-12 && (ds[1][5] - f[0]).abs() < 1e-12);
+        // The closed-form columns: from the identity in position and yaw,
+        // the dense derivative of the start columns is (−ẏ, ẋ) in the yaw
+        // column's position rows and zero elsewhere.
+        let mut start = [[0.0; SENS_COLS]; STATE_DIM];
+        for i in [0, 1, 2, 5] {
+            start[i][i] = 1.0;
+        }
+        m.variational_rhs(&x, &d, &start, &mut ds);
+        for (i, row) in ds.iter().enumerate() {
+            for (j, &v) in row[..STATE_DIM].iter().enumerate() {
+                let want = match (i, j) {
+                    (0, 5) => -f[1],
+                    (1, 5) => f[0],
+                    _ => 0.0,
+                };
+                assert!((v - want).abs() < 1e-12, "[{i}][{j}]: {v}, want {want}");
+            }
+        }
     }
 
     /// Integrated in the same steps, the packed system gives the dense
@@ -392,7 +413,7 @@ mod tests {
         .unwrap();
         let (xd, sd) = rk45::split_augmented(&dense.y);
         let dx: StateVec = *packed.dy.first_chunk().unwrap();
-        let (xp, sens) = unpack(&packed.y, &x0, &dx);
+        let (xp, sens) = unpack(&m, &packed.y, &x0, &dx);
         assert_eq!(xd, xp);
         assert_eq!(dense.stats, packed.stats);
         for i in 0..STATE_DIM {
