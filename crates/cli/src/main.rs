@@ -11,6 +11,7 @@ use std::process::ExitCode;
 mod bench;
 mod bench_ompl;
 mod convergence;
+mod export;
 mod import;
 mod ompl_log;
 mod plan;
@@ -86,6 +87,15 @@ enum Command {
     /// Converts a problem of another benchmark into a quadplan problem file.
     #[command(subcommand)]
     Import(ImportCommand),
+    /// Writes a problem as JSON with every default applied (for planners
+    /// outside Rust, e.g. peers/ompl).
+    ExportJson {
+        /// Problem file (TOML).
+        problem: PathBuf,
+        /// Write the JSON here instead of stdout.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -263,6 +273,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
         },
         Command::Import(ImportCommand::Dynobench { file, model, out }) => {
             import_dynobench(&file, model.as_deref(), out.as_deref())
+        }
+        Command::ExportJson { problem, out } => {
+            let p = load_problem(&problem).map_err(|e| bad(e.to_string()))?;
+            let text = export::problem_json(&p).to_string();
+            match out {
+                Some(path) => std::fs::write(&path, text + "\n")
+                    .with_context(|| format!("writing {}", path.display()))?,
+                None => println!("{text}"),
+            }
+            Ok(ExitCode::SUCCESS)
         }
         Command::List => {
             list(&registry);
