@@ -4,8 +4,13 @@
 //!   [`Dynamics`] trait.
 //! * [`rk45`]: adaptive Dormand–Prince 5(4) with dense output and the
 //!   variational equations, generic over any [`Dynamics`].
-//! * [`Rk45Simulator`]: the [`Simulator`] of the registry (name `"rk45"`),
-//!   configured by [`Rk45Settings`].
+//! * [`dop853`]: adaptive Dormand–Prince 8(5,3) with dense output over the
+//!   same systems.
+//! * [`packed`]: the variational equations of the quadrotor model on the
+//!   entries of the sensitivity matrix that can be nonzero.
+//! * [`Rk45Simulator`]: the [`Simulator`] of the registry (name `"rk45"`,
+//!   kept for problem files and scripts), configured by [`Rk45Settings`]:
+//!   the 8(5,3) pair by default, the 5(4) pair by its `dop853` flag.
 //! * [`rk4`]: fixed-step classical Runge–Kutta, [`Rk4Simulator`] (name
 //!   `"rk4"`), with the sensitivities of the discrete map.
 //! * [`hover_actuator_by_bisection`]: SPEC planner step 1 for any simulator.
@@ -47,8 +52,9 @@ pub const NAME: &str = "rk45";
 /// refused as invalid input.
 pub const MAX_SAMPLES: usize = 10_000_000;
 
-/// The model integrated by adaptive Dormand–Prince 5(4), with the
-/// sensitivities from the variational equations in the same steps.
+/// The model integrated by an adaptive Dormand–Prince pair (8(5,3) by
+/// default, 5(4) by [`Rk45Settings::method`]), with the sensitivities from
+/// the variational equations in the same steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Rk45Simulator {
     settings: Rk45Settings,
@@ -310,9 +316,10 @@ impl Simulator for Rk45Simulator {
 pub fn module_info() -> ModuleInfo {
     ModuleInfo {
         name: NAME.into(),
-        description: "Adaptive Dormand–Prince 5(4) integration of the quadrotor model, with dense output \
-                      for sampling and the variational equations integrated in the same steps for exact \
-                      sensitivities of the end state to the start state, the actuators and the duration."
+        description: "Adaptive Dormand–Prince integration of the quadrotor model (the 8(5,3) pair, or \
+                      the 5(4) pair with `dop853` off), with dense output for sampling and the \
+                      variational equations integrated in the same steps for exact sensitivities of the \
+                      end state to the start state, the actuators and the duration."
             .into(),
         parameters: Rk45Settings::parameters(),
     }

@@ -10,8 +10,9 @@ use quadplan_core::{ParamDescriptor, ParamError, ParamValues};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rk45Settings {
     /// Relative tolerance of the local error per step, dimensionless
-    /// (default: `3e-10`: end states within about 1.5e-8 of the reference
-    /// vectors in the hardest case, a 1.5 s segment spinning at 37 rad/s).
+    /// (default: `3e-10`: end states within 3.1e-9 of the reference vectors
+    /// with the 8(5,3) pair, within about 1.5e-8 with the 5(4) pair, in the
+    /// hardest case a 1.5 s segment spinning at 37 rad/s).
     pub rel_tol: f64,
     /// Absolute tolerance of the local error per step, in the units of each
     /// state variable (m, rad, m/s, rad/s) (default: `3e-10`).
@@ -42,9 +43,10 @@ pub struct Rk45Settings {
     /// when they are integrated (default: `false`). Off, the steps are
     /// those of the state alone, so `end_state` and
     /// `end_state_with_sensitivities` give the same end state bit for bit,
-    /// and the sensitivities are accurate to about 1e-7 relative at the
-    /// default tolerances; on, they are about 10× more accurate for about
-    /// 50% more steps.
+    /// and the sensitivities are accurate to about 5e-7 relative at the
+    /// default tolerances (worst of 300 random segments near hover, 8(5,3)
+    /// pair; 3e-7 with the 5(4) pair); on, to about 3e-8 for 14% more steps
+    /// (`examples/sensitivity_accuracy.rs` measures both).
     pub sensitivity_error_control: bool,
     /// The embedded Runge–Kutta pair; parameter `dop853`, a flag, on for
     /// [`Method::Dop853`] (default: [`Method::Dop853`]).

@@ -13,9 +13,11 @@
 //!
 //! The default simulator (tolerance 3e-10, steps chosen by the state alone)
 //! gives sensitivities within 3e-7 of the tight ones on the same 300
-//! segments (typically 1e-8 to 1e-7). Each of the 12 × 17 entries must
-//! agree within `TOL · max(1, |entry|)`, `TOL = 1e-6`: three times the
-//! worst measured error, thirty times the finite differences' own, a
+//! segments with the Dormand–Prince 5(4) pair (typically 1e-8 to 1e-7),
+//! within 5.1e-7 with the 8(5,3) pair, the default since
+//! (`examples/sensitivity_accuracy.rs`). Each of the 12 × 17 entries must
+//! agree within `TOL · max(1, |entry|)`, `TOL = 1e-6`: twice the worst
+//! measured error, thirty times the finite differences' own, a
 //! hundred times below the reference test's 1e-4. The seed is fixed so the
 //! 16 cases are the same on every run.
 
