@@ -50,7 +50,9 @@ fn main() {
             });
             let (mut worst, mut steps) = (0.0f64, 0);
             for s in &segments {
-                let run = sim.simulate(&quad, s, true, None).expect("segment simulates");
+                let run = sim
+                    .simulate(&quad, s, true, None)
+                    .expect("segment simulates");
                 let got = run.sensitivities.expect("asked for");
                 let (_, want) = tight
                     .end_state_with_sensitivities(&quad, s)

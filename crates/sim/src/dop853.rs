@@ -17,6 +17,10 @@
 //! about a fifth of the steps of the 5(4) pair, and about half its
 //! evaluations (`benches/simulate.rs` measures both).
 
+// The coefficients are written with all the digits Hairer publishes, so
+// that they can be compared with the source; the compiler rounds them.
+#![allow(clippy::excessive_precision)]
+
 use crate::rk45::{Control, IntegrationError, OdeSystem, Solution, Stats};
 
 // Coefficients of Hairer's `dop853` (the nodes c_i are not needed: the

@@ -455,13 +455,15 @@ const FAST_TRIG_LIMIT: f64 = 1e5;
 /// lanes are independent and branch-free, so they vectorise. Within an ulp
 /// of the standard library's (tested); if any argument is larger or not
 /// finite, all three take the standard library's.
+// The constants are fdlibm's, digit for digit.
+#[allow(clippy::excessive_precision)]
 #[inline(always)]
 pub(crate) fn sin_cos3(x: [f64; 3]) -> [(f64, f64); 3] {
     // This comparison is false for NaN, which takes the fallback.
     if !x.iter().all(|v| v.abs() <= FAST_TRIG_LIMIT) {
         return x.map(f64::sin_cos);
     }
-    const FRAC_2_PI: f64 = 6.366_197_723_675_813_824_33e-1;
+    use std::f64::consts::FRAC_2_PI;
     // π/2 = PIO2_HI + PIO2_LO (to about 2e-21).
     const PIO2_HI: f64 = 1.570_796_326_734_125_614_17;
     const PIO2_LO: f64 = 6.077_100_506_506_192_249_32e-11;
@@ -495,6 +497,8 @@ pub(crate) fn sin_cos3(x: [f64; 3]) -> [(f64, f64); 3] {
 }
 
 /// `sin(r + tail)` for `|r| ≤ π/4`, `|tail|` below an ulp of `r`.
+// The constants are fdlibm's, digit for digit.
+#[allow(clippy::excessive_precision)]
 #[inline(always)]
 fn kernel_sin(r: f64, tail: f64) -> f64 {
     const S1: f64 = -1.666_666_666_666_663_243_48e-1;
@@ -511,6 +515,8 @@ fn kernel_sin(r: f64, tail: f64) -> f64 {
 }
 
 /// `cos(r + tail)` for `|r| ≤ π/4`, `|tail|` below an ulp of `r`.
+// The constants are fdlibm's, digit for digit.
+#[allow(clippy::excessive_precision)]
 #[inline(always)]
 fn kernel_cos(r: f64, tail: f64) -> f64 {
     const C1: f64 = 4.166_666_666_666_660_190_37e-2;
