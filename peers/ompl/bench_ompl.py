@@ -9,10 +9,11 @@ Every plan OMPL returns is re-simulated by `quadplan-cli check` (the adaptive
 rk45 simulator): the goal error, largest gap and touching samples columns are
 its findings. A run is a success when OMPL reports an exact solution (its goal
 region, 0.5 m around the goal position, reached) and the re-simulation finds
-no sample touching an obstacle or leaving the bounds and no actuator outside
-its limits. The joint gaps are *not* held to the tolerance for these rows:
+no sample touching an obstacle or leaving the bounds, no actuator outside its
+limits, and (where `check` certifies the motion between samples) a
+certificate. The joint gaps are *not* held to the tolerance for these rows:
 OMPL's plans are chains of RK4 steps of 0.02 s, whose integration error
-(1e-5 to 1e-4 against the adaptive simulator) is far above 1e-6; the largest
+(1e-5 to 1e-3 against the adaptive simulator) is far above 1e-6; the largest
 gap column reports it.
 
     peers/ompl/bench_ompl.py assets/problems/*.toml --seeds 5 --time-limit 5 \\
@@ -73,6 +74,10 @@ def check(cli, plan, problem):
         if not m:
             fail(f"check of {plan}: no '{key}' line in its report:\n{out.stdout}")
         found[key] = float(m.group(1))
+    # A check that certifies the motion between samples says so; one that
+    # does not (older quadplan) has no such line.
+    m = re.search(r"^certified\s+(\S+)", out.stdout, re.MULTILINE)
+    found["certified"] = m is None or m.group(1).startswith("yes")
     return found
 
 
@@ -89,7 +94,9 @@ def one_run(args, problem, exported, planner, seed, plans_dir):
         return row(planner, stem, seed, status="error: " + out.stderr.strip().replace(",", ";"),
                    wall=0.0)
     result = json.loads(out.stdout.strip().splitlines()[-1])
-    status = {"exact": "Solved", "approximate": "TimeLimit", "timeout": "TimeLimit",
+    # OMPL's exact solution is its goal region reached (quadplan's
+    # `GoalRegion`), not the goal state (`Solved`).
+    status = {"exact": "GoalRegion", "approximate": "Approximate", "timeout": "TimeLimit",
               "invalid start": "InvalidStart"}[result["status"]]
     r = row(planner, stem, seed, status=status, wall=result["time"],
             simulations=result["propagation_steps"], memory=result["peak_memory_mib"])
@@ -100,9 +107,9 @@ def one_run(args, problem, exported, planner, seed, plans_dir):
         r["goal_error"] = c["goal"]
         r["max_gap"] = max(c["start"], c["joint"])
         r["touching_samples"] = int(c["colliding"] + c["outside"])
-        if status == "Solved":
+        if status == "GoalRegion":
             r["solved_secs"] = result["time"]
-            r["success"] = r["touching_samples"] == 0 and c["actuators"] == 0
+            r["success"] = r["touching_samples"] == 0 and c["actuators"] == 0 and c["certified"]
     return r
 
 
@@ -130,7 +137,8 @@ def write_csv(path, rows):
 
 
 def status_of(r, tolerance):
-    """The OMPL status of a row, as quadplan's bench_ompl.rs decides it."""
+    """The OMPL status of a row, as quadplan's bench_ompl.rs decides it: a
+    plan that reaches only the goal region is approximate (5)."""
     if r["plan_duration_secs"] is not None:
         return 6 if r["status"] == "Solved" else 5
     if r["status"] in ("hung",):
