@@ -43,6 +43,8 @@ use quadplan_core::{
 use rayon::prelude::*;
 use std::time::Instant;
 
+mod kkt;
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
@@ -424,6 +426,9 @@ pub fn local_search_observed(
     let mut iterations = 0;
     let mut observed = None;
     let mut solver_cache: Option<((usize, usize), DefaultSolver<f64>)> = None;
+    // The structured QP's active rows, for the sizes they belong to.
+    let mut active: Vec<usize> = Vec::new();
+    let mut active_key: Option<(usize, usize)> = None;
 
     let eval_all = |segs: &[Segment], m: usize| -> Option<Vec<Eval>> {
         segs.par_iter()
@@ -577,72 +582,38 @@ pub fn local_search_observed(
         let mc = k * samples_m;
         let n = nz + 2 * me + mc;
 
-        // Objective.
-        let mut p = Triplets::new();
-        let mut q = vec![0.0; n];
+        // The QP's data: a diagonal Hessian (the trust-region scales and
+        // the time term) and the time term's gradient; each segment's
+        // Jacobian of its end state; the clearance rows; the variable
+        // bounds ∩ trust region.
+        let mut hess = vec![0.0; nz];
+        let mut lin = vec![0.0; nz];
         for i in 0..k {
             for v in 0..NV {
-                let col = NV * i + v;
                 let extra = if v == 16 { w } else { 0.0 };
-                p.push(col, col, 1.0 / tr_scale(v, hover).powi(2) + extra);
+                hess[NV * i + v] = 1.0 / tr_scale(v, hover).powi(2) + extra;
             }
-            q[NV * i + 16] = w * segs[i].duration;
+            lin[NV * i + 16] = w * segs[i].duration;
         }
-        for qv in q.iter_mut().skip(nz).take(2 * me) {
-            *qv = rho;
-        }
-        for qv in q.iter_mut().skip(nz + 2 * me) {
-            *qv = rho;
-        }
-
-        // Constraints: equalities first (zero cone), then inequalities.
-        let mut a = Triplets::new();
-        let mut b = Vec::new();
-        let mut row = 0;
-        let ep = |r: usize| nz + r;
-        let em = |r: usize| nz + me + r;
-        // start: Δx0_1 + e⁺ − e⁻ = −c0
-        for v in 0..12 {
-            a.push(row, v, 1.0);
-            a.push(row, ep(row), 1.0);
-            a.push(row, em(row), -1.0);
-            b.push(-c[0][v]);
-            row += 1;
-        }
-        for i in 0..k {
-            let se = &sens[i].0;
-            for v in 0..12 {
-                let base = NV * i;
-                for j in 0..12 {
-                    a.push(row, base + j, se.wrt_start[v][j]);
-                }
-                for j in 0..4 {
-                    a.push(row, base + 12 + j, se.wrt_actuators[v][j]);
-                }
-                a.push(row, base + 16, se.wrt_duration[v]);
-                if i + 1 < k {
-                    a.push(row, NV * (i + 1) + v, -1.0);
-                }
-                a.push(row, ep(row), 1.0);
-                a.push(row, em(row), -1.0);
-                b.push(-c[i + 1][v]);
-                row += 1;
-            }
-        }
-        debug_assert_eq!(row, me);
-        // e ≥ 0, σ ≥ 0
-        for r in 0..2 * me + mc {
-            a.push(row, nz + r, -1.0);
-            b.push(0.0);
-            row += 1;
-        }
-        // clearance: −gᵀSΔ − σ ≤ d − required, g the distance's gradient
-        // in position and attitude, S the state's sensitivities
+        let jac: Vec<kkt::SegmentJacobian> = sens
+            .iter()
+            .map(|(se, _)| {
+                std::array::from_fn(|v| {
+                    std::array::from_fn(|col| match col {
+                        0..=11 => se.wrt_start[v][col],
+                        12..=15 => se.wrt_actuators[v][col - 12],
+                        _ => se.wrt_duration[v],
+                    })
+                })
+            })
+            .collect();
+        // clearance: gᵀSΔ + σ ≥ required − d, g the distance's gradient
+        // in position and attitude, S the state's sensitivities; one row
+        // per sample, (segment, gradient in its variables, d − required).
+        let mut clear_rows: Vec<(usize, [f64; NV], f64)> = Vec::with_capacity(mc);
         for i in 0..k {
             for j in 0..samples_m {
-                let sigma = nz + 2 * me + i * samples_m + j;
                 let (frac, x, d, nrm) = evals[i].samples[j];
-                let base = NV * i;
                 // The gradient of (distance − required) in the segment's
                 // variables: the distance's in position and attitude (the
                 // whole turned body), less the required clearance's in
@@ -670,20 +641,15 @@ pub fn local_search_observed(
                 } else {
                     [0.0; NV]
                 };
-                for (col, gv) in grad.iter().enumerate() {
-                    a.push(row, base + col, -gv);
-                }
-                a.push(row, sigma, -1.0);
-                b.push(d.min(cap) - req);
-                row += 1;
+                clear_rows.push((i, grad, d.min(cap) - req));
             }
         }
-        // Variable bounds ∩ trust region: Δ ≤ hi, −Δ ≤ −lo.
+        // Variable bounds ∩ trust region: lo ≤ Δ ≤ hi.
         let bounds = &problem.bounds;
+        let mut boxes = Vec::with_capacity(nz);
         for i in 0..k {
             let x = segs[i].start.to_array();
             for v in 0..NV {
-                let col = NV * i + v;
                 let r = trust * tr_scale(v, hover);
                 let (cur_v, lo, hi) = match v {
                     0..=2 => (x[v], bounds.min[v], bounds.max[v]),
@@ -694,60 +660,169 @@ pub fn local_search_observed(
                 };
                 let hi_d = (hi - cur_v).min(r).max(0.0);
                 let lo_d = (lo - cur_v).max(-r).min(0.0);
+                boxes.push((lo_d, hi_d));
+            }
+        }
+
+        let t1 = Instant::now();
+        // The structured step first: the QP solved on its block-banded
+        // structure by an active-set loop over the clearance rows and the
+        // bounds, warm-started from the last iteration's active rows. It
+        // answers only with the QP's solution (no slack needed, every
+        // multiplier below its penalty); else Clarabel solves the QP.
+        let mut ineq: Vec<kkt::Inequality> = Vec::with_capacity(clear_rows.len() + 2 * nz);
+        for (i, row, value) in &clear_rows {
+            ineq.push(kkt::Inequality {
+                segment: *i,
+                row: *row,
+                value: *value,
+                max_multiplier: rho,
+            });
+        }
+        for (col, (lo_d, hi_d)) in boxes.iter().enumerate() {
+            let mut unit = [0.0; NV];
+            unit[col % NV] = 1.0;
+            for (sign, value) in [(-1.0, *hi_d), (1.0, -lo_d)] {
+                if value.is_finite() {
+                    ineq.push(kkt::Inequality {
+                        segment: col / NV,
+                        row: unit.map(|u| sign * u),
+                        value,
+                        max_multiplier: f64::INFINITY,
+                    });
+                }
+            }
+        }
+        if active_key != Some((k, samples_m)) {
+            active.clear();
+        }
+        let direct = kkt::solve_qp(&hess, &lin, &jac, &c, &ineq, rho, &active, 30).map(
+            |(delta, working)| {
+                active = working;
+                active_key = Some((k, samples_m));
+                delta
+            },
+        );
+        let direct = direct.ok();
+
+        let solved = if direct.is_some() {
+            direct
+        } else {
+            // Objective.
+            let mut p = Triplets::new();
+            let mut q = vec![0.0; n];
+            for (col, hv) in hess.iter().enumerate() {
+                p.push(col, col, *hv);
+            }
+            q[..nz].copy_from_slice(&lin);
+            for qv in q.iter_mut().skip(nz).take(2 * me) {
+                *qv = rho;
+            }
+            for qv in q.iter_mut().skip(nz + 2 * me) {
+                *qv = rho;
+            }
+
+            // Constraints: equalities first (zero cone), then inequalities.
+            let mut a = Triplets::new();
+            let mut b = Vec::new();
+            let mut row = 0;
+            let ep = |r: usize| nz + r;
+            let em = |r: usize| nz + me + r;
+            // start: Δx0_1 + e⁺ − e⁻ = −c0
+            for v in 0..12 {
+                a.push(row, v, 1.0);
+                a.push(row, ep(row), 1.0);
+                a.push(row, em(row), -1.0);
+                b.push(-c[0][v]);
+                row += 1;
+            }
+            for (i, ji) in jac.iter().enumerate() {
+                for v in 0..12 {
+                    let base = NV * i;
+                    for (col, jv) in ji[v].iter().enumerate() {
+                        a.push(row, base + col, *jv);
+                    }
+                    if i + 1 < k {
+                        a.push(row, NV * (i + 1) + v, -1.0);
+                    }
+                    a.push(row, ep(row), 1.0);
+                    a.push(row, em(row), -1.0);
+                    b.push(-c[i + 1][v]);
+                    row += 1;
+                }
+            }
+            debug_assert_eq!(row, me);
+            // e ≥ 0, σ ≥ 0
+            for r in 0..2 * me + mc {
+                a.push(row, nz + r, -1.0);
+                b.push(0.0);
+                row += 1;
+            }
+            // clearance: −gᵀSΔ − σ ≤ d − required
+            for (r, (i, grad, rhs)) in clear_rows.iter().enumerate() {
+                let sigma = nz + 2 * me + r;
+                for (col, gv) in grad.iter().enumerate() {
+                    a.push(row, NV * i + col, -gv);
+                }
+                a.push(row, sigma, -1.0);
+                b.push(*rhs);
+                row += 1;
+            }
+            // Variable bounds ∩ trust region: Δ ≤ hi, −Δ ≤ −lo.
+            for (col, (lo_d, hi_d)) in boxes.iter().enumerate() {
                 a.push(row, col, 1.0);
-                b.push(hi_d);
+                b.push(*hi_d);
                 row += 1;
                 a.push(row, col, -1.0);
                 b.push(-lo_d);
                 row += 1;
             }
-        }
-        let rows = row;
-        let pm = p.into_csc(n, n);
-        let am = a.into_csc(rows, n);
-        let cones = [
-            SupportedConeT::ZeroConeT(me),
-            SupportedConeT::NonnegativeConeT(rows - me),
-        ];
+            let rows = row;
+            let pm = p.into_csc(n, n);
+            let am = a.into_csc(rows, n);
+            let cones = [
+                SupportedConeT::ZeroConeT(me),
+                SupportedConeT::NonnegativeConeT(rows - me),
+            ];
 
-        let t1 = Instant::now();
-        let key = (k, samples_m);
-        let solved = {
-            let reuse = matches!(&solver_cache, Some((kk, _)) if *kk == key);
-            if reuse {
-                let (_, solver) = solver_cache.as_mut().expect("checked");
-                if solver.update_data(&pm, &q, &am, &b).is_err() {
-                    solver_cache = None;
-                }
-            }
-            if solver_cache.is_none() {
-                let settings = DefaultSettings {
-                    verbose: false,
-                    presolve_enable: false,
-                    max_iter: 200,
-                    ..DefaultSettings::default()
-                };
-                match DefaultSolver::new(&pm, &q, &am, &b, &cones, settings) {
-                    Ok(sv) => solver_cache = Some((key, sv)),
-                    Err(_) => {
-                        return finish(
-                            problem,
-                            segs,
-                            Some(&evals),
-                            iterations,
-                            LocalStatus::Stalled,
-                            cur.min_clearance,
-                            sens_secs,
-                            qp_secs,
-                        );
+            let key = (k, samples_m);
+            {
+                let reuse = matches!(&solver_cache, Some((kk, _)) if *kk == key);
+                if reuse {
+                    let (_, solver) = solver_cache.as_mut().expect("checked");
+                    if solver.update_data(&pm, &q, &am, &b).is_err() {
+                        solver_cache = None;
                     }
                 }
+                if solver_cache.is_none() {
+                    let settings = DefaultSettings {
+                        verbose: false,
+                        presolve_enable: false,
+                        max_iter: 200,
+                        ..DefaultSettings::default()
+                    };
+                    match DefaultSolver::new(&pm, &q, &am, &b, &cones, settings) {
+                        Ok(sv) => solver_cache = Some((key, sv)),
+                        Err(_) => {
+                            return finish(
+                                problem,
+                                segs,
+                                Some(&evals),
+                                iterations,
+                                LocalStatus::Stalled,
+                                cur.min_clearance,
+                                sens_secs,
+                                qp_secs,
+                            );
+                        }
+                    }
+                }
+                let (_, solver) = solver_cache.as_mut().expect("set above");
+                solver.solve();
+                let st = solver.solution.status;
+                matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
+                    .then(|| solver.solution.x[..nz].to_vec())
             }
-            let (_, solver) = solver_cache.as_mut().expect("set above");
-            solver.solve();
-            let st = solver.solution.status;
-            matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
-                .then(|| solver.solution.x[..nz].to_vec())
         };
         qp_secs += t1.elapsed().as_secs_f64();
         let Some(delta) = solved else {
