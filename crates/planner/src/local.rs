@@ -243,6 +243,65 @@ fn merit(
     }
 }
 
+/// Sensitivities of a segment's end and of its samples with clearance
+/// below `cap` (the others and the one at the start are `None`). Where a
+/// sample needs them, the segment is integrated piece by piece from each
+/// sample's state to the next (and the last to the end) and the pieces'
+/// sensitivities are chained, `∂x_{j+1} = A_j ∂x_j` and
+/// `∂x_{j+1}/∂d = A_j ∂x_j/∂d + B_j`, so the whole segment is integrated
+/// once rather than once per sample; `∂/∂t` of the sample at fraction `τ`
+/// is `τ·f` there.
+fn segment_sensitivities(
+    sim: &dyn Simulator,
+    quad: &quadplan_core::Quadrotor,
+    g: &Segment,
+    e: &Eval,
+    cap: f64,
+) -> Option<(Sensitivities, Vec<Option<Sensitivities>>)> {
+    let needed = |j: usize| e.samples[j].0 > 0.0 && e.samples[j].2 < cap;
+    let n = e.samples.len();
+    if !(0..n).any(needed) || e.samples[0].0 != 0.0 {
+        let (_, end) = sim.end_state_with_sensitivities(quad, g).ok()?;
+        return Some((end, vec![None; n]));
+    }
+    let mut sx: [[f64; 12]; 12] =
+        std::array::from_fn(|r| std::array::from_fn(|c| f64::from(r == c)));
+    let mut sd = [[0.0; 4]; 12];
+    let mut inner = vec![None; n];
+    for j in 0..n {
+        let (from, state, ..) = e.samples[j];
+        let to = if j + 1 < n { e.samples[j + 1].0 } else { 1.0 };
+        let piece = Segment {
+            start: state,
+            actuators: g.actuators,
+            duration: g.duration * (to - from),
+        };
+        let (_, ps) = sim.end_state_with_sensitivities(quad, &piece).ok()?;
+        let a = &ps.wrt_start;
+        sx = std::array::from_fn(|r| {
+            std::array::from_fn(|c| (0..12).map(|q| a[r][q] * sx[q][c]).sum())
+        });
+        sd = std::array::from_fn(|r| {
+            std::array::from_fn(|c| {
+                ps.wrt_actuators[r][c] + (0..12).map(|q| a[r][q] * sd[q][c]).sum::<f64>()
+            })
+        });
+        let at = |frac: f64| Sensitivities {
+            wrt_start: sx,
+            wrt_actuators: sd,
+            wrt_duration: ps.wrt_duration.map(|f| f * frac),
+        };
+        if j + 1 < n {
+            if needed(j + 1) {
+                inner[j + 1] = Some(at(to));
+            }
+        } else {
+            return Some((at(1.0), inner));
+        }
+    }
+    None
+}
+
 /// Splits segments per the splitting rule; returns whether any was split.
 fn split_long(
     problem: &Problem,
@@ -540,27 +599,7 @@ pub fn local_search_observed(
         let sens: Option<Vec<(Sensitivities, Vec<Option<Sensitivities>>)>> = segs
             .par_iter()
             .zip(evals.par_iter())
-            .map(|(g, e)| {
-                let (_, end) = sim.end_state_with_sensitivities(&quad, g).ok()?;
-                let mut inner = Vec::with_capacity(e.samples.len());
-                for (frac, _, d, _) in &e.samples {
-                    if *frac == 0.0 || *d >= cap {
-                        inner.push(None);
-                    } else {
-                        let sub = Segment {
-                            duration: g.duration * frac,
-                            ..*g
-                        };
-                        let (_, mut se) = sim.end_state_with_sensitivities(&quad, &sub).ok()?;
-                        // ∂/∂t of the sample at fraction τ of t is τ·f.
-                        for v in se.wrt_duration.iter_mut() {
-                            *v *= frac;
-                        }
-                        inner.push(Some(se));
-                    }
-                }
-                Some((end, inner))
-            })
+            .map(|(g, e)| segment_sensitivities(sim, &quad, g, e, cap))
             .collect();
         sens_secs += t0.elapsed().as_secs_f64();
         let Some(sens) = sens else {
