@@ -9,7 +9,7 @@
 //!
 //! Each iteration linearises the gaps with the simulator's exact
 //! sensitivities and the clearances with the scene's distance and normal
-//! (`∂clearance/∂z = nᵀ ∂p/∂z`), and solves one sparse QP with Clarabel:
+//! (`∂clearance/∂z = nᵀ ∂p/∂z`), and solves one sparse QP:
 //!
 //! ```text
 //! min  ½ Δᵀ(λI + w·E_t)Δ + w·tᵀΔt + ρ_e Σ(e⁺ + e⁻) + ρ_c Σ σ
@@ -18,6 +18,17 @@
 //!      lo ≤ Δ ≤ hi                   (variable bounds ∩ trust region)
 //!      e⁺, e⁻, σ ≥ 0
 //! ```
+//!
+//! The QP is solved on its structure first (`kkt`): each segment's
+//! variables enter only the gaps before and after it and its own rows, so
+//! with the gaps and a working set of active rows held as equalities the
+//! system `R H⁻¹ Rᵀ` is block tridiagonal and a block Cholesky solves it in
+//! time linear in the segments; an active-set loop over the clearance rows
+//! and bounds finds the working set. Its step is taken only when it meets
+//! the whole QP's optimality conditions with zero slack (every row
+//! feasible, multipliers of the right sign and below their penalty);
+//! otherwise (slack needed, dependent or ill-conditioned rows) Clarabel
+//! solves the QP above.
 //!
 //! The step is accepted by backtracking on the exact-penalty merit
 //! `w·½Σt² + ρ(‖c‖₁ + Σ max(0, margin − clearance))`; the trust region
@@ -986,5 +997,82 @@ fn finish(
         min_clearance,
         sensitivity_secs,
         qp_secs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadplan_core::Actuators;
+    use quadplan_sim::Rk45Simulator;
+    use std::path::Path;
+
+    #[test]
+    fn chained_sample_sensitivities_match_integration_from_the_start() {
+        let problem = Problem::from_toml_str(
+            "[start]\nposition = [0.0, 0.0, 0.5]\n[goal]\nposition = [2.0, 0.0, 0.5]\n\
+             [scene]\nboxes = [ { min = [-1.0, -1.0, -0.2], max = [3.0, 1.0, 0.0] } ]\n",
+            Path::new("chain.toml"),
+        )
+        .expect("a valid problem");
+        let sim = Rk45Simulator::default();
+        let quad = problem.quadrotor;
+        let hover = quad.hover_actuator();
+        let g = Segment {
+            start: State::from_array([
+                0.1, 0.2, 0.5, 0.05, -0.1, 0.3, 0.5, -0.2, 0.1, 0.4, -0.3, 0.2,
+            ]),
+            actuators: Actuators([hover * 1.02, hover * 0.99, hover * 1.01, hover * 0.98]),
+            duration: 0.35,
+        };
+        let m = 6;
+        let e = evaluate(&problem, &sim, &g, m, 1.0).expect("simulates");
+        let (end, inner) = segment_sensitivities(&sim, &quad, &g, &e, 1.0).expect("simulates");
+        let (_, direct_end) = sim
+            .end_state_with_sensitivities(&quad, &g)
+            .expect("simulates");
+        let close = |a: &Sensitivities, b: &Sensitivities, what: &str| {
+            let pairs = a
+                .wrt_start
+                .iter()
+                .flatten()
+                .zip(b.wrt_start.iter().flatten())
+                .chain(
+                    a.wrt_actuators
+                        .iter()
+                        .flatten()
+                        .zip(b.wrt_actuators.iter().flatten()),
+                )
+                .chain(a.wrt_duration.iter().zip(&b.wrt_duration));
+            for (x, y) in pairs {
+                assert!(
+                    (x - y).abs() <= 1e-6 * (1.0 + y.abs()),
+                    "{what}: {x} against {y}"
+                );
+            }
+        };
+        close(&end, &direct_end, "end");
+        assert!(inner[0].is_none(), "the start needs none");
+        let mut checked = 0;
+        for (j, s) in inner.iter().enumerate().skip(1) {
+            let frac = e.samples[j].0;
+            let sub = Segment {
+                duration: g.duration * frac,
+                ..g
+            };
+            let (_, mut direct) = sim
+                .end_state_with_sensitivities(&quad, &sub)
+                .expect("simulates");
+            for v in direct.wrt_duration.iter_mut() {
+                *v *= frac;
+            }
+            close(
+                s.as_ref().expect("every sample is near the floor"),
+                &direct,
+                "sample",
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, m - 1);
     }
 }
