@@ -9,7 +9,7 @@
 //!
 //! Each iteration linearises the gaps with the simulator's exact
 //! sensitivities and the clearances with the scene's distance and normal
-//! (`∂clearance/∂z = nᵀ ∂p/∂z`), and solves one sparse QP with Clarabel:
+//! (`∂clearance/∂z = nᵀ ∂p/∂z`), and solves one sparse QP:
 //!
 //! ```text
 //! min  ½ Δᵀ(λI + w·E_t)Δ + w·tᵀΔt + ρ_e Σ(e⁺ + e⁻) + ρ_c Σ σ
@@ -18,6 +18,17 @@
 //!      lo ≤ Δ ≤ hi                   (variable bounds ∩ trust region)
 //!      e⁺, e⁻, σ ≥ 0
 //! ```
+//!
+//! The QP is solved on its structure first (`kkt`): each segment's
+//! variables enter only the gaps before and after it and its own rows, so
+//! with the gaps and a working set of active rows held as equalities the
+//! system `R H⁻¹ Rᵀ` is block tridiagonal and a block Cholesky solves it in
+//! time linear in the segments; an active-set loop over the clearance rows
+//! and bounds finds the working set. Its step is taken only when it meets
+//! the whole QP's optimality conditions with zero slack (every row
+//! feasible, multipliers of the right sign and below their penalty);
+//! otherwise (slack needed, dependent or ill-conditioned rows) Clarabel
+//! solves the QP above.
 //!
 //! The step is accepted by backtracking on the exact-penalty merit
 //! `w·½Σt² + ρ(‖c‖₁ + Σ max(0, margin − clearance))`; the trust region
@@ -43,6 +54,8 @@ use quadplan_core::{
 use quadplan_core::{Stop, Termination};
 use rayon::prelude::*;
 use std::time::Instant;
+
+mod kkt;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -242,6 +255,65 @@ fn merit(
     }
 }
 
+/// Sensitivities of a segment's end and of its samples with clearance
+/// below `cap` (the others and the one at the start are `None`). Where a
+/// sample needs them, the segment is integrated piece by piece from each
+/// sample's state to the next (and the last to the end) and the pieces'
+/// sensitivities are chained, `∂x_{j+1} = A_j ∂x_j` and
+/// `∂x_{j+1}/∂d = A_j ∂x_j/∂d + B_j`, so the whole segment is integrated
+/// once rather than once per sample; `∂/∂t` of the sample at fraction `τ`
+/// is `τ·f` there.
+fn segment_sensitivities(
+    sim: &dyn Simulator,
+    quad: &quadplan_core::Quadrotor,
+    g: &Segment,
+    e: &Eval,
+    cap: f64,
+) -> Option<(Sensitivities, Vec<Option<Sensitivities>>)> {
+    let needed = |j: usize| e.samples[j].0 > 0.0 && e.samples[j].2 < cap;
+    let n = e.samples.len();
+    if !(0..n).any(needed) || e.samples[0].0 != 0.0 {
+        let (_, end) = sim.end_state_with_sensitivities(quad, g).ok()?;
+        return Some((end, vec![None; n]));
+    }
+    let mut sx: [[f64; 12]; 12] =
+        std::array::from_fn(|r| std::array::from_fn(|c| f64::from(r == c)));
+    let mut sd = [[0.0; 4]; 12];
+    let mut inner = vec![None; n];
+    for j in 0..n {
+        let (from, state, ..) = e.samples[j];
+        let to = if j + 1 < n { e.samples[j + 1].0 } else { 1.0 };
+        let piece = Segment {
+            start: state,
+            actuators: g.actuators,
+            duration: g.duration * (to - from),
+        };
+        let (_, ps) = sim.end_state_with_sensitivities(quad, &piece).ok()?;
+        let a = &ps.wrt_start;
+        sx = std::array::from_fn(|r| {
+            std::array::from_fn(|c| (0..12).map(|q| a[r][q] * sx[q][c]).sum())
+        });
+        sd = std::array::from_fn(|r| {
+            std::array::from_fn(|c| {
+                ps.wrt_actuators[r][c] + (0..12).map(|q| a[r][q] * sd[q][c]).sum::<f64>()
+            })
+        });
+        let at = |frac: f64| Sensitivities {
+            wrt_start: sx,
+            wrt_actuators: sd,
+            wrt_duration: ps.wrt_duration.map(|f| f * frac),
+        };
+        if j + 1 < n {
+            if needed(j + 1) {
+                inner[j + 1] = Some(at(to));
+            }
+        } else {
+            return Some((at(1.0), inner));
+        }
+    }
+    None
+}
+
 /// Splits segments per the splitting rule; returns whether any was split.
 fn split_long(
     problem: &Problem,
@@ -428,6 +500,9 @@ pub fn local_search_observed(
     let mut iterations = 0;
     let mut observed = None;
     let mut solver_cache: Option<((usize, usize), DefaultSolver<f64>)> = None;
+    // The structured QP's active rows, for the sizes they belong to.
+    let mut active: Vec<usize> = Vec::new();
+    let mut active_key: Option<(usize, usize)> = None;
 
     let eval_all = |segs: &[Segment], m: usize| -> Option<Vec<Eval>> {
         segs.par_iter()
@@ -541,27 +616,7 @@ pub fn local_search_observed(
         let sens: Option<Vec<(Sensitivities, Vec<Option<Sensitivities>>)>> = segs
             .par_iter()
             .zip(evals.par_iter())
-            .map(|(g, e)| {
-                let (_, end) = sim.end_state_with_sensitivities(&quad, g).ok()?;
-                let mut inner = Vec::with_capacity(e.samples.len());
-                for (frac, _, d, _) in &e.samples {
-                    if *frac == 0.0 || *d >= cap {
-                        inner.push(None);
-                    } else {
-                        let sub = Segment {
-                            duration: g.duration * frac,
-                            ..*g
-                        };
-                        let (_, mut se) = sim.end_state_with_sensitivities(&quad, &sub).ok()?;
-                        // ∂/∂t of the sample at fraction τ of t is τ·f.
-                        for v in se.wrt_duration.iter_mut() {
-                            *v *= frac;
-                        }
-                        inner.push(Some(se));
-                    }
-                }
-                Some((end, inner))
-            })
+            .map(|(g, e)| segment_sensitivities(sim, &quad, g, e, cap))
             .collect();
         sens_secs += t0.elapsed().as_secs_f64();
         let Some(sens) = sens else {
@@ -596,72 +651,38 @@ pub fn local_search_observed(
         let mc = k * samples_m;
         let n = nz + 2 * me + mc;
 
-        // Objective.
-        let mut p = Triplets::new();
-        let mut q = vec![0.0; n];
+        // The QP's data: a diagonal Hessian (the trust-region scales and
+        // the time term) and the time term's gradient; each segment's
+        // Jacobian of its end state; the clearance rows; the variable
+        // bounds ∩ trust region.
+        let mut hess = vec![0.0; nz];
+        let mut lin = vec![0.0; nz];
         for i in 0..k {
             for v in 0..NV {
-                let col = NV * i + v;
                 let extra = if v == 16 { w } else { 0.0 };
-                p.push(col, col, 1.0 / tr_scale(v, hover).powi(2) + extra);
+                hess[NV * i + v] = 1.0 / tr_scale(v, hover).powi(2) + extra;
             }
-            q[NV * i + 16] = w * segs[i].duration;
+            lin[NV * i + 16] = w * segs[i].duration;
         }
-        for qv in q.iter_mut().skip(nz).take(2 * me) {
-            *qv = rho;
-        }
-        for qv in q.iter_mut().skip(nz + 2 * me) {
-            *qv = rho;
-        }
-
-        // Constraints: equalities first (zero cone), then inequalities.
-        let mut a = Triplets::new();
-        let mut b = Vec::new();
-        let mut row = 0;
-        let ep = |r: usize| nz + r;
-        let em = |r: usize| nz + me + r;
-        // start: Δx0_1 + e⁺ − e⁻ = −c0
-        for v in 0..12 {
-            a.push(row, v, 1.0);
-            a.push(row, ep(row), 1.0);
-            a.push(row, em(row), -1.0);
-            b.push(-c[0][v]);
-            row += 1;
-        }
-        for i in 0..k {
-            let se = &sens[i].0;
-            for v in 0..12 {
-                let base = NV * i;
-                for j in 0..12 {
-                    a.push(row, base + j, se.wrt_start[v][j]);
-                }
-                for j in 0..4 {
-                    a.push(row, base + 12 + j, se.wrt_actuators[v][j]);
-                }
-                a.push(row, base + 16, se.wrt_duration[v]);
-                if i + 1 < k {
-                    a.push(row, NV * (i + 1) + v, -1.0);
-                }
-                a.push(row, ep(row), 1.0);
-                a.push(row, em(row), -1.0);
-                b.push(-c[i + 1][v]);
-                row += 1;
-            }
-        }
-        debug_assert_eq!(row, me);
-        // e ≥ 0, σ ≥ 0
-        for r in 0..2 * me + mc {
-            a.push(row, nz + r, -1.0);
-            b.push(0.0);
-            row += 1;
-        }
-        // clearance: −gᵀSΔ − σ ≤ d − required, g the distance's gradient
-        // in position and attitude, S the state's sensitivities
+        let jac: Vec<kkt::SegmentJacobian> = sens
+            .iter()
+            .map(|(se, _)| {
+                std::array::from_fn(|v| {
+                    std::array::from_fn(|col| match col {
+                        0..=11 => se.wrt_start[v][col],
+                        12..=15 => se.wrt_actuators[v][col - 12],
+                        _ => se.wrt_duration[v],
+                    })
+                })
+            })
+            .collect();
+        // clearance: gᵀSΔ + σ ≥ required − d, g the distance's gradient
+        // in position and attitude, S the state's sensitivities; one row
+        // per sample, (segment, gradient in its variables, d − required).
+        let mut clear_rows: Vec<(usize, [f64; NV], f64)> = Vec::with_capacity(mc);
         for i in 0..k {
             for j in 0..samples_m {
-                let sigma = nz + 2 * me + i * samples_m + j;
                 let (frac, x, d, nrm) = evals[i].samples[j];
-                let base = NV * i;
                 // The gradient of (distance − required) in the segment's
                 // variables: the distance's in position and attitude (the
                 // whole turned body), less the required clearance's in
@@ -689,20 +710,15 @@ pub fn local_search_observed(
                 } else {
                     [0.0; NV]
                 };
-                for (col, gv) in grad.iter().enumerate() {
-                    a.push(row, base + col, -gv);
-                }
-                a.push(row, sigma, -1.0);
-                b.push(d.min(cap) - req);
-                row += 1;
+                clear_rows.push((i, grad, d.min(cap) - req));
             }
         }
-        // Variable bounds ∩ trust region: Δ ≤ hi, −Δ ≤ −lo.
+        // Variable bounds ∩ trust region: lo ≤ Δ ≤ hi.
         let bounds = &problem.bounds;
+        let mut boxes = Vec::with_capacity(nz);
         for i in 0..k {
             let x = segs[i].start.to_array();
             for v in 0..NV {
-                let col = NV * i + v;
                 let r = trust * tr_scale(v, hover);
                 let (cur_v, lo, hi) = match v {
                     0..=2 => (x[v], bounds.min[v], bounds.max[v]),
@@ -713,64 +729,173 @@ pub fn local_search_observed(
                 };
                 let hi_d = (hi - cur_v).min(r).max(0.0);
                 let lo_d = (lo - cur_v).max(-r).min(0.0);
+                boxes.push((lo_d, hi_d));
+            }
+        }
+
+        let t1 = Instant::now();
+        // The structured step first: the QP solved on its block-banded
+        // structure by an active-set loop over the clearance rows and the
+        // bounds, warm-started from the last iteration's active rows. It
+        // answers only with the QP's solution (no slack needed, every
+        // multiplier below its penalty); else Clarabel solves the QP.
+        let mut ineq: Vec<kkt::Inequality> = Vec::with_capacity(clear_rows.len() + 2 * nz);
+        for (i, row, value) in &clear_rows {
+            ineq.push(kkt::Inequality {
+                segment: *i,
+                row: *row,
+                value: *value,
+                max_multiplier: rho,
+            });
+        }
+        for (col, (lo_d, hi_d)) in boxes.iter().enumerate() {
+            let mut unit = [0.0; NV];
+            unit[col % NV] = 1.0;
+            for (sign, value) in [(-1.0, *hi_d), (1.0, -lo_d)] {
+                if value.is_finite() {
+                    ineq.push(kkt::Inequality {
+                        segment: col / NV,
+                        row: unit.map(|u| sign * u),
+                        value,
+                        max_multiplier: f64::INFINITY,
+                    });
+                }
+            }
+        }
+        if active_key != Some((k, samples_m)) {
+            active.clear();
+        }
+        let direct = kkt::solve_qp(&hess, &lin, &jac, &c, &ineq, rho, &active, 30).map(
+            |(delta, working)| {
+                active = working;
+                active_key = Some((k, samples_m));
+                delta
+            },
+        );
+        let direct = direct.ok();
+
+        let solved = if direct.is_some() {
+            direct
+        } else {
+            // Objective.
+            let mut p = Triplets::new();
+            let mut q = vec![0.0; n];
+            for (col, hv) in hess.iter().enumerate() {
+                p.push(col, col, *hv);
+            }
+            q[..nz].copy_from_slice(&lin);
+            for qv in q.iter_mut().skip(nz).take(2 * me) {
+                *qv = rho;
+            }
+            for qv in q.iter_mut().skip(nz + 2 * me) {
+                *qv = rho;
+            }
+
+            // Constraints: equalities first (zero cone), then inequalities.
+            let mut a = Triplets::new();
+            let mut b = Vec::new();
+            let mut row = 0;
+            let ep = |r: usize| nz + r;
+            let em = |r: usize| nz + me + r;
+            // start: Δx0_1 + e⁺ − e⁻ = −c0
+            for v in 0..12 {
+                a.push(row, v, 1.0);
+                a.push(row, ep(row), 1.0);
+                a.push(row, em(row), -1.0);
+                b.push(-c[0][v]);
+                row += 1;
+            }
+            for (i, ji) in jac.iter().enumerate() {
+                for v in 0..12 {
+                    let base = NV * i;
+                    for (col, jv) in ji[v].iter().enumerate() {
+                        a.push(row, base + col, *jv);
+                    }
+                    if i + 1 < k {
+                        a.push(row, NV * (i + 1) + v, -1.0);
+                    }
+                    a.push(row, ep(row), 1.0);
+                    a.push(row, em(row), -1.0);
+                    b.push(-c[i + 1][v]);
+                    row += 1;
+                }
+            }
+            debug_assert_eq!(row, me);
+            // e ≥ 0, σ ≥ 0
+            for r in 0..2 * me + mc {
+                a.push(row, nz + r, -1.0);
+                b.push(0.0);
+                row += 1;
+            }
+            // clearance: −gᵀSΔ − σ ≤ d − required
+            for (r, (i, grad, rhs)) in clear_rows.iter().enumerate() {
+                let sigma = nz + 2 * me + r;
+                for (col, gv) in grad.iter().enumerate() {
+                    a.push(row, NV * i + col, -gv);
+                }
+                a.push(row, sigma, -1.0);
+                b.push(*rhs);
+                row += 1;
+            }
+            // Variable bounds ∩ trust region: Δ ≤ hi, −Δ ≤ −lo.
+            for (col, (lo_d, hi_d)) in boxes.iter().enumerate() {
                 a.push(row, col, 1.0);
-                b.push(hi_d);
+                b.push(*hi_d);
                 row += 1;
                 a.push(row, col, -1.0);
                 b.push(-lo_d);
                 row += 1;
             }
-        }
-        let rows = row;
-        let pm = p.into_csc(n, n);
-        let am = a.into_csc(rows, n);
-        let cones = [
-            SupportedConeT::ZeroConeT(me),
-            SupportedConeT::NonnegativeConeT(rows - me),
-        ];
+            let rows = row;
+            let pm = p.into_csc(n, n);
+            let am = a.into_csc(rows, n);
+            let cones = [
+                SupportedConeT::ZeroConeT(me),
+                SupportedConeT::NonnegativeConeT(rows - me),
+            ];
 
-        let t1 = Instant::now();
-        let key = (k, samples_m);
-        let solved = {
-            let reuse = matches!(&solver_cache, Some((kk, _)) if *kk == key);
-            if reuse {
-                let (_, solver) = solver_cache.as_mut().expect("checked");
-                if solver.update_data(&pm, &q, &am, &b).is_err() {
-                    solver_cache = None;
-                }
-            }
-            if solver_cache.is_none() {
-                let settings = DefaultSettings {
-                    verbose: false,
-                    presolve_enable: false,
-                    max_iter: 200,
-                    ..DefaultSettings::default()
-                };
-                match DefaultSolver::new(&pm, &q, &am, &b, &cones, settings) {
-                    Ok(mut sv) => {
-                        let stop = stop.clone();
-                        sv.set_termination_callback(move |_| stop.should_stop());
-                        solver_cache = Some((key, sv));
-                    }
-                    Err(_) => {
-                        return finish(
-                            problem,
-                            segs,
-                            Some(&evals),
-                            iterations,
-                            LocalStatus::Stalled,
-                            cur.min_clearance,
-                            sens_secs,
-                            qp_secs,
-                        );
+            let key = (k, samples_m);
+            {
+                let reuse = matches!(&solver_cache, Some((kk, _)) if *kk == key);
+                if reuse {
+                    let (_, solver) = solver_cache.as_mut().expect("checked");
+                    if solver.update_data(&pm, &q, &am, &b).is_err() {
+                        solver_cache = None;
                     }
                 }
+                if solver_cache.is_none() {
+                    let settings = DefaultSettings {
+                        verbose: false,
+                        presolve_enable: false,
+                        max_iter: 200,
+                        ..DefaultSettings::default()
+                    };
+                    match DefaultSolver::new(&pm, &q, &am, &b, &cones, settings) {
+                        Ok(mut sv) => {
+                            let stop = stop.clone();
+                            sv.set_termination_callback(move |_| stop.should_stop());
+                            solver_cache = Some((key, sv));
+                        }
+                        Err(_) => {
+                            return finish(
+                                problem,
+                                segs,
+                                Some(&evals),
+                                iterations,
+                                LocalStatus::Stalled,
+                                cur.min_clearance,
+                                sens_secs,
+                                qp_secs,
+                            );
+                        }
+                    }
+                }
+                let (_, solver) = solver_cache.as_mut().expect("set above");
+                solver.solve();
+                let st = solver.solution.status;
+                matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
+                    .then(|| solver.solution.x[..nz].to_vec())
             }
-            let (_, solver) = solver_cache.as_mut().expect("set above");
-            solver.solve();
-            let st = solver.solution.status;
-            matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
-                .then(|| solver.solution.x[..nz].to_vec())
         };
         qp_secs += t1.elapsed().as_secs_f64();
         let Some(delta) = solved else {
@@ -906,5 +1031,82 @@ fn finish(
         min_clearance,
         sensitivity_secs,
         qp_secs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadplan_core::Actuators;
+    use quadplan_sim::Rk45Simulator;
+    use std::path::Path;
+
+    #[test]
+    fn chained_sample_sensitivities_match_integration_from_the_start() {
+        let problem = Problem::from_toml_str(
+            "[start]\nposition = [0.0, 0.0, 0.5]\n[goal]\nposition = [2.0, 0.0, 0.5]\n\
+             [scene]\nboxes = [ { min = [-1.0, -1.0, -0.2], max = [3.0, 1.0, 0.0] } ]\n",
+            Path::new("chain.toml"),
+        )
+        .expect("a valid problem");
+        let sim = Rk45Simulator::default();
+        let quad = problem.quadrotor;
+        let hover = quad.hover_actuator();
+        let g = Segment {
+            start: State::from_array([
+                0.1, 0.2, 0.5, 0.05, -0.1, 0.3, 0.5, -0.2, 0.1, 0.4, -0.3, 0.2,
+            ]),
+            actuators: Actuators([hover * 1.02, hover * 0.99, hover * 1.01, hover * 0.98]),
+            duration: 0.35,
+        };
+        let m = 6;
+        let e = evaluate(&problem, &sim, &g, m, 1.0).expect("simulates");
+        let (end, inner) = segment_sensitivities(&sim, &quad, &g, &e, 1.0).expect("simulates");
+        let (_, direct_end) = sim
+            .end_state_with_sensitivities(&quad, &g)
+            .expect("simulates");
+        let close = |a: &Sensitivities, b: &Sensitivities, what: &str| {
+            let pairs = a
+                .wrt_start
+                .iter()
+                .flatten()
+                .zip(b.wrt_start.iter().flatten())
+                .chain(
+                    a.wrt_actuators
+                        .iter()
+                        .flatten()
+                        .zip(b.wrt_actuators.iter().flatten()),
+                )
+                .chain(a.wrt_duration.iter().zip(&b.wrt_duration));
+            for (x, y) in pairs {
+                assert!(
+                    (x - y).abs() <= 1e-6 * (1.0 + y.abs()),
+                    "{what}: {x} against {y}"
+                );
+            }
+        };
+        close(&end, &direct_end, "end");
+        assert!(inner[0].is_none(), "the start needs none");
+        let mut checked = 0;
+        for (j, s) in inner.iter().enumerate().skip(1) {
+            let frac = e.samples[j].0;
+            let sub = Segment {
+                duration: g.duration * frac,
+                ..g
+            };
+            let (_, mut direct) = sim
+                .end_state_with_sensitivities(&quad, &sub)
+                .expect("simulates");
+            for v in direct.wrt_duration.iter_mut() {
+                *v *= frac;
+            }
+            close(
+                s.as_ref().expect("every sample is near the floor"),
+                &direct,
+                "sample",
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, m - 1);
     }
 }
