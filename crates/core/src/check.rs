@@ -10,11 +10,14 @@ use crate::simulator::{SAMPLE_CHUNK, SimError, Simulator};
 use crate::state::State;
 use crate::termination::Termination;
 
-/// Longest time between collision samples, s.
+/// Time between the samples of [`check_plan`] (and the longest between
+/// those of [`sample_plan`]), s. Between them the certificate of
+/// [`motion`](crate::motion) proves the body clear.
 pub const CHECK_STEP_SECS: f64 = 0.005;
-/// Longest distance the centre moves between collision samples, m. With the
-/// body 2l = 0.3 m wide, a 0.1 m wall crossed at any speed is overlapped by
-/// at least 8 samples.
+/// Longest distance the centre moves between the samples of
+/// [`sample_plan`] (what planners' sampled motion checks and viewers use),
+/// m. [`check_plan`] needs no such rule: its certificate covers the time
+/// between its samples.
 pub const CHECK_STEP_METRES: f64 = 0.05;
 
 /// Relative slack on the actuator limits `[0, max_actuator]` (rounding).
