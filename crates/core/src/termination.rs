@@ -19,6 +19,16 @@ pub enum Stop {
     TimeLimit,
 }
 
+impl Stop {
+    /// The status of a run this stopped before it had a plan.
+    pub fn status(self) -> crate::planner::PlanStatus {
+        match self {
+            Stop::Cancelled => crate::planner::PlanStatus::Cancelled,
+            Stop::TimeLimit => crate::planner::PlanStatus::TimeLimit,
+        }
+    }
+}
+
 /// A cancel token and an optional deadline. Cheap to clone; clones share
 /// the token.
 #[derive(Clone, Debug, Default)]

@@ -12,7 +12,7 @@ use quadplan_core::validity::ClearanceRule;
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
     PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
-    StepKind, Stop, Termination,
+    StepKind, Termination,
 };
 use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::Instant;
@@ -387,16 +387,9 @@ impl GlobalLocal {
             if round >= s.max_iterations {
                 break;
             }
-            match stop.stop() {
-                Some(Stop::Cancelled) => {
-                    status = PlanStatus::Cancelled;
-                    break;
-                }
-                Some(Stop::TimeLimit) => {
-                    status = PlanStatus::TimeLimit;
-                    break;
-                }
-                None => {}
+            if let Some(why) = stop.stop() {
+                status = why.status();
+                break;
             }
             // Graph and cheapest clear path (edges checked lazily).
             let t = Instant::now();
@@ -428,16 +421,9 @@ impl GlobalLocal {
                 }
             };
             times.graph += t.elapsed().as_secs_f64();
-            match stop.stop() {
-                Some(Stop::Cancelled) => {
-                    status = PlanStatus::Cancelled;
-                    break;
-                }
-                Some(Stop::TimeLimit) => {
-                    status = PlanStatus::TimeLimit;
-                    break;
-                }
-                None => {}
+            if let Some(why) = stop.stop() {
+                status = why.status();
+                break;
             }
             let Some((path, cost)) = path else {
                 if generated >= MAX_POOL_SEGMENTS {

@@ -51,7 +51,7 @@ use quadplan_core::math::Vec3;
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, ClearanceRule, EventSink, ParamDescriptor, ParamValues,
     Plan, PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State,
-    StepEvent, StepKind, Stop, Termination,
+    StepEvent, StepKind, Termination,
 };
 use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::{Duration, Instant};
@@ -728,10 +728,8 @@ pub(crate) fn grow_rrt(
     // Nodes before this one were sent as exploration lines.
     let mut sent = 1usize;
     let status = loop {
-        match stop.stop() {
-            Some(Stop::Cancelled) => break PlanStatus::Cancelled,
-            Some(Stop::TimeLimit) => break PlanStatus::TimeLimit,
-            None => {}
+        if let Some(why) = stop.stop() {
+            break why.status();
         }
         if nodes.len() >= s.max_nodes {
             break PlanStatus::IterationLimit;

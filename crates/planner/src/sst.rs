@@ -41,7 +41,7 @@ use crate::rrt::{
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
     PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, StepEvent,
-    StepKind, Stop, Termination,
+    StepKind, Termination,
 };
 use std::time::Instant;
 
@@ -209,10 +209,8 @@ impl Sst {
         // nodes stay drawn: the lines show what was explored).
         let mut sent = 1usize;
         let status = loop {
-            match stop.stop() {
-                Some(Stop::Cancelled) => break PlanStatus::Cancelled,
-                Some(Stop::TimeLimit) => break PlanStatus::TimeLimit,
-                None => {}
+            if let Some(why) = stop.stop() {
+                break why.status();
             }
             if (s.max_iterations > 0 && iterations >= s.max_iterations)
                 || f.nodes.len() >= ss.max_nodes
