@@ -38,7 +38,7 @@ fn the_third_party_planner_doc_shows_the_example_crate_exactly() {
     );
     // The dependencies it shows are the example's, from crates.io.
     let manifest = repo("examples/third-party-planner/Cargo.toml");
-    for dep in ["quadplan-core", "quadplan-planner"] {
+    for dep in ["quadplan-core", "quadplan-builtin"] {
         assert!(blocks(&doc, "toml")[0].contains(&format!("{dep} = \"0.1\"")));
         assert!(manifest.contains(&format!("{dep} = {{ path = ")), "{dep}");
     }

@@ -373,7 +373,7 @@ const NUMBERS: &[&str] = &[
 /// The built-in modules with parameters, by name: every planner and every
 /// simulator of the built-in registry.
 pub fn modules() -> Vec<(String, Vec<ParamDescriptor>)> {
-    let r = quadplan_planner::builtin_registry();
+    let r = quadplan_builtin::builtin_registry();
     let mut out: Vec<(String, Vec<ParamDescriptor>)> = r
         .planners()
         .iter()
@@ -594,7 +594,7 @@ fn check_params(input: &[u8]) -> Result<String, String> {
 /// simulator, which then simulates a short segment.
 fn use_params(module: &str, values: &ParamValues) -> Result<(), String> {
     use quadplan_planner::{GlobalLocalSettings, RrtSqpSettings, SamplingSettings, SstSettings};
-    let registry = quadplan_planner::builtin_registry();
+    let registry = quadplan_builtin::builtin_registry();
     match module {
         "global-local" => {
             let _ = GlobalLocalSettings::from_params(values);

@@ -242,7 +242,7 @@ proptest! {
 
     #[test]
     fn every_planner_survives_random_valid_problems((problem, hop) in problem(), seed in 0..1000u64) {
-        let registry = quadplan_planner::builtin_registry();
+        let registry = quadplan_builtin::builtin_registry();
         let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
         for planner in registry.planners() {
             run(planner.as_ref(), &problem, sim.as_ref(), seed, hop);

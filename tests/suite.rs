@@ -49,7 +49,7 @@ fn every_demo_problem_round_trips_through_its_file_format() {
 }
 
 fn solve_and_check(problem: &Problem, name: &str, seed: u64) {
-    let registry = quadplan_planner::builtin_registry();
+    let registry = quadplan_builtin::builtin_registry();
     let planner = registry.planner("global-local").expect("global-local");
     let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
     let outcome = planner

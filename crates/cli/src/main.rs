@@ -233,7 +233,7 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<ExitCode> {
-    let registry = quadplan_planner::builtin_registry();
+    let registry = quadplan_builtin::builtin_registry();
     match cli.command {
         Command::Simulate {
             problem,

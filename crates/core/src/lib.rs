@@ -28,6 +28,7 @@
 
 pub mod check;
 pub mod event;
+pub mod hover;
 pub mod math;
 pub mod motion;
 pub mod params;
@@ -44,6 +45,7 @@ pub mod validity;
 pub mod view;
 
 pub use event::{Exploration, ExplorationLayer, StepEvent, StepKind, Violations};
+pub use hover::hover_actuator_by_bisection;
 pub use motion::{Certificate, MotionValidator};
 pub use params::{ParamDescriptor, ParamError, ParamKind, ParamValues};
 pub use plan::{Plan, PlanSample, Segment};

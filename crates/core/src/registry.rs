@@ -1,7 +1,7 @@
 //! The registry of modules by name, so front ends choose them by name.
 //!
-//! Core cannot know its siblings; `quadplan_planner::builtin_registry()`
-//! fills one with every built-in simulator and planner, and core's views.
+//! Core cannot know its siblings; `quadplan_builtin::builtin_registry()`
+//! (crate `quadplan-builtin`) fills one with every built-in simulator and planner, and core's views.
 
 use crate::params::{ParamDescriptor, ParamError, ParamValues};
 use crate::planner::Planner;

@@ -7,7 +7,9 @@
 //! ```
 
 use quadplan_core::check::check_plan;
-use quadplan_core::{CancelToken, ParamValues, StepEvent, load_problem};
+use quadplan_core::{CancelToken, ParamValues, Planner, StepEvent, load_problem};
+use quadplan_planner::GlobalLocal;
+use quadplan_sim::Rk45Simulator;
 use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -16,11 +18,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         PathBuf::from,
     );
     let problem = load_problem(&path)?;
-    let registry = quadplan_planner::builtin_registry();
-    let planner = registry.planner("global-local").ok_or("no global-local")?;
-    let simulator = registry
-        .simulator("rk45", &ParamValues::default())
-        .map_err(|e| format!("{e:?}"))?;
+    let planner = GlobalLocal;
+    let simulator = Rk45Simulator::default();
     let mut params = ParamValues::default();
     params.set("seed", 1.0);
 
@@ -36,13 +35,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let outcome = planner.solve(
         &problem,
-        simulator.as_ref(),
+        &simulator,
         &params,
         &CancelToken::new(),
         &mut print,
     )?;
     let plan = outcome.plan.ok_or("no plan")?;
-    let check = check_plan(&problem, simulator.as_ref(), &plan)?;
+    let check = check_plan(&problem, &simulator, &plan)?;
     println!(
         "{:?}: {} segments, {:.3} s of flight; re-simulated: start gap {:.1e}, largest joint gap {:.1e}, goal gap {:.1e}, {} of {} samples touching",
         outcome.status,

@@ -1,4 +1,4 @@
-//! Motion planners for quadplan, and the registry of built-in modules.
+//! Motion planners for quadplan.
 //!
 //! * [`GlobalLocal`] (`global-local`): the combined global and local search
 //!   of Kuřátko and Ratschan, adapted to quadcopters.
@@ -16,6 +16,7 @@ pub mod global_local;
 pub mod kdtree;
 pub mod local;
 mod nn;
+mod outcome;
 pub mod rng;
 pub mod rrt;
 pub mod rrt_sqp;
@@ -29,17 +30,12 @@ pub use sst::{Sst, SstSettings};
 use quadplan_core::Registry;
 use std::sync::Arc;
 
-/// A registry of every built-in simulator, planner and view.
-pub fn builtin_registry() -> Registry {
-    let mut r = Registry::with_core_views();
-    r.add_simulator(quadplan_sim::module_info(), quadplan_sim::factory());
-    r.add_simulator(
-        quadplan_sim::rk4::module_info(),
-        quadplan_sim::rk4::factory(),
-    );
-    r.add_planner(Arc::new(GlobalLocal));
-    r.add_planner(Arc::new(Rrt));
-    r.add_planner(Arc::new(Sst));
-    r.add_planner(Arc::new(RrtSqp));
-    r
+/// Adds this crate's planners to `registry`: `global-local`, `rrt`, `sst`
+/// and `rrt+sqp`, in that order (`quadplan_builtin::builtin_registry`
+/// puts them beside the simulators and views).
+pub fn register(registry: &mut Registry) {
+    registry.add_planner(Arc::new(GlobalLocal));
+    registry.add_planner(Arc::new(Rrt));
+    registry.add_planner(Arc::new(Sst));
+    registry.add_planner(Arc::new(RrtSqp));
 }

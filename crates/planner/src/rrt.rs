@@ -43,8 +43,8 @@
 //! from one stream seeded by `seed`: the same seed gives the same tree and
 //! plan, unless the time limit cuts the run short.
 
-use crate::global_local::{already_at_goal, finished_plan, metrics_violations};
 use crate::nn::NearIndex;
+use crate::outcome::{already_at_goal, finished_plan, metrics_violations};
 use crate::rng::Rng;
 use quadplan_core::check::sample_plan;
 use quadplan_core::math::Vec3;
@@ -673,7 +673,7 @@ pub(crate) fn path_to(nodes: &[Node], mut node: usize) -> Vec<Segment> {
 /// hover actuator is found (by bisection with the simulator, as
 /// `global-local` does).
 pub(crate) fn hover(problem: &Problem, sim: &dyn Simulator) -> Result<f64, String> {
-    quadplan_sim::hover_actuator_by_bisection(sim, &problem.quadrotor).map_err(|e| e.to_string())
+    quadplan_core::hover_actuator_by_bisection(sim, &problem.quadrotor).map_err(|e| e.to_string())
 }
 
 /// What a finished tree search hands back.

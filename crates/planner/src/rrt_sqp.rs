@@ -16,8 +16,8 @@
 //! plan: status `GoalRegion` when it lies in the goal region (but not at
 //! the exact goal), else `Approximate` (the time limit in its reason).
 
-use crate::global_local::{finished_plan, start_within_tolerance};
 use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
+use crate::outcome::{finished_plan, start_within_tolerance};
 use crate::rrt::{
     SamplingSettings, Space, deadline_after, finish, grow_rrt, prepare, validate_params,
 };

@@ -31,8 +31,8 @@
 //! same seed gives the same plan when `max_iterations`, not the time limit,
 //! ends the run.
 
-use crate::global_local::finished_plan;
 use crate::nn::NearIndex;
+use crate::outcome::finished_plan;
 use crate::rng::Rng;
 use crate::rrt::{
     Node, SamplingSettings, Space, attaching, finish, path_to, prepare, start_in_goal_region,

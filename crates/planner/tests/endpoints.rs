@@ -4,11 +4,11 @@
 use quadplan_core::check::check_plan;
 use quadplan_core::math::Vec3;
 use quadplan_core::{CancelToken, PlanStatus, Planner, Problem, State, StepEvent, StepKind};
-use quadplan_planner::{GlobalLocal, builtin_registry};
+use quadplan_planner::GlobalLocal;
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{asset, params, sealed, sim};
+use common::{asset, builtin_registry, params, sealed, sim};
 
 fn plan_with(
     planner: &dyn Planner,

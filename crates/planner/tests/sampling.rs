@@ -324,7 +324,7 @@ fn start_touching_an_obstacle_is_refused() {
 
 #[test]
 fn the_registry_offers_every_planner_and_both_simulators() {
-    let r = quadplan_planner::builtin_registry();
+    let r = common::builtin_registry();
     for name in ["global-local", "rrt", "sst", "rrt+sqp"] {
         let p = r.planner(name).unwrap_or_else(|| panic!("{name} missing"));
         assert!(
@@ -344,7 +344,7 @@ fn the_registry_offers_every_planner_and_both_simulators() {
 #[test]
 fn rrt_plan_with_rk4_joins_within_rk4_accuracy_under_rk45() {
     let problem = asset("wall.toml");
-    let r = quadplan_planner::builtin_registry();
+    let r = common::builtin_registry();
     let rk4 = r.simulator("rk4", &ParamValues::default()).unwrap();
     let p = params(&[("seed", 3.0), ("time_limit", 30.0)]);
     let outcome = Rrt
@@ -380,7 +380,7 @@ fn measure_solve_times() {
         let (k, v) = kv.split_once('=').unwrap();
         p.set(k, v.parse().unwrap());
     }
-    let registry = quadplan_planner::builtin_registry();
+    let registry = common::builtin_registry();
     for name in env("PLANNERS", "rrt,sst,rrt+sqp").split(',') {
         let planner = registry.planner(name).unwrap();
         for problem_name in env("PROBLEMS", "clear.toml,wall.toml").split(',') {

@@ -13,7 +13,6 @@
 //!   the 8(5,3) pair by default, the 5(4) pair by its `dop853` flag.
 //! * [`rk4`]: fixed-step classical Runge–Kutta, [`Rk4Simulator`] (name
 //!   `"rk4"`), with the sensitivities of the discrete map.
-//! * [`hover_actuator_by_bisection`]: SPEC planner step 1 for any simulator.
 //!
 //! Frames, units and the state order are the
 //! [core conventions](quadplan_core#conventions).
@@ -21,14 +20,12 @@
 #![warn(missing_docs)]
 
 pub mod dop853;
-pub mod hover;
 pub mod model;
 pub mod packed;
 pub mod rk4;
 pub mod rk45;
 pub mod settings;
 
-pub use hover::hover_actuator_by_bisection;
 pub use model::{Dynamics, QuadrotorModel};
 pub use rk4::{Rk4Settings, Rk4Simulator};
 pub use rk45::Stats;
@@ -332,4 +329,10 @@ pub fn factory() -> SimulatorFactory {
     Arc::new(|values: &ParamValues| -> Box<dyn Simulator> {
         Box::new(Rk45Simulator::from_params(values).unwrap_or_default())
     })
+}
+/// Adds this crate's simulators to `registry`: `rk45` (the adaptive one,
+/// first, the default of every front end) and `rk4`.
+pub fn register(registry: &mut quadplan_core::Registry) {
+    registry.add_simulator(module_info(), factory());
+    registry.add_simulator(rk4::module_info(), rk4::factory());
 }

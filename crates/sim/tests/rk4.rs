@@ -5,10 +5,11 @@
 mod common;
 
 use common::{at_rest, reference_cases, segment};
+use quadplan_core::hover_actuator_by_bisection;
 use quadplan_core::math::Vec3;
 use quadplan_core::{ParamValues, Quadrotor, Segment, Simulator, State};
 use quadplan_sim::rk4::{self, Rk4Settings};
-use quadplan_sim::{Rk4Simulator, Rk45Simulator, hover_actuator_by_bisection};
+use quadplan_sim::{Rk4Simulator, Rk45Simulator};
 
 fn rk4(step_secs: f64) -> Rk4Simulator {
     Rk4Simulator::new(Rk4Settings { step_secs }).unwrap()

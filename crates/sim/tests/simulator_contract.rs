@@ -4,9 +4,10 @@
 mod common;
 
 use common::{at_rest, segment};
+use quadplan_core::hover_actuator_by_bisection;
 use quadplan_core::math::Vec3;
 use quadplan_core::{ParamValues, Quadrotor, Registry, Segment, SimError, Simulator, State};
-use quadplan_sim::{Rk45Settings, Rk45Simulator, hover_actuator_by_bisection};
+use quadplan_sim::{Rk45Settings, Rk45Simulator};
 
 fn moving_start() -> State {
     State::from_array([

@@ -319,7 +319,7 @@ impl QuadplanApp {
     /// The app on `problem`; `wgpu` says whether the 3D view's GPU
     /// resources were installed.
     pub fn with_problem(problem: Problem, wgpu: bool) -> Self {
-        Self::with_registry(quadplan_planner::builtin_registry(), problem, wgpu)
+        Self::with_registry(quadplan_builtin::builtin_registry(), problem, wgpu)
     }
 
     /// The app over `registry`'s modules: a third-party planner, simulator

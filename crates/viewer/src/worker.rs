@@ -169,7 +169,7 @@ mod tests {
 
     #[test]
     fn planner_runs_on_the_named_thread_and_stops_when_cancelled() {
-        let registry = quadplan_planner::builtin_registry();
+        let registry = quadplan_builtin::builtin_registry();
         let sim = registry
             .simulator("rk45", &ParamValues::default())
             .expect("rk45");

@@ -183,7 +183,7 @@ impl Planner for BangBangVertical {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // quadplan's modules, and ours beside them.
-    let mut registry = quadplan_planner::builtin_registry();
+    let mut registry = quadplan_builtin::builtin_registry();
     registry.add_planner(Arc::new(BangBangVertical));
 
     let problem = Problem::from_toml_str(

@@ -21,9 +21,20 @@ pub fn params(pairs: &[(&str, f64)]) -> ParamValues {
     v
 }
 
+/// This crate's planners and `quadplan-sim`'s simulators, registered as
+/// `quadplan_builtin::builtin_registry` does (that crate depends on this
+/// one, so its tests cannot use it).
+#[allow(dead_code)]
+pub fn builtin_registry() -> quadplan_core::Registry {
+    let mut r = quadplan_core::Registry::with_core_views();
+    quadplan_sim::register(&mut r);
+    quadplan_planner::register(&mut r);
+    r
+}
+
 /// The adaptive simulator of the registry.
 pub fn sim() -> Box<dyn quadplan_core::Simulator> {
-    quadplan_planner::builtin_registry()
+    builtin_registry()
         .simulator("rk45", &ParamValues::default())
         .unwrap()
 }

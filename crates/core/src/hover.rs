@@ -1,7 +1,7 @@
-//! SPEC planner step 1 for a generic simulator: the hover actuator value by
+//! SPEC planner step 1 for any [`Simulator`]: the hover actuator value by
 //! bisection.
 
-use quadplan_core::{Actuators, Quadrotor, Segment, SimError, Simulator, State};
+use crate::{Actuators, Quadrotor, Segment, SimError, Simulator, State};
 
 /// The actuator value `d` (all four rotors equal) at which the quadrotor,
 /// starting at rest, level, at the origin, is back at `z = 0` after 1 s,
