@@ -2,20 +2,14 @@
 //! random short segments, the cheapest path through their graph as the
 //! candidate, and local search (SQP) that closes the candidate's gaps.
 
-use crate::global::{Graph, PathStep, PoolSegment, generate};
-use crate::local::{
-    LocalResult, LocalSettings, LocalStatus, SqpIterate, local_search_observed, sqp_iteration_event,
-};
-use crate::outcome::{finished_plan, metrics_violations, start_within_tolerance};
-use quadplan_core::check::{sample_plan, violations};
-use quadplan_core::validity::ClearanceRule;
+use crate::outcome::start_within_tolerance;
 use quadplan_core::{
-    Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
-    PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
-    StepKind, Termination,
+    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, PlanOutcome, PlanStatus,
+    Planner, PlannerError, Problem, Simulator, StepEvent, StepKind, Termination,
 };
-use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::Instant;
+
+mod rounds;
 
 /// While the pool has fewer segments than this, a round without a clear
 /// path grows it geometrically (by a quarter); beyond, by `added_segments`.
@@ -247,51 +241,9 @@ pub struct TimeBreakdown {
     pub total: f64,
 }
 
-/// Straight connecting segments from `a` to `b`: start states interpolated,
-/// actuators at hover.
-fn connector(a: &State, b: &State, hover: f64, s: &GlobalLocalSettings) -> Vec<Segment> {
-    let dist = (b.pos_in_world - a.pos_in_world).norm();
-    if dist < 1e-9 && a.max_abs_diff(b) < 1e-9 {
-        return Vec::new();
-    }
-    let total = (dist / s.nominal_speed).max(0.2);
-    let n = (total / s.max_segment_duration).ceil().max(1.0) as usize;
-    let (xa, xb) = (a.to_array(), b.to_array());
-    (0..n)
-        .map(|k| {
-            let f = k as f64 / n as f64;
-            Segment {
-                start: State::from_array(std::array::from_fn(|i| xa[i] + f * (xb[i] - xa[i]))),
-                actuators: Actuators::uniform(hover),
-                duration: total / n as f64,
-            }
-        })
-        .collect()
-}
-
-/// The candidate of a path as a chain of segments for the local search.
-fn candidate(
-    problem: &Problem,
-    graph: &Graph,
-    pool: &[PoolSegment],
-    path: &[PathStep],
-    hover: f64,
-    s: &GlobalLocalSettings,
-) -> Vec<Segment> {
-    let mut out = Vec::new();
-    for step in path {
-        match *step {
-            PathStep::Segment(j) => out.push(pool[j].segment),
-            PathStep::Gap(a, b) => out.extend(connector(graph.node(a), graph.node(b), hover, s)),
-        }
-    }
-    if out.is_empty() {
-        out = connector(&problem.start, &problem.goal, hover, s);
-    }
-    out
-}
-
 impl GlobalLocal {
+    /// SPEC's algorithm: the hover value, the answer when the start is
+    /// already the goal, then the rounds of [`rounds::Run`].
     fn run(
         &self,
         problem: &Problem,
@@ -303,344 +255,40 @@ impl GlobalLocal {
     ) -> (PlanOutcome, TimeBreakdown) {
         let t_start = Instant::now();
         let stop = Termination::with_time_limit(cancel.clone(), s.time_limit);
-        let deadline = stop
-            .deadline()
-            .unwrap_or(t_start + std::time::Duration::from_secs(1 << 40));
-        let elapsed = || t_start.elapsed().as_secs_f64();
-        let mut times = TimeBreakdown::default();
-        let quad = &problem.quadrotor;
-        let hover = match quadplan_core::hover_actuator_by_bisection(sim, quad) {
+        let hover = match quadplan_core::hover_actuator_by_bisection(sim, &problem.quadrotor) {
             Ok(h) => h,
             Err(e) => {
                 events.event(StepEvent::note(
                     StepKind::Finished,
-                    elapsed(),
+                    t_start.elapsed().as_secs_f64(),
                     format!("finished: NotFound; no hover actuator value: {e}"),
                 ));
-                return (
-                    PlanOutcome {
-                        status: PlanStatus::NotFound,
-                        plan: None,
-                        reason: Some(format!("no hover actuator value: {e}")),
-                    },
-                    times,
-                );
+                let outcome = PlanOutcome {
+                    status: PlanStatus::NotFound,
+                    plan: None,
+                    reason: Some(format!("no hover actuator value: {e}")),
+                };
+                return (outcome, TimeBreakdown::default());
             }
         };
         if let Some(done) =
             start_within_tolerance(problem, sim, self.name(), s.seed, s.tolerance, events)
         {
-            return (done, times);
+            return (done, TimeBreakdown::default());
         }
-        let margin = s.clearance_margin;
-        let rule = ClearanceRule::new(problem, margin);
-
-        // Pool segments `first..first + count`; item `i` depends only on the
-        // seed and `i`, so growing the pool in rounds gives the same pool.
-        let generate_from = |first: usize, count: usize| {
-            threads.install(|| {
-                generate(
-                    problem,
-                    sim,
-                    hover,
-                    s.actuator_variation,
-                    s.segment_duration,
-                    &rule,
-                    s.seed,
-                    first,
-                    count,
-                    &stop,
-                )
-            })
-        };
-        let t = Instant::now();
-        let wanted = (s.segments_per_cubic_metre * problem.bounds.volume()).ceil();
-        let count = if wanted.is_finite() {
-            (wanted as usize).min(MAX_POOL_SEGMENTS)
-        } else {
-            MAX_POOL_SEGMENTS
-        };
-        let mut pool = generate_from(0, count);
-        let mut generated = count;
-        times.generation += t.elapsed().as_secs_f64();
-        let mut e = StepEvent::note(
-            StepKind::Generation,
-            elapsed(),
-            format!(
-                "hover at {hover:.6}; generated {count} segments of {} s, {} stayed clear",
-                s.segment_duration,
-                pool.len()
-            ),
-        );
-        e.exploration = Some(pool_lines(&pool, true));
-        events.event(e);
-
-        let mut best: Option<(f64, Vec<Segment>)> = None;
-        let mut penalties: Vec<(usize, usize)> = Vec::new();
-        let mut status = PlanStatus::IterationLimit;
-        // Rounds of local search; rounds that find no clear path only grow
-        // the pool and do not count (a narrow passage, such as a window,
-        // may need many more segments than the first generation).
-        let mut round = 0;
-        let mut capped = false;
-        loop {
-            if round >= s.max_iterations {
-                break;
-            }
-            if let Some(why) = stop.stop() {
-                status = why.status();
-                break;
-            }
-            // Graph and cheapest clear path (edges checked lazily).
-            let t = Instant::now();
-            let mut graph = threads.install(|| Graph::new(problem, &pool, s.neighbours, &stop));
-            for &(a, b) in &penalties {
-                graph.penalise(a, b, 3.0);
-            }
-            let mut removed = 0;
-            let path = loop {
-                if stop.should_stop() {
-                    break None;
-                }
-                let Some((path, cost)) = graph.shortest_path() else {
-                    break None;
-                };
-                let mut clear = true;
-                for step in &path {
-                    if let PathStep::Gap(a, b) = *step {
-                        let (pa, pb) = (graph.node(a).pos_in_world, graph.node(b).pos_in_world);
-                        if !rule.straight_is_valid(problem, &pa, &pb, 0.05) {
-                            graph.penalise(a, b, f64::INFINITY);
-                            removed += 1;
-                            clear = false;
-                        }
-                    }
-                }
-                if clear {
-                    break Some((path, cost));
-                }
-            };
-            times.graph += t.elapsed().as_secs_f64();
-            if let Some(why) = stop.stop() {
-                status = why.status();
-                break;
-            }
-            let Some((path, cost)) = path else {
-                if generated >= MAX_POOL_SEGMENTS {
-                    status = PlanStatus::NotFound;
-                    capped = true;
-                    break;
-                }
-                let t = Instant::now();
-                // Grow by a quarter of what was generated, up to
-                // MAX_GROWTH_POOL segments; then by `added_segments`.
-                let more = if generated < MAX_GROWTH_POOL {
-                    (generated / 4).max(s.added_segments).max(1)
-                } else {
-                    s.added_segments.max(1)
-                }
-                .min(MAX_POOL_SEGMENTS - generated);
-                let added = generate_from(generated, more);
-                let mut e = StepEvent::note(
-                    StepKind::ShortestPath,
-                    elapsed(),
-                    format!(
-                        "no clear path from start to goal through {} nodes; adding segments",
-                        graph.node_count()
-                    ),
-                );
-                e.exploration = Some(pool_lines(&added, false));
-                events.event(e);
-                pool.extend(added);
-                generated += more;
-                times.generation += t.elapsed().as_secs_f64();
-                status = PlanStatus::NotFound;
-                continue;
-            };
-            let guess = candidate(problem, &graph, &pool, &path, hover, s);
-            let guess_plan = Plan::from_segments(guess.clone());
-            let guess_viol = sample_plan(problem, sim, &guess_plan)
-                .map(|(_, ends)| violations(problem, &guess_plan, &ends))
-                .ok();
-            events.event(StepEvent {
-                kind: StepKind::ShortestPath,
-                elapsed_secs: elapsed(),
-                description: format!(
-                    "round {}: graph of {} nodes, {} edges; cheapest clear path costs {cost:.3} with {} pool segments ({removed} edges through obstacles dropped); candidate of {} segments",
-                    round + 1,
-                    graph.node_count(),
-                    graph.edge_count(),
-                    path.iter().filter(|p| matches!(p, PathStep::Segment(_))).count(),
-                    guess.len()
-                ),
-                iterations: None,
-                within_tolerance: guess_viol.as_ref().is_some_and(|v| v.max() <= s.tolerance),
-                violations: guess_viol,
-                plan_duration_secs: Some(guess_plan.duration_secs()),
-                plan: Some(guess_plan),
-                min_clearance_m: None,
-                trust_radius: None,
-                exploration: Some(path_lines(&graph, &pool, &path)),
-                timings: Default::default(),
-            });
-
-            // Local search.
-            let mut ls = LocalSettings::new(
-                deadline
-                    .min(Instant::now() + std::time::Duration::from_secs_f64(s.local_time_limit)),
-            );
-            ls.tolerance = s.tolerance;
-            ls.max_iterations = s.sqp_max_iterations;
-            ls.clearance_margin = margin;
-            ls.duration_weight = s.duration_weight;
-            ls.max_segment_duration = s.max_segment_duration;
-            let r =
-                observed_local_search(problem, sim, guess, &ls, cancel, threads, events, |it| {
-                    sqp_iteration_event(it, elapsed(), round + 1, s.tolerance)
-                });
-            times.sensitivities += r.sensitivity_secs;
-            times.qp += r.qp_secs;
-            let ok = r.status == LocalStatus::Converged;
-            let plan = Plan::from_segments(r.segments.clone());
-            events.event(StepEvent {
-                kind: StepKind::LocalSearch,
-                elapsed_secs: elapsed(),
-                description: format!(
-                    "round {}: local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
-                    round + 1,
-                    r.status,
-                    r.iterations,
-                    r.violations.max(),
-                    r.segments.len(),
-                    r.min_clearance
-                ),
-                iterations: Some(r.iterations),
-                violations: Some(r.violations.clone()),
-                plan_duration_secs: Some(plan.duration_secs()),
-                within_tolerance: ok,
-                plan: Some(plan),
-                min_clearance_m: Some(r.min_clearance),
-                trust_radius: None,
-                exploration: None,
-                timings: Default::default(),
-            });
-            let score = if r.min_clearance >= -quadplan_core::validity::CONTACT_TOLERANCE {
-                r.violations.max()
-            } else {
-                f64::INFINITY
-            };
-            if best.as_ref().is_none_or(|(b, _)| score < *b) || ok {
-                best = Some((if ok { -1.0 } else { score }, r.segments));
-            }
-            if ok {
-                status = PlanStatus::Solved;
-                break;
-            }
-            match r.status {
-                LocalStatus::Cancelled => {
-                    status = PlanStatus::Cancelled;
-                    break;
-                }
-                LocalStatus::TimeLimit if Instant::now() >= deadline => {
-                    status = PlanStatus::TimeLimit;
-                    break;
-                }
-                _ => {}
-            }
-            // SPEC step 5: penalise this candidate's gaps, add segments.
-            penalties.extend(path.iter().filter_map(|p| match *p {
-                PathStep::Gap(a, b) => Some((a, b)),
-                PathStep::Segment(_) => None,
-            }));
-            let t = Instant::now();
-            let before = pool.len();
-            let more = s.added_segments.min(MAX_POOL_SEGMENTS - generated);
-            pool.extend(generate_from(generated, more));
-            generated += more;
-            times.generation += t.elapsed().as_secs_f64();
-            let mut e = StepEvent::note(
-                StepKind::AddSegments,
-                elapsed(),
-                format!(
-                    "added {} segments ({} clear); pool now {}",
-                    s.added_segments,
-                    pool.len() - before,
-                    pool.len()
-                ),
-            );
-            e.exploration = Some(pool_lines(&pool[before..], false));
-            events.event(e);
-            status = PlanStatus::IterationLimit;
-            round += 1;
-        }
-        times.total = elapsed();
-        let mut reason = None;
-        if capped {
-            reason = Some(format!(
-                "no clear path from start to goal: the pool reached its cap of {MAX_POOL_SEGMENTS} segments ({} clear)",
-                pool.len()
-            ));
-        } else if best.is_none() && status == PlanStatus::TimeLimit {
-            // No candidate at all before the time limit.
-            status = PlanStatus::NotFound;
-            reason = Some(format!(
-                "no clear path from start to goal after growing the pool to {generated} segments ({} clear) in the {} s time limit",
-                pool.len(),
-                s.time_limit
-            ));
-        }
-
-        let plan = best
-            .map(|(_, segs)| self.finish_plan(problem, sim, segs, s, status.is_solved(), &stop));
-        // The statuses' rule (a candidate stopped by a limit is approximate,
-        // the limit in its reason), applied before the last event says it.
-        let outcome = PlanOutcome {
-            status,
-            plan,
-            reason,
-        }
-        .normalised();
-        let (status, plan, reason) = (outcome.status, &outcome.plan, &outcome.reason);
-        events.event(StepEvent {
-            kind: StepKind::Finished,
-            elapsed_secs: elapsed(),
-            description: format!(
-                "finished: {status:?}{} in {:.3} s (generation {:.3} s, graph {:.3} s, sensitivities {:.3} s, QP {:.3} s)",
-                reason.as_ref().map_or(String::new(), |r| format!(": {r},")),
-                times.total, times.generation, times.graph, times.sensitivities, times.qp
-            ),
-            iterations: None,
-            violations: plan.as_ref().and_then(metrics_violations),
-            plan_duration_secs: plan.as_ref().map(Plan::duration_secs),
-            within_tolerance: status.is_solved(),
-            plan: plan.clone(),
-            min_clearance_m: None,
-            trust_radius: None,
-            exploration: None,
-            timings: [
-                ("generation", times.generation),
-                ("graph", times.graph),
-                ("sensitivities", times.sensitivities),
-                ("qp", times.qp),
-                ("total", times.total),
-            ]
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v))
-            .collect(),
-        });
-        (outcome, times)
-    }
-
-    fn finish_plan(
-        &self,
-        problem: &Problem,
-        sim: &dyn Simulator,
-        segments: Vec<Segment>,
-        s: &GlobalLocalSettings,
-        solved: bool,
-        stop: &Termination,
-    ) -> Plan {
-        finished_plan(problem, sim, segments, self.name(), s.seed, solved, stop)
+        rounds::Run::new(
+            self.name(),
+            problem,
+            sim,
+            s,
+            cancel,
+            events,
+            threads,
+            t_start,
+            stop,
+            hover,
+        )
+        .plan()
     }
 
     /// Runs with settings and returns where the time went too (for benches).
@@ -670,62 +318,6 @@ impl GlobalLocal {
             })?;
         Ok(self.run(problem, sim, s, cancel, events, &workers))
     }
-}
-
-/// The pool segments as exploration lines, start to end position each.
-fn pool_lines(pool: &[PoolSegment], reset: bool) -> Exploration {
-    Exploration::from_pairs(
-        ExplorationLayer::Pool,
-        reset,
-        pool.iter()
-            .map(|p| (p.segment.start.pos_in_world, p.end.pos_in_world)),
-    )
-}
-
-/// The graph's chosen path as exploration lines: its pool segments and
-/// the gaps between them.
-fn path_lines(graph: &Graph, pool: &[PoolSegment], path: &[PathStep]) -> Exploration {
-    Exploration::from_pairs(
-        ExplorationLayer::Path,
-        true,
-        path.iter().map(|step| match *step {
-            PathStep::Segment(j) => (pool[j].segment.start.pos_in_world, pool[j].end.pos_in_world),
-            PathStep::Gap(a, b) => (graph.node(a).pos_in_world, graph.node(b).pos_in_world),
-        }),
-    )
-}
-
-/// Runs the local search on `threads` and streams one event per SQP
-/// iteration (made by `event`) to `events` while it runs: the search runs
-/// on a scoped thread inside the pool and hands its events over a channel
-/// to this thread, which owns the sink.
-pub(crate) fn observed_local_search(
-    problem: &Problem,
-    sim: &dyn Simulator,
-    guess: Vec<Segment>,
-    ls: &LocalSettings,
-    cancel: &CancelToken,
-    threads: &rayon::ThreadPool,
-    events: &mut dyn EventSink,
-    event: impl Fn(&SqpIterate<'_>) -> StepEvent + Send,
-) -> LocalResult {
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::scope(|scope| {
-        let search = scope.spawn(move || {
-            threads.install(move || {
-                local_search_observed(problem, sim, guess, ls, cancel, &mut |it| {
-                    // The receiver lives until the search ends.
-                    let _ = tx.send(event(it));
-                })
-            })
-        });
-        for e in rx {
-            events.event(e);
-        }
-        search
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-    })
 }
 
 impl Planner for GlobalLocal {

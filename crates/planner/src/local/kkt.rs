@@ -481,82 +481,109 @@ pub(super) fn solve_qp(
             ineq,
         };
         let eqp = solve_eqp(&rows, &hinv, g, c).ok_or(Refused::Singular)?;
-        // With Lagrangian ½ΔᵀHΔ + gᵀΔ + λᵀ(RΔ + b), an inequality
-        // aᵀΔ + b ≥ 0 held as an equality needs λ ≤ 0 (and −λ ≤ ρ_j); the
-        // sign is tested to 1e-9 of the largest multiplier.
-        let largest = eqp
-            .lambda
-            .iter()
-            .flatten()
-            .fold(1.0f64, |m, v| m.max(v.abs()));
-        let wrong = 1e-9 * largest;
-        let mut changed = false;
-        for (i, set) in working.iter_mut().enumerate() {
-            let l = &eqp.lambda[i + 1][NE..];
-            // Drop the working row of this segment with the most wrongly
-            // signed multiplier.
-            let worst = l
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| **v > wrong)
-                .max_by(|a, b| a.1.total_cmp(b.1))
-                .map(|(a, _)| a);
-            if let Some(a) = worst {
-                in_set[set[a]] = false;
-                set.remove(a);
-                changed = true;
-            }
-        }
-        // Add, per segment, its most violated row, unless the working set
-        // holds its opposite (the other bound of the same variable: both
-        // hold only where the two bounds meet, and one of them suffices).
-        let mut most: Vec<Option<(usize, f64)>> = vec![None; k];
-        let mut violated = false;
-        for (j, q) in ineq.iter().enumerate() {
-            if in_set[j] {
-                continue;
-            }
-            let (v, allowance) = value(j, &eqp.delta);
-            if v >= -allowance {
-                continue;
-            }
-            violated = true;
-            let opposite = working[q.segment]
-                .iter()
-                .any(|&w| ineq[w].row.iter().zip(&q.row).all(|(a, b)| *a == -*b));
-            if !opposite && most[q.segment].is_none_or(|(_, w)| v < w) {
-                most[q.segment] = Some((j, v));
-            }
-        }
-        for (i, m) in most.iter().enumerate() {
-            if let Some((j, _)) = *m {
-                in_set[j] = true;
-                working[i].push(j);
-                changed = true;
-            }
-        }
-        if !changed {
+        let dropped = drop_wrongly_signed(&eqp, &mut working, &mut in_set);
+        let (added, violated) = add_most_violated(ineq, &eqp, &mut working, &mut in_set, value);
+        if !(dropped || added) {
             if violated {
                 return Err(Refused::Unsettled);
             }
-            // Optimal for the QP without slack; the elastic QP has no
-            // slack at it when every multiplier is within its penalty.
-            let gaps_ok = eqp
-                .lambda
-                .iter()
-                .all(|l| l[..NE].iter().all(|v| v.abs() < rho));
-            let rows_ok = working.iter().enumerate().all(|(i, set)| {
-                set.iter()
-                    .zip(&eqp.lambda[i + 1][NE..])
-                    .all(|(&j, l)| -l < ineq[j].max_multiplier)
-            });
-            if !(gaps_ok && rows_ok) {
-                return Err(Refused::NeedsSlack);
-            }
-            return Ok((eqp.delta, working.into_iter().flatten().collect()));
+            return without_slack(eqp, working, ineq, rho);
         }
     }
     Err(Refused::Unsettled)
+}
+
+/// Drops, per segment, the working row with the most wrongly signed
+/// multiplier. With Lagrangian ½ΔᵀHΔ + gᵀΔ + λᵀ(RΔ + b), an inequality
+/// aᵀΔ + b ≥ 0 held as an equality needs λ ≤ 0 (and −λ ≤ ρ_j); the sign is
+/// tested to 1e-9 of the largest multiplier. Says whether any was dropped.
+fn drop_wrongly_signed(eqp: &Eqp, working: &mut [Vec<usize>], in_set: &mut [bool]) -> bool {
+    let largest = eqp
+        .lambda
+        .iter()
+        .flatten()
+        .fold(1.0f64, |m, v| m.max(v.abs()));
+    let wrong = 1e-9 * largest;
+    let mut changed = false;
+    for (i, set) in working.iter_mut().enumerate() {
+        let l = &eqp.lambda[i + 1][NE..];
+        let worst = l
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v > wrong)
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(a, _)| a);
+        if let Some(a) = worst {
+            in_set[set[a]] = false;
+            set.remove(a);
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// Adds, per segment, its most violated row (by `value`: the row's value
+/// at the step and its rounding allowance), unless the working set holds
+/// its opposite (the other bound of the same variable: both hold only
+/// where the two bounds meet, and one of them suffices). Says whether any
+/// was added and whether any row is violated.
+fn add_most_violated(
+    ineq: &[Inequality],
+    eqp: &Eqp,
+    working: &mut [Vec<usize>],
+    in_set: &mut [bool],
+    value: impl Fn(usize, &[f64]) -> (f64, f64),
+) -> (bool, bool) {
+    let mut most: Vec<Option<(usize, f64)>> = vec![None; working.len()];
+    let mut violated = false;
+    for (j, q) in ineq.iter().enumerate() {
+        if in_set[j] {
+            continue;
+        }
+        let (v, allowance) = value(j, &eqp.delta);
+        if v >= -allowance {
+            continue;
+        }
+        violated = true;
+        let opposite = working[q.segment]
+            .iter()
+            .any(|&w| ineq[w].row.iter().zip(&q.row).all(|(a, b)| *a == -*b));
+        if !opposite && most[q.segment].is_none_or(|(_, w)| v < w) {
+            most[q.segment] = Some((j, v));
+        }
+    }
+    let mut changed = false;
+    for (i, m) in most.iter().enumerate() {
+        if let Some((j, _)) = *m {
+            in_set[j] = true;
+            working[i].push(j);
+            changed = true;
+        }
+    }
+    (changed, violated)
+}
+
+/// The settled step, optimal for the QP without slack; the elastic QP has
+/// no slack at it when every multiplier is within its penalty.
+fn without_slack(
+    eqp: Eqp,
+    working: Vec<Vec<usize>>,
+    ineq: &[Inequality],
+    rho: f64,
+) -> Result<(Vec<f64>, Vec<usize>), Refused> {
+    let gaps_ok = eqp
+        .lambda
+        .iter()
+        .all(|l| l[..NE].iter().all(|v| v.abs() < rho));
+    let rows_ok = working.iter().enumerate().all(|(i, set)| {
+        set.iter()
+            .zip(&eqp.lambda[i + 1][NE..])
+            .all(|(&j, l)| -l < ineq[j].max_multiplier)
+    });
+    if !(gaps_ok && rows_ok) {
+        return Err(Refused::NeedsSlack);
+    }
+    Ok((eqp.delta, working.into_iter().flatten().collect()))
 }
 
 #[cfg(test)]

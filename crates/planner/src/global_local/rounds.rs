@@ -1,0 +1,598 @@
+//! One run of `global-local` as its parts: the pool's generation, the
+//! graph and its cheapest clear path, the rounds of local search, and the
+//! end that checks the best candidate.
+
+use super::{GlobalLocalSettings, MAX_GROWTH_POOL, MAX_POOL_SEGMENTS, TimeBreakdown};
+use crate::global::{Graph, PathStep, PoolSegment, generate};
+use crate::local::{
+    LocalResult, LocalSettings, LocalStatus, SqpIterate, local_search_observed, sqp_iteration_event,
+};
+use crate::outcome::{finished_plan, metrics_violations};
+use quadplan_core::check::{sample_plan, violations};
+use quadplan_core::validity::ClearanceRule;
+use quadplan_core::{
+    Actuators, CancelToken, EventSink, Plan, PlanOutcome, PlanStatus, Problem, Segment, Simulator,
+    State, StepEvent, StepKind, Termination,
+};
+use quadplan_core::{Exploration, ExplorationLayer};
+use std::time::{Duration, Instant};
+
+/// How a round ends.
+enum Round {
+    /// Go on with the next round; the run's status is this if none follows.
+    Next(PlanStatus),
+    /// The run ends with this status.
+    End(PlanStatus),
+}
+
+/// A running `global-local`: the pool, the candidates' penalties, the best
+/// candidate so far and where the time went.
+pub(super) struct Run<'a> {
+    pub(super) planner: &'a str,
+    pub(super) problem: &'a Problem,
+    pub(super) sim: &'a dyn Simulator,
+    pub(super) s: &'a GlobalLocalSettings,
+    pub(super) cancel: &'a CancelToken,
+    pub(super) events: &'a mut dyn EventSink,
+    pub(super) threads: &'a rayon::ThreadPool,
+    /// The run's start, for the events' elapsed time.
+    pub(super) t_start: Instant,
+    /// The run's time limit and cancellation.
+    pub(super) stop: Termination,
+    /// The run's deadline (far in the future without a time limit).
+    deadline: Instant,
+    /// The hover actuator value, found by bisection with the simulator.
+    pub(super) hover: f64,
+    pub(super) times: TimeBreakdown,
+    rule: ClearanceRule,
+    /// The clear pool segments.
+    pool: Vec<PoolSegment>,
+    /// Pool segments generated so far (clear or not): the next one's index.
+    generated: usize,
+    /// The gaps of earlier candidates, penalised in every later graph.
+    penalties: Vec<(usize, usize)>,
+    /// The best candidate (score, segments): `-1` for a converged one, else
+    /// its largest gap (infinite when it touches an obstacle).
+    best: Option<(f64, Vec<Segment>)>,
+    /// Rounds of local search done.
+    round: usize,
+    /// The pool reached [`MAX_POOL_SEGMENTS`] without a clear path.
+    capped: bool,
+}
+
+impl<'a> Run<'a> {
+    /// A run of `planner` with settings `s`, started at `t_start`, ending
+    /// when `stop` fires.
+    pub(super) fn new(
+        planner: &'a str,
+        problem: &'a Problem,
+        sim: &'a dyn Simulator,
+        s: &'a GlobalLocalSettings,
+        cancel: &'a CancelToken,
+        events: &'a mut dyn EventSink,
+        threads: &'a rayon::ThreadPool,
+        t_start: Instant,
+        stop: Termination,
+        hover: f64,
+    ) -> Self {
+        let deadline = stop
+            .deadline()
+            .unwrap_or(t_start + Duration::from_secs(1 << 40));
+        Self {
+            planner,
+            problem,
+            sim,
+            s,
+            cancel,
+            events,
+            threads,
+            t_start,
+            stop,
+            deadline,
+            hover,
+            times: TimeBreakdown::default(),
+            rule: ClearanceRule::new(problem, s.clearance_margin),
+            pool: Vec::new(),
+            generated: 0,
+            penalties: Vec::new(),
+            best: None,
+            round: 0,
+            capped: false,
+        }
+    }
+
+    /// Seconds since the run started.
+    pub(super) fn elapsed(&self) -> f64 {
+        self.t_start.elapsed().as_secs_f64()
+    }
+
+    /// The run: the first pool, the rounds, the end.
+    pub(super) fn plan(mut self) -> (PlanOutcome, TimeBreakdown) {
+        self.first_generation();
+        let status = self.rounds();
+        self.finish(status)
+    }
+
+    /// Pool segments `first..first + count`; item `i` depends only on the
+    /// seed and `i`, so growing the pool in rounds gives the same pool.
+    fn generate(&self, first: usize, count: usize) -> Vec<PoolSegment> {
+        let (s, problem, sim, rule, stop) =
+            (self.s, self.problem, self.sim, &self.rule, &self.stop);
+        let hover = self.hover;
+        self.threads.install(|| {
+            generate(
+                problem,
+                sim,
+                hover,
+                s.actuator_variation,
+                s.segment_duration,
+                rule,
+                s.seed,
+                first,
+                count,
+                stop,
+            )
+        })
+    }
+
+    /// The first pool: `segments_per_cubic_metre` of the bounds' volume,
+    /// at most [`MAX_POOL_SEGMENTS`].
+    fn first_generation(&mut self) {
+        let s = self.s;
+        let t = Instant::now();
+        let wanted = (s.segments_per_cubic_metre * self.problem.bounds.volume()).ceil();
+        let count = if wanted.is_finite() {
+            (wanted as usize).min(MAX_POOL_SEGMENTS)
+        } else {
+            MAX_POOL_SEGMENTS
+        };
+        self.pool = self.generate(0, count);
+        self.generated = count;
+        self.times.generation += t.elapsed().as_secs_f64();
+        let mut e = StepEvent::note(
+            StepKind::Generation,
+            self.elapsed(),
+            format!(
+                "hover at {:.6}; generated {count} segments of {} s, {} stayed clear",
+                self.hover,
+                s.segment_duration,
+                self.pool.len()
+            ),
+        );
+        e.exploration = Some(pool_lines(&self.pool, true));
+        self.events.event(e);
+    }
+
+    /// Rounds of local search until one converges or a limit ends the run;
+    /// rounds that find no clear path only grow the pool and do not count
+    /// (a narrow passage, such as a window, may need many more segments
+    /// than the first generation).
+    fn rounds(&mut self) -> PlanStatus {
+        let mut status = PlanStatus::IterationLimit;
+        while self.round < self.s.max_iterations {
+            if let Some(why) = self.stop.stop() {
+                return why.status();
+            }
+            match self.round() {
+                Round::Next(next) => status = next,
+                Round::End(end) => return end,
+            }
+        }
+        status
+    }
+
+    /// One round: the graph and its cheapest clear path (or a bigger pool
+    /// when there is none), the candidate along it, the local search from
+    /// it; a candidate that does not converge has its gaps penalised and
+    /// the pool grows.
+    fn round(&mut self) -> Round {
+        let t = Instant::now();
+        let (problem, pool, stop) = (self.problem, &self.pool, &self.stop);
+        let neighbours = self.s.neighbours;
+        let mut graph = self
+            .threads
+            .install(|| Graph::new(problem, pool, neighbours, stop));
+        for &(a, b) in &self.penalties {
+            graph.penalise(a, b, 3.0);
+        }
+        let (path, removed) = self.clear_path(&mut graph);
+        self.times.graph += t.elapsed().as_secs_f64();
+        if let Some(why) = self.stop.stop() {
+            return Round::End(why.status());
+        }
+        let Some((path, cost)) = path else {
+            return self.grow_without_path(&graph);
+        };
+        let guess = candidate(self.problem, &graph, &self.pool, &path, self.hover, self.s);
+        self.candidate_event(&graph, &path, cost, removed, &guess);
+        let r = self.local_search(guess);
+        let ok = r.status == LocalStatus::Converged;
+        let score = if r.min_clearance >= -quadplan_core::validity::CONTACT_TOLERANCE {
+            r.violations.max()
+        } else {
+            f64::INFINITY
+        };
+        if self.best.as_ref().is_none_or(|(b, _)| score < *b) || ok {
+            self.best = Some((if ok { -1.0 } else { score }, r.segments));
+        }
+        if ok {
+            return Round::End(PlanStatus::Solved);
+        }
+        match r.status {
+            LocalStatus::Cancelled => return Round::End(PlanStatus::Cancelled),
+            LocalStatus::TimeLimit if Instant::now() >= self.deadline => {
+                return Round::End(PlanStatus::TimeLimit);
+            }
+            _ => {}
+        }
+        self.penalise_and_grow(&path);
+        self.round += 1;
+        Round::Next(PlanStatus::IterationLimit)
+    }
+
+    /// The graph's cheapest path whose gaps are straight and clear, edges
+    /// checked lazily: a gap through an obstacle is removed and the search
+    /// repeated. Also says how many gaps were removed.
+    fn clear_path(&self, graph: &mut Graph) -> (Option<(Vec<PathStep>, f64)>, usize) {
+        let mut removed = 0;
+        loop {
+            if self.stop.should_stop() {
+                return (None, removed);
+            }
+            let Some((path, cost)) = graph.shortest_path() else {
+                return (None, removed);
+            };
+            let mut clear = true;
+            for step in &path {
+                if let PathStep::Gap(a, b) = *step {
+                    let (pa, pb) = (graph.node(a).pos_in_world, graph.node(b).pos_in_world);
+                    if !self.rule.straight_is_valid(self.problem, &pa, &pb, 0.05) {
+                        graph.penalise(a, b, f64::INFINITY);
+                        removed += 1;
+                        clear = false;
+                    }
+                }
+            }
+            if clear {
+                return (Some((path, cost)), removed);
+            }
+        }
+    }
+
+    /// No clear path: grow the pool by a quarter of what was generated (up
+    /// to [`MAX_GROWTH_POOL`] segments; beyond, by `added_segments`), or
+    /// end the run `NotFound` at the cap.
+    fn grow_without_path(&mut self, graph: &Graph) -> Round {
+        if self.generated >= MAX_POOL_SEGMENTS {
+            self.capped = true;
+            return Round::End(PlanStatus::NotFound);
+        }
+        let (s, generated) = (self.s, self.generated);
+        let t = Instant::now();
+        let more = if generated < MAX_GROWTH_POOL {
+            (generated / 4).max(s.added_segments).max(1)
+        } else {
+            s.added_segments.max(1)
+        }
+        .min(MAX_POOL_SEGMENTS - generated);
+        let added = self.generate(generated, more);
+        let mut e = StepEvent::note(
+            StepKind::ShortestPath,
+            self.elapsed(),
+            format!(
+                "no clear path from start to goal through {} nodes; adding segments",
+                graph.node_count()
+            ),
+        );
+        e.exploration = Some(pool_lines(&added, false));
+        self.events.event(e);
+        self.pool.extend(added);
+        self.generated += more;
+        self.times.generation += t.elapsed().as_secs_f64();
+        Round::Next(PlanStatus::NotFound)
+    }
+
+    /// The `shortest_path` event of a round's candidate, with its gaps.
+    fn candidate_event(
+        &mut self,
+        graph: &Graph,
+        path: &[PathStep],
+        cost: f64,
+        removed: usize,
+        guess: &[Segment],
+    ) {
+        let guess_plan = Plan::from_segments(guess.to_vec());
+        let guess_viol = sample_plan(self.problem, self.sim, &guess_plan)
+            .map(|(_, ends)| violations(self.problem, &guess_plan, &ends))
+            .ok();
+        let e = StepEvent {
+            kind: StepKind::ShortestPath,
+            elapsed_secs: self.elapsed(),
+            description: format!(
+                "round {}: graph of {} nodes, {} edges; cheapest clear path costs {cost:.3} with {} pool segments ({removed} edges through obstacles dropped); candidate of {} segments",
+                self.round + 1,
+                graph.node_count(),
+                graph.edge_count(),
+                path.iter()
+                    .filter(|p| matches!(p, PathStep::Segment(_)))
+                    .count(),
+                guess.len()
+            ),
+            iterations: None,
+            within_tolerance: guess_viol
+                .as_ref()
+                .is_some_and(|v| v.max() <= self.s.tolerance),
+            violations: guess_viol,
+            plan_duration_secs: Some(guess_plan.duration_secs()),
+            plan: Some(guess_plan),
+            min_clearance_m: None,
+            trust_radius: None,
+            exploration: Some(path_lines(graph, &self.pool, path)),
+            timings: Default::default(),
+        };
+        self.events.event(e);
+    }
+
+    /// The local search from `guess`, its iterations streamed as events,
+    /// within `local_time_limit` and the run's deadline; then its
+    /// `local_search` event.
+    fn local_search(&mut self, guess: Vec<Segment>) -> LocalResult {
+        let s = self.s;
+        let mut ls = LocalSettings::new(
+            self.deadline
+                .min(Instant::now() + Duration::from_secs_f64(s.local_time_limit)),
+        );
+        ls.tolerance = s.tolerance;
+        ls.max_iterations = s.sqp_max_iterations;
+        ls.clearance_margin = s.clearance_margin;
+        ls.duration_weight = s.duration_weight;
+        ls.max_segment_duration = s.max_segment_duration;
+        let (t_start, round, tolerance) = (self.t_start, self.round + 1, s.tolerance);
+        let r = observed_local_search(
+            self.problem,
+            self.sim,
+            guess,
+            &ls,
+            self.cancel,
+            self.threads,
+            self.events,
+            move |it| sqp_iteration_event(it, t_start.elapsed().as_secs_f64(), round, tolerance),
+        );
+        self.times.sensitivities += r.sensitivity_secs;
+        self.times.qp += r.qp_secs;
+        self.local_search_event(&r);
+        r
+    }
+
+    /// The `local_search` event of a round's result.
+    fn local_search_event(&mut self, r: &LocalResult) {
+        let plan = Plan::from_segments(r.segments.clone());
+        let e = StepEvent {
+            kind: StepKind::LocalSearch,
+            elapsed_secs: self.elapsed(),
+            description: format!(
+                "round {}: local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
+                self.round + 1,
+                r.status,
+                r.iterations,
+                r.violations.max(),
+                r.segments.len(),
+                r.min_clearance
+            ),
+            iterations: Some(r.iterations),
+            violations: Some(r.violations.clone()),
+            plan_duration_secs: Some(plan.duration_secs()),
+            within_tolerance: r.status == LocalStatus::Converged,
+            plan: Some(plan),
+            min_clearance_m: Some(r.min_clearance),
+            trust_radius: None,
+            exploration: None,
+            timings: Default::default(),
+        };
+        self.events.event(e);
+    }
+
+    /// SPEC step 5: penalise this candidate's gaps, add segments.
+    fn penalise_and_grow(&mut self, path: &[PathStep]) {
+        self.penalties.extend(path.iter().filter_map(|p| match *p {
+            PathStep::Gap(a, b) => Some((a, b)),
+            PathStep::Segment(_) => None,
+        }));
+        let s = self.s;
+        let t = Instant::now();
+        let before = self.pool.len();
+        let more = s.added_segments.min(MAX_POOL_SEGMENTS - self.generated);
+        let added = self.generate(self.generated, more);
+        self.pool.extend(added);
+        self.generated += more;
+        self.times.generation += t.elapsed().as_secs_f64();
+        let mut e = StepEvent::note(
+            StepKind::AddSegments,
+            self.elapsed(),
+            format!(
+                "added {} segments ({} clear); pool now {}",
+                s.added_segments,
+                self.pool.len() - before,
+                self.pool.len()
+            ),
+        );
+        e.exploration = Some(pool_lines(&self.pool[before..], false));
+        self.events.event(e);
+    }
+
+    /// Why the run found no plan, where that needs saying: the pool's cap,
+    /// or no candidate at all before the time limit (then `NotFound`).
+    fn reason(&self, status: &mut PlanStatus) -> Option<String> {
+        if self.capped {
+            Some(format!(
+                "no clear path from start to goal: the pool reached its cap of {MAX_POOL_SEGMENTS} segments ({} clear)",
+                self.pool.len()
+            ))
+        } else if self.best.is_none() && *status == PlanStatus::TimeLimit {
+            *status = PlanStatus::NotFound;
+            Some(format!(
+                "no clear path from start to goal after growing the pool to {} segments ({} clear) in the {} s time limit",
+                self.generated,
+                self.pool.len(),
+                self.s.time_limit
+            ))
+        } else {
+            None
+        }
+    }
+
+    /// The end: the best candidate checked as the plan, the statuses' rule
+    /// applied (a candidate stopped by a limit is approximate, the limit
+    /// in its reason), and the `finished` event that says so.
+    fn finish(mut self, mut status: PlanStatus) -> (PlanOutcome, TimeBreakdown) {
+        self.times.total = self.elapsed();
+        let reason = self.reason(&mut status);
+        let plan = self.best.take().map(|(_, segs)| {
+            finished_plan(
+                self.problem,
+                self.sim,
+                segs,
+                self.planner,
+                self.s.seed,
+                status.is_solved(),
+                &self.stop,
+            )
+        });
+        let outcome = PlanOutcome {
+            status,
+            plan,
+            reason,
+        }
+        .normalised();
+        let times = self.times;
+        let (status, plan, reason) = (outcome.status, &outcome.plan, &outcome.reason);
+        self.events.event(StepEvent {
+            kind: StepKind::Finished,
+            elapsed_secs: self.elapsed(),
+            description: format!(
+                "finished: {status:?}{} in {:.3} s (generation {:.3} s, graph {:.3} s, sensitivities {:.3} s, QP {:.3} s)",
+                reason.as_ref().map_or(String::new(), |r| format!(": {r},")),
+                times.total, times.generation, times.graph, times.sensitivities, times.qp
+            ),
+            iterations: None,
+            violations: plan.as_ref().and_then(metrics_violations),
+            plan_duration_secs: plan.as_ref().map(Plan::duration_secs),
+            within_tolerance: status.is_solved(),
+            plan: plan.clone(),
+            min_clearance_m: None,
+            trust_radius: None,
+            exploration: None,
+            timings: [
+                ("generation", times.generation),
+                ("graph", times.graph),
+                ("sensitivities", times.sensitivities),
+                ("qp", times.qp),
+                ("total", times.total),
+            ]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect(),
+        });
+        (outcome, times)
+    }
+}
+
+/// Straight connecting segments from `a` to `b`: start states interpolated,
+/// actuators at hover.
+fn connector(a: &State, b: &State, hover: f64, s: &GlobalLocalSettings) -> Vec<Segment> {
+    let dist = (b.pos_in_world - a.pos_in_world).norm();
+    if dist < 1e-9 && a.max_abs_diff(b) < 1e-9 {
+        return Vec::new();
+    }
+    let total = (dist / s.nominal_speed).max(0.2);
+    let n = (total / s.max_segment_duration).ceil().max(1.0) as usize;
+    let (xa, xb) = (a.to_array(), b.to_array());
+    (0..n)
+        .map(|k| {
+            let f = k as f64 / n as f64;
+            Segment {
+                start: State::from_array(std::array::from_fn(|i| xa[i] + f * (xb[i] - xa[i]))),
+                actuators: Actuators::uniform(hover),
+                duration: total / n as f64,
+            }
+        })
+        .collect()
+}
+
+/// The candidate of a path as a chain of segments for the local search.
+fn candidate(
+    problem: &Problem,
+    graph: &Graph,
+    pool: &[PoolSegment],
+    path: &[PathStep],
+    hover: f64,
+    s: &GlobalLocalSettings,
+) -> Vec<Segment> {
+    let mut out = Vec::new();
+    for step in path {
+        match *step {
+            PathStep::Segment(j) => out.push(pool[j].segment),
+            PathStep::Gap(a, b) => out.extend(connector(graph.node(a), graph.node(b), hover, s)),
+        }
+    }
+    if out.is_empty() {
+        out = connector(&problem.start, &problem.goal, hover, s);
+    }
+    out
+}
+
+/// The pool segments as exploration lines, start to end position each.
+fn pool_lines(pool: &[PoolSegment], reset: bool) -> Exploration {
+    Exploration::from_pairs(
+        ExplorationLayer::Pool,
+        reset,
+        pool.iter()
+            .map(|p| (p.segment.start.pos_in_world, p.end.pos_in_world)),
+    )
+}
+
+/// The graph's chosen path as exploration lines: its pool segments and
+/// the gaps between them.
+fn path_lines(graph: &Graph, pool: &[PoolSegment], path: &[PathStep]) -> Exploration {
+    Exploration::from_pairs(
+        ExplorationLayer::Path,
+        true,
+        path.iter().map(|step| match *step {
+            PathStep::Segment(j) => (pool[j].segment.start.pos_in_world, pool[j].end.pos_in_world),
+            PathStep::Gap(a, b) => (graph.node(a).pos_in_world, graph.node(b).pos_in_world),
+        }),
+    )
+}
+
+/// Runs the local search on `threads` and streams one event per SQP
+/// iteration (made by `event`) to `events` while it runs: the search runs
+/// on a scoped thread inside the pool and hands its events over a channel
+/// to this thread, which owns the sink.
+fn observed_local_search(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    guess: Vec<Segment>,
+    ls: &LocalSettings,
+    cancel: &CancelToken,
+    threads: &rayon::ThreadPool,
+    events: &mut dyn EventSink,
+    event: impl Fn(&SqpIterate<'_>) -> StepEvent + Send,
+) -> LocalResult {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|scope| {
+        let search = scope.spawn(move || {
+            threads.install(move || {
+                local_search_observed(problem, sim, guess, ls, cancel, &mut |it| {
+                    // The receiver lives until the search ends.
+                    let _ = tx.send(event(it));
+                })
+            })
+        });
+        for e in rx {
+            events.event(e);
+        }
+        search
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
+}

@@ -1,0 +1,195 @@
+//! Evaluating an iterate: simulate each segment with its clearance
+//! samples, the gaps between the segments, the merit, and the
+//! sensitivities the QP is linearised with.
+
+use super::clearance;
+use quadplan_core::event::Violations;
+use quadplan_core::{ClearanceRule, Problem, Quadrotor, Segment, Sensitivities, Simulator, State};
+use rayon::prelude::*;
+
+/// A segment's sensitivities: of its end state, and of each sample that
+/// needs a clearance row (`None` for the others).
+pub(super) type SegmentSensitivities = (Sensitivities, Vec<Option<Sensitivities>>);
+
+/// [`evaluate`] for every segment, in parallel; `None` when any fails.
+pub(super) fn evaluate_all(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    segs: &[Segment],
+    m: usize,
+    cap: f64,
+) -> Option<Vec<Eval>> {
+    segs.par_iter()
+        .map(|g| evaluate(problem, sim, g, m, cap))
+        .collect()
+}
+
+/// [`segment_sensitivities`] for every segment, in parallel; `None` when
+/// any simulation fails.
+pub(super) fn all_sensitivities(
+    sim: &dyn Simulator,
+    quad: &Quadrotor,
+    segs: &[Segment],
+    evals: &[Eval],
+    cap: f64,
+) -> Option<Vec<SegmentSensitivities>> {
+    segs.par_iter()
+        .zip(evals.par_iter())
+        .map(|(g, e)| segment_sensitivities(sim, quad, g, e, cap))
+        .collect()
+}
+
+/// One segment evaluated: end state and clearance samples.
+pub(super) struct Eval {
+    /// The simulated end state.
+    pub(super) end: State,
+    /// `(fraction of duration, state, clearance, its gradient with respect
+    /// to position and attitude)` for j = 0..M.
+    pub(super) samples: Vec<(f64, State, f64, [f64; 6])>,
+}
+
+/// Simulates `seg` and takes `m` clearance samples along it (from its
+/// start, evenly in time), each with the clearance capped at `cap` and its
+/// gradient in position and attitude; `None` when the simulation fails.
+pub(super) fn evaluate(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    seg: &Segment,
+    m: usize,
+    cap: f64,
+) -> Option<Eval> {
+    let step = (seg.duration / m as f64).max(1e-9);
+    let samples = sim.sample(&problem.quadrotor, seg, step).ok()?;
+    let end = samples.last()?.state;
+    let mut out = Vec::with_capacity(m);
+    for (j, s) in samples.iter().take(m).enumerate() {
+        let c = clearance(problem, &s.state, cap);
+        let r = c.rotation_gradient(&s.state.rotation);
+        let grad = [c.normal.x, c.normal.y, c.normal.z, r[0], r[1], r[2]];
+        out.push((j as f64 / m as f64, s.state, c.distance, grad));
+    }
+    Some(Eval { end, samples: out })
+}
+
+/// The gaps of the chain: the first start less the problem's start, each
+/// end less the next start, the last end less the goal (12 numbers each).
+pub(super) fn gaps(problem: &Problem, segs: &[Segment], evals: &[Eval]) -> Vec<[f64; 12]> {
+    let k = segs.len();
+    let mut c = Vec::with_capacity(k + 1);
+    let diff = |a: &State, b: &State| -> [f64; 12] {
+        let (a, b) = (a.to_array(), b.to_array());
+        std::array::from_fn(|i| a[i] - b[i])
+    };
+    c.push(diff(&segs[0].start, &problem.start));
+    for i in 0..k - 1 {
+        c.push(diff(&evals[i].end, &segs[i + 1].start));
+    }
+    c.push(diff(&evals[k - 1].end, &problem.goal));
+    c
+}
+
+/// The gaps' max norms, as a step event reports them.
+pub(super) fn violations_of(c: &[[f64; 12]]) -> Violations {
+    let norm = |r: &[f64; 12]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    Violations {
+        start: norm(&c[0]),
+        joints: c[1..c.len() - 1].iter().map(norm).collect(),
+        goal: norm(&c[c.len() - 1]),
+    }
+}
+
+/// The exact-penalty merit of an iterate and what the search reads off it.
+pub(super) struct Merit {
+    /// `w·½Σt² + ρ(‖c‖₁ + Σ max(0, required − clearance))`.
+    pub(super) value: f64,
+    /// The largest gap (max norm over all of them).
+    pub(super) theta: f64,
+    /// The smallest clearance at the sample points, m.
+    pub(super) min_clearance: f64,
+}
+
+/// The merit of `segs` with gaps `c` and samples `evals`, with time weight
+/// `w` and penalty `rho`.
+pub(super) fn merit(
+    segs: &[Segment],
+    c: &[[f64; 12]],
+    evals: &[Eval],
+    rule: &ClearanceRule,
+    w: f64,
+    rho: f64,
+) -> Merit {
+    let l1: f64 = c.iter().flatten().map(|v| v.abs()).sum();
+    let mut pen = 0.0;
+    let mut min_clearance = f64::INFINITY;
+    for e in evals {
+        for (_, x, d, _) in &e.samples {
+            pen += (rule.required(&x.pos_in_world) - d).max(0.0);
+            min_clearance = min_clearance.min(*d);
+        }
+    }
+    let time: f64 = segs.iter().map(|g| 0.5 * g.duration * g.duration).sum();
+    Merit {
+        value: w * time + rho * (l1 + pen),
+        theta: c.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())),
+        min_clearance,
+    }
+}
+
+/// Sensitivities of a segment's end and of its samples with clearance
+/// below `cap` (the others and the one at the start are `None`). Where a
+/// sample needs them, the segment is integrated piece by piece from each
+/// sample's state to the next (and the last to the end) and the pieces'
+/// sensitivities are chained, `∂x_{j+1} = A_j ∂x_j` and
+/// `∂x_{j+1}/∂d = A_j ∂x_j/∂d + B_j`, so the whole segment is integrated
+/// once rather than once per sample; `∂/∂t` of the sample at fraction `τ`
+/// is `τ·f` there.
+pub(super) fn segment_sensitivities(
+    sim: &dyn Simulator,
+    quad: &Quadrotor,
+    g: &Segment,
+    e: &Eval,
+    cap: f64,
+) -> Option<SegmentSensitivities> {
+    let needed = |j: usize| e.samples[j].0 > 0.0 && e.samples[j].2 < cap;
+    let n = e.samples.len();
+    if !(0..n).any(needed) || e.samples[0].0 != 0.0 {
+        let (_, end) = sim.end_state_with_sensitivities(quad, g).ok()?;
+        return Some((end, vec![None; n]));
+    }
+    let mut sx: [[f64; 12]; 12] =
+        std::array::from_fn(|r| std::array::from_fn(|c| f64::from(r == c)));
+    let mut sd = [[0.0; 4]; 12];
+    let mut inner = vec![None; n];
+    for j in 0..n {
+        let (from, state, ..) = e.samples[j];
+        let to = if j + 1 < n { e.samples[j + 1].0 } else { 1.0 };
+        let piece = Segment {
+            start: state,
+            actuators: g.actuators,
+            duration: g.duration * (to - from),
+        };
+        let (_, ps) = sim.end_state_with_sensitivities(quad, &piece).ok()?;
+        let a = &ps.wrt_start;
+        sx = std::array::from_fn(|r| {
+            std::array::from_fn(|c| (0..12).map(|q| a[r][q] * sx[q][c]).sum())
+        });
+        sd = std::array::from_fn(|r| {
+            std::array::from_fn(|c| {
+                ps.wrt_actuators[r][c] + (0..12).map(|q| a[r][q] * sd[q][c]).sum::<f64>()
+            })
+        });
+        let at = |frac: f64| Sensitivities {
+            wrt_start: sx,
+            wrt_actuators: sd,
+            wrt_duration: ps.wrt_duration.map(|f| f * frac),
+        };
+        if j + 1 < n {
+            if needed(j + 1) {
+                inner[j + 1] = Some(at(to));
+            }
+        } else {
+            return Some((at(1.0), inner));
+        }
+    }
+    None
+}

@@ -1,0 +1,501 @@
+//! The QP of one SQP iteration: where its variables and rows sit
+//! ([`QpLayout`]), its data ([`build_qp`]) and its solution ([`QpSolver`]:
+//! on its structure first, on Clarabel where that cannot).
+
+use super::eval::{Eval, SegmentSensitivities};
+use super::kkt::{self, NV};
+use quadplan_core::{ClearanceRule, Problem, Segment, Termination};
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+
+/// Where everything sits in the QP of `segments` segments with `samples`
+/// clearance samples each.
+///
+/// Variables, in this order: each segment's step Δz (`NV` = 17: its start
+/// state's 12, its 4 actuators, its duration), then the elastic slacks
+/// `e⁺` and `e⁻` of the gap rows, then one clearance slack `σ` per sample.
+/// Rows of the general (Clarabel) form: the gap equalities (12 for the
+/// start, then 12 for each segment's end: to the next start, the last to
+/// the goal), then `e, σ ≥ 0`, then one clearance row per sample (segment
+/// by segment), then two bounds per Δz variable. Invariant: the pattern
+/// depends only on `(segments, samples)`, so a solver set up for one
+/// iteration takes the next one's data when the sizes are the same.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct QpLayout {
+    /// Segments `k`.
+    pub(super) segments: usize,
+    /// Clearance samples per segment.
+    pub(super) samples: usize,
+}
+
+impl QpLayout {
+    /// Step variables Δz: `NV` per segment.
+    pub(super) fn steps(&self) -> usize {
+        NV * self.segments
+    }
+
+    /// Gap rows: 12 for the start and 12 per segment end.
+    pub(super) fn gap_rows(&self) -> usize {
+        12 * (self.segments + 1)
+    }
+
+    /// Clearance rows: one per sample.
+    pub(super) fn clearance_rows(&self) -> usize {
+        self.segments * self.samples
+    }
+
+    /// All variables: steps, both elastic slacks, clearance slacks.
+    pub(super) fn variables(&self) -> usize {
+        self.steps() + 2 * self.gap_rows() + self.clearance_rows()
+    }
+
+    /// Variable `v` (0..NV) of segment `i`.
+    pub(super) fn step(&self, i: usize, v: usize) -> usize {
+        NV * i + v
+    }
+
+    /// `e⁺` of gap row `r`.
+    pub(super) fn positive_slack(&self, r: usize) -> usize {
+        self.steps() + r
+    }
+
+    /// `e⁻` of gap row `r`.
+    pub(super) fn negative_slack(&self, r: usize) -> usize {
+        self.steps() + self.gap_rows() + r
+    }
+
+    /// `σ` of clearance row `r`.
+    pub(super) fn clearance_slack(&self, r: usize) -> usize {
+        self.steps() + 2 * self.gap_rows() + r
+    }
+
+    /// The sizes as one key, for caches that belong to them.
+    fn key(&self) -> (usize, usize) {
+        (self.segments, self.samples)
+    }
+}
+
+/// Per-variable scale of the trust region: position m, angle rad, velocity
+/// m/s, rate rad/s, actuator, duration s.
+pub(super) fn tr_scale(k: usize, hover: f64) -> f64 {
+    match k {
+        0..=2 => 2.0,
+        3..=5 => 1.0,
+        6..=8 => 4.0,
+        9..=11 => 4.0,
+        12..=15 => hover,
+        _ => 0.5,
+    }
+}
+
+/// What bounds a step besides the rows: the trust region and the limits
+/// of the variables.
+pub(super) struct StepLimits {
+    /// Trust-region radius, in units of [`tr_scale`].
+    pub(super) trust: f64,
+    /// The hover actuator value (the actuators' trust scale).
+    pub(super) hover: f64,
+    /// Largest actuator value of one rotor.
+    pub(super) max_actuator: f64,
+    /// Largest |roll| and |pitch|.
+    pub(super) tilt: [f64; 2],
+    /// Shortest and longest segment duration, s.
+    pub(super) duration: (f64, f64),
+}
+
+/// The QP of one iteration (see the module docs of `local`):
+/// `min ½ΔᵀHΔ + gᵀΔ + ρ Σ(e⁺ + e⁻ + σ)` subject to the elastic gap rows,
+/// the soft clearance rows and the step's box.
+pub(super) struct Qp<'a> {
+    /// Where everything sits.
+    pub(super) layout: QpLayout,
+    /// Diagonal of `H` over Δz: the trust-region scales and the time term.
+    hess: Vec<f64>,
+    /// `g` over Δz: the time term's gradient.
+    lin: Vec<f64>,
+    /// Each segment's Jacobian of its end state in its variables.
+    jac: Vec<kkt::SegmentJacobian>,
+    /// The gaps (start, each joint, goal): the gap rows are `JΔ + e⁺ − e⁻ = −c`.
+    gaps: &'a [[f64; 12]],
+    /// One per sample: (segment, the gradient of clearance less required
+    /// in the segment's variables, clearance less required).
+    clear_rows: Vec<(usize, [f64; NV], f64)>,
+    /// The step's box per Δz variable: the variable bounds ∩ trust region.
+    boxes: Vec<(f64, f64)>,
+    /// The penalty `ρ` of every slack.
+    rho: f64,
+}
+
+/// The QP at the iterate `segs` (simulated as `evals`, with gaps `gaps`
+/// and sensitivities `sens`), with time weight `w`, penalty `rho`, the
+/// clearance capped at `cap` and the step bounded by `limits`.
+pub(super) fn build_qp<'a>(
+    problem: &Problem,
+    rule: &ClearanceRule,
+    segs: &[Segment],
+    evals: &[Eval],
+    sens: &[SegmentSensitivities],
+    gaps: &'a [[f64; 12]],
+    layout: QpLayout,
+    w: f64,
+    rho: f64,
+    cap: f64,
+    limits: &StepLimits,
+) -> Qp<'a> {
+    let (hess, lin) = objective(segs, w, limits.hover);
+    Qp {
+        layout,
+        hess,
+        lin,
+        jac: end_jacobians(sens),
+        gaps,
+        clear_rows: clearance_rows(rule, evals, sens, layout, cap),
+        boxes: step_boxes(problem, segs, limits),
+        rho,
+    }
+}
+
+/// A diagonal Hessian (the trust-region scales and the time term) and the
+/// time term's gradient, over Δz.
+fn objective(segs: &[Segment], w: f64, hover: f64) -> (Vec<f64>, Vec<f64>) {
+    let nz = NV * segs.len();
+    let mut hess = vec![0.0; nz];
+    let mut lin = vec![0.0; nz];
+    for i in 0..segs.len() {
+        for v in 0..NV {
+            let extra = if v == 16 { w } else { 0.0 };
+            hess[NV * i + v] = 1.0 / tr_scale(v, hover).powi(2) + extra;
+        }
+        lin[NV * i + 16] = w * segs[i].duration;
+    }
+    (hess, lin)
+}
+
+/// A sensitivity's row `r` in the segment variables' order.
+fn sensitivity_entry(se: &quadplan_core::Sensitivities, r: usize, col: usize) -> f64 {
+    match col {
+        0..=11 => se.wrt_start[r][col],
+        12..=15 => se.wrt_actuators[r][col - 12],
+        _ => se.wrt_duration[r],
+    }
+}
+
+/// Each segment's Jacobian of its end state in its variables.
+fn end_jacobians(sens: &[SegmentSensitivities]) -> Vec<kkt::SegmentJacobian> {
+    sens.iter()
+        .map(|(se, _)| {
+            std::array::from_fn(|v| std::array::from_fn(|col| sensitivity_entry(se, v, col)))
+        })
+        .collect()
+}
+
+/// The clearance rows `gᵀSΔ + σ ≥ required − d`, g the distance's gradient
+/// in position and attitude, S the state's sensitivities; one row per
+/// sample, (segment, gradient in its variables, d − required).
+fn clearance_rows(
+    rule: &ClearanceRule,
+    evals: &[Eval],
+    sens: &[SegmentSensitivities],
+    layout: QpLayout,
+    cap: f64,
+) -> Vec<(usize, [f64; NV], f64)> {
+    let mut rows = Vec::with_capacity(layout.clearance_rows());
+    for i in 0..layout.segments {
+        for j in 0..layout.samples {
+            let (frac, x, d, nrm) = evals[i].samples[j];
+            // The gradient of (distance − required) in the segment's
+            // variables: the distance's in position and attitude (the
+            // whole turned body), less the required clearance's in
+            // position (it ramps with the distance from the endpoints),
+            // chained through the state's sensitivities.
+            let (req, req_grad) = rule.required_with_gradient(&x.pos_in_world);
+            let g: [f64; 6] =
+                std::array::from_fn(|r| nrm[r] - if r < 3 { req_grad[r] } else { 0.0 });
+            let grad: [f64; NV] = if frac == 0.0 {
+                let mut out = [0.0; NV];
+                out[..6].copy_from_slice(&g);
+                out
+            } else if let Some(se) = &sens[i].1[j] {
+                std::array::from_fn(|col| {
+                    (0..6).map(|r| g[r] * sensitivity_entry(se, r, col)).sum()
+                })
+            } else {
+                [0.0; NV]
+            };
+            rows.push((i, grad, d.min(cap) - req));
+        }
+    }
+    rows
+}
+
+/// The step's box `lo ≤ Δ ≤ hi` per Δz variable: the variable bounds
+/// (positions in the workspace, roll and pitch within the tilt limits,
+/// actuators within the rotors' range, durations within their range)
+/// intersected with the trust region.
+fn step_boxes(problem: &Problem, segs: &[Segment], limits: &StepLimits) -> Vec<(f64, f64)> {
+    let bounds = &problem.bounds;
+    let (min_duration, max_duration) = limits.duration;
+    let mut boxes = Vec::with_capacity(NV * segs.len());
+    for g in segs {
+        let x = g.start.to_array();
+        for v in 0..NV {
+            let r = limits.trust * tr_scale(v, limits.hover);
+            let (cur_v, lo, hi) = match v {
+                0..=2 => (x[v], bounds.min[v], bounds.max[v]),
+                3 | 4 => (x[v], -limits.tilt[v - 3], limits.tilt[v - 3]),
+                5..=11 => (x[v], f64::NEG_INFINITY, f64::INFINITY),
+                12..=15 => (g.actuators.0[v - 12], 0.0, limits.max_actuator),
+                _ => (g.duration, min_duration, max_duration),
+            };
+            let hi_d = (hi - cur_v).min(r).max(0.0);
+            let lo_d = (lo - cur_v).max(-r).min(0.0);
+            boxes.push((lo_d, hi_d));
+        }
+    }
+    boxes
+}
+
+impl Qp<'_> {
+    /// The rows the structured solver holds as inequalities `aᵀΔz + b ≥ 0`:
+    /// the clearance rows (their multipliers below `ρ`, else slack is
+    /// cheaper), then each finite side of each step's box.
+    fn inequalities(&self) -> Vec<kkt::Inequality> {
+        let mut ineq = Vec::with_capacity(self.clear_rows.len() + 2 * self.boxes.len());
+        for (i, row, value) in &self.clear_rows {
+            ineq.push(kkt::Inequality {
+                segment: *i,
+                row: *row,
+                value: *value,
+                max_multiplier: self.rho,
+            });
+        }
+        for (col, (lo_d, hi_d)) in self.boxes.iter().enumerate() {
+            let mut unit = [0.0; NV];
+            unit[col % NV] = 1.0;
+            for (sign, value) in [(-1.0, *hi_d), (1.0, -lo_d)] {
+                if value.is_finite() {
+                    ineq.push(kkt::Inequality {
+                        segment: col / NV,
+                        row: unit.map(|u| sign * u),
+                        value,
+                        max_multiplier: f64::INFINITY,
+                    });
+                }
+            }
+        }
+        ineq
+    }
+
+    /// The objective of the general form: `P` (diagonal) and `q` over all
+    /// variables.
+    fn clarabel_objective(&self) -> (CscMatrix<f64>, Vec<f64>) {
+        let l = self.layout;
+        let (nz, n) = (l.steps(), l.variables());
+        let mut p = Triplets::new();
+        let mut q = vec![0.0; n];
+        for (col, hv) in self.hess.iter().enumerate() {
+            p.push(col, col, *hv);
+        }
+        q[..nz].copy_from_slice(&self.lin);
+        for qv in q.iter_mut().skip(nz).take(2 * l.gap_rows()) {
+            *qv = self.rho;
+        }
+        for qv in q.iter_mut().skip(nz + 2 * l.gap_rows()) {
+            *qv = self.rho;
+        }
+        (p.into_csc(n, n), q)
+    }
+
+    /// The constraints of the general form `A x + s = b`, `s` in the cones:
+    /// the gap equalities (zero cone), then the inequalities (nonnegative
+    /// cone), in the order of [`QpLayout`].
+    fn clarabel_constraints(&self) -> (CscMatrix<f64>, Vec<f64>, [SupportedConeT<f64>; 2]) {
+        let l = self.layout;
+        let (k, nz, me) = (l.segments, l.steps(), l.gap_rows());
+        let c = self.gaps;
+        let mut a = Triplets::new();
+        let mut b = Vec::new();
+        let mut row = 0;
+        // start: Δx0_1 + e⁺ − e⁻ = −c0
+        for v in 0..12 {
+            a.push(row, l.step(0, v), 1.0);
+            a.push(row, l.positive_slack(row), 1.0);
+            a.push(row, l.negative_slack(row), -1.0);
+            b.push(-c[0][v]);
+            row += 1;
+        }
+        // each end: J_i Δz_i − Δx0_{i+1} + e⁺ − e⁻ = −c_{i+1}
+        for (i, ji) in self.jac.iter().enumerate() {
+            for v in 0..12 {
+                for (col, jv) in ji[v].iter().enumerate() {
+                    a.push(row, l.step(i, col), *jv);
+                }
+                if i + 1 < k {
+                    a.push(row, l.step(i + 1, v), -1.0);
+                }
+                a.push(row, l.positive_slack(row), 1.0);
+                a.push(row, l.negative_slack(row), -1.0);
+                b.push(-c[i + 1][v]);
+                row += 1;
+            }
+        }
+        debug_assert_eq!(row, me);
+        // e ≥ 0, σ ≥ 0
+        for r in 0..2 * me + l.clearance_rows() {
+            a.push(row, nz + r, -1.0);
+            b.push(0.0);
+            row += 1;
+        }
+        // clearance: −gᵀSΔ − σ ≤ d − required
+        for (r, (i, grad, rhs)) in self.clear_rows.iter().enumerate() {
+            for (col, gv) in grad.iter().enumerate() {
+                a.push(row, l.step(*i, col), -gv);
+            }
+            a.push(row, l.clearance_slack(r), -1.0);
+            b.push(*rhs);
+            row += 1;
+        }
+        // Variable bounds ∩ trust region: Δ ≤ hi, −Δ ≤ −lo.
+        for (col, (lo_d, hi_d)) in self.boxes.iter().enumerate() {
+            a.push(row, col, 1.0);
+            b.push(*hi_d);
+            row += 1;
+            a.push(row, col, -1.0);
+            b.push(-lo_d);
+            row += 1;
+        }
+        let cones = [
+            SupportedConeT::ZeroConeT(me),
+            SupportedConeT::NonnegativeConeT(row - me),
+        ];
+        (a.into_csc(row, l.variables()), b, cones)
+    }
+}
+
+/// Sparse matrix built from triplets in a fixed order, so the pattern is
+/// the same from one iteration to the next for the same sizes.
+struct Triplets {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+impl Triplets {
+    fn new() -> Self {
+        Self {
+            rows: Vec::new(),
+            cols: Vec::new(),
+            vals: Vec::new(),
+        }
+    }
+    fn push(&mut self, r: usize, c: usize, v: f64) {
+        self.rows.push(r);
+        self.cols.push(c);
+        self.vals.push(v);
+    }
+    fn into_csc(self, m: usize, n: usize) -> CscMatrix<f64> {
+        CscMatrix::new_from_triplets(m, n, self.rows, self.cols, self.vals)
+    }
+}
+
+/// Clarabel could not be set up for a QP (its data is malformed): the
+/// search cannot go on.
+pub(super) struct SetupFailed;
+
+/// Solves the iterations' QPs, keeping what one solve leaves for the
+/// next: the structured solver's working set (for the sizes it belongs
+/// to) and Clarabel's factorised solver (for its pattern).
+pub(super) struct QpSolver {
+    clarabel: Option<((usize, usize), DefaultSolver<f64>)>,
+    active: Vec<usize>,
+    active_key: Option<(usize, usize)>,
+    stop: Termination,
+}
+
+impl QpSolver {
+    /// A solver whose Clarabel runs stop when `stop` fires.
+    pub(super) fn new(stop: Termination) -> Self {
+        Self {
+            clarabel: None,
+            active: Vec::new(),
+            active_key: None,
+            stop,
+        }
+    }
+
+    /// Forgets Clarabel's solver: the chain or its sampling changed.
+    pub(super) fn forget_clarabel(&mut self) {
+        self.clarabel = None;
+    }
+
+    /// The step Δz of `qp`, or `None` when neither solver found one. The
+    /// structured step is taken only when it solves the whole elastic QP
+    /// with zero slack (every multiplier of the right sign and below its
+    /// penalty); else Clarabel solves the QP.
+    pub(super) fn solve(&mut self, qp: &Qp<'_>) -> Result<Option<Vec<f64>>, SetupFailed> {
+        if let Some(delta) = self.structured(qp) {
+            return Ok(Some(delta));
+        }
+        self.clarabel(qp)
+    }
+
+    /// The QP solved on its block-banded structure by an active-set loop
+    /// over the clearance rows and the bounds, warm-started from the last
+    /// iteration's active rows.
+    fn structured(&mut self, qp: &Qp<'_>) -> Option<Vec<f64>> {
+        let key = qp.layout.key();
+        if self.active_key != Some(key) {
+            self.active.clear();
+        }
+        let ineq = qp.inequalities();
+        let (delta, working) = kkt::solve_qp(
+            &qp.hess,
+            &qp.lin,
+            &qp.jac,
+            qp.gaps,
+            &ineq,
+            qp.rho,
+            &self.active,
+            30,
+        )
+        .ok()?;
+        self.active = working;
+        self.active_key = Some(key);
+        Some(delta)
+    }
+
+    /// The QP in its general form on Clarabel, reusing the solver while the
+    /// pattern is the same.
+    fn clarabel(&mut self, qp: &Qp<'_>) -> Result<Option<Vec<f64>>, SetupFailed> {
+        let (pm, q) = qp.clarabel_objective();
+        let (am, b, cones) = qp.clarabel_constraints();
+        let key = qp.layout.key();
+        if let Some((kk, solver)) = self.clarabel.as_mut()
+            && *kk == key
+            && solver.update_data(&pm, &q, &am, &b).is_err()
+        {
+            self.clarabel = None;
+        }
+        if !matches!(&self.clarabel, Some((kk, _)) if *kk == key) {
+            let settings = DefaultSettings {
+                verbose: false,
+                presolve_enable: false,
+                max_iter: 200,
+                ..DefaultSettings::default()
+            };
+            let mut sv =
+                DefaultSolver::new(&pm, &q, &am, &b, &cones, settings).map_err(|_| SetupFailed)?;
+            let stop = self.stop.clone();
+            sv.set_termination_callback(move |_| stop.should_stop());
+            self.clarabel = Some((key, sv));
+        }
+        let (_, solver) = self.clarabel.as_mut().expect("set above");
+        solver.solve();
+        let st = solver.solution.status;
+        Ok(
+            matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
+                .then(|| solver.solution.x[..qp.layout.steps()].to_vec()),
+        )
+    }
+}

@@ -1,0 +1,429 @@
+//! The SQP loop: verify, stop, step (sensitivities, QP, line search, trust
+//! region), split; and the one way out that builds the result.
+
+use super::eval::{
+    Eval, Merit, SegmentSensitivities, all_sensitivities, evaluate_all, gaps, merit, violations_of,
+};
+use super::qp::{QpLayout, QpSolver, StepLimits, build_qp};
+use super::split::split_long;
+use super::{LocalResult, LocalSettings, LocalStatus, SqpIterate, tilt_limits};
+use quadplan_core::check::check_plan_with;
+use quadplan_core::event::Violations;
+use quadplan_core::validity::CONTACT_TOLERANCE;
+use quadplan_core::{
+    Actuators, CancelToken, ClearanceRule, Plan, Problem, Segment, Sensitivities, Simulator, State,
+    Stop, Termination,
+};
+use std::time::Instant;
+
+use super::kkt::NV;
+
+/// The penalty `ρ` of the gaps and of clearance below the required, in
+/// the merit and the QP.
+const RHO: f64 = 100.0;
+
+/// Line-search trials at most (the step halves each time).
+const LINE_SEARCH_TRIALS: usize = 8;
+
+/// Clearance samples per segment at most when the fine check asks for a
+/// finer sampling.
+const MAX_SAMPLES: usize = 48;
+
+/// Why the search ends, and whether the evaluations still belong to the
+/// segments (else the gaps are unknown and reported as infinite).
+pub(super) struct Exit {
+    status: LocalStatus,
+    min_clearance: f64,
+    evaluated: bool,
+}
+
+impl Exit {
+    /// An end at the current iterate, whose evaluations are current.
+    fn at(status: LocalStatus, min_clearance: f64) -> Self {
+        Self {
+            status,
+            min_clearance,
+            evaluated: true,
+        }
+    }
+
+    /// A simulation failed while re-evaluating the segments.
+    fn simulation_failed() -> Self {
+        Self {
+            status: LocalStatus::SimulationFailed,
+            min_clearance: f64::NAN,
+            evaluated: false,
+        }
+    }
+}
+
+/// The local search's status when its termination fired.
+fn stopped_status(why: Stop) -> LocalStatus {
+    match why {
+        Stop::Cancelled => LocalStatus::Cancelled,
+        Stop::TimeLimit => LocalStatus::TimeLimit,
+    }
+}
+
+/// The one way out: the result of a search that ended with `exit` at
+/// `segs` (evaluated as `evals` when the exit says they are current).
+fn result(
+    problem: &Problem,
+    segs: Vec<Segment>,
+    evals: &[Eval],
+    exit: Exit,
+    iterations: usize,
+    sensitivity_secs: f64,
+    qp_secs: f64,
+) -> LocalResult {
+    let violations = if exit.evaluated {
+        violations_of(&gaps(problem, &segs, evals))
+    } else {
+        Violations {
+            start: f64::INFINITY,
+            joints: Vec::new(),
+            goal: f64::INFINITY,
+        }
+    };
+    LocalResult {
+        segments: segs,
+        violations,
+        iterations,
+        status: exit.status,
+        min_clearance: exit.min_clearance,
+        sensitivity_secs,
+        qp_secs,
+    }
+}
+
+/// What the fine check of a converged-looking iterate says.
+enum Verdict {
+    /// Not converged yet (gaps or clearance), or the check failed at the
+    /// finest sampling: go on iterating.
+    NotYet,
+    /// The check failed; the sampling was refined and the iterate
+    /// re-evaluated: look again.
+    Refined,
+}
+
+/// A running local search.
+struct Search<'a> {
+    problem: &'a Problem,
+    sim: &'a dyn Simulator,
+    s: &'a LocalSettings,
+    rule: ClearanceRule,
+    /// One stop condition for the iterations, the line search, the QP
+    /// solver and the final certified check.
+    stop: Termination,
+    /// Clearance samples are capped at (and get rows below) this, m.
+    cap: f64,
+    hover: f64,
+    max_actuator: f64,
+    tilt_limit: [f64; 2],
+    segs: Vec<Segment>,
+    evals: Vec<Eval>,
+    samples: usize,
+    trust: f64,
+    iterations: usize,
+    sensitivity_secs: f64,
+    qp_secs: f64,
+    qp: QpSolver,
+}
+
+/// Runs the local search (see [`super::local_search_observed`]).
+pub(super) fn run(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    segments: Vec<Segment>,
+    s: &LocalSettings,
+    cancel: &CancelToken,
+    observe: &mut dyn FnMut(&SqpIterate<'_>),
+) -> LocalResult {
+    let m = s.samples_per_segment.max(1);
+    let cap = s.activation_distance.max(s.clearance_margin * 2.0);
+    let mut segs = segments;
+    if segs.is_empty() {
+        let exit = Exit {
+            status: LocalStatus::Stalled,
+            ..Exit::simulation_failed()
+        };
+        return result(problem, segs, &[], exit, 0, 0.0, 0.0);
+    }
+    split_long(problem, sim, &mut segs, None, s);
+    let Some(evals) = evaluate_all(problem, sim, &segs, m, cap) else {
+        return result(problem, segs, &[], Exit::simulation_failed(), 0, 0.0, 0.0);
+    };
+    let stop = Termination::new(cancel.clone()).until(Some(s.deadline));
+    let quad = problem.quadrotor;
+    Search {
+        problem,
+        sim,
+        s,
+        rule: ClearanceRule::new(problem, s.clearance_margin),
+        qp: QpSolver::new(stop.clone()),
+        stop,
+        cap,
+        hover: quad.hover_actuator(),
+        max_actuator: quad.actuator_limit(),
+        tilt_limit: tilt_limits(problem, s.max_tilt),
+        segs,
+        evals,
+        samples: m,
+        trust: 1.0,
+        iterations: 0,
+        sensitivity_secs: 0.0,
+        qp_secs: 0.0,
+    }
+    .iterate(observe)
+}
+
+impl Search<'_> {
+    /// The time term's weight at largest gap `theta`: dropped below
+    /// `polish_below`, so the last steps are Gauss–Newton steps.
+    fn weight(&self, theta: f64) -> f64 {
+        if theta > self.s.polish_below {
+            self.s.duration_weight
+        } else {
+            0.0
+        }
+    }
+
+    /// The loop: observe each iterate once, verify it, stop or step.
+    fn iterate(mut self, observe: &mut dyn FnMut(&SqpIterate<'_>)) -> LocalResult {
+        let mut observed = None;
+        loop {
+            let c = gaps(self.problem, &self.segs, &self.evals);
+            let viol = violations_of(&c);
+            let cur = merit(
+                &self.segs,
+                &c,
+                &self.evals,
+                &self.rule,
+                self.weight(viol.max()),
+                RHO,
+            );
+            if observed != Some(self.iterations) {
+                observed = Some(self.iterations);
+                observe(&SqpIterate {
+                    iteration: self.iterations,
+                    segments: &self.segs,
+                    largest_gap: cur.theta,
+                    violations: &viol,
+                    min_clearance: cur.min_clearance,
+                    trust_radius: self.trust,
+                });
+            }
+            let next = self.verify(&cur).and_then(|verdict| match verdict {
+                Verdict::Refined => Ok(()),
+                Verdict::NotYet => self.step(&c, &cur),
+            });
+            if let Err(exit) = next {
+                return self.finish(exit);
+            }
+        }
+    }
+
+    /// The one way out of a running search.
+    fn finish(self, exit: Exit) -> LocalResult {
+        result(
+            self.problem,
+            self.segs,
+            &self.evals,
+            exit,
+            self.iterations,
+            self.sensitivity_secs,
+            self.qp_secs,
+        )
+    }
+
+    /// When the gaps are within tolerance and the samples clear, the fine
+    /// check decides: certified ends the search `Converged`; else the
+    /// clearance sampling is refined (up to [`MAX_SAMPLES`]) and the
+    /// iterate looked at again.
+    fn verify(&mut self, cur: &Merit) -> Result<Verdict, Exit> {
+        if !(cur.theta <= self.s.tolerance && cur.min_clearance >= -CONTACT_TOLERANCE) {
+            return Ok(Verdict::NotYet);
+        }
+        let plan = Plan::from_segments(self.segs.clone());
+        match check_plan_with(self.problem, self.sim, &plan, &self.stop, &mut |_| {}) {
+            Ok(chk)
+                if chk.touching_samples == 0
+                    && chk.outside_samples == 0
+                    && chk.certificate.certified() =>
+            {
+                Err(Exit::at(LocalStatus::Converged, cur.min_clearance))
+            }
+            _ if self.samples < MAX_SAMPLES => {
+                self.samples *= 2;
+                self.qp.forget_clarabel();
+                self.evals =
+                    evaluate_all(self.problem, self.sim, &self.segs, self.samples, self.cap)
+                        .ok_or_else(Exit::simulation_failed)?;
+                Ok(Verdict::Refined)
+            }
+            _ => Ok(Verdict::NotYet),
+        }
+    }
+
+    /// One SQP iteration from the iterate with gaps `c` and merit `cur`:
+    /// the limits, the sensitivities, the QP and its step, the line search
+    /// and the trust region, the splitting rule.
+    fn step(&mut self, c: &[[f64; 12]], cur: &Merit) -> Result<(), Exit> {
+        let at = |status| Exit::at(status, cur.min_clearance);
+        if let Some(why) = self.stop.stop() {
+            return Err(at(stopped_status(why)));
+        }
+        if self.iterations >= self.s.max_iterations {
+            return Err(at(LocalStatus::IterationLimit));
+        }
+        self.iterations += 1;
+        let w = self.weight(cur.theta);
+
+        // Sensitivities: of each segment's end, and of active samples.
+        let t0 = Instant::now();
+        let sens = all_sensitivities(
+            self.sim,
+            &self.problem.quadrotor,
+            &self.segs,
+            &self.evals,
+            self.cap,
+        );
+        self.sensitivity_secs += t0.elapsed().as_secs_f64();
+        let sens = sens.ok_or_else(|| at(LocalStatus::SimulationFailed))?;
+        if let Some(why) = self.stop.stop() {
+            // The sensitivities took the rest of the time.
+            return Err(at(stopped_status(why)));
+        }
+
+        let t1 = Instant::now();
+        let solved = self.solve_qp(c, &sens, w);
+        self.qp_secs += t1.elapsed().as_secs_f64();
+        let Some(delta) = solved.map_err(|_| at(LocalStatus::Stalled))? else {
+            return self.shrink_trust(cur);
+        };
+        match self.line_search(&delta, w, cur.value) {
+            Some((alpha, trial, evals)) => self.accept(alpha, trial, evals, &sens),
+            None => self.shrink_trust(cur),
+        }
+    }
+
+    /// The QP at the current iterate, solved.
+    fn solve_qp(
+        &mut self,
+        c: &[[f64; 12]],
+        sens: &[SegmentSensitivities],
+        w: f64,
+    ) -> Result<Option<Vec<f64>>, super::qp::SetupFailed> {
+        let layout = QpLayout {
+            segments: self.segs.len(),
+            samples: self.samples,
+        };
+        let limits = StepLimits {
+            trust: self.trust,
+            hover: self.hover,
+            max_actuator: self.max_actuator,
+            tilt: self.tilt_limit,
+            duration: (self.s.min_duration, self.s.max_duration),
+        };
+        let qp = build_qp(
+            self.problem,
+            &self.rule,
+            &self.segs,
+            &self.evals,
+            sens,
+            c,
+            layout,
+            w,
+            RHO,
+            self.cap,
+            &limits,
+        );
+        self.qp.solve(&qp)
+    }
+
+    /// The segments after a step `alpha·delta`, actuators and durations
+    /// clamped to their ranges.
+    fn trial(&self, delta: &[f64], alpha: f64) -> Vec<Segment> {
+        let s = self.s;
+        self.segs
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let dz = &delta[NV * i..NV * (i + 1)];
+                let x = g.start.to_array();
+                Segment {
+                    start: State::from_array(std::array::from_fn(|v| x[v] + alpha * dz[v])),
+                    actuators: Actuators(std::array::from_fn(|j| {
+                        (g.actuators.0[j] + alpha * dz[12 + j]).clamp(0.0, self.max_actuator)
+                    })),
+                    duration: (g.duration + alpha * dz[16]).clamp(s.min_duration, s.max_duration),
+                }
+            })
+            .collect()
+    }
+
+    /// Backtracking on the merit from `merit_now`: the first of
+    /// [`LINE_SEARCH_TRIALS`] halving steps that lowers it, with its
+    /// evaluations; `None` when none does or the stop fires.
+    fn line_search(
+        &self,
+        delta: &[f64],
+        w: f64,
+        merit_now: f64,
+    ) -> Option<(f64, Vec<Segment>, Vec<Eval>)> {
+        let mut alpha = 1.0;
+        for _ in 0..LINE_SEARCH_TRIALS {
+            if self.stop.should_stop() {
+                return None;
+            }
+            let trial = self.trial(delta, alpha);
+            if let Some(te) = evaluate_all(self.problem, self.sim, &trial, self.samples, self.cap) {
+                let tc = gaps(self.problem, &trial, &te);
+                let tm = merit(&trial, &tc, &te, &self.rule, w, RHO);
+                if tm.value < merit_now {
+                    return Some((alpha, trial, te));
+                }
+            }
+            alpha *= 0.5;
+        }
+        None
+    }
+
+    /// Takes the step found at `alpha`: the trust region grows after a full
+    /// step and shrinks after a short one; then the splitting rule, with
+    /// the old sensitivities as its indicator.
+    fn accept(
+        &mut self,
+        alpha: f64,
+        trial: Vec<Segment>,
+        evals: Vec<Eval>,
+        sens: &[SegmentSensitivities],
+    ) -> Result<(), Exit> {
+        if alpha == 1.0 {
+            self.trust = (self.trust * 2.0).min(4.0);
+        } else if alpha < 0.25 {
+            self.trust *= 0.5;
+        }
+        self.segs = trial;
+        self.evals = evals;
+        let all: Vec<Sensitivities> = sens.iter().map(|x| x.0.clone()).collect();
+        if self.segs.len() == all.len()
+            && split_long(self.problem, self.sim, &mut self.segs, Some(&all), self.s)
+        {
+            self.qp.forget_clarabel();
+            self.evals = evaluate_all(self.problem, self.sim, &self.segs, self.samples, self.cap)
+                .ok_or_else(Exit::simulation_failed)?;
+        }
+        Ok(())
+    }
+
+    /// No step: the trust region shrinks, and the search stalls once it has
+    /// collapsed.
+    fn shrink_trust(&mut self, cur: &Merit) -> Result<(), Exit> {
+        self.trust *= 0.25;
+        if self.trust < 1e-8 {
+            return Err(Exit::at(LocalStatus::Stalled, cur.min_clearance));
+        }
+        Ok(())
+    }
+}
