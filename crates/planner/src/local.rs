@@ -56,6 +56,8 @@ mod qp;
 mod search;
 mod split;
 
+pub use search::local_search_observed;
+
 /// Settings of the local search.
 #[derive(Clone, Debug)]
 pub struct LocalSettings {
@@ -229,19 +231,6 @@ pub fn local_search(
     local_search_observed(problem, sim, segments, s, cancel, &mut |_| {})
 }
 
-/// [`local_search`], calling `observe` once per SQP iteration with the
-/// iterate (the first call with the candidate as given, the last with the
-/// final iterate).
-pub fn local_search_observed(
-    problem: &Problem,
-    sim: &dyn Simulator,
-    segments: Vec<Segment>,
-    s: &LocalSettings,
-    cancel: &CancelToken,
-    observe: &mut dyn FnMut(&SqpIterate<'_>),
-) -> LocalResult {
-    search::run(problem, sim, segments, s, cancel, observe)
-}
 
 #[cfg(test)]
 mod tests {

@@ -130,8 +130,10 @@ struct Search<'a> {
     qp: QpSolver,
 }
 
-/// Runs the local search (see [`super::local_search_observed`]).
-pub(super) fn run(
+/// [`local_search`](super::local_search), calling `observe` once per SQP
+/// iteration with the iterate (the first call with the candidate as given,
+/// the last with the final iterate).
+pub fn local_search_observed(
     problem: &Problem,
     sim: &dyn Simulator,
     segments: Vec<Segment>,
