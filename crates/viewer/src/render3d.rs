@@ -107,200 +107,9 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
 
 impl SceneGpu {
     fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
-        let scene = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("quadplan scene shader"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/scene.wgsl").into()),
-        });
-        let blit = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("quadplan blit shader"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/blit.wgsl").into()),
-        });
-        let uniform_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("quadplan uniforms"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("quadplan uniforms"),
-            size: std::mem::size_of::<Uniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let uniform_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("quadplan uniforms"),
-            layout: &uniform_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniforms.as_entire_binding(),
-            }],
-        });
-        let scene_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("quadplan scene"),
-            bind_group_layouts: &[Some(&uniform_layout)],
-            immediate_size: 0,
-        });
-        let depth = |write: bool| {
-            Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(write),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: wgpu::StencilState::default(),
-                bias: wgpu::DepthBiasState::default(),
-            })
-        };
-        let scene_target = [Some(wgpu::ColorTargetState {
-            format: COLOR_FORMAT,
-            blend: None,
-            write_mask: wgpu::ColorWrites::ALL,
-        })];
-        let msaa = wgpu::MultisampleState {
-            count: MSAA_SAMPLES,
-            mask: !0,
-            alpha_to_coverage_enabled: false,
-        };
-        let tri_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("quadplan triangles"),
-            layout: Some(&scene_layout),
-            vertex: wgpu::VertexState {
-                module: &scene,
-                entry_point: Some("vs_tri"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<TriVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
-                })],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: depth(true),
-            multisample: msaa,
-            fragment: Some(wgpu::FragmentState {
-                module: &scene,
-                entry_point: Some("fs_tri"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &scene_target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let line_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("quadplan lines"),
-            layout: Some(&scene_layout),
-            vertex: wgpu::VertexState {
-                module: &scene,
-                entry_point: Some("vs_line"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<LineInstance>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &wgpu::vertex_attr_array![
-                        0 => Float32x3, 1 => Float32, 2 => Float32x3, 3 => Uint32
-                    ],
-                })],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: depth(true),
-            multisample: msaa,
-            fragment: Some(wgpu::FragmentState {
-                module: &scene,
-                entry_point: Some("fs_line"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &scene_target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let thin_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("quadplan thin lines"),
-            layout: Some(&scene_layout),
-            vertex: wgpu::VertexState {
-                module: &scene,
-                entry_point: Some("vs_thin"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<TriVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::LineList,
-                ..wgpu::PrimitiveState::default()
-            },
-            depth_stencil: depth(true),
-            multisample: msaa,
-            fragment: Some(wgpu::FragmentState {
-                module: &scene,
-                entry_point: Some("fs_line"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &scene_target,
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("quadplan blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
-        let blit_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("quadplan blit"),
-            bind_group_layouts: &[Some(&blit_layout)],
-            immediate_size: 0,
-        });
-        let blit_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("quadplan blit"),
-            layout: Some(&blit_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &blit,
-                entry_point: Some("vs_blit"),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &blit,
-                entry_point: Some(if target_format.is_srgb() {
-                    "fs_blit_decode"
-                } else {
-                    "fs_blit"
-                }),
-                compilation_options: wgpu::PipelineCompilationOptions::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: target_format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let (uniform_layout, uniforms, uniform_group) = uniform_resources(device);
+        let scene = ScenePipelines::new(device, &uniform_layout);
+        let (blit_layout, blit_pipeline) = blit_resources(device, target_format);
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("quadplan blit"),
             mag_filter: wgpu::FilterMode::Nearest,
@@ -308,9 +117,9 @@ impl SceneGpu {
             ..wgpu::SamplerDescriptor::default()
         });
         Self {
-            tri_pipeline,
-            line_pipeline,
-            thin_pipeline,
+            tri_pipeline: scene.triangles,
+            line_pipeline: scene.lines,
+            thin_pipeline: scene.thin,
             blit_pipeline,
             blit_layout,
             sampler,
@@ -427,6 +236,221 @@ impl SceneGpu {
             "quadplan lines",
         );
     }
+}
+
+/// The uniform buffer every scene pipeline reads (camera, eye, viewport),
+/// its layout and its bind group.
+fn uniform_resources(
+    device: &wgpu::Device,
+) -> (wgpu::BindGroupLayout, wgpu::Buffer, wgpu::BindGroup) {
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("quadplan uniforms"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("quadplan uniforms"),
+        size: std::mem::size_of::<Uniforms>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("quadplan uniforms"),
+        layout: &layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniforms.as_entire_binding(),
+        }],
+    });
+    (layout, uniforms, group)
+}
+
+/// The three pipelines that draw into the off-screen MSAA target: indexed
+/// triangles, wide lines as instanced quads, thin lines as line primitives.
+struct ScenePipelines {
+    triangles: wgpu::RenderPipeline,
+    lines: wgpu::RenderPipeline,
+    thin: wgpu::RenderPipeline,
+}
+
+impl ScenePipelines {
+    fn new(device: &wgpu::Device, uniform_layout: &wgpu::BindGroupLayout) -> Self {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("quadplan scene shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shaders/scene.wgsl").into()),
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("quadplan scene"),
+            bind_group_layouts: &[Some(uniform_layout)],
+            immediate_size: 0,
+        });
+        let tri_vertices = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<TriVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
+        };
+        let line_instances = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<LineInstance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &wgpu::vertex_attr_array![
+                0 => Float32x3, 1 => Float32, 2 => Float32x3, 3 => Uint32
+            ],
+        };
+        let pipeline = |label, vs, fs, buffer: wgpu::VertexBufferLayout<'_>, topology| {
+            scene_pipeline(device, &layout, &module, label, (vs, fs), buffer, topology)
+        };
+        Self {
+            triangles: pipeline(
+                "quadplan triangles",
+                "vs_tri",
+                "fs_tri",
+                tri_vertices.clone(),
+                wgpu::PrimitiveTopology::TriangleList,
+            ),
+            lines: pipeline(
+                "quadplan lines",
+                "vs_line",
+                "fs_line",
+                line_instances,
+                wgpu::PrimitiveTopology::TriangleList,
+            ),
+            thin: pipeline(
+                "quadplan thin lines",
+                "vs_thin",
+                "fs_line",
+                tri_vertices,
+                wgpu::PrimitiveTopology::LineList,
+            ),
+        }
+    }
+}
+
+/// One pipeline into the off-screen target: [`COLOR_FORMAT`] without
+/// blending, depth written and compared less-or-equal, [`MSAA_SAMPLES`].
+fn scene_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    label: &str,
+    (vs, fs): (&str, &str),
+    buffer: wgpu::VertexBufferLayout<'_>,
+    topology: wgpu::PrimitiveTopology,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(vs),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            buffers: &[Some(buffer)],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology,
+            ..wgpu::PrimitiveState::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            stencil: wgpu::StencilState::default(),
+            bias: wgpu::DepthBiasState::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: MSAA_SAMPLES,
+            mask: !0,
+            alpha_to_coverage_enabled: false,
+        },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fs),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: COLOR_FORMAT,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The pipeline that copies the resolved scene into egui's pass (decoding
+/// to linear when egui's target is sRGB), and its texture-and-sampler
+/// layout.
+fn blit_resources(
+    device: &wgpu::Device,
+    target_format: wgpu::TextureFormat,
+) -> (wgpu::BindGroupLayout, wgpu::RenderPipeline) {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("quadplan blit shader"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("shaders/blit.wgsl").into()),
+    });
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("quadplan blit"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+        ],
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("quadplan blit"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("quadplan blit"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_blit"),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some(if target_format.is_srgb() {
+                "fs_blit_decode"
+            } else {
+                "fs_blit"
+            }),
+            compilation_options: wgpu::PipelineCompilationOptions::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: target_format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    (layout, pipeline)
 }
 
 impl SceneGpu {
