@@ -44,6 +44,17 @@ pub fn presets() -> Vec<Preset> {
     ]
 }
 
+/// The whole tab: [`show`] and a Defaults button; whether the quadrotor
+/// changed.
+pub fn tab_ui(ui: &mut egui::Ui, q: &mut Quadrotor) -> bool {
+    let mut changed = show(ui, q);
+    if ui.button("Defaults").clicked() {
+        *q = Quadrotor::default();
+        changed = true;
+    }
+    changed
+}
+
 /// Draws the tab; returns whether the quadrotor changed.
 pub fn show(ui: &mut egui::Ui, q: &mut Quadrotor) -> bool {
     let mut changed = false;

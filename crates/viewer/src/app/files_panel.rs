@@ -1,0 +1,247 @@
+//! The problem and its files: the header (name, where it came from,
+//! edited), Open/Save/Demo, Open/Save plan, the message line and the scene
+//! file row; and [`FilesPanel`], the open file dialog, the typed-path
+//! fallback when no dialog is available, and the unsaved-edits question.
+
+use super::Action;
+use super::shared::{ProblemDoc, Shared};
+use crate::demo::DEMO_FILE_NAME;
+use crate::files::{Dialog, DialogResult, FileRequest};
+use eframe::egui;
+use std::path::{Path, PathBuf};
+
+/// An action that would throw unsaved edits away, waiting for the user's
+/// answer.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Discarding {
+    /// Open this problem file.
+    Open(PathBuf),
+    /// Choose a problem file to open.
+    OpenDialog,
+    /// Go back to the demo problem.
+    Demo,
+    /// Close the app.
+    Quit,
+}
+
+/// The file dialogs and the questions about them. At most one dialog is
+/// open at a time; the typed-path box replaces a dialog that cannot open.
+pub(crate) struct FilesPanel {
+    dialog: Option<Dialog>,
+    typed_path: Option<(FileRequest, String)>,
+    /// The unsaved-edits question waiting for an answer.
+    pub confirm: Option<Discarding>,
+}
+
+impl FilesPanel {
+    /// No dialog, no question.
+    pub fn new() -> Self {
+        Self {
+            dialog: None,
+            typed_path: None,
+            confirm: None,
+        }
+    }
+
+    /// Whether a dialog is open (the app repaints to poll it).
+    pub fn dialog_open(&self) -> bool {
+        self.dialog.is_some()
+    }
+
+    /// Whether a modal (typed path, unsaved edits) takes the keyboard.
+    pub fn modal_open(&self) -> bool {
+        self.confirm.is_some() || self.typed_path.is_some()
+    }
+
+    /// Opens a file dialog for `request` (none if one is open), in the
+    /// problem's folder (the scene's for a scene file).
+    pub fn open_dialog(&mut self, request: FileRequest, doc: &ProblemDoc) {
+        if self.dialog.is_some() {
+            return;
+        }
+        let dir = match request {
+            FileRequest::ChooseScene => Some(doc.problem.source.base_dir.clone()),
+            _ => doc
+                .path
+                .as_ref()
+                .and_then(|p| p.parent().map(Path::to_path_buf)),
+        }
+        .filter(|d| !d.as_os_str().is_empty());
+        let name = match request {
+            FileRequest::SaveProblemAs => {
+                Some(doc.path.as_ref().and_then(|p| p.file_name()).map_or_else(
+                    || DEMO_FILE_NAME.to_string(),
+                    |f| f.to_string_lossy().into_owned(),
+                ))
+            }
+            FileRequest::SavePlan => Some("plan.json".to_string()),
+            FileRequest::ExportCsv => Some("plan.csv".to_string()),
+            _ => None,
+        };
+        self.dialog = Some(Dialog::open(request, dir, name));
+    }
+
+    /// The file chosen in the dialog, once it is; a dialog that cannot open
+    /// turns into the typed-path box.
+    pub fn poll_dialog(&mut self) -> Option<(FileRequest, PathBuf)> {
+        let d = self.dialog.as_ref()?;
+        let request = d.request;
+        match d.poll() {
+            DialogResult::Pending => None,
+            DialogResult::Cancelled => {
+                self.dialog = None;
+                None
+            }
+            DialogResult::Unavailable => {
+                self.dialog = None;
+                self.typed_path = Some((request, String::new()));
+                None
+            }
+            DialogResult::Chosen(path) => {
+                self.dialog = None;
+                Some((request, path))
+            }
+        }
+    }
+
+    /// The header, the problem and plan file buttons and the message.
+    pub fn ui(&mut self, ui: &mut egui::Ui, shared: &Shared, actions: &mut Vec<Action>) {
+        let doc = &shared.doc;
+        ui.horizontal(|ui| {
+            ui.heading("quadplan");
+            if doc.dirty {
+                ui.label(egui::RichText::new("(edited)").color(ui.visuals().warn_fg_color));
+            }
+        });
+        let where_from = match &doc.path {
+            Some(p) => p.display().to_string(),
+            None => format!("built-in demo ({DEMO_FILE_NAME})"),
+        };
+        ui.label(egui::RichText::new(&doc.problem.name).strong());
+        ui.label(egui::RichText::new(where_from).weak().small());
+        ui.horizontal_wrapped(|ui| {
+            if ui.button("Open problem…").clicked() {
+                actions.push(Action::Discard(Discarding::OpenDialog));
+            }
+            if ui.button("Save").clicked() {
+                actions.push(match doc.path.clone() {
+                    Some(p) => Action::FileChosen(FileRequest::SaveProblemAs, p),
+                    None => Action::Dialog(FileRequest::SaveProblemAs),
+                });
+            }
+            if ui.button("Save as…").clicked() {
+                actions.push(Action::Dialog(FileRequest::SaveProblemAs));
+            }
+            if ui
+                .button("Demo")
+                .on_hover_text("Back to the built-in demo problem")
+                .clicked()
+            {
+                actions.push(Action::Discard(Discarding::Demo));
+            }
+        });
+        ui.horizontal_wrapped(|ui| {
+            if ui.button("Open plan…").clicked() {
+                actions.push(Action::Dialog(FileRequest::OpenPlan));
+            }
+            if ui
+                .add_enabled(shared.shown.plan.is_some(), egui::Button::new("Save plan…"))
+                .clicked()
+            {
+                actions.push(Action::Dialog(FileRequest::SavePlan));
+            }
+        });
+        if let Some((m, is_error)) = &shared.message {
+            let color = if *is_error {
+                ui.visuals().error_fg_color
+            } else {
+                ui.visuals().weak_text_color()
+            };
+            ui.add(egui::Label::new(egui::RichText::new(m).color(color)).wrap());
+        }
+    }
+
+    /// The scene file row and what the scene holds.
+    pub fn scene_ui(&mut self, ui: &mut egui::Ui, doc: &ProblemDoc, actions: &mut Vec<Action>) {
+        ui.horizontal(|ui| {
+            ui.label("Scene file:");
+            let name = doc
+                .problem
+                .source
+                .file
+                .as_ref()
+                .map_or_else(|| "none".to_string(), |f| f.display().to_string());
+            ui.label(egui::RichText::new(name).monospace());
+            if ui.button("Choose…").clicked() {
+                actions.push(Action::Dialog(FileRequest::ChooseScene));
+            }
+            if doc.problem.source.file.is_some()
+                && ui
+                    .small_button("Clear")
+                    .on_hover_text("No scene file")
+                    .clicked()
+            {
+                actions.push(Action::ClearScene);
+            }
+        });
+        ui.label(
+            egui::RichText::new(format!(
+                "{} obstacles, {} triangles, {} inline boxes",
+                doc.problem.scene.obstacles().len(),
+                doc.problem.scene.triangle_count(),
+                doc.problem.source.boxes.len()
+            ))
+            .weak()
+            .small(),
+        );
+    }
+
+    /// The typed-path box and the unsaved-edits question, when open.
+    pub fn modals_ui(&mut self, ctx: &egui::Context, actions: &mut Vec<Action>) {
+        if let Some((request, text)) = &mut self.typed_path {
+            let mut done = None;
+            egui::Modal::new(egui::Id::unique("typed-path")).show(ctx, |ui| {
+                ui.heading(request.title());
+                ui.label("No file dialog is available here; type a path:");
+                let r = ui.add(egui::TextEdit::singleline(text).desired_width(420.0));
+                ui.horizontal(|ui| {
+                    if ui.button("OK").clicked()
+                        || (r.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)))
+                    {
+                        done = Some(true);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        done = Some(false);
+                    }
+                });
+            });
+            if let Some(ok) = done {
+                let (request, text) = self
+                    .typed_path
+                    .take()
+                    .unwrap_or((FileRequest::OpenPlan, String::new()));
+                if ok && !text.trim().is_empty() {
+                    actions.push(Action::FileChosen(request, PathBuf::from(text.trim())));
+                }
+            }
+        }
+        if self.confirm.is_some() {
+            let mut answer = None;
+            egui::Modal::new(egui::Id::unique("confirm-discard")).show(ctx, |ui| {
+                ui.heading("Unsaved changes");
+                ui.label("The problem has edits that are not saved. Throw them away?");
+                ui.horizontal(|ui| {
+                    if ui.button("Discard changes").clicked() {
+                        answer = Some(true);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        answer = Some(false);
+                    }
+                });
+            });
+            if let Some(a) = answer {
+                actions.push(Action::AnswerConfirm(a));
+            }
+        }
+    }
+}
