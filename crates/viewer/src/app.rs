@@ -2,15 +2,15 @@
 //! controls, the right side belongs to the selected view module.
 //!
 //! The app is composed of panels, one module each, each owning its state
-//! and drawing itself: the problem and its files ([`files_panel`]), the
-//! modules and their parameters ([`modules_panel`]), the run row
-//! ([`run_panel`]), the start-and-goal, quadrotor and steps tabs
-//! ([`states_panel`], [`crate::quadrotor_panel`], [`steps_panel`]), the
-//! timeline ([`timeline`]), the plan tables ([`tables`]) and the view area
-//! with its 3D and plot views ([`view_panel`], [`plot_panel`]). What
+//! and drawing itself: the problem and its files (`files_panel`), the
+//! modules and their parameters (`modules_panel`), the run row
+//! (`run_panel`), the start-and-goal, quadrotor and steps tabs
+//! (`states_panel`, [`crate::quadrotor_panel`], `steps_panel`), the
+//! timeline (`timeline`), the plan tables (`tables`) and the view area
+//! with its 3D and plot views (`view_panel`, `plot_panel`). What
 //! several of them need (the registry, the problem, the run, the shown plan)
-//! is one [`shared::Shared`] passed in. A panel that must affect others
-//! returns [`Action`]s; this module routes them.
+//! is one `Shared` (`shared`) passed in. A panel that must affect others
+//! returns `Action`s (`action`), which the app routes.
 
 mod action;
 mod bench;
