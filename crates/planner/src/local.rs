@@ -231,7 +231,6 @@ pub fn local_search(
     local_search_observed(problem, sim, segments, s, cancel, &mut |_| {})
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::eval::{evaluate, segment_sensitivities};

@@ -49,6 +49,16 @@ impl PendingSamples {
         }
     }
 
+    /// No thread: every plan is sampled in place, as when the thread
+    /// cannot start.
+    #[cfg(test)]
+    pub fn in_place() -> Self {
+        Self {
+            sampler: None,
+            ..Self::new()
+        }
+    }
+
     /// Whether plans asked to be shown (or opened as tables) are still
     /// being sampled.
     pub fn is_sampling(&self) -> bool {
@@ -162,28 +172,31 @@ impl QuadplanApp {
         step: Option<usize>,
         then: OnArrival,
     ) -> Result<(), Vec<String>> {
-        let id = self.request_samples(label, plan, Purpose::Show { step, then })?;
-        self.pending.expect_show(id);
+        // Sampled here (no thread), the plan is already shown: nothing to
+        // wait for.
+        if let Some(id) = self.request_samples(label, plan, Purpose::Show { step, then })? {
+            self.pending.expect_show(id);
+        }
         Ok(())
     }
 
-    /// Hands `plan` to the sampling thread (or, without one, samples it
-    /// here and applies it at once).
+    /// Hands `plan` to the sampling thread and returns its id (or, without
+    /// a thread, samples it here, applies it at once and returns `None`).
     pub(super) fn request_samples(
         &mut self,
         label: String,
         plan: Plan,
         purpose: Purpose,
-    ) -> Result<u64, Vec<String>> {
+    ) -> Result<Option<u64>, Vec<String>> {
         let sim = self.modules.simulator(&self.shared.registry)?;
         match self
             .pending
             .submit(label, plan, purpose, &self.shared.doc, sim)
         {
-            Submitted::Queued(id) => Ok(id),
+            Submitted::Queued(id) => Ok(Some(id)),
             Submitted::Here(s) => {
                 self.apply_sampled(*s);
-                Ok(0)
+                Ok(None)
             }
         }
     }

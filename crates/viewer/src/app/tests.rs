@@ -64,6 +64,28 @@ fn moving_the_start_outside_the_bounds_refuses_start() {
 }
 
 #[test]
+fn without_a_sampling_thread_a_plan_is_shown_at_once_and_nothing_waits() {
+    let mut a = app();
+    a.pending = PendingSamples::in_place();
+    let hover = a.shared.doc.problem.quadrotor.hover_actuator();
+    let plan = Plan::from_segments(vec![quadplan_core::Segment {
+        start: a.shared.doc.problem.start,
+        actuators: quadplan_core::Actuators::uniform(hover),
+        duration: 0.5,
+    }]);
+    a.show_plan("here".into(), plan.clone(), None, OnArrival::Keep);
+    assert_eq!(
+        a.shown().expect("shown at once").plan.segments,
+        plan.segments
+    );
+    assert!(
+        !a.is_sampling(),
+        "a plan sampled in place leaves nothing pending"
+    );
+    assert!(a.wait_for_samples(std::time::Duration::ZERO));
+}
+
+#[test]
 fn a_plan_saved_and_opened_again_is_the_same_plan() {
     let dir = std::env::temp_dir().join(format!("quadplan-viewer-plan-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
