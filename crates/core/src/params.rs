@@ -271,6 +271,441 @@ fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
+// ---------------------------------------------------------------------------
+// Settings tables: each settings struct declared once, by `settings_table!`.
+
+/// The Rust type of a parameter's value in a settings struct, and its
+/// conversion from and to the `f64` that [`ParamValues`] holds.
+pub trait ParamValue: Copy {
+    /// The kind of the parameter's descriptor.
+    const KIND: ParamKind;
+    /// The range of a parameter declared without one: `[0, 1]` for a flag,
+    /// the type's own range otherwise.
+    const FULL_RANGE: (f64, f64);
+    /// The value of a validated number: integers are truncated (a
+    /// validated whole number converts exactly), a flag is on unless `0`.
+    fn from_param(value: f64) -> Self;
+    /// The number that stands for this value.
+    fn to_param(self) -> f64;
+}
+
+impl ParamValue for f64 {
+    const KIND: ParamKind = ParamKind::Real;
+    const FULL_RANGE: (f64, f64) = (f64::NEG_INFINITY, f64::INFINITY);
+    fn from_param(value: f64) -> Self {
+        value
+    }
+    fn to_param(self) -> f64 {
+        self
+    }
+}
+
+impl ParamValue for bool {
+    const KIND: ParamKind = ParamKind::Bool;
+    const FULL_RANGE: (f64, f64) = (0.0, 1.0);
+    fn from_param(value: f64) -> Self {
+        value != 0.0
+    }
+    fn to_param(self) -> f64 {
+        f64::from(u8::from(self))
+    }
+}
+
+macro_rules! integer_param_value {
+    ($($t:ty),*) => {$(
+        impl ParamValue for $t {
+            const KIND: ParamKind = ParamKind::Integer;
+            const FULL_RANGE: (f64, f64) = (0.0, <$t>::MAX as f64);
+            fn from_param(value: f64) -> Self {
+                value as $t
+            }
+            fn to_param(self) -> f64 {
+                self as f64
+            }
+        }
+    )*};
+}
+integer_param_value!(u32, u64, usize);
+
+/// A settings struct declared by [`settings_table!`](crate::settings_table):
+/// its parameters described, read and written under their names, each name
+/// after a `prefix` (empty but for a table nested in another under a
+/// prefix).
+pub trait ParamTable: Sized {
+    /// Appends the descriptors of the parameters, in declared order.
+    fn describe_params(prefix: &str, out: &mut Vec<ParamDescriptor>);
+    /// The settings from `values`, which are assumed valid (see
+    /// [`ParamValues::validate`]); missing names take their defaults.
+    fn read_params(values: &ParamValues, prefix: &str) -> Self;
+    /// Sets the value of every parameter to these settings' own.
+    fn write_params(&self, prefix: &str, out: &mut ParamValues);
+}
+
+/// One parameter row of a [`settings_table!`](crate::settings_table): the
+/// descriptor's text and numbers in the parameter's raw type `R`, and the
+/// conversion between `R` and the field's type `T` (the identity unless the
+/// row says `via`).
+#[derive(Clone, Copy, Debug)]
+pub struct ParamSpec<R, T> {
+    /// The parameter's name (the field's, unless the row says `name`).
+    pub name: &'static str,
+    /// One sentence for the "?" button and `list`.
+    pub description: &'static str,
+    /// Unit, or empty for dimensionless.
+    pub unit: &'static str,
+    /// Default value.
+    pub default: R,
+    /// Smallest and largest valid value; `None` for [`ParamValue::FULL_RANGE`].
+    pub range: Option<(R, R)>,
+    /// The field's value of a raw value.
+    pub from: fn(R) -> T,
+    /// The raw value of a field's value.
+    pub to: fn(T) -> R,
+}
+
+impl<R: ParamValue, T: Copy> ParamSpec<R, T> {
+    fn full_name(&self, prefix: &str) -> String {
+        format!("{prefix}{}", self.name)
+    }
+
+    /// Appends the descriptor.
+    pub fn describe(&self, prefix: &str, out: &mut Vec<ParamDescriptor>) {
+        let (min, max) = self
+            .range
+            .map_or(R::FULL_RANGE, |(lo, hi)| (lo.to_param(), hi.to_param()));
+        out.push(ParamDescriptor {
+            name: self.full_name(prefix),
+            description: self.description.into(),
+            unit: self.unit.into(),
+            kind: R::KIND,
+            default: self.default.to_param(),
+            min,
+            max,
+        });
+    }
+
+    /// The field's value from `values`, or the default.
+    pub fn read(&self, values: &ParamValues, prefix: &str) -> T {
+        let raw = values
+            .0
+            .get(&self.full_name(prefix))
+            .copied()
+            .unwrap_or_else(|| self.default.to_param());
+        (self.from)(R::from_param(raw))
+    }
+
+    /// Sets the parameter to the field's `value`.
+    pub fn write(&self, value: &T, prefix: &str, out: &mut ParamValues) {
+        out.set(&self.full_name(prefix), (self.to)(*value).to_param());
+    }
+
+    /// The field's default.
+    pub fn default_value(&self) -> T {
+        (self.from)(self.default)
+    }
+}
+
+/// A field of a [`settings_table!`](crate::settings_table) that is itself a
+/// settings table: its parameters join the outer table's at the field's
+/// place, each name after `prefix`.
+#[derive(Clone, Copy, Debug)]
+pub struct Nested<T> {
+    /// Put before each of the inner table's names (often empty).
+    pub prefix: &'static str,
+    table: std::marker::PhantomData<fn() -> T>,
+}
+
+impl<T: ParamTable + Default> Nested<T> {
+    /// The inner table under `prefix`.
+    pub const fn new(prefix: &'static str) -> Self {
+        Self {
+            prefix,
+            table: std::marker::PhantomData,
+        }
+    }
+
+    /// Appends the inner table's descriptors.
+    pub fn describe(&self, prefix: &str, out: &mut Vec<ParamDescriptor>) {
+        T::describe_params(&format!("{prefix}{}", self.prefix), out);
+    }
+
+    /// The inner settings from `values`.
+    pub fn read(&self, values: &ParamValues, prefix: &str) -> T {
+        T::read_params(values, &format!("{prefix}{}", self.prefix))
+    }
+
+    /// Sets the inner table's parameters to `value`'s.
+    pub fn write(&self, value: &T, prefix: &str, out: &mut ParamValues) {
+        value.write_params(&format!("{prefix}{}", self.prefix), out);
+    }
+
+    /// The inner table's defaults.
+    pub fn default_value(&self) -> T {
+        T::default()
+    }
+}
+
+/// Declares a settings struct and its parameters in one table: each field
+/// once, with its default, range, unit and description.
+///
+/// From the table it generates
+///
+/// * the struct, each field documented by its description, any doc lines
+///   written above it, and its default, range and unit;
+/// * `Default`, the declared defaults;
+/// * `parameters() -> Vec<ParamDescriptor>`, in the declared order, each
+///   name the field's identifier (`stringify!`), each kind the field
+///   type's ([`ParamValue`]: `f64` real; `u32`, `u64`, `usize` integer;
+///   `bool` a flag);
+/// * `from_params(&ParamValues) -> Self`, each field read under the same
+///   name, missing values taking their defaults (write `omit from_params;`
+///   after the struct to write a checked one by hand beside it);
+/// * `to_params(&self) -> ParamValues` and `described(&self)` (the
+///   descriptors with these settings as defaults, for display);
+/// * [`ParamTable`], so that the struct can be nested in another table.
+///
+/// There is no string to mistype: a parameter's name is its field's, so a
+/// wrong name is a compile error wherever the field is used. Checks that
+/// span fields (`min ≤ max`) stay hand-written beside the table.
+///
+/// A row is `FIELD: TYPE { ... }` with, in this order:
+///
+/// * `name: IDENT,` (optional): the parameter's name when it is not the
+///   field's;
+/// * `via: RAW, from: FN, to: FN,` (optional): the parameter holds a `RAW`
+///   (e.g. `bool`) that `from` turns into the field's `TYPE` and `to` back;
+/// * `default: EXPR,` of the raw type;
+/// * `range: [MIN, MAX],` (optional for flags), inclusive;
+/// * `unit: "s",` (optional);
+/// * `about: "One sentence."`, the descriptor's description.
+///
+/// A row `FIELD: TYPE { nested }` or `{ nested, prefix: "goal_" }` holds
+/// another table, whose parameters join this one's at that place.
+///
+/// ```
+/// use quadplan_core::params::{ParamKind, ParamValues};
+///
+/// #[derive(Clone, Copy, Debug, PartialEq)]
+/// pub enum Pair { Exact, Fast }
+///
+/// quadplan_core::settings_table! {
+///     /// Settings of a demo planner.
+///     #[derive(Clone, Debug, PartialEq)]
+///     pub struct DemoSettings {
+///         /// The same seed gives the same plan.
+///         pub seed: u64 {
+///             default: 0, range: [0, u64::from(u32::MAX)],
+///             about: "Seed of the random stream.",
+///         },
+///         pub time_limit: f64 {
+///             default: 10.0, range: [0.001, 1e6], unit: "s",
+///             about: "Wall-clock limit of the run.",
+///         },
+///         pub step_secs: f64 {
+///             name: step, default: 0.01, range: [1e-5, 0.5], unit: "s",
+///             about: "Integration step.",
+///         },
+///         pub pair: Pair {
+///             name: fast,
+///             via: bool, from: |on| if on { Pair::Fast } else { Pair::Exact },
+///             to: |p| p == Pair::Fast,
+///             default: true,
+///             about: "Whether to use the fast pair.",
+///         },
+///     }
+/// }
+///
+/// quadplan_core::settings_table! {
+///     /// A demo table holding another.
+///     #[derive(Clone, Debug, PartialEq)]
+///     pub struct OuterSettings {
+///         /// The inner settings, names prefixed `inner_`.
+///         pub inner: DemoSettings { nested, prefix: "inner_" },
+///         pub verbose: bool { default: false, about: "Whether to talk." },
+///     }
+/// }
+///
+/// let d = DemoSettings::parameters();
+/// let names: Vec<&str> = d.iter().map(|d| d.name.as_str()).collect();
+/// assert_eq!(names, ["seed", "time_limit", "step", "fast"]);
+/// assert_eq!((d[1].unit.as_str(), d[1].default, d[1].max), ("s", 10.0, 1e6));
+/// assert_eq!((d[3].kind, d[3].min, d[3].max), (ParamKind::Bool, 0.0, 1.0));
+///
+/// let mut v = ParamValues::default();
+/// v.set("seed", 7.0).set("step", 0.02).set("fast", 0.0);
+/// let s = DemoSettings::from_params(&v);
+/// assert_eq!((s.seed, s.step_secs, s.pair), (7, 0.02, Pair::Exact));
+/// assert_eq!(s.time_limit, DemoSettings::default().time_limit);
+/// assert_eq!(DemoSettings::from_params(&s.to_params()), s);
+///
+/// let o = OuterSettings::parameters();
+/// assert_eq!(o[0].name, "inner_seed");
+/// assert_eq!(o.last().unwrap().name, "verbose");
+/// let mut v = ParamValues::default();
+/// v.set("inner_seed", 3.0).set("verbose", 1.0);
+/// let s = OuterSettings::from_params(&v);
+/// assert_eq!((s.inner.seed, s.verbose), (3, true));
+/// ```
+///
+/// A use of a name the table does not declare does not compile:
+///
+/// ```compile_fail
+/// quadplan_core::settings_table! {
+///     /// Settings.
+///     pub struct S {
+///         pub seed: u64 { default: 0, range: [0, 9], about: "Seed." },
+///     }
+/// }
+/// let _ = S::default().sede;
+/// ```
+#[macro_export]
+macro_rules! settings_table {
+    // A row holding another table.
+    (@rows $head:tt $omit:tt [$($done:tt)*]
+        $(#[$fmeta:meta])*
+        $fvis:vis $field:ident : $ty:ty { nested $(, prefix: $prefix:literal)? $(,)? }
+        $(, $($rest:tt)*)?
+    ) => {
+        $crate::settings_table!(@rows $head $omit [$($done)* {
+            attrs: [$(#[$fmeta])*],
+            vis: $fvis, field: $field, ty: $ty,
+            row: ($crate::params::Nested::<$ty>::new($crate::settings_table!(@last "" $(, $prefix)?))),
+        }] $($($rest)*)?);
+    };
+    // A parameter row.
+    (@rows $head:tt $omit:tt [$($done:tt)*]
+        $(#[$fmeta:meta])*
+        $fvis:vis $field:ident : $ty:ty {
+            $(name: $pname:ident,)?
+            $(via: $raw:ty, from: $from:expr, to: $to:expr,)?
+            default: $default:expr,
+            $(range: [$min:expr, $max:expr],)?
+            $(unit: $unit:literal,)?
+            about: $about:literal $(,)?
+        }
+        $(, $($rest:tt)*)?
+    ) => {
+        $crate::settings_table!(@rows $head $omit [$($done)* {
+            attrs: [
+                #[doc = $about]
+                #[doc = ""]
+                $(#[$fmeta])*
+                #[doc = ""]
+                #[doc = concat!(
+                    $("Parameter `", stringify!($pname), "`. ",)?
+                    "Default: `", stringify!($default), "`",
+                    $("; range: `[", stringify!($min), ", ", stringify!($max), "]`",)?
+                    $("; unit: ", $unit,)?
+                    "."
+                )]
+            ],
+            vis: $fvis, field: $field, ty: $ty,
+            row: ($crate::params::ParamSpec::<$crate::settings_table!(@last_ty $ty $(, $raw)?), $ty> {
+                name: $crate::settings_table!(@last stringify!($field) $(, stringify!($pname))?),
+                description: $about,
+                unit: $crate::settings_table!(@last "" $(, $unit)?),
+                default: $default,
+                range: $crate::settings_table!(@range $([$min, $max])?),
+                from: $crate::settings_table!(@last ::core::convert::identity $(, $from)?),
+                to: $crate::settings_table!(@last ::core::convert::identity $(, $to)?),
+            }),
+        }] $($($rest)*)?);
+    };
+    // Every row read: the struct and its impls.
+    (@rows
+        [$(#[$meta:meta])* $vis:vis struct $name:ident]
+        [$($omitted:ident)?]
+        [$({
+            attrs: [$($attr:tt)*],
+            vis: $fvis:vis, field: $field:ident, ty: $ty:ty,
+            row: ($($row:tt)*),
+        })*]
+    ) => {
+        $(#[$meta])*
+        $vis struct $name {
+            $($($attr)* $fvis $field: $ty,)*
+        }
+
+        impl ::core::default::Default for $name {
+            fn default() -> Self {
+                Self { $($field: ($($row)*).default_value(),)* }
+            }
+        }
+
+        impl $crate::params::ParamTable for $name {
+            fn describe_params(
+                prefix: &str,
+                out: &mut ::std::vec::Vec<$crate::params::ParamDescriptor>,
+            ) {
+                $(($($row)*).describe(prefix, out);)*
+            }
+
+            fn read_params(values: &$crate::params::ParamValues, prefix: &str) -> Self {
+                Self { $($field: ($($row)*).read(values, prefix),)* }
+            }
+
+            fn write_params(&self, prefix: &str, out: &mut $crate::params::ParamValues) {
+                $(($($row)*).write(&self.$field, prefix, out);)*
+            }
+        }
+
+        impl $name {
+            /// The parameter descriptors, in the declared order.
+            pub fn parameters() -> ::std::vec::Vec<$crate::params::ParamDescriptor> {
+                let mut out = ::std::vec::Vec::new();
+                <Self as $crate::params::ParamTable>::describe_params("", &mut out);
+                out
+            }
+
+            /// These settings as parameter values, one for every parameter.
+            pub fn to_params(&self) -> $crate::params::ParamValues {
+                let mut out = $crate::params::ParamValues::default();
+                $crate::params::ParamTable::write_params(self, "", &mut out);
+                out
+            }
+
+            /// The parameter descriptors with these settings as their
+            /// defaults (for display).
+            pub fn described(&self) -> ::std::vec::Vec<$crate::params::ParamDescriptor> {
+                let values = self.to_params();
+                let mut out = Self::parameters();
+                for d in &mut out {
+                    d.default = values.0[&d.name];
+                }
+                out
+            }
+        }
+
+        $crate::settings_table!(@from_params $name $($omitted)?);
+    };
+    (@from_params $name:ident) => {
+        impl $name {
+            /// Settings from (validated) parameter values; missing ones take
+            /// their defaults.
+            pub fn from_params(values: &$crate::params::ParamValues) -> Self {
+                <Self as $crate::params::ParamTable>::read_params(values, "")
+            }
+        }
+    };
+    (@from_params $name:ident from_params) => {};
+    (@last $first:expr) => { $first };
+    (@last $first:expr, $second:expr) => { $second };
+    (@last_ty $first:ty) => { $first };
+    (@last_ty $first:ty, $second:ty) => { $second };
+    (@range) => { ::core::option::Option::None };
+    (@range [$min:expr, $max:expr]) => { ::core::option::Option::Some(($min, $max)) };
+    // The entry: a struct whose fields are rows.
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident { $($rows:tt)* }
+        $(omit $omitted:ident;)?
+    ) => {
+        $crate::settings_table!(@rows
+            [$(#[$meta])* $vis struct $name] [$($omitted)?] [] $($rows)*
+        );
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
