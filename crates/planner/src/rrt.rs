@@ -56,18 +56,25 @@ use quadplan_core::{
 use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::{Duration, Instant};
 
-/// The goal region: a ball of positions, a ball of body velocities and a
-/// box of attitudes around the goal state.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GoalRegion {
-    /// Largest distance of the position from the goal's, m (default: `0.5`).
-    pub radius: f64,
-    /// Largest Euclidean difference of the body velocity from the goal's,
-    /// m/s (default: `1.0`).
-    pub velocity_tolerance: f64,
-    /// Largest difference of roll, pitch and yaw each from the goal's, rad
-    /// (default: `0.5`).
-    pub attitude_tolerance: f64,
+quadplan_core::settings_table! {
+    /// The goal region: a ball of positions, a ball of body velocities and a
+    /// box of attitudes around the goal state. In [`SamplingSettings`] its
+    /// parameters are named `goal_` and the field's name.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct GoalRegion {
+        pub radius: f64 {
+            default: 0.5, range: [1e-6, 100.0], unit: "m",
+            about: "Goal region: largest distance of the position from the goal's.",
+        },
+        pub velocity_tolerance: f64 {
+            default: 1.0, range: [1e-6, 100.0], unit: "m/s",
+            about: "Goal region: largest difference of the body velocity from the goal's (Euclidean).",
+        },
+        pub attitude_tolerance: f64 {
+            default: 0.5, range: [1e-6, 10.0], unit: "rad",
+            about: "Goal region: largest difference of roll, pitch and yaw each from the goal's.",
+        },
+    }
 }
 
 impl GoalRegion {
@@ -79,313 +86,116 @@ impl GoalRegion {
     }
 }
 
-/// Settings shared by the sampling planners: the run, the goal region, the
-/// state sampler and the propagation. One field per parameter, same name.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SamplingSettings {
-    /// Seed of the random stream (default: `0`).
-    pub seed: u64,
-    /// Wall-clock limit of the run, s (default: `10`).
-    pub time_limit: f64,
-    /// The goal region (parameters `goal_radius`, `goal_velocity_tolerance`,
-    /// `goal_attitude_tolerance`).
-    pub goal: GoalRegion,
-    /// Probability of sampling the goal state itself (default: `0.05`).
-    pub goal_bias: f64,
-    /// Shortest propagation, s (default: `0.1`).
-    pub min_duration: f64,
-    /// Longest propagation, s (default: `0.5`).
-    pub max_duration: f64,
-    /// Collective variation: all four rotors get hover × (1 + c), c uniform
-    /// in ± this (default: `0.05`). Collective, roll, pitch and yaw changes
-    /// are mixed as `d = hover × (1 + c + (−p + y, −r − y, p + y, r − y))`.
-    pub actuator_variation: f64,
-    /// Roll and pitch variation: the opposite rotors of each axis get
-    /// ∓ hover × r, r uniform in ± this (default: `0.02`).
-    pub tilt_variation: f64,
-    /// Yaw variation: rotors 1, 3 get + hover × y and 2, 4 get − hover × y,
-    /// y uniform in ± this (default: `0.0005`; with the default model the
-    /// yaw torque coefficient `k2` is about 7 × the roll lever `l·k1`, and
-    /// larger values spin the tree's states in yaw).
-    pub yaw_variation: f64,
-    /// Random controls tried per extension; the one ending nearest the
-    /// sampled state is kept (OMPL's `SimpleDirectedControlSampler`)
-    /// (default: `1`).
-    pub controls_per_extension: usize,
-    /// Random controls tried when the sampled state is the goal (goal
-    /// bias); the one ending nearest the goal is kept (default: `10`).
-    pub goal_controls: usize,
-    /// Clearance kept from obstacles at every sample, m (default: `0.05`).
-    pub clearance_margin: f64,
-    /// States with |roll| or |pitch| above this are invalid, rad
-    /// (default: `0.8`).
-    pub max_tilt: f64,
-    /// Sampled roll and pitch are uniform in ± this, and yaw in the start's
-    /// and goal's yaw range widened by it, rad (default: `0.3`).
-    pub sample_tilt: f64,
-    /// Sampled body velocity components are uniform in ± this, m/s
-    /// (default: `1.5`).
-    pub sample_speed: f64,
-    /// Sampled body rate components are uniform in ± this, rad/s
-    /// (default: `1.0`).
-    pub sample_rate: f64,
-    /// Weight of attitude in the state distance, per rad (position: 1 per
-    /// m) (default: `1.0`). The metric of [`global`](crate::global)
-    /// ([`METRIC_WEIGHTS`](crate::global::METRIC_WEIGHTS): 0.3, 0.3, 0.1) suits a local search that closes
-    /// velocity and attitude gaps itself; a tree must reach the goal region
-    /// in every variable. With those weights the node of `rrt` nearest the
-    /// goal of `clear.toml` after 10 s was 1.2–3.5 off in the weighted
-    /// distance on the seeds tried, with these 0.4–0.9.
-    pub attitude_weight: f64,
-    /// Weight of body velocity in the state distance, per m/s (default:
-    /// `1.0`).
-    pub velocity_weight: f64,
-    /// Weight of body rate in the state distance, per rad/s (default:
-    /// `0.3`).
-    pub rate_weight: f64,
-    /// Distance evaluations of one nearest-node search at most; `0` for an
-    /// exact search (default: `256`). See module `nn`.
-    pub nearest_checks: usize,
-    /// Most tree nodes; the run ends at this size (default: `1000000`).
-    pub max_nodes: usize,
-    /// A `Progress` event every this many iterations (default: `2000`).
-    pub progress_every: usize,
-}
-
-impl Default for SamplingSettings {
-    fn default() -> Self {
-        Self::from_params(&ParamValues::default())
+quadplan_core::settings_table! {
+    /// Settings shared by the sampling planners: the run, the goal region, the
+    /// state sampler and the propagation. One field per parameter, same name.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct SamplingSettings {
+        pub seed: u64 {
+            default: 0, range: [0, u64::from(u32::MAX)],
+            about: "Seed of the random stream; the same seed gives the same tree and plan.",
+        },
+        pub time_limit: f64 {
+            default: 10.0, range: [0.001, 1e6], unit: "s",
+            about: "Wall-clock limit of the run.",
+        },
+        /// The goal region (parameters `goal_radius`, `goal_velocity_tolerance`,
+        /// `goal_attitude_tolerance`).
+        pub goal: GoalRegion { nested, prefix: "goal_" },
+        pub goal_bias: f64 {
+            default: 0.05, range: [0.0, 1.0],
+            about: "Probability of sampling the goal state instead of a random state.",
+        },
+        pub min_duration: f64 {
+            default: 0.1, range: [0.001, 10.0], unit: "s",
+            about: "Shortest random propagation.",
+        },
+        pub max_duration: f64 {
+            default: 0.5, range: [0.001, 10.0], unit: "s",
+            about: "Longest random propagation.",
+        },
+        /// Collective, roll, pitch and yaw changes are mixed as
+        /// `d = hover × (1 + c + (−p + y, −r − y, p + y, r − y))`.
+        pub actuator_variation: f64 {
+            default: 0.05, range: [0.0, 1.0],
+            about: "Collective variation: all rotors get hover × (1 + c), c uniform in ± this.",
+        },
+        pub tilt_variation: f64 {
+            default: 0.02, range: [0.0, 1.0],
+            about: "Roll and pitch variation: opposite rotors of each axis differ by 2 × hover × r, r uniform in ± this.",
+        },
+        /// With the default model the yaw torque coefficient `k2` is about
+        /// 7 × the roll lever `l·k1`, and larger values spin the tree's states
+        /// in yaw.
+        pub yaw_variation: f64 {
+            default: 0.0005, range: [0.0, 1.0],
+            about: "Yaw variation: rotors 1 and 3 get + hover × y, 2 and 4 get − hover × y, y uniform in ± this.",
+        },
+        /// As OMPL's `SimpleDirectedControlSampler` does.
+        pub controls_per_extension: usize {
+            default: 1, range: [1, 100],
+            about: "Random controls tried per extension; the one ending nearest the sampled state is kept.",
+        },
+        pub goal_controls: usize {
+            default: 10, range: [1, 1000],
+            about: "Random controls tried when the sampled state is the goal; the one ending nearest the goal is kept.",
+        },
+        pub clearance_margin: f64 {
+            default: 0.05, range: [0.0, 1.0], unit: "m",
+            about: "Clearance kept from obstacles at every sample along a segment.",
+        },
+        pub max_tilt: f64 {
+            default: 0.8, range: [0.01, 1.5], unit: "rad",
+            about: "States with |roll| or |pitch| above this are invalid.",
+        },
+        pub sample_tilt: f64 {
+            default: 0.3, range: [0.0, 1.5], unit: "rad",
+            about: "Sampled roll and pitch are uniform in ± this; yaw in the start's and goal's range widened by it.",
+        },
+        pub sample_speed: f64 {
+            default: 1.5, range: [0.0, 100.0], unit: "m/s",
+            about: "Sampled body velocity components are uniform in ± this.",
+        },
+        pub sample_rate: f64 {
+            default: 1.0, range: [0.0, 100.0], unit: "rad/s",
+            about: "Sampled body rate components are uniform in ± this.",
+        },
+        /// The metric of [`global`](crate::global)
+        /// ([`METRIC_WEIGHTS`](crate::global::METRIC_WEIGHTS): 0.3, 0.3, 0.1)
+        /// suits a local search that closes velocity and attitude gaps itself;
+        /// a tree must reach the goal region in every variable. With those
+        /// weights the node of `rrt` nearest the goal of `clear.toml` after
+        /// 10 s was 1.2–3.5 off in the weighted distance on the seeds tried,
+        /// with these 0.4–0.9.
+        pub attitude_weight: f64 {
+            default: 1.0, range: [0.0, 100.0], unit: "1/rad",
+            about: "Weight of attitude in the state distance (position: 1 per m).",
+        },
+        pub velocity_weight: f64 {
+            default: 1.0, range: [0.0, 100.0], unit: "s/m",
+            about: "Weight of body velocity in the state distance (position: 1 per m).",
+        },
+        pub rate_weight: f64 {
+            default: 0.3, range: [0.0, 100.0], unit: "s/rad",
+            about: "Weight of body rate in the state distance (position: 1 per m).",
+        },
+        /// See module `nn`.
+        pub nearest_checks: usize {
+            default: 256, range: [0, 100_000_000],
+            about: "Distance evaluations of one nearest-node search at most (approximate beyond); 0 for an exact search.",
+        },
+        pub max_nodes: usize {
+            default: 1_000_000, range: [2, 100_000_000],
+            about: "Most tree nodes; the run ends at this size.",
+        },
+        pub progress_every: usize {
+            default: 2000, range: [1, 100_000_000],
+            about: "A progress event every this many iterations.",
+        },
     }
 }
 
 impl SamplingSettings {
-    /// The parameter descriptors.
-    pub fn parameters() -> Vec<ParamDescriptor> {
-        use ParamDescriptor as P;
-        vec![
-            P::integer(
-                "seed",
-                "Seed of the random stream; the same seed gives the same tree and plan.",
-                0,
-                0,
-                u64::from(u32::MAX),
-            ),
-            P::real(
-                "time_limit",
-                "Wall-clock limit of the run.",
-                "s",
-                10.0,
-                0.001,
-                1e6,
-            ),
-            P::real(
-                "goal_radius",
-                "Goal region: largest distance of the position from the goal's.",
-                "m",
-                0.5,
-                1e-6,
-                100.0,
-            ),
-            P::real(
-                "goal_velocity_tolerance",
-                "Goal region: largest difference of the body velocity from the goal's (Euclidean).",
-                "m/s",
-                1.0,
-                1e-6,
-                100.0,
-            ),
-            P::real(
-                "goal_attitude_tolerance",
-                "Goal region: largest difference of roll, pitch and yaw each from the goal's.",
-                "rad",
-                0.5,
-                1e-6,
-                10.0,
-            ),
-            P::real(
-                "goal_bias",
-                "Probability of sampling the goal state instead of a random state.",
-                "",
-                0.05,
-                0.0,
-                1.0,
-            ),
-            P::real(
-                "min_duration",
-                "Shortest random propagation.",
-                "s",
-                0.1,
-                0.001,
-                10.0,
-            ),
-            P::real(
-                "max_duration",
-                "Longest random propagation.",
-                "s",
-                0.5,
-                0.001,
-                10.0,
-            ),
-            P::real(
-                "actuator_variation",
-                "Collective variation: all rotors get hover × (1 + c), c uniform in ± this.",
-                "",
-                0.05,
-                0.0,
-                1.0,
-            ),
-            P::real(
-                "tilt_variation",
-                "Roll and pitch variation: opposite rotors of each axis differ by 2 × hover × r, r uniform in ± this.",
-                "",
-                0.02,
-                0.0,
-                1.0,
-            ),
-            P::real(
-                "yaw_variation",
-                "Yaw variation: rotors 1 and 3 get + hover × y, 2 and 4 get − hover × y, y uniform in ± this.",
-                "",
-                0.0005,
-                0.0,
-                1.0,
-            ),
-            P::integer(
-                "controls_per_extension",
-                "Random controls tried per extension; the one ending nearest the sampled state is kept.",
-                1,
-                1,
-                100,
-            ),
-            P::integer(
-                "goal_controls",
-                "Random controls tried when the sampled state is the goal; the one ending nearest the goal is kept.",
-                10,
-                1,
-                1000,
-            ),
-            P::real(
-                "clearance_margin",
-                "Clearance kept from obstacles at every sample along a segment.",
-                "m",
-                0.05,
-                0.0,
-                1.0,
-            ),
-            P::real(
-                "max_tilt",
-                "States with |roll| or |pitch| above this are invalid.",
-                "rad",
-                0.8,
-                0.01,
-                1.5,
-            ),
-            P::real(
-                "sample_tilt",
-                "Sampled roll and pitch are uniform in ± this; yaw in the start's and goal's range widened by it.",
-                "rad",
-                0.3,
-                0.0,
-                1.5,
-            ),
-            P::real(
-                "sample_speed",
-                "Sampled body velocity components are uniform in ± this.",
-                "m/s",
-                1.5,
-                0.0,
-                100.0,
-            ),
-            P::real(
-                "sample_rate",
-                "Sampled body rate components are uniform in ± this.",
-                "rad/s",
-                1.0,
-                0.0,
-                100.0,
-            ),
-            P::real(
-                "attitude_weight",
-                "Weight of attitude in the state distance (position: 1 per m).",
-                "1/rad",
-                1.0,
-                0.0,
-                100.0,
-            ),
-            P::real(
-                "velocity_weight",
-                "Weight of body velocity in the state distance (position: 1 per m).",
-                "s/m",
-                1.0,
-                0.0,
-                100.0,
-            ),
-            P::real(
-                "rate_weight",
-                "Weight of body rate in the state distance (position: 1 per m).",
-                "s/rad",
-                0.3,
-                0.0,
-                100.0,
-            ),
-            P::integer(
-                "nearest_checks",
-                "Distance evaluations of one nearest-node search at most (approximate beyond); 0 for an exact search.",
-                256,
-                0,
-                100_000_000,
-            ),
-            P::integer(
-                "max_nodes",
-                "Most tree nodes; the run ends at this size.",
-                1_000_000,
-                2,
-                100_000_000,
-            ),
-            P::integer(
-                "progress_every",
-                "A progress event every this many iterations.",
-                2000,
-                1,
-                100_000_000,
-            ),
-        ]
-    }
-
-    /// Settings from (validated) values; missing ones take defaults.
-    pub fn from_params(v: &ParamValues) -> Self {
-        let d = Self::parameters();
-        let g = |n: &str| v.get(&d, n);
-        Self {
-            seed: g("seed") as u64,
-            time_limit: g("time_limit"),
-            goal: GoalRegion {
-                radius: g("goal_radius"),
-                velocity_tolerance: g("goal_velocity_tolerance"),
-                attitude_tolerance: g("goal_attitude_tolerance"),
-            },
-            goal_bias: g("goal_bias"),
-            min_duration: g("min_duration"),
-            max_duration: g("max_duration"),
-            actuator_variation: g("actuator_variation"),
-            tilt_variation: g("tilt_variation"),
-            yaw_variation: g("yaw_variation"),
-            controls_per_extension: g("controls_per_extension") as usize,
-            goal_controls: g("goal_controls") as usize,
-            clearance_margin: g("clearance_margin"),
-            max_tilt: g("max_tilt"),
-            sample_tilt: g("sample_tilt"),
-            sample_speed: g("sample_speed"),
-            sample_rate: g("sample_rate"),
-            attitude_weight: g("attitude_weight"),
-            velocity_weight: g("velocity_weight"),
-            rate_weight: g("rate_weight"),
-            nearest_checks: g("nearest_checks") as usize,
-            max_nodes: g("max_nodes") as usize,
-            progress_every: g("progress_every") as usize,
-        }
-    }
-
     /// The budget of a nearest-node search (`usize::MAX`: exact).
     pub fn nearest_budget(&self) -> usize {
         if self.nearest_checks == 0 {

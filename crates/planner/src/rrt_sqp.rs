@@ -27,68 +27,40 @@ use quadplan_core::{
 };
 use std::time::Instant;
 
-/// Settings of [`RrtSqp`]: the RRT's, and the local search's.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RrtSqpSettings {
-    /// The RRT (every parameter of `rrt`, same names and defaults).
-    pub rrt: SamplingSettings,
-    /// Longest one round's RRT may run, s; it gets at most half of the time
-    /// left (default: `0.5`: on `clear.toml` and `wall.toml`, 5 seeds each,
-    /// 0.5 s solved all in a median 0.96 s and 0.72 s, against 2.5 s and
-    /// 2.6 s with 2 s, because the local search closes the gap from the
-    /// path to the nearest node as well as from a plan in the goal region).
-    pub rrt_time_limit: f64,
-    /// Largest allowed gap at start, joints and goal after the local search,
-    /// max norm over the 12 variables (default: `1e-6`).
-    pub tolerance: f64,
-    /// SQP iterations of the local search at most (default: `60`).
-    pub sqp_max_iterations: usize,
-    /// Segments longer than this are split in the local search, s
-    /// (default: `0.4`).
-    pub max_segment_duration: f64,
-    /// Clearance the local search keeps from obstacles and the bounds, m
-    /// (default: `0.05`).
-    pub local_clearance_margin: f64,
-    /// Weight of the time objective `½ Σ t²` in the local search
-    /// (default: `1.0`).
-    pub duration_weight: f64,
-}
-
-impl Default for RrtSqpSettings {
-    fn default() -> Self {
-        Self::from_params(&ParamValues::default())
-    }
-}
-
-impl RrtSqpSettings {
-    /// The parameter descriptors: `rrt`'s and the local search's.
-    pub fn parameters() -> Vec<ParamDescriptor> {
-        use ParamDescriptor as P;
-        let mut v = SamplingSettings::parameters();
-        v.extend([
-            P::real("rrt_time_limit", "Longest one round's RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time left.", "s", 0.5, 0.001, 1e6),
-            P::real("tolerance", "Largest allowed gap at start, joints and goal after the local search (max over the 12 state variables).", "", 1e-6, 1e-12, 1.0),
-            P::integer("sqp_max_iterations", "SQP iterations of the local search at most.", 60, 1, 10_000),
-            P::real("max_segment_duration", "Segments longer than this are split in the local search.", "s", 0.4, 0.01, 10.0),
-            P::real("local_clearance_margin", "Clearance the local search keeps from obstacles and the bounds.", "m", 0.05, 0.0, 1.0),
-            P::real("duration_weight", "Weight of the time objective ½Σt² in the local search.", "", 1.0, 0.0, 1e3),
-        ]);
-        v
-    }
-
-    /// Settings from (validated) values; missing ones take defaults.
-    pub fn from_params(v: &ParamValues) -> Self {
-        let d = Self::parameters();
-        let g = |n: &str| v.get(&d, n);
-        Self {
-            rrt: SamplingSettings::from_params(v),
-            rrt_time_limit: g("rrt_time_limit"),
-            tolerance: g("tolerance"),
-            sqp_max_iterations: g("sqp_max_iterations") as usize,
-            max_segment_duration: g("max_segment_duration"),
-            local_clearance_margin: g("local_clearance_margin"),
-            duration_weight: g("duration_weight"),
-        }
+quadplan_core::settings_table! {
+    /// Settings of [`RrtSqp`]: the RRT's, and the local search's.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct RrtSqpSettings {
+        /// The RRT (every parameter of `rrt`, same names and defaults).
+        pub rrt: SamplingSettings { nested },
+        /// On `clear.toml` and `wall.toml`, 5 seeds each, 0.5 s solved all in
+        /// a median 0.96 s and 0.72 s, against 2.5 s and 2.6 s with 2 s,
+        /// because the local search closes the gap from the path to the
+        /// nearest node as well as from a plan in the goal region.
+        pub rrt_time_limit: f64 {
+            default: 0.5, range: [0.001, 1e6], unit: "s",
+            about: "Longest one round's RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time left.",
+        },
+        pub tolerance: f64 {
+            default: 1e-6, range: [1e-12, 1.0],
+            about: "Largest allowed gap at start, joints and goal after the local search (max over the 12 state variables).",
+        },
+        pub sqp_max_iterations: usize {
+            default: 60, range: [1, 10_000],
+            about: "SQP iterations of the local search at most.",
+        },
+        pub max_segment_duration: f64 {
+            default: 0.4, range: [0.01, 10.0], unit: "s",
+            about: "Segments longer than this are split in the local search.",
+        },
+        pub local_clearance_margin: f64 {
+            default: 0.05, range: [0.0, 1.0], unit: "m",
+            about: "Clearance the local search keeps from obstacles and the bounds.",
+        },
+        pub duration_weight: f64 {
+            default: 1.0, range: [0.0, 1e3],
+            about: "Weight of the time objective ½Σt² in the local search.",
+        },
     }
 }
 

@@ -45,52 +45,29 @@ use quadplan_core::{
 };
 use std::time::Instant;
 
-/// Settings of [`Sst`]: the sampling settings of `rrt` and SST's radii.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SstSettings {
-    /// Run, goal region, sampler and propagation (every parameter of `rrt`,
-    /// same names and defaults).
-    pub sampling: SamplingSettings,
-    /// `δ_BN`: radius of the best-first selection, in the weighted state
-    /// distance (default: `0.5`).
-    pub selection_radius: f64,
-    /// `δ_s`: radius of a witness's neighbourhood, in the weighted state
-    /// distance (default: `0.2`).
-    pub witness_radius: f64,
-    /// Iterations at most; `0` for no limit, so the time limit ends the run
-    /// (default: `0`).
-    pub max_iterations: usize,
-}
-
-impl Default for SstSettings {
-    fn default() -> Self {
-        Self::from_params(&ParamValues::default())
-    }
-}
-
-impl SstSettings {
-    /// The parameter descriptors.
-    pub fn parameters() -> Vec<ParamDescriptor> {
-        use ParamDescriptor as P;
-        let mut v = SamplingSettings::parameters();
-        v.extend([
-            P::real("selection_radius", "δ_BN: among active nodes this near the sampled state (weighted state distance), the one of least cost is extended.", "", 0.5, 0.0, 100.0),
-            P::real("witness_radius", "δ_s: a node is kept only when it is the least-cost node within this distance of its witness (weighted state distance).", "", 0.2, 0.0, 100.0),
-            P::integer("max_iterations", "Iterations at most; 0 for no limit (the time limit ends the run).", 0, 0, 1_000_000_000),
-        ]);
-        v
-    }
-
-    /// Settings from (validated) values; missing ones take defaults.
-    pub fn from_params(v: &ParamValues) -> Self {
-        let d = Self::parameters();
-        let g = |n: &str| v.get(&d, n);
-        Self {
-            sampling: SamplingSettings::from_params(v),
-            selection_radius: g("selection_radius"),
-            witness_radius: g("witness_radius"),
-            max_iterations: g("max_iterations") as usize,
-        }
+quadplan_core::settings_table! {
+    /// Settings of [`Sst`]: the sampling settings of `rrt` and SST's radii.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct SstSettings {
+        /// Run, goal region, sampler and propagation (every parameter of `rrt`,
+        /// same names and defaults).
+        pub sampling: SamplingSettings { nested },
+        /// `δ_BN`: radius of the best-first selection, in the weighted state
+        /// distance.
+        pub selection_radius: f64 {
+            default: 0.5, range: [0.0, 100.0],
+            about: "δ_BN: among active nodes this near the sampled state (weighted state distance), the one of least cost is extended.",
+        },
+        /// `δ_s`: radius of a witness's neighbourhood, in the weighted state
+        /// distance.
+        pub witness_radius: f64 {
+            default: 0.2, range: [0.0, 100.0],
+            about: "δ_s: a node is kept only when it is the least-cost node within this distance of its witness (weighted state distance).",
+        },
+        pub max_iterations: usize {
+            default: 0, range: [0, 1_000_000_000],
+            about: "Iterations at most; 0 for no limit (the time limit ends the run).",
+        },
     }
 }
 

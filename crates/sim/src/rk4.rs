@@ -42,52 +42,33 @@ pub const NAME: &str = "rk4";
 /// step, against [`crate::MAX_SAMPLES`]) is refused as invalid input.
 pub const MAX_STEPS: f64 = 1e8;
 
-/// Settings of [`Rk4Simulator`], one field per parameter.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rk4Settings {
-    /// Integration step, s; parameter `step` (default: `0.01`, range
-    /// `[1e-5, 0.5]`). At the default the end states of the reference
-    /// cases are within about 1e-4 of the adaptive simulator's.
-    pub step_secs: f64,
-}
-
-impl Default for Rk4Settings {
-    fn default() -> Self {
-        Self { step_secs: 0.01 }
+quadplan_core::settings_table! {
+    /// Settings of [`Rk4Simulator`], one field per parameter.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Rk4Settings {
+        /// At the default the end states of the reference cases are within
+        /// about 1e-4 of the adaptive simulator's.
+        pub step_secs: f64 {
+            name: step, default: 0.01, range: [1e-5, 0.5], unit: "s",
+            about: "Integration step; the last step of a segment is shortened to end exactly at its duration.",
+        },
     }
+    omit from_params;
 }
 
 impl Rk4Settings {
-    /// The parameters, with the defaults of [`Rk4Settings::default`].
-    pub fn parameters() -> Vec<ParamDescriptor> {
-        Self::default().described()
-    }
-
-    /// The parameters with these settings as their defaults (for display).
-    pub fn described(&self) -> Vec<ParamDescriptor> {
-        vec![ParamDescriptor::real(
-            "step",
-            "Integration step; the last step of a segment is shortened to end exactly at its duration.",
-            "s",
-            self.step_secs,
-            1e-5,
-            0.5,
-        )]
-    }
-
     /// Settings from parameter values (missing names take their defaults);
     /// every invalid value is reported at once.
     pub fn from_params(values: &ParamValues) -> Result<Self, Vec<ParamError>> {
-        let descriptors = Self::parameters();
-        values.validate(&descriptors)?;
-        Ok(Self {
-            step_secs: values.get(&descriptors, "step"),
-        })
+        values.validate(&Self::parameters())?;
+        Ok(<Self as quadplan_core::params::ParamTable>::read_params(
+            values, "",
+        ))
     }
 
     /// Checks every field against its parameter's range.
     pub fn validate(&self) -> Result<(), Vec<ParamError>> {
-        ParamValues::defaults(&self.described()).validate(&Self::parameters())
+        self.to_params().validate(&Self::parameters())
     }
 }
 
