@@ -649,6 +649,9 @@ macro_rules! settings_table {
             }
         }
 
+        // Every table gets the whole interface; a private one need not use
+        // all of it.
+        #[allow(dead_code)]
         impl $name {
             /// The parameter descriptors, in the declared order.
             pub fn parameters() -> ::std::vec::Vec<$crate::params::ParamDescriptor> {
@@ -679,6 +682,7 @@ macro_rules! settings_table {
         $crate::settings_table!(@from_params $name $($omitted)?);
     };
     (@from_params $name:ident) => {
+        #[allow(dead_code)] // As above: the interface of every table.
         impl $name {
             /// Settings from (validated) parameter values; missing ones take
             /// their defaults.
@@ -761,6 +765,71 @@ mod tests {
         let v = ParamValues::default();
         assert_eq!(v.get(&d, "max_iterations"), 30.0);
         assert!(ParamValues::defaults(&d).validate(&d).is_ok());
+    }
+
+    crate::settings_table! {
+        /// A table for the tests below.
+        #[derive(Clone, Debug, PartialEq)]
+        struct Inner {
+            count: usize { default: 4, range: [1, 9], about: "Count." },
+            on: bool { default: true, about: "Flag." },
+        }
+    }
+
+    crate::settings_table! {
+        /// A table holding `Inner` under a prefix.
+        #[derive(Clone, Debug, PartialEq)]
+        struct Outer {
+            gain: f64 { default: 0.5, range: [0.0, 1.0], unit: "1/s", about: "Gain." },
+            inner: Inner { nested, prefix: "in_" },
+        }
+        omit from_params;
+    }
+
+    #[test]
+    fn a_table_describes_reads_and_writes_its_rows_in_order() {
+        let d = Outer::parameters();
+        let rows: Vec<_> = d
+            .iter()
+            .map(|d| {
+                (
+                    d.name.as_str(),
+                    d.kind,
+                    d.unit.as_str(),
+                    d.default,
+                    d.min,
+                    d.max,
+                )
+            })
+            .collect();
+        assert_eq!(
+            rows,
+            [
+                ("gain", ParamKind::Real, "1/s", 0.5, 0.0, 1.0),
+                ("in_count", ParamKind::Integer, "", 4.0, 1.0, 9.0),
+                ("in_on", ParamKind::Bool, "", 1.0, 0.0, 1.0),
+            ]
+        );
+        let mut v = ParamValues::default();
+        v.set("in_count", 7.0).set("in_on", 0.0);
+        let s = <Outer as ParamTable>::read_params(&v, "");
+        assert_eq!(
+            s.inner,
+            Inner {
+                count: 7,
+                on: false
+            }
+        );
+        assert_eq!(s.gain, 0.5);
+        let shown: Vec<f64> = s.described().iter().map(|d| d.default).collect();
+        assert_eq!(shown, [0.5, 7.0, 0.0]);
+        assert_eq!(Outer::parameters()[1].default, 4.0);
+        assert_eq!(s.to_params().0.len(), 3);
+        assert_eq!(<Outer as ParamTable>::read_params(&s.to_params(), ""), s);
+        assert_eq!(
+            Inner::from_params(&ParamValues::default()),
+            Inner::default()
+        );
     }
 
     #[test]
