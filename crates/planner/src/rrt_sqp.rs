@@ -33,10 +33,10 @@ quadplan_core::settings_table! {
     pub struct RrtSqpSettings {
         /// The RRT (every parameter of `rrt`, same names and defaults).
         pub rrt: SamplingSettings { nested },
-        /// On `clear.toml` and `wall.toml`, 5 seeds each, 0.5 s solved all in
-        /// a median 0.96 s and 0.72 s, against 2.5 s and 2.6 s with 2 s,
-        /// because the local search closes the gap from the path to the
-        /// nearest node as well as from a plan in the goal region.
+        /// Why 0.5 s: on `clear.toml` and `wall.toml`, 5 seeds each, it
+        /// solved all in a median 0.96 s and 0.72 s, against 2.5 s and 2.6 s
+        /// with 2 s, because the local search closes the gap from the path
+        /// to the nearest node as well as from a plan in the goal region.
         pub rrt_time_limit: f64 {
             default: 0.5, range: [0.001, 1e6], unit: "s",
             about: "Longest one round's RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time left.",
