@@ -560,6 +560,12 @@ impl<T: ParamTable + Default> Nested<T> {
 /// ```
 #[macro_export]
 macro_rules! settings_table {
+    // How it works: the entry (last arm) hands the rows to `@rows`, which
+    // takes one row at a time off the front and appends it, in one shape
+    // (`{ attrs, vis, field, ty, row }`, `row` an expression of a
+    // `ParamSpec` or `Nested`), to the list in the third bracket; with no
+    // rows left, the struct and its impls are written from that list.
+
     // A row holding another table.
     (@rows $head:tt $omit:tt [$($done:tt)*]
         $(#[$fmeta:meta])*
@@ -692,6 +698,7 @@ macro_rules! settings_table {
         }
     };
     (@from_params $name:ident from_params) => {};
+    // The second of two, where an optional key was given; else the first.
     (@last $first:expr) => { $first };
     (@last $first:expr, $second:expr) => { $second };
     (@last_ty $first:ty) => { $first };
