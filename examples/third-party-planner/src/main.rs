@@ -17,6 +17,22 @@ use std::time::Instant;
 /// half the time, then braked by as much for the other half.
 struct BangBangVertical;
 
+quadplan_core::settings_table! {
+    /// Its parameters, declared once: the struct, the descriptors the app
+    /// and the CLI show, and the reading from validated values all come
+    /// from this table, so a parameter's name is its field's.
+    struct BangBangSettings {
+        push: f64 {
+            default: 0.1, range: [0.001, 0.9],
+            about: "Thrust added (then taken) in each half, as a fraction of hover thrust.",
+        },
+        tolerance: f64 {
+            default: 1e-6, range: [0.0, 1.0],
+            about: "Largest gap to the goal state of a solved plan.",
+        },
+    }
+}
+
 impl BangBangVertical {
     /// Every reason the problem is not one this planner solves, at once.
     fn refusals(problem: &Problem) -> Vec<String> {
@@ -57,24 +73,7 @@ impl Planner for BangBangVertical {
     }
 
     fn parameters(&self) -> Vec<ParamDescriptor> {
-        vec![
-            ParamDescriptor::real(
-                "push",
-                "Thrust added (then taken) in each half, as a fraction of hover thrust.",
-                "",
-                0.1,
-                0.001,
-                0.9,
-            ),
-            ParamDescriptor::real(
-                "tolerance",
-                "Largest gap to the goal state of a solved plan.",
-                "",
-                1e-6,
-                0.0,
-                1.0,
-            ),
-        ]
+        BangBangSettings::parameters()
     }
 
     fn capabilities(&self) -> Capabilities {
@@ -101,8 +100,7 @@ impl Planner for BangBangVertical {
             return Err(PlannerError::Problem(refusals));
         }
         let clock = Instant::now();
-        let push = params.get(&descriptors, "push");
-        let tolerance = params.get(&descriptors, "tolerance");
+        let BangBangSettings { push, tolerance } = BangBangSettings::from_params(params);
         let quad = &problem.quadrotor;
         let hover = quad.hover_actuator();
         let climb = problem.goal.pos_in_world.z - problem.start.pos_in_world.z;
