@@ -9,7 +9,7 @@
 //! almost for free; the other weights keep wildly spinning or fast states
 //! from looking near a resting one. The k-d tree holds the scaled states.
 
-use crate::kdtree::KdTree;
+use crate::kdtree::{KdTree, Layout};
 use crate::rng::Rng;
 use quadplan_core::math::Vec3;
 use quadplan_core::{Actuators, ClearanceRule, Problem, Segment, Simulator, State, Termination};
@@ -140,14 +140,14 @@ impl Graph {
             nodes.push(p.segment.start);
             nodes.push(p.end);
         }
-        let tree = KdTree::new(nodes.iter().map(scaled).collect());
+        let tree = KdTree::from_points(nodes.iter().map(scaled).collect(), Layout::Cycling);
         let neighbours: Vec<Vec<(usize, f64)>> = nodes
             .par_iter()
             .map(|s| {
                 if stop.should_stop() {
                     Vec::new()
                 } else {
-                    tree.nearest(&scaled(s), k + 1)
+                    tree.k_nearest(&scaled(s), k + 1)
                 }
             })
             .collect();

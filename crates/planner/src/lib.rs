@@ -15,12 +15,12 @@ pub mod global;
 pub mod global_local;
 pub mod kdtree;
 pub mod local;
-mod nn;
 mod outcome;
 pub mod rng;
 pub mod rrt;
 pub mod rrt_sqp;
 pub mod sst;
+mod tree;
 
 pub use global_local::{GlobalLocal, GlobalLocalSettings, TimeBreakdown};
 pub use rrt::{GoalRegion, Rrt, SamplingSettings};

@@ -18,12 +18,12 @@
 
 use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
 use crate::outcome::{finished_plan, start_within_tolerance};
-use crate::rrt::{
-    SamplingSettings, Space, deadline_after, finish, grow_rrt, prepare, validate_params,
-};
+use crate::rrt::{SamplingSettings, validate_params};
+use crate::tree::{Space, TreeResult, deadline_after, finish, grow_rrt, prepare};
 use quadplan_core::{
     CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome,
-    PlanStatus, Planner, PlannerError, Problem, Simulator, StepEvent, StepKind, Termination,
+    PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, StepEvent, StepKind,
+    Termination,
 };
 use std::time::Instant;
 
@@ -97,167 +97,219 @@ impl RrtSqpSettings {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RrtSqp;
 
-impl RrtSqp {
-    /// Runs with settings.
-    pub fn solve_with(
-        &self,
-        problem: &Problem,
-        sim: &dyn Simulator,
-        s: &RrtSqpSettings,
-        cancel: &CancelToken,
-        events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
-        let t_start = Instant::now();
-        let elapsed = || t_start.elapsed().as_secs_f64();
-        let hover = match prepare(problem, sim)? {
-            Ok(h) => h,
-            Err(e) => {
-                let d = format!("finished: NotFound; no hover actuator value: {e}");
-                return Ok(finish(events, t_start, PlanStatus::NotFound, None, d, &[]));
-            }
-        };
-        let seed = s.rrt.seed;
-        if let Some(done) =
-            start_within_tolerance(problem, sim, self.name(), seed, s.tolerance, events)
-        {
-            return Ok(done);
-        }
-        let space = Space::new(problem, sim, &s.rrt, hover);
-        let deadline = deadline_after(t_start, s.rrt.time_limit);
-        let stop = Termination::new(cancel.clone()).until(Some(deadline));
-        let (mut rrt_secs, mut local_secs) = (0.0, 0.0);
-        // The fallback: the RRT plan nearest the goal so far, and whether it
-        // is in the goal region.
-        let mut fallback: Option<(f64, bool, Plan)> = None;
-        let mut status = PlanStatus::TimeLimit;
-        let mut solved: Option<Plan> = None;
-        for round in 0u64.. {
-            if cancel.is_cancelled() {
-                status = PlanStatus::Cancelled;
-                break;
+/// How a round's local search ended.
+enum Snap {
+    /// Converged: the finished plan at the exact goal.
+    Solved(Plan),
+    /// Cancelled: the run ends.
+    Cancelled,
+    /// Not converged: the next round grows a fresh tree.
+    Failed,
+}
+
+/// One run of `rrt+sqp`: rounds of an RRT and the local search until a
+/// plan is snapped to the exact goal, the run is cancelled or the time
+/// limit comes.
+struct Rounds<'a> {
+    space: Space<'a>,
+    s: &'a RrtSqpSettings,
+    planner: &'a str,
+    cancel: &'a CancelToken,
+    t_start: Instant,
+    deadline: Instant,
+    /// The run's termination (its deadline), for the finished plans' checks.
+    stop: Termination,
+    rrt_secs: f64,
+    local_secs: f64,
+    /// The fallback: the RRT plan nearest the goal so far (its goal error),
+    /// and whether it is in the goal region.
+    fallback: Option<(f64, bool, Plan)>,
+}
+
+impl<'a> Rounds<'a> {
+    fn elapsed(&self) -> f64 {
+        self.t_start.elapsed().as_secs_f64()
+    }
+
+    /// The rounds; the status they end with, and the snapped plan when one
+    /// converged.
+    fn run(&mut self, events: &mut dyn EventSink) -> (PlanStatus, Option<Plan>) {
+        let mut next = 0u64;
+        loop {
+            let round = next;
+            next += 1;
+            if self.cancel.is_cancelled() {
+                return (PlanStatus::Cancelled, None);
             }
             let now = Instant::now();
-            if now >= deadline {
-                status = PlanStatus::TimeLimit;
-                break;
+            if now >= self.deadline {
+                return (PlanStatus::TimeLimit, None);
             }
-            let remaining = deadline.duration_since(now).as_secs_f64();
-            let t_rrt = Instant::now();
-            let rrt_stop =
-                Termination::with_time_limit(cancel.clone(), s.rrt_time_limit.min(0.5 * remaining));
-            let r = grow_rrt(&space, round, &rrt_stop, t_start, events);
-            rrt_secs += t_rrt.elapsed().as_secs_f64();
-            let rrt_plan = (!r.segments.is_empty()).then(|| {
-                finished_plan(
-                    problem,
-                    sim,
-                    r.segments.clone(),
-                    self.name(),
-                    seed,
-                    false,
-                    &stop,
-                )
-            });
-            let mut e = StepEvent::note(
-                StepKind::Progress,
-                elapsed(),
-                format!(
-                    "round {}: rrt {}: {} iterations, tree of {} nodes, plan of {} segments{}",
-                    round + 1,
-                    if r.reached {
-                        "reached the goal region"
-                    } else {
-                        "did not reach the goal region"
-                    },
-                    r.iterations,
-                    r.nodes,
-                    r.segments.len(),
-                    rrt_plan.as_ref().map_or(String::new(), |p| format!(
-                        ", goal error {:.3e}",
-                        p.metrics.goal_gap.unwrap_or(f64::NAN)
-                    )),
-                ),
-            );
-            e.iterations = Some(r.iterations);
-            e.plan_duration_secs = rrt_plan.as_ref().map(Plan::duration_secs);
-            e.plan = rrt_plan.clone();
-            e.exploration = Some(r.tail.clone());
-            events.event(e);
+            let remaining = self.deadline.duration_since(now).as_secs_f64();
+            let (r, rrt_plan) = self.rrt_round(round, remaining, events);
             if r.status == PlanStatus::Cancelled {
-                status = PlanStatus::Cancelled;
-                break;
+                return (PlanStatus::Cancelled, None);
             }
             let Some(rrt_plan) = rrt_plan else { continue };
             let gap = rrt_plan.metrics.goal_gap.unwrap_or(f64::INFINITY);
-            if fallback
+            if self
+                .fallback
                 .as_ref()
                 .is_none_or(|(g, reached, _)| (r.reached, -gap) > (*reached, -*g))
             {
-                fallback = Some((gap, r.reached, rrt_plan));
+                self.fallback = Some((gap, r.reached, rrt_plan));
             }
-
-            let t_local = Instant::now();
-            let mut ls = LocalSettings::new(deadline);
-            ls.tolerance = s.tolerance;
-            ls.max_iterations = s.sqp_max_iterations;
-            ls.clearance_margin = s.local_clearance_margin;
-            ls.duration_weight = s.duration_weight;
-            ls.max_segment_duration = s.max_segment_duration;
-            let tolerance = s.tolerance;
-            let local = local_search_observed(problem, sim, r.segments, &ls, cancel, &mut |it| {
-                events.event(sqp_iteration_event(
-                    it,
-                    elapsed(),
-                    round as usize + 1,
-                    tolerance,
-                ));
-            });
-            local_secs += t_local.elapsed().as_secs_f64();
-            let ok = local.status == LocalStatus::Converged;
-            let mut e = StepEvent::note(
-                StepKind::LocalSearch,
-                elapsed(),
-                format!(
-                    "round {}: local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
-                    round + 1,
-                    local.status,
-                    local.iterations,
-                    local.violations.max(),
-                    local.segments.len(),
-                    local.min_clearance
-                ),
-            );
-            e.iterations = Some(local.iterations);
-            e.violations = Some(local.violations.clone());
-            e.within_tolerance = ok;
-            let local_plan = Plan::from_segments(local.segments.clone());
-            e.plan_duration_secs = Some(local_plan.duration_secs());
-            e.plan = Some(local_plan);
-            events.event(e);
-            if ok {
-                status = PlanStatus::Solved;
-                solved = Some(finished_plan(
-                    problem,
-                    sim,
-                    local.segments,
-                    self.name(),
-                    seed,
-                    true,
-                    &stop,
-                ));
-                break;
-            }
-            if local.status == LocalStatus::Cancelled {
-                status = PlanStatus::Cancelled;
-                break;
+            match self.snap(round, r.segments, events) {
+                Snap::Solved(plan) => return (PlanStatus::Solved, Some(plan)),
+                Snap::Cancelled => return (PlanStatus::Cancelled, None),
+                Snap::Failed => {}
             }
         }
+    }
+
+    /// Round `round`'s RRT, in at most `rrt_time_limit` and half of the
+    /// `remaining` time: its result and finished plan (none when the tree
+    /// is the root alone), reported by a `Progress` event.
+    fn rrt_round(
+        &mut self,
+        round: u64,
+        remaining: f64,
+        events: &mut dyn EventSink,
+    ) -> (TreeResult, Option<Plan>) {
+        let (s, space) = (self.s, &self.space);
+        let t_rrt = Instant::now();
+        let rrt_stop = Termination::with_time_limit(
+            self.cancel.clone(),
+            s.rrt_time_limit.min(0.5 * remaining),
+        );
+        let r = grow_rrt(space, round, &rrt_stop, self.t_start, events);
+        self.rrt_secs += t_rrt.elapsed().as_secs_f64();
+        let rrt_plan = (!r.segments.is_empty()).then(|| {
+            let (problem, sim) = (space.problem, space.sim);
+            let segments = r.segments.clone();
+            finished_plan(
+                problem,
+                sim,
+                segments,
+                self.planner,
+                s.rrt.seed,
+                false,
+                &self.stop,
+            )
+        });
+        let mut e = StepEvent::note(
+            StepKind::Progress,
+            self.elapsed(),
+            format!(
+                "round {}: rrt {}: {} iterations, tree of {} nodes, plan of {} segments{}",
+                round + 1,
+                if r.reached {
+                    "reached the goal region"
+                } else {
+                    "did not reach the goal region"
+                },
+                r.iterations,
+                r.nodes,
+                r.segments.len(),
+                rrt_plan.as_ref().map_or(String::new(), |p| format!(
+                    ", goal error {:.3e}",
+                    p.metrics.goal_gap.unwrap_or(f64::NAN)
+                )),
+            ),
+        );
+        e.iterations = Some(r.iterations);
+        e.plan_duration_secs = rrt_plan.as_ref().map(Plan::duration_secs);
+        e.plan = rrt_plan.clone();
+        e.exploration = Some(r.tail.clone());
+        events.event(e);
+        (r, rrt_plan)
+    }
+
+    /// The local search's settings, from the run's.
+    fn local_settings(&self) -> LocalSettings {
+        let s = self.s;
+        let mut ls = LocalSettings::new(self.deadline);
+        ls.tolerance = s.tolerance;
+        ls.max_iterations = s.sqp_max_iterations;
+        ls.clearance_margin = s.local_clearance_margin;
+        ls.duration_weight = s.duration_weight;
+        ls.max_segment_duration = s.max_segment_duration;
+        ls
+    }
+
+    /// Round `round`'s local search from `segments`, its iterations and
+    /// its end reported as events.
+    fn snap(&mut self, round: u64, segments: Vec<Segment>, events: &mut dyn EventSink) -> Snap {
+        let (problem, sim) = (self.space.problem, self.space.sim);
+        let t_local = Instant::now();
+        let ls = self.local_settings();
+        let (tolerance, t_start) = (self.s.tolerance, self.t_start);
+        let local = local_search_observed(problem, sim, segments, &ls, self.cancel, &mut |it| {
+            let elapsed = t_start.elapsed().as_secs_f64();
+            events.event(sqp_iteration_event(
+                it,
+                elapsed,
+                round as usize + 1,
+                tolerance,
+            ));
+        });
+        self.local_secs += t_local.elapsed().as_secs_f64();
+        let ok = local.status == LocalStatus::Converged;
+        let mut e = StepEvent::note(
+            StepKind::LocalSearch,
+            self.elapsed(),
+            format!(
+                "round {}: local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
+                round + 1,
+                local.status,
+                local.iterations,
+                local.violations.max(),
+                local.segments.len(),
+                local.min_clearance
+            ),
+        );
+        e.iterations = Some(local.iterations);
+        e.violations = Some(local.violations.clone());
+        e.within_tolerance = ok;
+        let local_plan = Plan::from_segments(local.segments.clone());
+        e.plan_duration_secs = Some(local_plan.duration_secs());
+        e.plan = Some(local_plan);
+        events.event(e);
+        if ok {
+            let seed = self.s.rrt.seed;
+            let plan = finished_plan(
+                problem,
+                sim,
+                local.segments,
+                self.planner,
+                seed,
+                true,
+                &self.stop,
+            );
+            Snap::Solved(plan)
+        } else if local.status == LocalStatus::Cancelled {
+            Snap::Cancelled
+        } else {
+            Snap::Failed
+        }
+    }
+
+    /// The end: the snapped plan, else the fallback (status `GoalRegion`
+    /// when it is in the goal region and the time limit ended the run),
+    /// through [`finish`].
+    fn end(
+        self,
+        status: PlanStatus,
+        solved: Option<Plan>,
+        events: &mut dyn EventSink,
+    ) -> PlanOutcome {
+        let (rrt_secs, local_secs) = (self.rrt_secs, self.local_secs);
         let timings = [
             ("rrt", rrt_secs),
             ("local", local_secs),
-            ("total", elapsed()),
+            ("total", self.elapsed()),
         ];
-        let (status, plan, what) = match (solved, fallback) {
+        let (status, plan, what) = match (solved, self.fallback) {
             (Some(p), _) => (status, Some(p), "snapped to the exact goal"),
             (None, Some((_, reached, p))) => {
                 let status = if reached && status == PlanStatus::TimeLimit {
@@ -276,9 +328,46 @@ impl RrtSqp {
         };
         let d = format!(
             "finished: {status:?} in {:.3} s (rrt {rrt_secs:.3} s, local search {local_secs:.3} s); {what}",
-            elapsed()
+            self.t_start.elapsed().as_secs_f64()
         );
-        Ok(finish(events, t_start, status, plan, d, &timings))
+        finish(events, self.t_start, status, plan, d, &timings)
+    }
+}
+
+impl RrtSqp {
+    /// Runs with settings: the setup, the rounds, the end.
+    pub fn solve_with(
+        &self,
+        problem: &Problem,
+        sim: &dyn Simulator,
+        s: &RrtSqpSettings,
+        cancel: &CancelToken,
+        events: &mut dyn EventSink,
+    ) -> Result<PlanOutcome, PlannerError> {
+        let t_start = Instant::now();
+        let (seed, tolerance) = (s.rrt.seed, s.tolerance);
+        let at_goal = |ev: &mut dyn EventSink| {
+            start_within_tolerance(problem, sim, self.name(), seed, tolerance, ev)
+        };
+        let hover = match prepare(problem, sim, t_start, events, at_goal)? {
+            Ok(h) => h,
+            Err(done) => return Ok(done),
+        };
+        let deadline = deadline_after(t_start, s.rrt.time_limit);
+        let mut rounds = Rounds {
+            space: Space::new(problem, sim, &s.rrt, hover),
+            s,
+            planner: self.name(),
+            cancel,
+            t_start,
+            deadline,
+            stop: Termination::new(cancel.clone()).until(Some(deadline)),
+            rrt_secs: 0.0,
+            local_secs: 0.0,
+            fallback: None,
+        };
+        let (status, solved) = rounds.run(events);
+        Ok(rounds.end(status, solved, events))
     }
 }
 

@@ -31,12 +31,12 @@
 //! same seed gives the same plan when `max_iterations`, not the time limit,
 //! ends the run.
 
-use crate::nn::NearIndex;
+use crate::kdtree::{KdTree, Layout};
 use crate::outcome::finished_plan;
 use crate::rng::Rng;
-use crate::rrt::{
-    Node, SamplingSettings, Space, attaching, finish, path_to, prepare, start_in_goal_region,
-    tree_lines, validate_params,
+use crate::rrt::{SamplingSettings, validate_params};
+use crate::tree::{
+    Node, Space, attaching, finish, path_to, prepare, start_in_goal_region, tree_lines,
 };
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
@@ -101,17 +101,34 @@ pub struct Sst;
 /// The tree, its active set and the witnesses.
 struct Forest {
     nodes: Vec<Node>,
-    points: NearIndex,
+    points: KdTree<12>,
     /// Active: may be selected for extension.
     active: Vec<bool>,
     /// Still in the tree (inactive leaves are removed).
     alive: Vec<bool>,
     children: Vec<u32>,
-    witnesses: NearIndex,
+    witnesses: KdTree<12>,
     representative: Vec<Option<usize>>,
 }
 
 impl Forest {
+    /// The root alone, at the start (scaled: `root_point`), its own
+    /// witness's representative.
+    fn new(root: Node, root_point: [f64; 12]) -> Self {
+        let mut f = Forest {
+            nodes: vec![root],
+            points: KdTree::new(Layout::Widest),
+            active: vec![true],
+            alive: vec![true],
+            children: vec![0],
+            witnesses: KdTree::new(Layout::Widest),
+            representative: vec![Some(0)],
+        };
+        f.points.push(root_point);
+        f.witnesses.push(root_point);
+        f
+    }
+
     /// Best-first selection (Algorithm 3 of the paper).
     fn select(&self, target: &[f64; 12], radius2: f64, budget: usize) -> usize {
         let mut best_near: Option<(f64, usize)> = None;
@@ -132,9 +149,30 @@ impl Forest {
         }
     }
 
-    /// The nearest witness and its squared distance.
-    fn nearest_witness(&self, q: &[f64; 12]) -> Option<(usize, f64)> {
-        self.witnesses.nearest(q, |_| true)
+    /// The witness of `point`: the nearest one when it lies within squared
+    /// distance `witness2`, else a new witness at `point` (with no
+    /// representative yet).
+    fn witness_of(&mut self, point: [f64; 12], witness2: f64) -> usize {
+        match self.witnesses.nearest(&point, |_| true) {
+            Some((w, d)) if d <= witness2 => w,
+            _ => {
+                self.representative.push(None);
+                self.witnesses.push(point)
+            }
+        }
+    }
+
+    /// Adds `node` (scaled: `point`) as a child of its parent, active, and
+    /// returns its index.
+    fn add(&mut self, node: Node, point: [f64; 12]) -> usize {
+        let parent = node.parent.unwrap_or(0);
+        self.nodes.push(node);
+        self.points.push(point);
+        self.active.push(true);
+        self.alive.push(true);
+        self.children.push(0);
+        self.children[parent] += 1;
+        self.nodes.len() - 1
     }
 
     /// Makes `node` inactive and removes inactive leaves up the tree
@@ -151,10 +189,228 @@ impl Forest {
             x = parent;
         }
     }
+
+    /// Nodes still in the tree.
+    fn in_tree(&self) -> usize {
+        self.alive.iter().filter(|a| **a).count()
+    }
+}
+
+/// One run of SST: the forest and what the run has found so far.
+struct SstRun<'a> {
+    space: Space<'a>,
+    s: &'a SstSettings,
+    t_start: Instant,
+    f: Forest,
+    rng: Rng,
+    /// Squared selection and witness radii.
+    radius2: f64,
+    witness2: f64,
+    /// The best plan so far: its duration and segments.
+    best: Option<(f64, Vec<Segment>)>,
+    /// The node nearest the goal, with its weighted distance.
+    closest: (f64, usize),
+    improvements: usize,
+    iterations: usize,
+    /// Nodes before this one were sent as exploration lines (pruned nodes
+    /// stay drawn: the lines show what was explored).
+    sent: usize,
+}
+
+impl<'a> SstRun<'a> {
+    /// The setup: the forest of the root alone, the random stream of the
+    /// seed.
+    fn new(space: Space<'a>, s: &'a SstSettings, t_start: Instant) -> Self {
+        let problem = space.problem;
+        let root = Node {
+            state: problem.start,
+            parent: None,
+            segment: Segment {
+                start: problem.start,
+                actuators: Actuators::uniform(space.hover),
+                duration: 0.0,
+            },
+            cost: 0.0,
+        };
+        let f = Forest::new(root, space.scaled(&problem.start));
+        Self {
+            closest: (space.goal_distance(&problem.start), 0),
+            rng: Rng::for_item(s.sampling.seed, 4, 0),
+            space,
+            s,
+            t_start,
+            f,
+            radius2: s.selection_radius.powi(2),
+            witness2: s.witness_radius.powi(2),
+            best: None,
+            improvements: 0,
+            iterations: 0,
+            sent: 1,
+        }
+    }
+
+    fn elapsed(&self) -> f64 {
+        self.t_start.elapsed().as_secs_f64()
+    }
+
+    /// The extension loop, until `stop` fires or a limit is reached; the
+    /// status it ends with.
+    fn grow(&mut self, stop: &Termination, events: &mut dyn EventSink) -> PlanStatus {
+        let ss = &self.s.sampling;
+        loop {
+            if let Some(why) = stop.stop() {
+                break why.status();
+            }
+            if (self.s.max_iterations > 0 && self.iterations >= self.s.max_iterations)
+                || self.f.nodes.len() >= ss.max_nodes
+            {
+                break PlanStatus::IterationLimit;
+            }
+            self.iterations += 1;
+            if self.iterations.is_multiple_of(ss.progress_every) {
+                let e = self.progress_event();
+                events.event(e);
+            }
+            self.extend(events);
+        }
+    }
+
+    /// A `Progress` event with the tree's lines since the last one.
+    fn progress_event(&mut self) -> StepEvent {
+        let active = self.f.active.iter().filter(|a| **a).count();
+        let mut e = StepEvent::note(
+            StepKind::Progress,
+            self.elapsed(),
+            format!(
+                "{} iterations: {active} active nodes, {} in the tree, {} witnesses; best plan {}",
+                self.iterations,
+                self.f.in_tree(),
+                self.f.witnesses.len(),
+                self.best
+                    .as_ref()
+                    .map_or("none yet".to_string(), |b| format!("{:.3} s", b.0))
+            ),
+        );
+        e.iterations = Some(self.iterations);
+        e.exploration = Some(tree_lines(&self.f.nodes, self.sent));
+        self.sent = self.f.nodes.len();
+        e
+    }
+
+    /// One iteration: sample, select best-first, propagate; the new node is
+    /// kept when it beats the best plan (branch and bound) and its
+    /// witness's representative, which it then replaces.
+    fn extend(&mut self, events: &mut dyn EventSink) {
+        let space = &self.space;
+        let (sampled, controls) = space.sample_state(&mut self.rng);
+        let target = space.scaled(&sampled);
+        let budget = space.s.nearest_budget();
+        let sel = self.f.select(&target, self.radius2, budget);
+        let from = self.f.nodes[sel].state;
+        let Some(ext) = space.extend(&from, &target, controls, &mut self.rng) else {
+            return;
+        };
+        let cost = self.f.nodes[sel].cost + ext.segment.duration;
+        if self.best.as_ref().is_some_and(|(c, _)| cost >= *c) {
+            return;
+        }
+        let point = space.scaled(&ext.end);
+        let witness = self.f.witness_of(point, self.witness2);
+        let peer = self.f.representative[witness];
+        if peer.is_some_and(|p| self.f.nodes[p].cost <= cost) {
+            return;
+        }
+        let node = Node {
+            state: ext.end,
+            parent: Some(sel),
+            segment: ext.segment,
+            cost,
+        };
+        let i = self.f.add(node, point);
+        if let Some(p) = peer {
+            self.f.prune(p);
+        }
+        self.f.representative[witness] = Some(i);
+        let dist = self.space.goal_distance(&ext.end);
+        if dist < self.closest.0 {
+            self.closest = (dist, i);
+        }
+        if ext.reaches_goal {
+            self.improved(i, cost, events);
+        }
+    }
+
+    /// The improvement: node `i`, in the goal region at `cost`, is the best
+    /// plan so far; a `Progress` event carries it.
+    fn improved(&mut self, i: usize, cost: f64, events: &mut dyn EventSink) {
+        let segments = path_to(&self.f.nodes, i);
+        self.improvements += 1;
+        let plan = Plan::from_segments(segments.clone());
+        let mut e = StepEvent::note(
+            StepKind::Progress,
+            self.elapsed(),
+            format!(
+                "better plan #{}: {cost:.3} s in {} segments (iteration {}, {} nodes)",
+                self.improvements,
+                segments.len(),
+                self.iterations,
+                self.f.nodes.len()
+            ),
+        );
+        e.iterations = Some(self.iterations);
+        e.plan_duration_secs = Some(cost);
+        e.within_tolerance = true;
+        e.plan = Some(plan);
+        events.event(e);
+        self.best = Some((cost, segments));
+    }
+
+    /// The end: the best plan (in the goal region, whatever stopped the
+    /// run), else the path to the node nearest the goal, through
+    /// [`finish`].
+    fn end(
+        self,
+        status: PlanStatus,
+        planner: &str,
+        stop: &Termination,
+        events: &mut dyn EventSink,
+    ) -> PlanOutcome {
+        let total = self.elapsed();
+        let (problem, sim, seed) = (self.space.problem, self.space.sim, self.s.sampling.seed);
+        let (status, segments) = match self.best {
+            Some((_, segments)) => (PlanStatus::GoalRegion, segments),
+            None => (status, path_to(&self.f.nodes, self.closest.1)),
+        };
+        // Not within tolerance of the goal state: at best in its region.
+        let plan = (!segments.is_empty())
+            .then(|| finished_plan(problem, sim, segments, planner, seed, false, stop));
+        let description = format!(
+            "finished: {status:?} in {total:.3} s after {} iterations; {} nodes made, {} in the tree, {} witnesses; {} better plans{}",
+            self.iterations,
+            self.f.nodes.len(),
+            self.f.in_tree(),
+            self.f.witnesses.len(),
+            self.improvements,
+            plan.as_ref().map_or(String::new(), |p| format!(
+                "; plan of {} segments, {:.3} s, goal error {:.3e}",
+                p.segments.len(),
+                p.duration_secs(),
+                p.metrics.goal_gap.unwrap_or(f64::NAN)
+            )),
+        );
+        finish(
+            &mut attaching(events, tree_lines(&self.f.nodes, self.sent)),
+            self.t_start,
+            status,
+            plan,
+            description,
+            &[("total", total)],
+        )
+    }
 }
 
 impl Sst {
-    /// Runs with settings.
+    /// Runs with settings: the setup, the extension loop, the end.
     pub fn solve_with(
         &self,
         problem: &Problem,
@@ -164,191 +420,17 @@ impl Sst {
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
         let t_start = Instant::now();
-        let elapsed = || t_start.elapsed().as_secs_f64();
         let ss = &s.sampling;
-        let hover = match prepare(problem, sim)? {
+        let at_goal =
+            |ev: &mut dyn EventSink| start_in_goal_region(problem, sim, self.name(), ss, ev);
+        let hover = match prepare(problem, sim, t_start, events, at_goal)? {
             Ok(h) => h,
-            Err(e) => {
-                let d = format!("finished: NotFound; no hover actuator value: {e}");
-                return Ok(finish(events, t_start, PlanStatus::NotFound, None, d, &[]));
-            }
+            Err(done) => return Ok(done),
         };
-        if let Some(done) = start_in_goal_region(problem, sim, self.name(), ss, events) {
-            return Ok(done);
-        }
-        let space = Space::new(problem, sim, ss, hover);
         let stop = Termination::with_time_limit(cancel.clone(), ss.time_limit);
-        let mut rng = Rng::for_item(ss.seed, 4, 0);
-        let root_point = space.scaled(&problem.start);
-        let mut f = Forest {
-            nodes: vec![Node {
-                state: problem.start,
-                parent: None,
-                segment: Segment {
-                    start: problem.start,
-                    actuators: Actuators::uniform(hover),
-                    duration: 0.0,
-                },
-                cost: 0.0,
-            }],
-            points: NearIndex::new(),
-            active: vec![true],
-            alive: vec![true],
-            children: vec![0],
-            witnesses: NearIndex::new(),
-            representative: vec![Some(0)],
-        };
-        f.points.push(root_point);
-        f.witnesses.push(root_point);
-        let (radius2, witness2) = (s.selection_radius.powi(2), s.witness_radius.powi(2));
-        let mut best: Option<(f64, Vec<Segment>)> = None;
-        let mut closest = (space.goal_distance(&problem.start), 0usize);
-        let mut improvements = 0usize;
-        let mut iterations = 0usize;
-        // Nodes before this one were sent as exploration lines (pruned
-        // nodes stay drawn: the lines show what was explored).
-        let mut sent = 1usize;
-        let status = loop {
-            if let Some(why) = stop.stop() {
-                break why.status();
-            }
-            if (s.max_iterations > 0 && iterations >= s.max_iterations)
-                || f.nodes.len() >= ss.max_nodes
-            {
-                break PlanStatus::IterationLimit;
-            }
-            iterations += 1;
-            if iterations.is_multiple_of(ss.progress_every) {
-                let active = f.active.iter().filter(|a| **a).count();
-                let mut e = StepEvent::note(
-                    StepKind::Progress,
-                    elapsed(),
-                    format!(
-                        "{iterations} iterations: {active} active nodes, {} in the tree, {} witnesses; best plan {}",
-                        f.alive.iter().filter(|a| **a).count(),
-                        f.witnesses.len(),
-                        best.as_ref()
-                            .map_or("none yet".to_string(), |b| format!("{:.3} s", b.0))
-                    ),
-                );
-                e.iterations = Some(iterations);
-                e.exploration = Some(tree_lines(&f.nodes, sent));
-                sent = f.nodes.len();
-                events.event(e);
-            }
-            let (sampled, controls) = space.sample_state(&mut rng);
-            let target = space.scaled(&sampled);
-            let sel = f.select(&target, radius2, ss.nearest_budget());
-            let Some(ext) = space.extend(&f.nodes[sel].state, &target, controls, &mut rng) else {
-                continue;
-            };
-            let cost = f.nodes[sel].cost + ext.segment.duration;
-            if best.as_ref().is_some_and(|(c, _)| cost >= *c) {
-                continue;
-            }
-            let point = space.scaled(&ext.end);
-            let witness = match f.nearest_witness(&point) {
-                Some((w, d)) if d <= witness2 => w,
-                _ => {
-                    f.representative.push(None);
-                    f.witnesses.push(point)
-                }
-            };
-            let peer = f.representative[witness];
-            if peer.is_some_and(|p| f.nodes[p].cost <= cost) {
-                continue;
-            }
-            f.nodes.push(Node {
-                state: ext.end,
-                parent: Some(sel),
-                segment: ext.segment,
-                cost,
-            });
-            f.points.push(point);
-            f.active.push(true);
-            f.alive.push(true);
-            f.children.push(0);
-            f.children[sel] += 1;
-            let i = f.nodes.len() - 1;
-            if let Some(p) = peer {
-                f.prune(p);
-            }
-            f.representative[witness] = Some(i);
-            let dist = space.goal_distance(&ext.end);
-            if dist < closest.0 {
-                closest = (dist, i);
-            }
-            if ext.reaches_goal {
-                let segments = path_to(&f.nodes, i);
-                improvements += 1;
-                let plan = Plan::from_segments(segments.clone());
-                let mut e = StepEvent::note(
-                    StepKind::Progress,
-                    elapsed(),
-                    format!(
-                        "better plan #{improvements}: {cost:.3} s in {} segments (iteration {iterations}, {} nodes)",
-                        segments.len(),
-                        f.nodes.len()
-                    ),
-                );
-                e.iterations = Some(iterations);
-                e.plan_duration_secs = Some(cost);
-                e.within_tolerance = true;
-                e.plan = Some(plan);
-                events.event(e);
-                best = Some((cost, segments));
-            }
-        };
-        let total = elapsed();
-        let (status, plan) = match best {
-            Some((_, segments)) => {
-                // In the goal region, whatever stopped the run.
-                let _ = status;
-                (
-                    PlanStatus::GoalRegion,
-                    // Not within tolerance of the goal state: in its region.
-                    Some(finished_plan(
-                        problem,
-                        sim,
-                        segments,
-                        self.name(),
-                        ss.seed,
-                        false,
-                        &stop,
-                    )),
-                )
-            }
-            None => {
-                let segments = path_to(&f.nodes, closest.1);
-                (
-                    status,
-                    (!segments.is_empty()).then(|| {
-                        finished_plan(problem, sim, segments, self.name(), ss.seed, false, &stop)
-                    }),
-                )
-            }
-        };
-        let description = format!(
-            "finished: {status:?} in {total:.3} s after {iterations} iterations; {} nodes made, {} in the tree, {} witnesses; {} better plans{}",
-            f.nodes.len(),
-            f.alive.iter().filter(|a| **a).count(),
-            f.witnesses.len(),
-            improvements,
-            plan.as_ref().map_or(String::new(), |p| format!(
-                "; plan of {} segments, {:.3} s, goal error {:.3e}",
-                p.segments.len(),
-                p.duration_secs(),
-                p.metrics.goal_gap.unwrap_or(f64::NAN)
-            )),
-        );
-        Ok(finish(
-            &mut attaching(events, tree_lines(&f.nodes, sent)),
-            t_start,
-            status,
-            plan,
-            description,
-            &[("total", total)],
-        ))
+        let mut run = SstRun::new(Space::new(problem, sim, ss, hover), s, t_start);
+        let status = run.grow(&stop, events);
+        Ok(run.end(status, self.name(), &stop, events))
     }
 }
 

@@ -1,0 +1,181 @@
+//! The tree machinery shared by the sampling planners [`rrt`](crate::rrt),
+//! [`sst`](crate::sst) and [`rrt+sqp`](crate::rrt_sqp): the state space
+//! ([`Space`]: distance, sampler, validated propagation), the tree's
+//! [`Node`]s and the path from the root, the RRT loop ([`grow_rrt`]), and
+//! how a run begins ([`prepare`]) and ends ([`finish`], the one `Finished`
+//! event; the plan itself is [`finished_plan`](crate::outcome::finished_plan)).
+//!
+//! **Invariant.** Node 0 is the root at the problem's start; every other
+//! node's state is the last sample of its segment's simulation from its
+//! parent's state (the state `check_plan` computes), so the segments from
+//! the root to any node join exactly.
+
+mod end;
+mod space;
+
+pub(crate) use end::{attaching, deadline_after, finish, prepare, start_in_goal_region};
+pub(crate) use space::Space;
+
+use crate::kdtree::{KdTree, Layout};
+use crate::rng::Rng;
+use quadplan_core::{
+    Actuators, EventSink, Exploration, ExplorationLayer, PlanStatus, Segment, State, StepEvent,
+    StepKind, Termination,
+};
+use std::time::Instant;
+
+/// A node of a tree: its state and the segment that reached it from its
+/// parent.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Node {
+    pub state: State,
+    pub parent: Option<usize>,
+    /// The segment from the parent's state to `state` (unused at the root).
+    pub segment: Segment,
+    /// Time from the root, s.
+    pub cost: f64,
+}
+
+/// The segments from the root to `node`.
+pub(crate) fn path_to(nodes: &[Node], mut node: usize) -> Vec<Segment> {
+    let mut out = Vec::new();
+    while let Some(p) = nodes[node].parent {
+        out.push(nodes[node].segment);
+        node = p;
+    }
+    out.reverse();
+    out
+}
+
+/// What a finished tree search hands back.
+pub(crate) struct TreeResult {
+    /// How it ended.
+    pub status: PlanStatus,
+    /// The segments of the plan: into the goal region when `reached`, else to
+    /// the node nearest the goal (empty when the tree is only the root).
+    pub segments: Vec<Segment>,
+    /// Whether the plan ends in the goal region.
+    pub reached: bool,
+    /// Tree size at the end.
+    pub nodes: usize,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Time in nearest-neighbour scans, s.
+    pub nearest_secs: f64,
+    /// The tree edges not yet sent in a progress event.
+    pub tail: Exploration,
+}
+
+/// The RRT loop; `deadline` bounds it (the caller's time limit, or a share
+/// of it).
+/// `round` picks the random stream (0 for `rrt`; `rrt+sqp` grows a fresh
+/// tree each round).
+pub(crate) fn grow_rrt(
+    space: &Space<'_>,
+    round: u64,
+    stop: &Termination,
+    t_start: Instant,
+    events: &mut dyn EventSink,
+) -> TreeResult {
+    let s = space.s;
+    let problem = space.problem;
+    let mut rng = Rng::for_item(s.seed, 3, round);
+    let root = Node {
+        state: problem.start,
+        parent: None,
+        segment: Segment {
+            start: problem.start,
+            actuators: Actuators::uniform(space.hover),
+            duration: 0.0,
+        },
+        cost: 0.0,
+    };
+    let mut nodes = vec![root];
+    let mut points = KdTree::new(Layout::Widest);
+    points.push(space.scaled(&problem.start));
+    let mut closest = (space.goal_distance(&problem.start), 0usize);
+    let mut nearest_secs = 0.0;
+    let mut iterations = 0usize;
+    // Nodes before this one were sent as exploration lines.
+    let mut sent = 1usize;
+    let status = loop {
+        if let Some(why) = stop.stop() {
+            break why.status();
+        }
+        if nodes.len() >= s.max_nodes {
+            break PlanStatus::IterationLimit;
+        }
+        iterations += 1;
+        let (sampled, controls) = space.sample_state(&mut rng);
+        let target = space.scaled(&sampled);
+        let t = Instant::now();
+        let near = points
+            .nearest_within_budget(&target, |_| true, s.nearest_budget())
+            .map_or(0, |b| b.0);
+        nearest_secs += t.elapsed().as_secs_f64();
+        if let Some(ext) = space.extend(&nodes[near].state, &target, controls, &mut rng) {
+            let cost = nodes[near].cost + ext.segment.duration;
+            nodes.push(Node {
+                state: ext.end,
+                parent: Some(near),
+                segment: ext.segment,
+                cost,
+            });
+            points.push(space.scaled(&ext.end));
+            let i = nodes.len() - 1;
+            let dist = space.goal_distance(&ext.end);
+            if dist < closest.0 {
+                closest = (dist, i);
+            }
+            if ext.reaches_goal {
+                return TreeResult {
+                    status: PlanStatus::GoalRegion,
+                    segments: path_to(&nodes, i),
+                    reached: true,
+                    nodes: nodes.len(),
+                    iterations,
+                    nearest_secs,
+                    tail: tree_lines(&nodes, sent),
+                };
+            }
+        }
+        if iterations.is_multiple_of(s.progress_every) {
+            let mut e = StepEvent::note(
+                StepKind::Progress,
+                t_start.elapsed().as_secs_f64(),
+                format!(
+                    "{iterations} iterations, tree of {} nodes; nearest to the goal at weighted distance {:.3}",
+                    nodes.len(),
+                    closest.0
+                ),
+            );
+            e.iterations = Some(iterations);
+            e.exploration = Some(tree_lines(&nodes, sent));
+            sent = nodes.len();
+            events.event(e);
+        }
+    };
+    TreeResult {
+        status,
+        segments: path_to(&nodes, closest.1),
+        reached: false,
+        nodes: nodes.len(),
+        iterations,
+        nearest_secs,
+        tail: tree_lines(&nodes, sent),
+    }
+}
+
+/// The tree edges of `nodes[from..]` as exploration lines (each from its
+/// segment's start to the node's state); a new tree when `from` is 1 (the
+/// root has no edge).
+pub(crate) fn tree_lines(nodes: &[Node], from: usize) -> Exploration {
+    Exploration::from_pairs(
+        ExplorationLayer::Tree,
+        from <= 1,
+        nodes
+            .iter()
+            .skip(from.max(1))
+            .map(|n| (n.segment.start.pos_in_world, n.state.pos_in_world)),
+    )
+}
