@@ -2,7 +2,7 @@
 //! `control::RRT`, and the settings of every sampling planner
 //! ([`SamplingSettings`]); the tree machinery it shares with
 //! [`sst`](crate::sst) and [`rrt+sqp`](crate::rrt_sqp) is in
-//! [`tree`](crate::tree).
+//! module `tree`.
 //!
 //! Each iteration samples a state in the state space (positions uniform in
 //! the workspace bounds, attitude, velocity and body rate uniform within

@@ -39,9 +39,9 @@ use crate::tree::{
     Node, Space, attaching, finish, path_to, prepare, start_in_goal_region, tree_lines,
 };
 use quadplan_core::{
-    Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
-    PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, StepEvent,
-    StepKind, Termination,
+    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome,
+    PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, StepEvent, StepKind,
+    Termination,
 };
 use std::time::Instant;
 
@@ -222,17 +222,7 @@ impl<'a> SstRun<'a> {
     /// seed.
     fn new(space: Space<'a>, s: &'a SstSettings, t_start: Instant) -> Self {
         let problem = space.problem;
-        let root = Node {
-            state: problem.start,
-            parent: None,
-            segment: Segment {
-                start: problem.start,
-                actuators: Actuators::uniform(space.hover),
-                duration: 0.0,
-            },
-            cost: 0.0,
-        };
-        let f = Forest::new(root, space.scaled(&problem.start));
+        let f = Forest::new(Node::root(&space), space.scaled(&problem.start));
         Self {
             closest: (space.goal_distance(&problem.start), 0),
             rng: Rng::for_item(s.sampling.seed, 4, 0),

@@ -36,6 +36,24 @@ pub(crate) struct Node {
     pub cost: f64,
 }
 
+impl Node {
+    /// The root of a tree in `space`: the problem's start, reached by a
+    /// segment of 0 s at hover.
+    pub fn root(space: &Space<'_>) -> Self {
+        let start = space.problem.start;
+        Node {
+            state: start,
+            parent: None,
+            segment: Segment {
+                start,
+                actuators: Actuators::uniform(space.hover),
+                duration: 0.0,
+            },
+            cost: 0.0,
+        }
+    }
+}
+
 /// The segments from the root to `node`.
 pub(crate) fn path_to(nodes: &[Node], mut node: usize) -> Vec<Segment> {
     let mut out = Vec::new();
@@ -80,16 +98,7 @@ pub(crate) fn grow_rrt(
     let s = space.s;
     let problem = space.problem;
     let mut rng = Rng::for_item(s.seed, 3, round);
-    let root = Node {
-        state: problem.start,
-        parent: None,
-        segment: Segment {
-            start: problem.start,
-            actuators: Actuators::uniform(space.hover),
-            duration: 0.0,
-        },
-        cost: 0.0,
-    };
+    let root = Node::root(space);
     let mut nodes = vec![root];
     let mut points = KdTree::new(Layout::Widest);
     points.push(space.scaled(&problem.start));
