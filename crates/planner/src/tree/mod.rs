@@ -84,8 +84,8 @@ pub(crate) struct TreeResult {
     pub tail: Exploration,
 }
 
-/// The RRT loop; `deadline` bounds it (the caller's time limit, or a share
-/// of it).
+/// The RRT loop, until a node reaches the goal region, `stop` fires (the
+/// caller's time limit, or a share of it) or the tree has `max_nodes`.
 /// `round` picks the random stream (0 for `rrt`; `rrt+sqp` grows a fresh
 /// tree each round).
 pub(crate) fn grow_rrt(
