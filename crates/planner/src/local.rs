@@ -186,6 +186,33 @@ pub struct SqpIterate<'a> {
     pub trust_radius: f64,
 }
 
+impl LocalResult {
+    /// The `local_search` step event of this result; `round` (from 1)
+    /// names the local search in the description.
+    pub fn event(&self, elapsed_secs: f64, round: usize) -> quadplan_core::StepEvent {
+        let plan = Plan::from_segments(self.segments.clone());
+        let mut e = quadplan_core::StepEvent::note(
+            quadplan_core::StepKind::LocalSearch,
+            elapsed_secs,
+            format!(
+                "round {round}: local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
+                self.status,
+                self.iterations,
+                self.violations.max(),
+                self.segments.len(),
+                self.min_clearance
+            ),
+        );
+        e.iterations = Some(self.iterations);
+        e.violations = Some(self.violations.clone());
+        e.plan_duration_secs = Some(plan.duration_secs());
+        e.within_tolerance = self.status == LocalStatus::Converged;
+        e.plan = Some(plan);
+        e.min_clearance_m = Some(self.min_clearance);
+        e
+    }
+}
+
 /// The `sqp_iteration` step event of an iterate; `round` (from 1) names the
 /// local search in the description, `tolerance` decides `within_tolerance`.
 pub fn sqp_iteration_event(

@@ -18,7 +18,7 @@
 
 use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
 use crate::outcome::{finished_plan, start_within_tolerance};
-use crate::rrt::{SamplingSettings, validate_params};
+use crate::tree::{SamplingSettings, validate_params};
 use crate::tree::{Space, TreeResult, deadline_after, finish, grow_rrt, prepare};
 use quadplan_core::{
     CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome,
@@ -227,25 +227,7 @@ impl<'a> Rounds<'a> {
         });
         self.local_secs += t_local.elapsed().as_secs_f64();
         let ok = local.status == LocalStatus::Converged;
-        let mut e = StepEvent::note(
-            StepKind::LocalSearch,
-            self.elapsed(),
-            format!(
-                "round {}: local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
-                round + 1,
-                local.status,
-                local.iterations,
-                local.violations.max(),
-                local.segments.len(),
-                local.min_clearance
-            ),
-        );
-        e.iterations = Some(local.iterations);
-        e.violations = Some(local.violations.clone());
-        e.within_tolerance = ok;
-        let local_plan = Plan::from_segments(local.segments.clone());
-        e.plan_duration_secs = Some(local_plan.duration_secs());
-        e.plan = Some(local_plan);
+        let e = local.event(self.elapsed(), round as usize + 1);
         events.event(e);
         if ok {
             let seed = self.s.rrt.seed;

@@ -34,10 +34,10 @@
 use crate::kdtree::{KdTree, Layout};
 use crate::outcome::finished_plan;
 use crate::rng::Rng;
-use crate::rrt::{SamplingSettings, validate_params};
 use crate::tree::{
     Node, Space, attaching, finish, path_to, prepare, start_in_goal_region, tree_lines,
 };
+use crate::tree::{SamplingSettings, validate_params};
 use quadplan_core::{
     CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome,
     PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, StepEvent, StepKind,

@@ -360,36 +360,9 @@ impl<'a> Run<'a> {
         );
         self.times.sensitivities += r.sensitivity_secs;
         self.times.qp += r.qp_secs;
-        self.local_search_event(&r);
-        r
-    }
-
-    /// The `local_search` event of a round's result.
-    fn local_search_event(&mut self, r: &LocalResult) {
-        let plan = Plan::from_segments(r.segments.clone());
-        let e = StepEvent {
-            kind: StepKind::LocalSearch,
-            elapsed_secs: self.elapsed(),
-            description: format!(
-                "round {}: local search {:?} after {} SQP iterations; largest gap {:.3e}, {} segments, min clearance {:.3} m",
-                self.round + 1,
-                r.status,
-                r.iterations,
-                r.violations.max(),
-                r.segments.len(),
-                r.min_clearance
-            ),
-            iterations: Some(r.iterations),
-            violations: Some(r.violations.clone()),
-            plan_duration_secs: Some(plan.duration_secs()),
-            within_tolerance: r.status == LocalStatus::Converged,
-            plan: Some(plan),
-            min_clearance_m: Some(r.min_clearance),
-            trust_radius: None,
-            exploration: None,
-            timings: Default::default(),
-        };
+        let e = r.event(self.elapsed(), self.round + 1);
         self.events.event(e);
+        r
     }
 
     /// SPEC step 5: penalise this candidate's gaps, add segments.

@@ -2,8 +2,8 @@
 //! hover found (or the run ends at once), the start already in the goal,
 //! and the one `Finished` event every run ends with.
 
+use super::SamplingSettings;
 use crate::outcome::{already_at_goal, metrics_violations};
-use crate::rrt::SamplingSettings;
 use quadplan_core::{
     EventSink, Exploration, Plan, PlanOutcome, PlanStatus, PlannerError, Problem, Simulator,
     StepEvent, StepKind,

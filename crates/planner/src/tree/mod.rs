@@ -11,9 +11,12 @@
 //! the root to any node join exactly.
 
 mod end;
+mod settings;
 mod space;
 
 pub(crate) use end::{attaching, deadline_after, finish, prepare, start_in_goal_region};
+pub(crate) use settings::validate_params;
+pub use settings::{GoalRegion, SamplingSettings};
 pub(crate) use space::Space;
 
 use crate::kdtree::{KdTree, Layout};

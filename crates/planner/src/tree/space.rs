@@ -2,8 +2,8 @@
 //! the state sampler, the random controls around hover and the validated
 //! propagation that cuts a segment where it enters the goal region.
 
+use super::SamplingSettings;
 use crate::rng::Rng;
-use crate::rrt::SamplingSettings;
 use quadplan_core::check::sample_plan;
 use quadplan_core::math::Vec3;
 use quadplan_core::{Actuators, ClearanceRule, Plan, Problem, Segment, Simulator, State};
