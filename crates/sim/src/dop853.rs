@@ -21,6 +21,7 @@
 // that they can be compared with the source; the compiler rounds them.
 #![allow(clippy::excessive_precision)]
 
+use crate::adaptive::{self, RungeKuttaPair};
 use crate::rk45::{Control, IntegrationError, OdeSystem, Solution, Stats};
 
 // Coefficients of Hairer's `dop853` (the nodes c_i are not needed: the
@@ -292,154 +293,73 @@ impl<const N: usize, S: OdeSystem<N>> Dop853Step<'_, N, S> {
     }
 }
 
-/// `Σ (v_i / sk_i)²` over the first `dim` components, with `sk` from `y0`.
-#[inline]
-fn weighted_sum_sq<const N: usize>(v: &[f64; N], y0: &[f64; N], c: &Control) -> f64 {
-    let mut sum = 0.0;
-    for (vi, yi) in v.iter().zip(y0).take(c.error_dim) {
-        let sk = c.abs_tol + c.rel_tol * yi.abs();
-        sum += (vi / sk).powi(2);
-    }
-    sum
+/// The stages of the 8(5,3) pair: 0..=11 of the method, 12 `F` at the
+/// step's end (FSAL).
+pub struct Dop853<const N: usize> {
+    k: Stages<N>,
+    /// The state at the current stage, then the 8th-order increment.
+    yt: [f64; N],
 }
 
-/// Hairer's initial step for order 8: from the sizes of `y0`, `F(y0)` and
-/// an estimate of the second derivative, `h` with `h⁸·max(‖y'‖, ‖y''‖) ≈ 0.01`.
-fn initial_step<const N: usize, S: OdeSystem<N>>(
-    sys: &S,
-    y0: &[f64; N],
-    f0: &[f64; N],
-    t_end: f64,
-    c: &Control,
-    stats: &mut Stats,
-) -> f64 {
-    let n = c.error_dim.min(N) as f64;
-    let dnf = weighted_sum_sq(f0, y0, c) / n;
-    let dny = weighted_sum_sq(y0, y0, c) / n;
-    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
-        1e-6
-    } else {
-        (dny / dnf).sqrt() * 0.01
-    };
-    h = h.min(c.max_step).min(t_end);
-    let mut y1 = [0.0; N];
-    for ((y1, y0), f0) in y1.iter_mut().zip(y0).zip(f0) {
-        *y1 = y0 + h * f0;
-    }
-    let mut f1 = [0.0; N];
-    sys.eval(&y1, &mut f1);
-    stats.evaluations += 1;
-    let mut diff = [0.0; N];
-    for ((d, f1), f0) in diff.iter_mut().zip(&f1).zip(f0) {
-        *d = f1 - f0;
-    }
-    let der2 = (weighted_sum_sq(&diff, y0, c) / n).sqrt() / h;
-    let der12 = der2.max(dnf.sqrt());
-    let h1 = if der12 <= 1e-15 || !der12.is_finite() {
-        (h * 1e-3).max(1e-6)
-    } else {
-        (0.01 / der12).powf(1.0 / 8.0)
-    };
-    (100.0 * h).min(h1).min(c.max_step)
-}
-
-/// Integrates `y' = F(y)` from `y(0) = y0` to `t_end ≥ 0` with DOP853,
-/// landing exactly on `t_end`. `observer` sees every accepted step (for
-/// dense output). Same contract as [`rk45::integrate`](crate::rk45::integrate).
-#[allow(clippy::needless_range_loop)] // Index loops over several arrays of length N read as the formulas and vectorise.
-pub fn integrate<const N: usize, S, O>(
-    sys: &S,
-    y0: &[f64; N],
-    t_end: f64,
-    c: &Control,
-    mut observer: O,
-) -> Result<Solution<N>, IntegrationError>
-where
-    S: OdeSystem<N>,
-    O: FnMut(&Dop853Step<'_, N, S>),
-{
-    let mut stats = Stats::default();
-    if !sys.is_admissible(y0) {
-        return Err(IntegrationError::Diverged(0.0));
-    }
-    let mut y = *y0;
-    let mut k: Stages<N> = [[0.0; N]; 13];
-    sys.eval(&y, &mut k[0]);
-    stats.evaluations += 1;
-    if t_end <= 0.0 {
-        return Ok(Solution { y, dy: k[0], stats });
-    }
-    let mut h = if c.initial_step > 0.0 {
-        c.initial_step.min(c.max_step)
-    } else {
-        initial_step(sys, &y, &k[0], t_end, c, &mut stats)
-    };
-    if h.is_nan() || h <= 0.0 {
-        h = c.min_step.max(1e-6 * t_end);
-    }
-    let expo = 1.0 / 8.0 - 0.2 * c.beta;
-    let mut err_old: f64 = 1e-4;
-    let mut rejected_last = false;
-    let mut t = 0.0;
-    let mut yt = [0.0; N];
-    let mut y_new = [0.0; N];
-    let dim = c.error_dim.min(N);
-    loop {
-        if stats.accepted + stats.rejected >= c.max_steps {
-            return Err(IntegrationError::TooManySteps(t));
-        }
-        let remaining = t_end - t;
-        // Stretch the step by up to 1% rather than leave a sliver at the end.
-        let last = 1.01 * h >= remaining;
-        if last {
-            h = remaining;
-        } else if h < c.min_step.max(16.0 * f64::EPSILON * t) {
-            return Err(IntegrationError::StepUnderflow(t));
-        }
-
-        let [k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12] = &mut k;
+impl<const N: usize> Dop853<N> {
+    /// Stages 1..=6 of a step of size `h` from `y`.
+    #[allow(clippy::needless_range_loop)] // Index loops over several arrays of length N read as the formulas and vectorise.
+    fn stages_1_to_6<S: OdeSystem<N>>(&mut self, sys: &S, y: &[f64; N], h: f64) {
+        let Self { k, yt } = self;
+        let [k0, k1, k2, k3, k4, k5, k6, ..] = k;
         // The stage coefficients times h, once per step.
         #[rustfmt::skip]
-        let [
-            a10, a20, a21, a30, a32, a40, a42, a43, a50, a53, a54, a60, a63, a64, a65, a70, a73,
-            a74, a75, a76, a80, a83, a84, a85, a86, a87, a90, a93, a94, a95, a96, a97, a98, a100,
-            a103, a104, a105, a106, a107, a108, a109, a110, a113, a114, a115, a116, a117, a118,
-            a119, a1110,
-        ] = [
-            A10, A20, A21, A30, A32, A40, A42, A43, A50, A53, A54, A60, A63, A64, A65, A70, A73,
-            A74, A75, A76, A80, A83, A84, A85, A86, A87, A90, A93, A94, A95, A96, A97, A98, A100,
-            A103, A104, A105, A106, A107, A108, A109, A110, A113, A114, A115, A116, A117, A118,
-            A119, A1110,
+        let [a10, a20, a21, a30, a32, a40, a42, a43, a50, a53, a54, a60, a63, a64, a65] = [
+            A10, A20, A21, A30, A32, A40, A42, A43, A50, A53, A54, A60, A63, A64, A65,
         ]
         .map(|a| h * a);
         for i in 0..N {
             yt[i] = y[i] + a10 * k0[i];
         }
-        sys.eval(&yt, k1);
+        sys.eval(yt, k1);
         for i in 0..N {
             yt[i] = y[i] + (a20 * k0[i] + a21 * k1[i]);
         }
-        sys.eval(&yt, k2);
+        sys.eval(yt, k2);
         for i in 0..N {
             yt[i] = y[i] + (a30 * k0[i] + a32 * k2[i]);
         }
-        sys.eval(&yt, k3);
+        sys.eval(yt, k3);
         for i in 0..N {
             yt[i] = y[i] + (a40 * k0[i] + a42 * k2[i] + a43 * k3[i]);
         }
-        sys.eval(&yt, k4);
+        sys.eval(yt, k4);
         for i in 0..N {
             yt[i] = y[i] + (a50 * k0[i] + a53 * k3[i] + a54 * k4[i]);
         }
-        sys.eval(&yt, k5);
+        sys.eval(yt, k5);
         for i in 0..N {
             yt[i] = y[i] + (a60 * k0[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
         }
-        sys.eval(&yt, k6);
+        sys.eval(yt, k6);
+    }
+
+    /// Stages 7..=11 of a step of size `h` from `y`, after 0..=6.
+    #[allow(clippy::needless_range_loop)] // Index loops over several arrays of length N read as the formulas and vectorise.
+    fn stages_7_to_11<S: OdeSystem<N>>(&mut self, sys: &S, y: &[f64; N], h: f64) {
+        let Self { k, yt } = self;
+        let [k0, _, _, k3, k4, k5, k6, k7, k8, k9, k10, k11, _] = k;
+        // The stage coefficients times h, once per step.
+        #[rustfmt::skip]
+        let [
+            a70, a73, a74, a75, a76, a80, a83, a84, a85, a86, a87, a90, a93, a94, a95, a96, a97,
+            a98, a100, a103, a104, a105, a106, a107, a108, a109, a110, a113, a114, a115, a116,
+            a117, a118, a119, a1110,
+        ] = [
+            A70, A73, A74, A75, A76, A80, A83, A84, A85, A86, A87, A90, A93, A94, A95, A96, A97,
+            A98, A100, A103, A104, A105, A106, A107, A108, A109, A110, A113, A114, A115, A116,
+            A117, A118, A119, A1110,
+        ]
+        .map(|a| h * a);
         for i in 0..N {
             yt[i] = y[i] + (a70 * k0[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] + a76 * k6[i]);
         }
-        sys.eval(&yt, k7);
+        sys.eval(yt, k7);
         for i in 0..N {
             yt[i] = y[i]
                 + (a80 * k0[i]
@@ -449,7 +369,7 @@ where
                     + a86 * k6[i]
                     + a87 * k7[i]);
         }
-        sys.eval(&yt, k8);
+        sys.eval(yt, k8);
         for i in 0..N {
             yt[i] = y[i]
                 + (a90 * k0[i]
@@ -460,7 +380,7 @@ where
                     + a97 * k7[i]
                     + a98 * k8[i]);
         }
-        sys.eval(&yt, k9);
+        sys.eval(yt, k9);
         for i in 0..N {
             yt[i] = y[i]
                 + (a100 * k0[i]
@@ -472,7 +392,7 @@ where
                     + a108 * k8[i]
                     + a109 * k9[i]);
         }
-        sys.eval(&yt, k10);
+        sys.eval(yt, k10);
         for i in 0..N {
             yt[i] = y[i]
                 + (a110 * k0[i]
@@ -485,7 +405,21 @@ where
                     + a119 * k9[i]
                     + a1110 * k10[i]);
         }
-        sys.eval(&yt, k11);
+        sys.eval(yt, k11);
+    }
+
+    /// The 8th-order solution `y_new` from `y` after stages 0..=11, and
+    /// the error norm from the embedded 5th- and 3rd-order solutions.
+    #[allow(clippy::needless_range_loop)] // Index loops over several arrays of length N read as the formulas and vectorise.
+    fn solution_and_error(
+        &mut self,
+        y: &[f64; N],
+        h: f64,
+        y_new: &mut [f64; N],
+        c: &Control,
+    ) -> f64 {
+        let Self { k, yt } = self;
+        let [k0, _, _, _, _, k5, k6, k7, k8, k9, k10, k11, _] = k;
         // The 8th-order increment, kept in `yt` for the 3rd-order estimate.
         for i in 0..N {
             yt[i] = B0 * k0[i]
@@ -498,6 +432,7 @@ where
                 + B11 * k11[i];
             y_new[i] = y[i] + h * yt[i];
         }
+        let dim = c.error_dim.min(N);
         let mut err5 = 0.0;
         let mut err3 = 0.0;
         for i in 0..dim {
@@ -518,53 +453,84 @@ where
         if deno <= 0.0 {
             deno = 1.0;
         }
-        let err = h.abs() * err5 * (1.0 / (deno * dim as f64)).sqrt();
+        h.abs() * err5 * (1.0 / (deno * dim as f64)).sqrt()
+    }
+}
 
-        if err <= 1.0 {
-            if !sys.is_admissible(&y_new) {
-                return Err(IntegrationError::Diverged(t + h));
-            }
-            sys.eval(&y_new, k12);
-            stats.evaluations += 12;
-            stats.accepted += 1;
-            observer(&Dop853Step {
-                t0: t,
-                h,
-                y0: &y,
-                y1: &y_new,
-                k: &k,
-                sys,
-            });
-            y = y_new;
-            k[0] = k[12];
-            if last {
-                return Ok(Solution { y, dy: k[0], stats });
-            }
-            t += h;
-            let mut factor = c.safety * err.max(1e-300).powf(-expo) * err_old.powf(c.beta);
-            factor = factor.clamp(c.min_factor, c.max_factor);
-            if rejected_last {
-                factor = factor.min(1.0);
-            }
-            h = (h * factor).min(c.max_step);
-            err_old = err.max(1e-4);
-            rejected_last = false;
-        } else {
-            stats.evaluations += 11;
-            stats.rejected += 1;
-            // NaN or inf error (a stage left the model's domain): shrink hard.
-            let factor = if err.is_finite() {
-                (c.safety * err.powf(-expo)).clamp(c.min_factor, 1.0)
-            } else {
-                c.min_factor
-            };
-            h *= factor;
-            rejected_last = true;
-            if h < c.min_step.max(16.0 * f64::EPSILON * t) {
-                return Err(IntegrationError::StepUnderflow(t));
-            }
+impl<const N: usize> RungeKuttaPair<N> for Dop853<N> {
+    const INITIAL_STEP_EXPONENT: f64 = 1.0 / 8.0;
+
+    fn new() -> Self {
+        Self {
+            k: [[0.0; N]; 13],
+            yt: [0.0; N],
         }
     }
+
+    fn alpha(beta: f64) -> f64 {
+        1.0 / 8.0 - 0.2 * beta
+    }
+
+    fn first_stage(&self) -> &[f64; N] {
+        &self.k[0]
+    }
+
+    fn first_stage_mut(&mut self) -> &mut [f64; N] {
+        &mut self.k[0]
+    }
+
+    /// Eleven evaluations (stages 1..=11); `F(y_new)` waits for
+    /// [`complete`](RungeKuttaPair::complete), so that a rejected step does
+    /// not pay for it.
+    fn attempt<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        y: &[f64; N],
+        h: f64,
+        y_new: &mut [f64; N],
+        c: &Control,
+        stats: &mut Stats,
+    ) -> f64 {
+        self.stages_1_to_6(sys, y, h);
+        self.stages_7_to_11(sys, y, h);
+        stats.evaluations += 11;
+        self.solution_and_error(y, h, y_new, c)
+    }
+
+    fn complete<S: OdeSystem<N>>(&mut self, sys: &S, y_new: &[f64; N], stats: &mut Stats) {
+        sys.eval(y_new, &mut self.k[12]);
+        stats.evaluations += 1;
+    }
+
+    fn advance(&mut self) {
+        self.k[0] = self.k[12];
+    }
+}
+
+/// Integrates `y' = F(y)` from `y(0) = y0` to `t_end ≥ 0` with DOP853,
+/// landing exactly on `t_end`. `observer` sees every accepted step (for
+/// dense output). Same contract as [`rk45::integrate`](crate::rk45::integrate).
+pub fn integrate<const N: usize, S, O>(
+    sys: &S,
+    y0: &[f64; N],
+    t_end: f64,
+    c: &Control,
+    mut observer: O,
+) -> Result<Solution<N>, IntegrationError>
+where
+    S: OdeSystem<N>,
+    O: FnMut(&Dop853Step<'_, N, S>),
+{
+    adaptive::integrate::<N, Dop853<N>, S, _>(sys, y0, t_end, c, |step| {
+        observer(&Dop853Step {
+            t0: step.t0,
+            h: step.h,
+            y0: step.y0,
+            y1: step.y1,
+            k: &step.stages.k,
+            sys,
+        })
+    })
 }
 
 #[cfg(test)]
@@ -588,19 +554,7 @@ mod tests {
     }
 
     fn control(tol: f64) -> Control {
-        Control {
-            rel_tol: tol,
-            abs_tol: tol,
-            max_steps: 100_000,
-            min_step: 1e-12,
-            max_step: f64::INFINITY,
-            initial_step: 0.0,
-            safety: 0.9,
-            min_factor: 0.2,
-            max_factor: 10.0,
-            beta: 0.04,
-            error_dim: 2,
-        }
+        crate::rk45::test_control(tol, 2)
     }
 
     /// Global error of an exponential follows the tolerance.

@@ -2,6 +2,9 @@
 //!
 //! * [`model`]: the right-hand side and its analytic Jacobians, behind the
 //!   [`Dynamics`] trait.
+//! * [`adaptive`]: the stepping driver of the adaptive pairs (initial
+//!   step, step-size control, landing on the end time, errors), generic
+//!   over a [`RungeKuttaPair`](adaptive::RungeKuttaPair).
 //! * [`rk45`]: adaptive Dormand–Prince 5(4) with dense output and the
 //!   variational equations, generic over any [`Dynamics`].
 //! * [`dop853`]: adaptive Dormand–Prince 8(5,3) with dense output over the
@@ -19,6 +22,7 @@
 
 #![warn(missing_docs)]
 
+pub mod adaptive;
 pub mod dop853;
 pub mod model;
 pub mod packed;

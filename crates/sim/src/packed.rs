@@ -376,19 +376,7 @@ mod tests {
             1.0, 2.0, 0.5, 0.2, -0.3, 2.5, 0.6, -0.4, 0.3, 0.7, -0.9, 1.1,
         ];
         let d = [2.5, 2.2, 2.6, 2.4];
-        let control = rk45::Control {
-            rel_tol: 1e-9,
-            abs_tol: 1e-9,
-            max_steps: 100_000,
-            min_step: 1e-12,
-            max_step: f64::INFINITY,
-            initial_step: 0.0,
-            safety: 0.9,
-            min_factor: 0.2,
-            max_factor: 10.0,
-            beta: 0.04,
-            error_dim: STATE_DIM,
-        };
+        let control = rk45::test_control(1e-9, STATE_DIM);
         let dense = rk45::integrate(
             &VariationalSystem {
                 dynamics: &m,

@@ -14,6 +14,7 @@
 //! err_old^β, min_factor, max_factor)` with `α = 1/5 − 0.75 β`, and their
 //! initial step selection.
 
+use crate::adaptive::{self, RungeKuttaPair};
 use crate::model::{ActuatorVec, Dynamics, SENS_COLS, STATE_DIM, SensMatrix, StateVec};
 
 /// Length of the augmented state: 12 states and the 12 × 16 sensitivities,
@@ -256,63 +257,102 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
-/// `Σ_k (y_k / sk_k)²` over the first `dim` components, with `sk` from `y0`.
-#[inline]
-fn weighted_sum_sq<const N: usize>(v: &[f64; N], y0: &[f64; N], c: &Control) -> f64 {
-    let mut sum = 0.0;
-    for (vi, yi) in v.iter().zip(y0).take(c.error_dim) {
-        let sk = c.abs_tol + c.rel_tol * yi.abs();
-        sum += (vi / sk).powi(2);
-    }
-    sum
+/// The stages of the 5(4) pair: `k[0]` is `F` at the step's start, `k[6]`
+/// at its end (FSAL).
+pub struct Dopri5<const N: usize> {
+    k: [[f64; N]; 7],
+    /// The state at the current stage.
+    yt: [f64; N],
 }
 
-/// Hairer's initial step: from the sizes of `y0`, `F(y0)` and an estimate
-/// of the second derivative, `h` with `h⁵·‖y''‖ ≈ 0.01`.
-fn initial_step<const N: usize, S: OdeSystem<N>>(
-    sys: &S,
-    y0: &[f64; N],
-    f0: &[f64; N],
-    t_end: f64,
-    c: &Control,
-    stats: &mut Stats,
-) -> f64 {
-    let n = c.error_dim as f64;
-    let dnf = weighted_sum_sq(f0, y0, c) / n;
-    let dny = weighted_sum_sq(y0, y0, c) / n;
-    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
-        1e-6
-    } else {
-        (dny / dnf).sqrt() * 0.01
-    };
-    h = h.min(c.max_step).min(t_end);
-    let mut y1 = [0.0; N];
-    for i in 0..N {
-        y1[i] = y0[i] + h * f0[i];
+impl<const N: usize> RungeKuttaPair<N> for Dopri5<N> {
+    const INITIAL_STEP_EXPONENT: f64 = 0.2;
+
+    fn new() -> Self {
+        Self {
+            k: [[0.0; N]; 7],
+            yt: [0.0; N],
+        }
     }
-    let mut f1 = [0.0; N];
-    sys.eval(&y1, &mut f1);
-    stats.evaluations += 1;
-    let mut diff = [0.0; N];
-    for i in 0..N {
-        diff[i] = f1[i] - f0[i];
+
+    fn alpha(beta: f64) -> f64 {
+        0.2 - 0.75 * beta
     }
-    let der2 = (weighted_sum_sq(&diff, y0, c) / n).sqrt() / h;
-    let der12 = der2.max(dnf.sqrt());
-    let h1 = if der12 <= 1e-15 || !der12.is_finite() {
-        (h * 1e-3).max(1e-6)
-    } else {
-        (0.01 / der12).powf(0.2)
-    };
-    (100.0 * h).min(h1).min(c.max_step)
+
+    fn first_stage(&self) -> &[f64; N] {
+        &self.k[0]
+    }
+
+    fn first_stage_mut(&mut self) -> &mut [f64; N] {
+        &mut self.k[0]
+    }
+
+    /// Six evaluations, the last at `y_new`; the error is
+    /// `‖h · Σ E_i k_i‖` in the RMS norm over `error_dim` components.
+    #[allow(clippy::needless_range_loop)] // Index loops over several arrays of length N read as the formulas and vectorise.
+    fn attempt<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        y: &[f64; N],
+        h: f64,
+        y_new: &mut [f64; N],
+        c: &Control,
+        stats: &mut Stats,
+    ) -> f64 {
+        let Self { k, yt } = self;
+        let [k1, k2, k3, k4, k5, k6, k7] = k;
+        for i in 0..N {
+            yt[i] = y[i] + h * A21 * k1[i];
+        }
+        sys.eval(yt, k2);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        sys.eval(yt, k3);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        sys.eval(yt, k4);
+        for i in 0..N {
+            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        sys.eval(yt, k5);
+        for i in 0..N {
+            yt[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        sys.eval(yt, k6);
+        for i in 0..N {
+            y_new[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        sys.eval(y_new, k7);
+        stats.evaluations += 6;
+
+        let mut sum = 0.0;
+        for i in 0..c.error_dim.min(N) {
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let sk = c.abs_tol + c.rel_tol * y[i].abs().max(y_new[i].abs());
+            sum += (e / sk).powi(2);
+        }
+        (sum / c.error_dim as f64).sqrt()
+    }
+
+    /// Nothing to do: `attempt` evaluated `F(y_new)` for the error.
+    fn complete<S: OdeSystem<N>>(&mut self, _sys: &S, _y_new: &[f64; N], _stats: &mut Stats) {}
+
+    fn advance(&mut self) {
+        self.k[0] = self.k[6];
+    }
 }
 
-/// Integrates `y' = F(y)` from `y(0) = y0` to `t_end ≥ 0`, landing exactly on
-/// `t_end`. `observer` sees every accepted step (for dense output).
+/// Integrates `y' = F(y)` from `y(0) = y0` to `t_end ≥ 0` with the 5(4)
+/// pair, landing exactly on `t_end`. `observer` sees every accepted step
+/// (for dense output).
 ///
 /// The caller checks `y0`, `t_end` and `control` for sanity; this returns
 /// an error, never panics, if the integration itself fails.
-#[allow(clippy::needless_range_loop)] // Index loops over several arrays of length N read as the formulas and vectorise.
 pub fn integrate<const N: usize, S, O>(
     sys: &S,
     y0: &[f64; N],
@@ -324,122 +364,33 @@ where
     S: OdeSystem<N>,
     O: FnMut(&DenseStep<'_, N>),
 {
-    let mut stats = Stats::default();
-    if !sys.is_admissible(y0) {
-        return Err(IntegrationError::Diverged(0.0));
-    }
-    let mut y = *y0;
-    let mut k = [[0.0; N]; 7];
-    sys.eval(&y, &mut k[0]);
-    stats.evaluations += 1;
-    if t_end <= 0.0 {
-        return Ok(Solution { y, dy: k[0], stats });
-    }
-    let mut h = if c.initial_step > 0.0 {
-        c.initial_step.min(c.max_step)
-    } else {
-        initial_step(sys, &y, &k[0], t_end, c, &mut stats)
-    };
-    if h.is_nan() || h <= 0.0 {
-        h = c.min_step.max(1e-6 * t_end);
-    }
-    let expo = 0.2 - 0.75 * c.beta;
-    let mut err_old: f64 = 1e-4;
-    let mut rejected_last = false;
-    let mut t = 0.0;
-    let mut yt = [0.0; N];
-    let mut y_new = [0.0; N];
-    loop {
-        if stats.accepted + stats.rejected >= c.max_steps {
-            return Err(IntegrationError::TooManySteps(t));
-        }
-        let remaining = t_end - t;
-        // Stretch the step by up to 1% rather than leave a sliver at the end.
-        let last = 1.01 * h >= remaining;
-        if last {
-            h = remaining;
-        } else if h < c.min_step.max(16.0 * f64::EPSILON * t) {
-            return Err(IntegrationError::StepUnderflow(t));
-        }
+    adaptive::integrate::<N, Dopri5<N>, S, _>(sys, y0, t_end, c, |step| {
+        observer(&DenseStep {
+            t0: step.t0,
+            h: step.h,
+            y0: step.y0,
+            y1: step.y1,
+            k: &step.stages.k,
+        })
+    })
+}
 
-        let [k1, k2, k3, k4, k5, k6, k7] = &mut k;
-        for i in 0..N {
-            yt[i] = y[i] + h * A21 * k1[i];
-        }
-        sys.eval(&yt, k2);
-        for i in 0..N {
-            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
-        }
-        sys.eval(&yt, k3);
-        for i in 0..N {
-            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        }
-        sys.eval(&yt, k4);
-        for i in 0..N {
-            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        }
-        sys.eval(&yt, k5);
-        for i in 0..N {
-            yt[i] =
-                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        }
-        sys.eval(&yt, k6);
-        for i in 0..N {
-            y_new[i] =
-                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-        }
-        sys.eval(&y_new, k7);
-        stats.evaluations += 6;
-
-        let mut sum = 0.0;
-        for i in 0..c.error_dim.min(N) {
-            let e =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let sk = c.abs_tol + c.rel_tol * y[i].abs().max(y_new[i].abs());
-            sum += (e / sk).powi(2);
-        }
-        let err = (sum / c.error_dim as f64).sqrt();
-
-        if err <= 1.0 {
-            if !sys.is_admissible(&y_new) {
-                return Err(IntegrationError::Diverged(t + h));
-            }
-            stats.accepted += 1;
-            observer(&DenseStep {
-                t0: t,
-                h,
-                y0: &y,
-                y1: &y_new,
-                k: &k,
-            });
-            y = y_new;
-            k[0] = k[6];
-            if last {
-                return Ok(Solution { y, dy: k[0], stats });
-            }
-            t += h;
-            let mut factor = c.safety * err.max(1e-300).powf(-expo) * err_old.powf(c.beta);
-            factor = factor.clamp(c.min_factor, c.max_factor);
-            if rejected_last {
-                factor = factor.min(1.0);
-            }
-            h = (h * factor).min(c.max_step);
-            err_old = err.max(1e-4);
-            rejected_last = false;
-        } else {
-            stats.rejected += 1;
-            // NaN or inf error (a stage left the model's domain): shrink hard.
-            let factor = if err.is_finite() {
-                (c.safety * err.powf(-expo)).clamp(c.min_factor, 1.0)
-            } else {
-                c.min_factor
-            };
-            h *= factor;
-            rejected_last = true;
-            if h < c.min_step.max(16.0 * f64::EPSILON * t) {
-                return Err(IntegrationError::StepUnderflow(t));
-            }
-        }
+/// The control of the unit tests: `tol` for both tolerances, the error
+/// norm over `error_dim` components, Hairer's defaults otherwise.
+#[cfg(test)]
+pub(crate) fn test_control(tol: f64, error_dim: usize) -> Control {
+    Control {
+        rel_tol: tol,
+        abs_tol: tol,
+        max_steps: 100_000,
+        min_step: 1e-12,
+        max_step: f64::INFINITY,
+        initial_step: 0.0,
+        safety: 0.9,
+        min_factor: 0.2,
+        max_factor: 10.0,
+        beta: 0.04,
+        error_dim,
     }
 }
 
@@ -456,19 +407,7 @@ mod tests {
     }
 
     fn control(tol: f64) -> Control {
-        Control {
-            rel_tol: tol,
-            abs_tol: tol,
-            max_steps: 100_000,
-            min_step: 1e-12,
-            max_step: f64::INFINITY,
-            initial_step: 0.0,
-            safety: 0.9,
-            min_factor: 0.2,
-            max_factor: 10.0,
-            beta: 0.04,
-            error_dim: 2,
-        }
+        test_control(tol, 2)
     }
 
     /// Global error of an exponential shrinks with the tolerance.
