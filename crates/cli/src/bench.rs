@@ -2,6 +2,7 @@
 //! checked the way `check` does, into `results.csv`, `summary.md`, plots
 //! and OMPL benchmark logs (`ompl/PROBLEM.log`, see [`crate::bench_ompl`]).
 
+use crate::results::{RunResult, read_results, write_results};
 use crate::{bad, bench_ompl, ompl_log, plot};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -9,16 +10,17 @@ use quadplan_core::check::check_plan;
 use quadplan_core::plan::PlanSample;
 use quadplan_core::simulator::Sensitivities;
 use quadplan_core::{
-    CancelToken, ParamDescriptor, ParamValues, Plan, PlanStatus, Problem, Quadrotor, Registry,
-    Segment, SimError, Simulator, State, StepEvent, StepKind, load_problem,
+    CancelToken, ParamDescriptor, ParamValues, Plan, PlanOutcome, PlanStatus, Planner,
+    PlannerError, Problem, Quadrotor, Registry, Segment, SimError, Simulator, State, StepEvent,
+    StepKind, load_problem,
 };
-use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::RecvTimeoutError;
 use std::time::{Duration, Instant, SystemTime};
 
 /// Options of `bench`.
@@ -34,38 +36,6 @@ pub struct BenchOptions {
     pub shard: Option<(usize, usize)>,
     pub params: Vec<String>,
     pub quiet: bool,
-}
-
-/// One row of `results.csv`.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct RunResult {
-    pub planner: String,
-    pub simulator: String,
-    pub problem: String,
-    pub seed: u64,
-    /// The planner's status, or `panicked` / `hung` / `error: ...`.
-    pub status: String,
-    /// The planner reached its goal (the exact goal state, or its goal region),
-    /// and the certified check found no collision and joints within tolerance.
-    pub success: bool,
-    pub wall_secs: f64,
-    /// Time to the first plan the planner returned (not a raw candidate), s.
-    pub first_plan_secs: Option<f64>,
-    /// Time to the first plan within tolerance, s.
-    pub solved_secs: Option<f64>,
-    pub plan_duration_secs: Option<f64>,
-    /// Max-norm distance of the plan's end from the goal state.
-    pub goal_error: Option<f64>,
-    /// Largest gap at the start and the joints.
-    pub max_gap: Option<f64>,
-    /// Sampled states touching an obstacle or outside the bounds.
-    pub touching_samples: Option<usize>,
-    /// Simulator calls (segments simulated, with or without sensitivities).
-    pub simulations: u64,
-    /// Peak resident memory of the bench process after the run, MiB.
-    pub peak_memory_mib: Option<f64>,
-    /// Where the time went, as `name=secs;...` where the planner reports it.
-    pub timings: String,
 }
 
 /// Counts calls to the simulator it wraps.
@@ -115,86 +85,15 @@ struct Job {
     seed: u64,
 }
 
+/// `bench`: validates every input first (all errors at once), runs the
+/// jobs one after the other, then writes the table, the summary, the plots
+/// and the OMPL logs.
 pub fn run(registry: &Registry, o: &BenchOptions) -> Result<ExitCode> {
     let started = SystemTime::now();
-    // Validate everything first, all errors at once.
-    let mut errors = Vec::new();
-    let mut problems: Vec<(String, Problem)> = Vec::new();
-    let mut setup = BTreeMap::new();
-    for path in &o.problems {
-        match load_problem(path) {
-            Ok(p) => {
-                let name = path.file_stem().map_or_else(
-                    || path.display().to_string(),
-                    |s| s.to_string_lossy().into_owned(),
-                );
-                setup.insert(name.clone(), setup_text(o, path, &p));
-                problems.push((name, p));
-            }
-            Err(e) => errors.push(e.to_string()),
-        }
-    }
-    for name in &o.planners {
-        match registry.planner(name) {
-            None => errors.push(format!("--planners: unknown planner {name:?}")),
-            Some(p) => {
-                if let Err(list) = crate::plan::parse_params(&o.params, &p.parameters()) {
-                    errors.extend(list.into_iter().map(|e| format!("{name}: {e}")));
-                }
-            }
-        }
-    }
-    for name in &o.simulators {
-        if registry.simulator_info(name).is_none() {
-            errors.push(format!("--simulators: unknown simulator {name:?}"));
-        }
-    }
-    if !(o.time_limit.is_finite() && o.time_limit > 0.0) {
-        errors.push(format!(
-            "--time-limit {}: must be a positive number",
-            o.time_limit
-        ));
-    }
-    if !errors.is_empty() {
-        return Err(bad(errors.join("\n")));
-    }
+    let (problems, setup) = validate(registry, o)?;
     std::fs::create_dir_all(&o.out).with_context(|| format!("creating {}", o.out.display()))?;
-
-    let mut jobs = Vec::new();
-    for planner in &o.planners {
-        for simulator in &o.simulators {
-            for problem_index in 0..problems.len() {
-                for seed in 0..o.seeds {
-                    jobs.push(Job {
-                        planner: planner.clone(),
-                        simulator: simulator.clone(),
-                        problem_index,
-                        seed,
-                    });
-                }
-            }
-        }
-    }
-    let jobs: Vec<Job> = match o.shard {
-        Some((k, n)) => jobs
-            .into_iter()
-            .enumerate()
-            .filter(|(i, _)| i % n == k - 1)
-            .map(|(_, j)| j)
-            .collect(),
-        None => jobs,
-    };
-    let bar = if o.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(jobs.len() as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} [{elapsed_precise}<{eta_precise}] {msg}",
-        )
-        .expect("valid template"),
-    );
+    let jobs = jobs(o, problems.len());
+    let bar = progress_bar(o, jobs.len());
     let check_sim: Arc<dyn Simulator> = Arc::from(
         registry
             .simulator("rk45", &ParamValues::default())
@@ -237,6 +136,101 @@ pub fn run(registry: &Registry, o: &BenchOptions) -> Result<ExitCode> {
         eprintln!("wrote {}", o.out.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The problems (named by file stem) and their OMPL setup blocks, after
+/// checking the problems, planners, `--param`s, simulators and time limit:
+/// every error at once.
+type Problems = (Vec<(String, Problem)>, BTreeMap<String, String>);
+
+/// Loads the problems and checks every option; see [`Problems`].
+fn validate(registry: &Registry, o: &BenchOptions) -> Result<Problems> {
+    let mut errors = Vec::new();
+    let mut problems: Vec<(String, Problem)> = Vec::new();
+    let mut setup = BTreeMap::new();
+    for path in &o.problems {
+        match load_problem(path) {
+            Ok(p) => {
+                let name = path.file_stem().map_or_else(
+                    || path.display().to_string(),
+                    |s| s.to_string_lossy().into_owned(),
+                );
+                setup.insert(name.clone(), setup_text(o, path, &p));
+                problems.push((name, p));
+            }
+            Err(e) => errors.push(e.to_string()),
+        }
+    }
+    for name in &o.planners {
+        match registry.planner(name) {
+            None => errors.push(format!("--planners: unknown planner {name:?}")),
+            Some(p) => {
+                if let Err(list) = crate::plan::parse_params(&o.params, &p.parameters()) {
+                    errors.extend(list.into_iter().map(|e| format!("{name}: {e}")));
+                }
+            }
+        }
+    }
+    for name in &o.simulators {
+        if registry.simulator_info(name).is_none() {
+            errors.push(format!("--simulators: unknown simulator {name:?}"));
+        }
+    }
+    if !(o.time_limit.is_finite() && o.time_limit > 0.0) {
+        errors.push(format!(
+            "--time-limit {}: must be a positive number",
+            o.time_limit
+        ));
+    }
+    if !errors.is_empty() {
+        return Err(bad(errors.join("\n")));
+    }
+    Ok((problems, setup))
+}
+
+/// Every (planner, simulator, problem, seed), in that nesting order, or
+/// this shard's share of them (every `n`-th from the `k`-th).
+fn jobs(o: &BenchOptions, problem_count: usize) -> Vec<Job> {
+    let mut jobs = Vec::new();
+    for planner in &o.planners {
+        for simulator in &o.simulators {
+            for problem_index in 0..problem_count {
+                for seed in 0..o.seeds {
+                    jobs.push(Job {
+                        planner: planner.clone(),
+                        simulator: simulator.clone(),
+                        problem_index,
+                        seed,
+                    });
+                }
+            }
+        }
+    }
+    match o.shard {
+        Some((k, n)) => jobs
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % n == k - 1)
+            .map(|(_, j)| j)
+            .collect(),
+        None => jobs,
+    }
+}
+
+/// The progress bar on stderr (hidden with `--quiet`).
+fn progress_bar(o: &BenchOptions, len: usize) -> ProgressBar {
+    let bar = if o.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(len as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} [{elapsed_precise}<{eta_precise}] {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar
 }
 
 /// The parameter values of a run: `--param`s, then the seed, time limit,
@@ -353,28 +347,8 @@ fn run_one(
         peak_memory_mib: None,
         timings: String::new(),
     };
-    let cancel = CancelToken::new();
-    let (tx, rx) = std::sync::mpsc::channel();
     let started = Instant::now();
-    {
-        let (cancel, problem) = (cancel.clone(), problem.clone());
-        std::thread::Builder::new()
-            .name(format!("bench-{}", job.planner))
-            .spawn(move || {
-                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    let mut events: Vec<StepEvent> = Vec::new();
-                    let out = planner.solve(&problem, &sim, &values, &cancel, &mut events);
-                    (out, events)
-                }));
-                let _ = tx.send(result);
-            })
-            .expect("spawn a bench thread");
-    }
-    let grace = Duration::from_secs_f64(o.time_limit * 1.5 + 5.0);
-    let received = rx.recv_timeout(grace).or_else(|_| {
-        cancel.cancel();
-        rx.recv_timeout(Duration::from_secs(5))
-    });
+    let received = solve_in_thread(job, planner, problem.clone(), sim, values, o.time_limit);
     row.wall_secs = started.elapsed().as_secs_f64();
     row.simulations = calls.load(Ordering::Relaxed);
     row.peak_memory_mib = peak_memory_mib();
@@ -394,6 +368,61 @@ fn run_one(
         Ok(Ok((Ok(out), events))) => (out, events),
     };
     row.status = format!("{:?}", outcome.status);
+    fill_events(&mut row, &events);
+    if let Some(plan) = &outcome.plan {
+        fill_check(
+            &mut row,
+            &problem,
+            check_sim.as_ref(),
+            plan,
+            outcome.status,
+            o.tolerance,
+        );
+    }
+    (row, crate::convergence::iterates(&events))
+}
+
+/// What a planner's thread sends back: its outcome and events, or the
+/// panic that ended it.
+type Solved = std::thread::Result<(Result<PlanOutcome, PlannerError>, Vec<StepEvent>)>;
+
+/// Runs the planner on its own thread (a panic is caught, not spread):
+/// waits 1.5 × the time limit + 5 s, then cancels and waits 5 s more
+/// before calling it hung (the `Err`).
+fn solve_in_thread(
+    job: &Job,
+    planner: Arc<dyn Planner>,
+    problem: Arc<Problem>,
+    sim: Counting,
+    values: ParamValues,
+    time_limit: f64,
+) -> Result<Solved, RecvTimeoutError> {
+    let cancel = CancelToken::new();
+    let (tx, rx) = std::sync::mpsc::channel();
+    {
+        let cancel = cancel.clone();
+        std::thread::Builder::new()
+            .name(format!("bench-{}", job.planner))
+            .spawn(move || {
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    let mut events: Vec<StepEvent> = Vec::new();
+                    let out = planner.solve(&problem, &sim, &values, &cancel, &mut events);
+                    (out, events)
+                }));
+                let _ = tx.send(result);
+            })
+            .expect("spawn a bench thread");
+    }
+    let grace = Duration::from_secs_f64(time_limit * 1.5 + 5.0);
+    rx.recv_timeout(grace).or_else(|_| {
+        cancel.cancel();
+        rx.recv_timeout(Duration::from_secs(5))
+    })
+}
+
+/// The times to the first plan and to the first plan within tolerance,
+/// and the last reported breakdown of where the time went.
+fn fill_events(row: &mut RunResult, events: &[StepEvent]) {
     // SQP iterates are steps inside a local search, not plans it returned.
     let is_iterate = |e: &StepEvent| e.kind == StepKind::SqpIteration;
     row.first_plan_secs = events
@@ -412,17 +441,6 @@ fn run_one(
             .collect::<Vec<_>>()
             .join(";");
     }
-    if let Some(plan) = &outcome.plan {
-        fill_check(
-            &mut row,
-            &problem,
-            check_sim.as_ref(),
-            plan,
-            outcome.status,
-            o.tolerance,
-        );
-    }
-    (row, crate::convergence::iterates(&events))
 }
 
 fn fill_check(
@@ -449,87 +467,6 @@ fn fill_check(
             && c.certificate.certified()
             && v.start.max(v.max_joint()) <= tolerance;
     }
-}
-
-fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
-    let path = dir.join("results.csv");
-    let mut csv = String::from(
-        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings\n",
-    );
-    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
-    for r in results {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.planner,
-            r.simulator,
-            r.problem,
-            r.seed,
-            r.status.replace(',', ";"),
-            r.success,
-            r.wall_secs,
-            opt(r.first_plan_secs),
-            opt(r.solved_secs),
-            opt(r.plan_duration_secs),
-            opt(r.goal_error),
-            opt(r.max_gap),
-            r.touching_samples.map_or(String::new(), |x| x.to_string()),
-            r.simulations,
-            opt(r.peak_memory_mib),
-            r.timings
-        );
-    }
-    std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))
-}
-
-/// Reads a `results.csv` written by [`write_results`].
-pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| bad(format!("{}: cannot read: {e}", path.display())))?;
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let err = || {
-            bad(format!(
-                "{}:{}: malformed results row",
-                path.display(),
-                i + 1
-            ))
-        };
-        if f.len() != 16 {
-            return Err(err());
-        }
-        let of = |s: &str| {
-            if s.is_empty() {
-                Ok(None)
-            } else {
-                s.parse::<f64>().map(Some)
-            }
-        };
-        out.push(RunResult {
-            planner: f[0].into(),
-            simulator: f[1].into(),
-            problem: f[2].into(),
-            seed: f[3].parse().map_err(|_| err())?,
-            status: f[4].into(),
-            success: f[5].parse().map_err(|_| err())?,
-            wall_secs: f[6].parse().map_err(|_| err())?,
-            first_plan_secs: of(f[7]).map_err(|_| err())?,
-            solved_secs: of(f[8]).map_err(|_| err())?,
-            plan_duration_secs: of(f[9]).map_err(|_| err())?,
-            goal_error: of(f[10]).map_err(|_| err())?,
-            max_gap: of(f[11]).map_err(|_| err())?,
-            touching_samples: if f[12].is_empty() {
-                None
-            } else {
-                Some(f[12].parse().map_err(|_| err())?)
-            },
-            simulations: f[13].parse().map_err(|_| err())?,
-            peak_memory_mib: of(f[14]).map_err(|_| err())?,
-            timings: f[15].into(),
-        });
-    }
-    Ok(out)
 }
 
 /// `bench merge DIR... --out DIR`.

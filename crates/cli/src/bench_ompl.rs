@@ -2,11 +2,11 @@
 //! problem, one planner entry per planner and simulator, one run line per
 //! row, with the run properties [`RUN_PROPERTIES`].
 
-use crate::bench::RunResult;
 use crate::ompl_log::{
     Log, PlannerData, STATUS_ABORT, STATUS_APPROXIMATE, STATUS_CRASH, STATUS_EXACT, STATUS_TIMEOUT,
     STATUS_VALUES,
 };
+use crate::results::RunResult;
 use std::collections::BTreeMap;
 
 /// What a bench knows beyond its rows, for its logs.

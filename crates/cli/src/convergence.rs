@@ -3,7 +3,7 @@
 //! against the SQP iteration, one curve per local search of the run
 //! (`DIR/convergence_PROBLEM.{png,svg}`).
 
-use crate::bench::RunResult;
+use crate::results::RunResult;
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -102,6 +102,54 @@ fn file_part(name: &str) -> String {
         .collect()
 }
 
+/// Colours of the local-search rounds, in turn.
+const ROUND_COLORS: [RGBColor; 5] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+];
+
+/// The colour of local-search round `round` (from 1).
+fn color(round: usize) -> RGBColor {
+    ROUND_COLORS[(round - 1) % ROUND_COLORS.len()]
+}
+
+/// `(iteration, f)` of round `round`'s iterates, where `f` is finite.
+fn series(its: &[Iterate], round: usize, f: fn(&Iterate) -> f64) -> Vec<(f64, f64)> {
+    its.iter()
+        .filter(|p| p.round == round)
+        .map(|p| (p.iteration as f64, f(p)))
+        .filter(|(_, y)| y.is_finite())
+        .collect()
+}
+
+/// The finite values of `f` over `its`.
+fn finite(its: &[Iterate], f: fn(&Iterate) -> f64) -> Vec<f64> {
+    its.iter().map(f).filter(|v| v.is_finite()).collect()
+}
+
+/// `[lo, hi]` of `v` widened by `pad` of its span (`[0, 1]` when empty).
+fn range(v: &[f64], pad: f64) -> (f64, f64) {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if lo.is_finite() && hi.is_finite() {
+        let d = (hi - lo).max(1e-3) * pad;
+        (lo - d, hi + d)
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// The x range of every panel, `0..last`, and the rounds drawn, `1..=rounds`.
+struct Axes {
+    last: f64,
+    rounds: usize,
+}
+
+/// Three panels over the SQP iterations, one line per local-search round:
+/// the largest gap (log scale), the minimum clearance, the plan duration.
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -114,86 +162,11 @@ where
     root.fill(&WHITE).map_err(err)?;
     let root = root.titled(title, ("sans-serif", 20)).map_err(err)?;
     let panels = root.split_evenly((3, 1));
-    let last = its.iter().map(|p| p.iteration).max().unwrap_or(1).max(1) as f64;
-    let rounds = its.iter().map(|p| p.round).max().unwrap_or(0);
-    let finite = |f: fn(&Iterate) -> f64| -> Vec<f64> {
-        its.iter().map(f).filter(|v| v.is_finite()).collect()
+    let axes = Axes {
+        last: its.iter().map(|p| p.iteration).max().unwrap_or(1).max(1) as f64,
+        rounds: its.iter().map(|p| p.round).max().unwrap_or(0),
     };
-    let range = |v: &[f64], pad: f64| {
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if lo.is_finite() && hi.is_finite() {
-            let d = (hi - lo).max(1e-3) * pad;
-            (lo - d, hi + d)
-        } else {
-            (0.0, 1.0)
-        }
-    };
-    let gaps: Vec<f64> = finite(|p| p.largest_gap)
-        .into_iter()
-        .filter(|g| *g > 0.0)
-        .collect();
-    let glo = gaps
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min)
-        .max(1e-16);
-    let ghi = gaps.iter().copied().fold(0.0, f64::max).max(glo * 10.0);
-    let colors = [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-    ];
-    let color = |round: usize| colors[(round - 1) % colors.len()];
-    let series = |round: usize, f: fn(&Iterate) -> f64| -> Vec<(f64, f64)> {
-        its.iter()
-            .filter(|p| p.round == round)
-            .map(|p| (p.iteration as f64, f(p)))
-            .filter(|(_, y)| y.is_finite())
-            .collect()
-    };
-    // Largest gap, log scale.
-    {
-        let mut chart = ChartBuilder::on(&panels[0])
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..last, (glo / 3.0..ghi * 3.0).log_scale())
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .y_desc("largest gap")
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .draw()
-            .map_err(err)?;
-        for r in 1..=rounds {
-            let pts: Vec<(f64, f64)> = series(r, |p| p.largest_gap)
-                .into_iter()
-                .filter(|(_, y)| *y > 0.0)
-                .collect();
-            let c = color(r);
-            chart
-                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
-                .map_err(err)?
-                .label(format!("local search {r}"))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
-            chart
-                .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
-                .map_err(err)?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(err)?;
-    }
+    draw_gaps(&panels[0], its, &axes)?;
     for (k, (desc, f)) in [
         (
             "min clearance, m",
@@ -204,31 +177,106 @@ where
     .into_iter()
     .enumerate()
     {
-        let (lo, hi) = range(&finite(f), 0.1);
-        let mut chart = ChartBuilder::on(&panels[k + 1])
-            .margin(10)
-            .x_label_area_size(if k == 1 { 40 } else { 30 })
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..last, lo..hi)
-            .map_err(err)?;
-        let mut mesh = chart.configure_mesh();
-        mesh.y_desc(desc).x_label_formatter(&|v| format!("{v:.0}"));
-        if k == 1 {
-            mesh.x_desc("SQP iteration");
-        }
-        mesh.draw().map_err(err)?;
-        for r in 1..=rounds {
-            let pts = series(r, f);
-            let c = color(r);
-            chart
-                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
-                .map_err(err)?;
-            chart
-                .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
-                .map_err(err)?;
-        }
+        draw_linear(&panels[k + 1], its, &axes, desc, f, k == 1)?;
     }
     root.present().map_err(err)
+}
+
+/// The largest gap per iteration on a log scale, with the rounds' legend.
+fn draw_gaps<DB: DrawingBackend>(
+    panel: &DrawingArea<DB, Shift>,
+    its: &[Iterate],
+    axes: &Axes,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
+    let gaps: Vec<f64> = finite(its, |p| p.largest_gap)
+        .into_iter()
+        .filter(|g| *g > 0.0)
+        .collect();
+    let glo = gaps
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        .max(1e-16);
+    let ghi = gaps.iter().copied().fold(0.0, f64::max).max(glo * 10.0);
+    let mut chart = ChartBuilder::on(panel)
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0f64..axes.last, (glo / 3.0..ghi * 3.0).log_scale())
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .y_desc("largest gap")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .draw()
+        .map_err(err)?;
+    for r in 1..=axes.rounds {
+        let pts: Vec<(f64, f64)> = series(its, r, |p| p.largest_gap)
+            .into_iter()
+            .filter(|(_, y)| *y > 0.0)
+            .collect();
+        let c = color(r);
+        chart
+            .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+            .map_err(err)?
+            .label(format!("local search {r}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
+            .map_err(err)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(err)
+}
+
+/// `f` per iteration on a linear scale labelled `desc`; the `bottom`
+/// panel carries the x label.
+fn draw_linear<DB: DrawingBackend>(
+    panel: &DrawingArea<DB, Shift>,
+    its: &[Iterate],
+    axes: &Axes,
+    desc: &str,
+    f: fn(&Iterate) -> f64,
+    bottom: bool,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("{e:?}");
+    let (lo, hi) = range(&finite(its, f), 0.1);
+    let mut chart = ChartBuilder::on(panel)
+        .margin(10)
+        .x_label_area_size(if bottom { 40 } else { 30 })
+        .y_label_area_size(70)
+        .build_cartesian_2d(0f64..axes.last, lo..hi)
+        .map_err(err)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(desc).x_label_formatter(&|v| format!("{v:.0}"));
+    if bottom {
+        mesh.x_desc("SQP iteration");
+    }
+    mesh.draw().map_err(err)?;
+    for r in 1..=axes.rounds {
+        let pts = series(its, r, f);
+        let c = color(r);
+        chart
+            .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+            .map_err(err)?;
+        chart
+            .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
+            .map_err(err)?;
+    }
+    Ok(())
 }
 
 /// Writes `convergence_PROBLEM.{png,svg}` for the median run of each

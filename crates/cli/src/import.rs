@@ -262,6 +262,33 @@ pub fn convert(text: &str, file: &Path, model: &Quad3dModel) -> Result<Converted
             file.display()
         ));
     }
+    let boxes = obstacles(file, env, &mut errors);
+    let states = robot_states(file, &doc, &mut errors);
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    let (min, max) = (min.expect("checked"), max.expect("checked"));
+    let stem = file
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let name = doc["name"].as_str().unwrap_or(&stem).to_string();
+    let out = problem_text(&stem, &name, model, &states, &boxes, (&min, &max));
+    let mut notes = Vec::new();
+    if !model.unrepresented.is_empty() {
+        notes.push(format!(
+            "the model's limits {} have no counterpart in a problem file and were left out",
+            model.unrepresented.join(", ")
+        ));
+    }
+    Ok(Converted { toml: out, notes })
+}
+
+/// An axis-aligned box, `(min, max)` corners.
+type Aabb = ([f64; 3], [f64; 3]);
+
+/// The boxes of `environment.obstacles`; what is not a box with a
+/// positive size goes to `errors`.
+fn obstacles(file: &Path, env: &Yaml, errors: &mut Errors) -> Vec<Aabb> {
     let mut boxes = Vec::new();
     match &env["obstacles"] {
         Yaml::Array(list) => {
@@ -302,6 +329,12 @@ pub fn convert(text: &str, file: &Path, model: &Quad3dModel) -> Result<Converted
             file.display()
         )),
     }
+    boxes
+}
+
+/// The start and goal of the one quadrotor robot, converted to quadplan
+/// states; any other robot list goes to `errors`.
+fn robot_states(file: &Path, doc: &Yaml, errors: &mut Errors) -> Vec<[f64; 12]> {
     let robots = doc["robots"].as_vec().cloned().unwrap_or_default();
     let mut states = Vec::new();
     match robots.as_slice() {
@@ -331,14 +364,20 @@ pub fn convert(text: &str, file: &Path, model: &Quad3dModel) -> Result<Converted
             more.len()
         )),
     }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
-    let (min, max) = (min.expect("checked"), max.expect("checked"));
-    let stem = file
-        .file_stem()
-        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
-    let name = doc["name"].as_str().unwrap_or(&stem).to_string();
+    states
+}
+
+/// The problem file's text: the header comment, the quadrotor from
+/// `model`, the start and goal `states`, the `boxes` and the `bounds`
+/// (min and max corners).
+fn problem_text(
+    stem: &str,
+    name: &str,
+    model: &Quad3dModel,
+    states: &[[f64; 12]],
+    boxes: &[Aabb],
+    (min, max): (&[f64], &[f64]),
+) -> String {
     let m = model;
     let hover = m.mass * m.gravity / 4.0;
     let j_xy = 0.5 * (m.inertia[0] + m.inertia[1]);
@@ -368,7 +407,7 @@ pub fn convert(text: &str, file: &Path, model: &Quad3dModel) -> Result<Converted
         m.max_f
     );
     let _ = writeln!(out, "collision = {{ sphere = {:?} }}", m.radius);
-    for (which, s) in ["start", "goal"].iter().zip(&states) {
+    for (which, s) in ["start", "goal"].iter().zip(states) {
         let _ = writeln!(out, "\n[{which}]");
         let _ = writeln!(out, "position = {}", toml_list(&s[0..3]));
         let _ = writeln!(out, "rotation = {}", toml_list(&s[3..6]));
@@ -388,17 +427,10 @@ pub fn convert(text: &str, file: &Path, model: &Quad3dModel) -> Result<Converted
     let _ = writeln!(
         out,
         "bounds = {{ min = {}, max = {} }}",
-        toml_list(&min),
-        toml_list(&max)
+        toml_list(min),
+        toml_list(max)
     );
-    let mut notes = Vec::new();
-    if !m.unrepresented.is_empty() {
-        notes.push(format!(
-            "the model's limits {} have no counterpart in a problem file and were left out",
-            m.unrepresented.join(", ")
-        ));
-    }
-    Ok(Converted { toml: out, notes })
+    out
 }
 
 #[cfg(test)]

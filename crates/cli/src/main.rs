@@ -17,6 +17,7 @@ mod ompl_log;
 mod overshoot;
 mod plan;
 mod plot;
+mod results;
 mod shard;
 
 /// Exit code for bad input.
@@ -284,38 +285,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     out,
                 },
             ),
-            None => {
-                if b.problems.is_empty() {
-                    return Err(bad("bench: give at least one problem file"));
-                }
-                let shard = match b.shard.as_deref() {
-                    None if b.shard_count.is_some() => {
-                        return Err(bad("--shard-count goes with --shard auto"));
-                    }
-                    None => None,
-                    Some("auto") => Some(shard::from_env(&shard::process_env(), b.shard_count)),
-                    Some(_) if b.shard_count.is_some() => {
-                        return Err(bad("--shard-count goes with --shard auto, not --shard K/N"));
-                    }
-                    Some(k_of_n) => Some(shard::parse(k_of_n)),
-                }
-                .transpose()
-                .map_err(bad)?;
-                let o = bench::BenchOptions {
-                    problems: b.problems,
-                    planners: b.planners,
-                    simulators: b.simulators,
-                    seeds: b.seeds,
-                    time_limit: b.time_limit,
-                    tolerance: b.tolerance,
-                    threads: b.threads,
-                    out: b.out,
-                    shard,
-                    params: b.params,
-                    quiet: b.quiet,
-                };
-                bench::run(&registry, &o)
-            }
+            None => bench_runs(&registry, b),
         },
         Command::Import(ImportCommand::Dynobench { file, model, out }) => {
             import_dynobench(&file, model.as_deref(), out.as_deref())
@@ -335,6 +305,40 @@ fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// `bench` (neither `merge` nor `overshoot`): the shard, then the runs.
+fn bench_runs(registry: &Registry, b: BenchArgs) -> Result<ExitCode> {
+    if b.problems.is_empty() {
+        return Err(bad("bench: give at least one problem file"));
+    }
+    let shard = match b.shard.as_deref() {
+        None if b.shard_count.is_some() => {
+            return Err(bad("--shard-count goes with --shard auto"));
+        }
+        None => None,
+        Some("auto") => Some(shard::from_env(&shard::process_env(), b.shard_count)),
+        Some(_) if b.shard_count.is_some() => {
+            return Err(bad("--shard-count goes with --shard auto, not --shard K/N"));
+        }
+        Some(k_of_n) => Some(shard::parse(k_of_n)),
+    }
+    .transpose()
+    .map_err(bad)?;
+    let o = bench::BenchOptions {
+        problems: b.problems,
+        planners: b.planners,
+        simulators: b.simulators,
+        seeds: b.seeds,
+        time_limit: b.time_limit,
+        tolerance: b.tolerance,
+        threads: b.threads,
+        out: b.out,
+        shard,
+        params: b.params,
+        quiet: b.quiet,
+    };
+    bench::run(registry, &o)
 }
 
 fn import_dynobench(file: &Path, model: Option<&Path>, out: Option<&Path>) -> Result<ExitCode> {

@@ -511,41 +511,14 @@ impl<'a> Parser<'a> {
         }
     }
 
+    /// The whole log: the header, the enums, each planner, then nothing.
     fn log(mut self) -> Result<Log, String> {
-        let mut version = None;
-        if let Some(line) = self.peek() {
-            let tokens: Vec<&str> = line.split(' ').collect();
-            if tokens.len() == 3 && tokens[1] == "version" && !line.starts_with("Experiment ") {
-                version = Some((tokens[0].to_string(), tokens[2].to_string()));
-                self.at += 1;
-            }
-        }
+        let version = self.version_line();
         let experiment =
             self.word_after("Experiment ", "\"Experiment NAME\" (NAME without spaces)")?;
-        let mut experiment_properties = Vec::new();
-        if let Some(n) = self.optional_count_line(" experiment properties") {
-            for _ in 0..n {
-                let line = self.next("an experiment property \"name TYPE = value\"")?;
-                match line.split_once(" = ") {
-                    Some((k, v)) if TYPES.contains(&property_type(k)) && k.contains(' ') => {
-                        experiment_properties.push((k.to_string(), v.to_string()))
-                    }
-                    _ => {
-                        self.at -= 1;
-                        return Err(self.err("an experiment property \"name TYPE = value\""));
-                    }
-                }
-            }
-        }
+        let experiment_properties = self.experiment_properties()?;
         let host = self.word_after("Running on ", "\"Running on HOST\" (HOST without spaces)")?;
-        let date_line = self.next("\"Starting at DATE\"")?;
-        let date = match date_line.strip_prefix("Starting at ") {
-            Some(d) if !d.trim().is_empty() => d.to_string(),
-            _ => {
-                self.at -= 1;
-                return Err(self.err("\"Starting at DATE\""));
-            }
-        };
+        let date = self.date_line()?;
         let setup = self.multiline("setup")?;
         let cpuinfo = if self.peek() == Some("<<<|") {
             Some(self.multiline("CPU")?)
@@ -557,118 +530,11 @@ impl<'a> Parser<'a> {
         let memory_limit = self.float_line(" MB per run")?;
         let runs_per_planner = self.optional_count_line(" runs per planner");
         let total_time = self.float_line(" seconds spent to collect the data")?;
-        let mut enums = Vec::new();
-        if let Some(n) = self.optional_count_line(" enum type") {
-            for _ in 0..n {
-                let line = self.next("an enum \"name|value|value...\"")?;
-                let mut parts = line.split('|');
-                let name = parts.next().unwrap_or_default();
-                let values: Vec<String> = parts.map(str::to_string).collect();
-                if name.is_empty() || values.is_empty() {
-                    self.at -= 1;
-                    return Err(self.err("an enum \"name|value|value...\""));
-                }
-                enums.push((name.to_string(), values));
-            }
-        }
+        let enums = self.enums()?;
         let n_planners = self.count_line(" planners")?;
         let mut planners = Vec::new();
         for _ in 0..n_planners {
-            let name = self.next("a planner name")?;
-            if name.is_empty() {
-                self.at -= 1;
-                return Err(self.err("a planner name"));
-            }
-            let n_common = self.count_line(" common properties")?;
-            let mut common = Vec::new();
-            for _ in 0..n_common {
-                let line = self.next("a common property \"name = value\"")?;
-                let Some((k, v)) = line.split_once(" = ") else {
-                    self.at -= 1;
-                    return Err(self.err("a common property \"name = value\""));
-                };
-                common.push((k.to_string(), v.to_string()));
-            }
-            let n_props = self.count_line(" properties for each run")?;
-            let mut properties = Vec::new();
-            for _ in 0..n_props {
-                properties.push(self.property("a run property")?);
-            }
-            let n_runs = self.count_line(" runs")?;
-            let mut runs = Vec::new();
-            for _ in 0..n_runs {
-                let what = format!("a run: {n_props} values, each followed by \"; \"");
-                let line = self.next(&what)?;
-                let cells: Vec<&str> = line.split("; ").collect();
-                // `a; b; ` splits into a, b and a last empty piece.
-                if cells.len() != n_props as usize + 1 || !cells[cells.len() - 1].is_empty() {
-                    self.at -= 1;
-                    return Err(self.err(&what));
-                }
-                let mut run = Vec::new();
-                for (p, v) in properties.iter().zip(&cells) {
-                    self.check_value(p, v, &enums)?;
-                    run.push((!v.is_empty()).then(|| v.to_string()));
-                }
-                runs.push(run);
-            }
-            let mut progress = None;
-            if self.peek() != Some(".") {
-                let n = self
-                    .count_line(" progress properties for each run")
-                    .map_err(|_| {
-                        self.err(
-                            "\".\" ending the planner, or \"N progress properties for each run\"",
-                        )
-                    })?;
-                let mut props = Vec::new();
-                for _ in 0..n {
-                    props.push(self.property("a progress property")?);
-                }
-                let n_prog_runs = self.count_line(" runs")?;
-                let mut prog_runs = Vec::new();
-                for _ in 0..n_prog_runs {
-                    let what = "a progress run: samples \"v,v,...,;\"";
-                    let line = self.next(what)?;
-                    let mut samples = Vec::new();
-                    let pieces: Vec<&str> = line.split(';').collect();
-                    if !pieces[pieces.len() - 1].is_empty() {
-                        self.at -= 1;
-                        return Err(self.err(what));
-                    }
-                    for sample in &pieces[..pieces.len() - 1] {
-                        let cells: Vec<&str> = sample.split(',').collect();
-                        if cells.len() != props.len() + 1 || !cells[cells.len() - 1].is_empty() {
-                            self.at -= 1;
-                            return Err(
-                                self.err(&format!("{what}, {} values per sample", props.len()))
-                            );
-                        }
-                        let mut values = Vec::new();
-                        for (p, v) in props.iter().zip(&cells) {
-                            self.check_value(p, v, &enums)?;
-                            values.push((!v.is_empty()).then(|| v.to_string()));
-                        }
-                        samples.push(values);
-                    }
-                    prog_runs.push(samples);
-                }
-                progress = Some(Progress {
-                    properties: props,
-                    runs: prog_runs,
-                });
-            }
-            if self.next("\".\" ending the planner")? != "." {
-                self.at -= 1;
-                return Err(self.err("\".\" ending the planner"));
-            }
-            planners.push(PlannerData {
-                name: name.to_string(),
-                common,
-                properties,
-                runs,
-                progress,
-            });
+            planners.push(self.planner(&enums)?);
         }
         if self.peek().is_some() {
             return Err(self.err(&format!("the end of the file after {n_planners} planners")));
@@ -689,6 +555,200 @@ impl<'a> Parser<'a> {
             enums,
             planners,
         })
+    }
+
+    /// The optional first line `LIBRARY version VERSION`.
+    fn version_line(&mut self) -> Option<(String, String)> {
+        let line = self.peek()?;
+        let tokens: Vec<&str> = line.split(' ').collect();
+        if tokens.len() == 3 && tokens[1] == "version" && !line.starts_with("Experiment ") {
+            self.at += 1;
+            Some((tokens[0].to_string(), tokens[2].to_string()))
+        } else {
+            None
+        }
+    }
+
+    /// The optional `N experiment properties` block, each
+    /// `name TYPE = value`.
+    fn experiment_properties(&mut self) -> Result<Vec<(String, String)>, String> {
+        let mut out = Vec::new();
+        if let Some(n) = self.optional_count_line(" experiment properties") {
+            for _ in 0..n {
+                let line = self.next("an experiment property \"name TYPE = value\"")?;
+                match line.split_once(" = ") {
+                    Some((k, v)) if TYPES.contains(&property_type(k)) && k.contains(' ') => {
+                        out.push((k.to_string(), v.to_string()))
+                    }
+                    _ => {
+                        self.at -= 1;
+                        return Err(self.err("an experiment property \"name TYPE = value\""));
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// `Starting at DATE`.
+    fn date_line(&mut self) -> Result<String, String> {
+        let date_line = self.next("\"Starting at DATE\"")?;
+        match date_line.strip_prefix("Starting at ") {
+            Some(d) if !d.trim().is_empty() => Ok(d.to_string()),
+            _ => {
+                self.at -= 1;
+                Err(self.err("\"Starting at DATE\""))
+            }
+        }
+    }
+
+    /// The optional `N enum types` block, each `name|value|value...`.
+    fn enums(&mut self) -> Result<Vec<(String, Vec<String>)>, String> {
+        let mut enums = Vec::new();
+        if let Some(n) = self.optional_count_line(" enum type") {
+            for _ in 0..n {
+                let line = self.next("an enum \"name|value|value...\"")?;
+                let mut parts = line.split('|');
+                let name = parts.next().unwrap_or_default();
+                let values: Vec<String> = parts.map(str::to_string).collect();
+                if name.is_empty() || values.is_empty() {
+                    self.at -= 1;
+                    return Err(self.err("an enum \"name|value|value...\""));
+                }
+                enums.push((name.to_string(), values));
+            }
+        }
+        Ok(enums)
+    }
+
+    /// One planner: its name, common properties, run properties, runs,
+    /// the optional progress block and the closing `.`.
+    fn planner(&mut self, enums: &[(String, Vec<String>)]) -> Result<PlannerData, String> {
+        let name = self.next("a planner name")?;
+        if name.is_empty() {
+            self.at -= 1;
+            return Err(self.err("a planner name"));
+        }
+        let common = self.common_properties()?;
+        let n_props = self.count_line(" properties for each run")?;
+        let mut properties = Vec::new();
+        for _ in 0..n_props {
+            properties.push(self.property("a run property")?);
+        }
+        let n_runs = self.count_line(" runs")?;
+        let mut runs = Vec::new();
+        for _ in 0..n_runs {
+            runs.push(self.run(&properties, enums)?);
+        }
+        let progress = if self.peek() != Some(".") {
+            Some(self.progress(enums)?)
+        } else {
+            None
+        };
+        if self.next("\".\" ending the planner")? != "." {
+            self.at -= 1;
+            return Err(self.err("\".\" ending the planner"));
+        }
+        Ok(PlannerData {
+            name: name.to_string(),
+            common,
+            properties,
+            runs,
+            progress,
+        })
+    }
+
+    /// `N common properties`, each `name = value`.
+    fn common_properties(&mut self) -> Result<Vec<(String, String)>, String> {
+        let n_common = self.count_line(" common properties")?;
+        let mut common = Vec::new();
+        for _ in 0..n_common {
+            let line = self.next("a common property \"name = value\"")?;
+            let Some((k, v)) = line.split_once(" = ") else {
+                self.at -= 1;
+                return Err(self.err("a common property \"name = value\""));
+            };
+            common.push((k.to_string(), v.to_string()));
+        }
+        Ok(common)
+    }
+
+    /// One run: a value per property, each followed by `; `.
+    fn run(
+        &mut self,
+        properties: &[String],
+        enums: &[(String, Vec<String>)],
+    ) -> Result<Vec<Option<String>>, String> {
+        let what = format!(
+            "a run: {} values, each followed by \"; \"",
+            properties.len()
+        );
+        let line = self.next(&what)?;
+        let cells: Vec<&str> = line.split("; ").collect();
+        // `a; b; ` splits into a, b and a last empty piece.
+        if cells.len() != properties.len() + 1 || !cells[cells.len() - 1].is_empty() {
+            self.at -= 1;
+            return Err(self.err(&what));
+        }
+        let mut run = Vec::new();
+        for (p, v) in properties.iter().zip(&cells) {
+            self.check_value(p, v, enums)?;
+            run.push((!v.is_empty()).then(|| v.to_string()));
+        }
+        Ok(run)
+    }
+
+    /// The progress block: `N progress properties for each run`, the
+    /// properties, `N runs` and a line of samples per run.
+    fn progress(&mut self, enums: &[(String, Vec<String>)]) -> Result<Progress, String> {
+        let n = self
+            .count_line(" progress properties for each run")
+            .map_err(|_| {
+                self.err("\".\" ending the planner, or \"N progress properties for each run\"")
+            })?;
+        let mut props = Vec::new();
+        for _ in 0..n {
+            props.push(self.property("a progress property")?);
+        }
+        let n_prog_runs = self.count_line(" runs")?;
+        let mut prog_runs = Vec::new();
+        for _ in 0..n_prog_runs {
+            prog_runs.push(self.progress_run(&props, enums)?);
+        }
+        Ok(Progress {
+            properties: props,
+            runs: prog_runs,
+        })
+    }
+
+    /// One progress run: samples `v,v,...,;`, a value per property.
+    fn progress_run(
+        &mut self,
+        props: &[String],
+        enums: &[(String, Vec<String>)],
+    ) -> Result<Vec<Vec<Option<String>>>, String> {
+        let what = "a progress run: samples \"v,v,...,;\"";
+        let line = self.next(what)?;
+        let mut samples = Vec::new();
+        let pieces: Vec<&str> = line.split(';').collect();
+        if !pieces[pieces.len() - 1].is_empty() {
+            self.at -= 1;
+            return Err(self.err(what));
+        }
+        for sample in &pieces[..pieces.len() - 1] {
+            let cells: Vec<&str> = sample.split(',').collect();
+            if cells.len() != props.len() + 1 || !cells[cells.len() - 1].is_empty() {
+                self.at -= 1;
+                return Err(self.err(&format!("{what}, {} values per sample", props.len())));
+            }
+            let mut values = Vec::new();
+            for (p, v) in props.iter().zip(&cells) {
+                self.check_value(p, v, enums)?;
+                values.push((!v.is_empty()).then(|| v.to_string()));
+            }
+            samples.push(values);
+        }
+        Ok(samples)
     }
 }
 

@@ -9,7 +9,9 @@
 
 use crate::bad;
 use anyhow::{Context, Result};
-use quadplan_core::{CancelToken, ParamValues, Problem, Registry, load_problem};
+use quadplan_core::{
+    CancelToken, ParamValues, Planner, Problem, Registry, Simulator, load_problem,
+};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -45,6 +47,60 @@ fn quantile(v: &[f64], q: f64) -> f64 {
 /// Runs the bench; exit 0 when every planner's 99th percentile lateness is
 /// within `allowed`, 1 otherwise.
 pub fn run(registry: &Registry, o: &OvershootOptions) -> Result<ExitCode> {
+    let (problems, planners) = validate(registry, o)?;
+    let sim = registry
+        .simulator("rk45", &ParamValues::default())
+        .map_err(|_| bad("the rk45 simulator is missing"))?;
+    let mut table = String::from(
+        "| planner | limit (s) | runs | used the whole limit | p50 late (ms) | p90 late (ms) | p99 late (ms) | max late (ms) | latest run |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut all_ok = true;
+    for name in &planners {
+        let planner = registry.planner(name).expect("checked above");
+        for &limit in &o.limits {
+            let Lateness { late, runs, worst } =
+                lateness(planner.as_ref(), sim.as_ref(), &problems, limit, o)?;
+            let ms = |q: f64| quantile(&late, q) * 1e3;
+            let p99 = quantile(&late, 0.99);
+            if !late.is_empty() && p99 > o.allowed {
+                all_ok = false;
+            }
+            writeln!(
+                table,
+                "| {name} | {limit} | {runs} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {} |",
+                late.len(),
+                ms(0.5),
+                ms(0.9),
+                ms(0.99),
+                late.last().map_or(f64::NAN, |v| v * 1e3),
+                worst.1
+            )
+            .expect("writing to a String");
+            eprintln!(
+                "{name} limit {limit} s: {} of {runs} runs used it, p99 late {:.1} ms",
+                late.len(),
+                ms(0.99)
+            );
+        }
+    }
+    print!("{table}");
+    if let Some(path) = &o.out {
+        std::fs::write(path, &table).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(if all_ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// The problems (named by file stem) and the planners to run (every
+/// registered one when none is named), after checking the options: every
+/// error at once.
+fn validate(
+    registry: &Registry,
+    o: &OvershootOptions,
+) -> Result<(Vec<(String, Problem)>, Vec<String>)> {
     let mut errors = Vec::new();
     let mut problems: Vec<(String, Problem)> = Vec::new();
     for path in &o.problems {
@@ -79,88 +135,64 @@ pub fn run(registry: &Registry, o: &OvershootOptions) -> Result<ExitCode> {
     if !errors.is_empty() {
         return Err(bad(errors.join("\n")));
     }
-    let sim = registry
-        .simulator("rk45", &ParamValues::default())
-        .map_err(|_| bad("the rk45 simulator is missing"))?;
-    let mut table = String::from(
-        "| planner | limit (s) | runs | used the whole limit | p50 late (ms) | p90 late (ms) | p99 late (ms) | max late (ms) | latest run |\n|---|---|---|---|---|---|---|---|---|\n",
-    );
-    let mut all_ok = true;
-    for name in &planners {
-        let planner = registry.planner(name).expect("checked above");
-        let has = |n: &str| planner.parameters().iter().any(|d| d.name == n);
-        for &limit in &o.limits {
-            let mut late = Vec::new();
-            let mut runs = 0;
-            let mut worst = (0.0, String::new());
-            for (problem_name, problem) in &problems {
-                for seed in 0..o.seeds {
-                    let mut values = ParamValues::default();
-                    values.set("time_limit", limit);
-                    if has("seed") {
-                        values.set("seed", seed as f64);
+    Ok((problems, planners))
+}
+
+/// How late one planner ran at one time limit over every problem and seed.
+struct Lateness {
+    /// Seconds past the limit of each run that used the whole limit (or
+    /// ended unsolved), sorted.
+    late: Vec<f64>,
+    /// Runs in all.
+    runs: usize,
+    /// The latest of them and which run it was.
+    worst: (f64, String),
+}
+
+/// Runs `planner` with `limit` on every problem and seed.
+fn lateness(
+    planner: &dyn Planner,
+    sim: &dyn Simulator,
+    problems: &[(String, Problem)],
+    limit: f64,
+    o: &OvershootOptions,
+) -> Result<Lateness> {
+    let name = planner.name();
+    let has = |n: &str| planner.parameters().iter().any(|d| d.name == n);
+    let mut late = Vec::new();
+    let mut runs = 0;
+    let mut worst = (0.0, String::new());
+    for (problem_name, problem) in problems {
+        for seed in 0..o.seeds {
+            let mut values = ParamValues::default();
+            values.set("time_limit", limit);
+            if has("seed") {
+                values.set("seed", seed as f64);
+            }
+            if has("threads") {
+                values.set("threads", o.threads as f64);
+            }
+            let t = Instant::now();
+            let outcome = planner.solve(problem, sim, &values, &CancelToken::new(), &mut |_| {});
+            let wall = t.elapsed().as_secs_f64();
+            runs += 1;
+            match outcome {
+                Ok(out) if !out.status.is_solved() || wall >= limit => {
+                    let l = (wall - limit).max(0.0);
+                    if l >= worst.0 {
+                        worst = (l, format!("{problem_name} seed {seed}"));
                     }
-                    if has("threads") {
-                        values.set("threads", o.threads as f64);
-                    }
-                    let t = Instant::now();
-                    let outcome = planner.solve(
-                        problem,
-                        sim.as_ref(),
-                        &values,
-                        &CancelToken::new(),
-                        &mut |_| {},
-                    );
-                    let wall = t.elapsed().as_secs_f64();
-                    runs += 1;
-                    match outcome {
-                        Ok(out) if !out.status.is_solved() || wall >= limit => {
-                            let l = (wall - limit).max(0.0);
-                            if l >= worst.0 {
-                                worst = (l, format!("{problem_name} seed {seed}"));
-                            }
-                            late.push(l);
-                        }
-                        Ok(_) => {}
-                        Err(e) => {
-                            return Err(bad(format!("{name} on {problem_name}: {e}")));
-                        }
-                    }
+                    late.push(l);
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    return Err(bad(format!("{name} on {problem_name}: {e}")));
                 }
             }
-            late.sort_by(f64::total_cmp);
-            let ms = |q: f64| quantile(&late, q) * 1e3;
-            let p99 = quantile(&late, 0.99);
-            if !late.is_empty() && p99 > o.allowed {
-                all_ok = false;
-            }
-            writeln!(
-                table,
-                "| {name} | {limit} | {runs} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {} |",
-                late.len(),
-                ms(0.5),
-                ms(0.9),
-                ms(0.99),
-                late.last().map_or(f64::NAN, |v| v * 1e3),
-                worst.1
-            )
-            .expect("writing to a String");
-            eprintln!(
-                "{name} limit {limit} s: {} of {runs} runs used it, p99 late {:.1} ms",
-                late.len(),
-                ms(0.99)
-            );
         }
     }
-    print!("{table}");
-    if let Some(path) = &o.out {
-        std::fs::write(path, &table).with_context(|| format!("writing {}", path.display()))?;
-    }
-    Ok(if all_ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    })
+    late.sort_by(f64::total_cmp);
+    Ok(Lateness { late, runs, worst })
 }
 
 fn stem(path: &Path) -> String {

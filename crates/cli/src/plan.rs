@@ -3,7 +3,10 @@
 use crate::{bad, build_simulator};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use quadplan_core::{CancelToken, ParamValues, PlanStatus, Registry, StepEvent, load_problem};
+use quadplan_core::{
+    CancelToken, ParamDescriptor, ParamValues, PlanOutcome, PlanStatus, Registry, StepEvent,
+    load_problem,
+};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -65,6 +68,9 @@ pub fn parse_params(
     })
 }
 
+/// `plan`: checks the options, runs the planner with the step log and
+/// progress, writes the plan and says what it is; the exit code tells an
+/// exact plan from an approximate one, none, or an interrupted run.
 pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<ExitCode> {
     let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
     let planner = registry.planner(&o.planner).ok_or_else(|| {
@@ -76,39 +82,7 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         ))
     })?;
     let sim = build_simulator(registry, &o.simulator)?;
-    let descriptors = planner.parameters();
-    let mut errors = Vec::new();
-    let mut values = parse_params(&o.params, &descriptors).unwrap_or_else(|e| {
-        errors.extend(e);
-        ParamValues::default()
-    });
-    let has = |n: &str| descriptors.iter().any(|d| d.name == n);
-    let mut flag = |name: &str, flag: &str, v: Option<f64>| {
-        if let Some(v) = v {
-            if has(name) {
-                values.set(name, v);
-            } else {
-                errors.push(format!(
-                    "{flag}: planner {:?} has no parameter {name:?}",
-                    o.planner
-                ));
-            }
-        }
-    };
-    flag("seed", "--seed", o.seed.map(|s| s as f64));
-    flag("time_limit", "--time-limit", o.time_limit);
-    flag("threads", "--threads", o.threads.map(|t| t as f64));
-    // Planners with a goal region instead of a tolerance (rrt, sst) ignore
-    // it; the plan's gaps are still reported against it.
-    if has("tolerance") {
-        values.set("tolerance", o.tolerance);
-    }
-    if let Err(list) = values.validate(&descriptors) {
-        errors.extend(list.into_iter().map(|e| e.message));
-    }
-    if !errors.is_empty() {
-        return Err(bad(errors.join("\n")));
-    }
+    let values = planner_values(&planner.parameters(), o)?;
     let mut log = match &o.log {
         Some(path) => Some(std::io::BufWriter::new(
             std::fs::File::create(path)
@@ -116,17 +90,7 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         )),
         None => None,
     };
-    let bar = if o.quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::new_spinner();
-        b.set_style(
-            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
-                .expect("valid template"),
-        );
-        b.enable_steady_tick(Duration::from_millis(100));
-        b
-    };
+    let bar = spinner(o.quiet);
     let mut log_error = None;
     let mut sink = |e: StepEvent| {
         bar.set_message(e.description.clone());
@@ -167,6 +131,77 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
             }
         );
     }
+    write_outcome(&outcome, o)?;
+    Ok(if interrupted {
+        ExitCode::from(EXIT_INTERRUPTED)
+    } else if solved {
+        ExitCode::SUCCESS
+    } else if outcome.plan.is_some() {
+        ExitCode::from(EXIT_APPROXIMATE)
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// The planner's parameter values: the `--param`s, then `--seed`,
+/// `--time-limit`, `--threads` (an error for a planner without them) and
+/// the tolerance (where the planner has one), validated; every error at
+/// once.
+fn planner_values(descriptors: &[ParamDescriptor], o: &PlanOptions) -> Result<ParamValues> {
+    let mut errors = Vec::new();
+    let mut values = parse_params(&o.params, descriptors).unwrap_or_else(|e| {
+        errors.extend(e);
+        ParamValues::default()
+    });
+    let has = |n: &str| descriptors.iter().any(|d| d.name == n);
+    let mut flag = |name: &str, flag: &str, v: Option<f64>| {
+        if let Some(v) = v {
+            if has(name) {
+                values.set(name, v);
+            } else {
+                errors.push(format!(
+                    "{flag}: planner {:?} has no parameter {name:?}",
+                    o.planner
+                ));
+            }
+        }
+    };
+    flag("seed", "--seed", o.seed.map(|s| s as f64));
+    flag("time_limit", "--time-limit", o.time_limit);
+    flag("threads", "--threads", o.threads.map(|t| t as f64));
+    // Planners with a goal region instead of a tolerance (rrt, sst) ignore
+    // it; the plan's gaps are still reported against it.
+    if has("tolerance") {
+        values.set("tolerance", o.tolerance);
+    }
+    if let Err(list) = values.validate(descriptors) {
+        errors.extend(list.into_iter().map(|e| e.message));
+    }
+    if !errors.is_empty() {
+        return Err(bad(errors.join("\n")));
+    }
+    Ok(values)
+}
+
+/// The spinner on stderr with the latest step (hidden when `quiet`).
+fn spinner(quiet: bool) -> ProgressBar {
+    if quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new_spinner();
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
+                .expect("valid template"),
+        );
+        b.enable_steady_tick(Duration::from_millis(100));
+        b
+    }
+}
+
+/// Writes the plan (to `--out`, or stdout unless quiet) and says on stderr
+/// what it is, or why there is none.
+fn write_outcome(outcome: &PlanOutcome, o: &PlanOptions) -> Result<()> {
+    let solved = outcome.status.is_solved();
     match &outcome.plan {
         Some(plan) => {
             let json = plan.to_json();
@@ -203,15 +238,7 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
                 .map_or(String::new(), |r| format!(": {r}"))
         ),
     }
-    Ok(if interrupted {
-        ExitCode::from(EXIT_INTERRUPTED)
-    } else if solved {
-        ExitCode::SUCCESS
-    } else if outcome.plan.is_some() {
-        ExitCode::from(EXIT_APPROXIMATE)
-    } else {
-        ExitCode::FAILURE
-    })
+    Ok(())
 }
 
 /// Exit code of `plan` when it wrote a plan that is not exact (inside a

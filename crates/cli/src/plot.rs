@@ -1,7 +1,7 @@
 //! The bench's plots (PNG and SVG, with plotters): time to solution per
 //! planner and problem (a strip plot), and success rate against time.
 
-use crate::bench::RunResult;
+use crate::results::RunResult;
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -13,6 +13,9 @@
 //! dense output costs three more per step, and only for steps whose
 //! interpolant is asked for ([`Dop853Step::dense`]).
 //!
+//! The pair is [`Dop853`], a [`RungeKuttaPair`] stepped by the shared
+//! driver [`adaptive::integrate`], like the 5(4) pair.
+//!
 //! At the tight tolerances of the planner (`3e-10`) the 8th-order pair takes
 //! about a fifth of the steps of the 5(4) pair, and about half its
 //! evaluations (`benches/simulate.rs` measures both).

@@ -1,18 +1,20 @@
 //! Adaptive Dormand–Prince 5(4) (DOPRI5) with FSAL, dense output and the
 //! variational equations.
 //!
-//! The core, [`integrate`], is written once against [`OdeSystem`] over
-//! fixed-size arrays `[f64; N]`: [`StateSystem`] adapts any [`Dynamics`] to
+//! The pair is [`Dopri5`], a [`RungeKuttaPair`] stepped by the shared
+//! driver [`adaptive::integrate`]; [`integrate`] is that driver with this
+//! pair. It is written once against [`OdeSystem`] over fixed-size arrays
+//! `[f64; N]`: [`StateSystem`] adapts any [`Dynamics`] to
 //! the 12 states, [`VariationalSystem`] to the 12 states plus the 12×16
 //! sensitivity matrix `S = [∂x/∂x0 | ∂x/∂d]` (N = [`AUGMENTED_DIM`]), so
 //! the sensitivities are integrated in the same adaptive steps as the state.
 //! Nothing allocates per step.
 //!
 //! Step-size control follows Hairer, Nørsett & Wanner, *Solving Ordinary
-//! Differential Equations I*, §II.4 and their `dopri5` code: mixed
-//! absolute/relative RMS error norm, `h_new = h · clamp(safety · err^(−α) ·
-//! err_old^β, min_factor, max_factor)` with `α = 1/5 − 0.75 β`, and their
-//! initial step selection.
+//! Differential Equations I*, §II.4 and their `dopri5` code (see
+//! [`adaptive`]): mixed absolute/relative RMS error norm, `h_new = h ·
+//! clamp(safety · err^(−α) · err_old^β, min_factor, max_factor)` with
+//! `α = 1/5 − 0.75 β`, and their initial step selection.
 
 use crate::adaptive::{self, RungeKuttaPair};
 use crate::model::{ActuatorVec, Dynamics, SENS_COLS, STATE_DIM, SensMatrix, StateVec};

@@ -1,0 +1,124 @@
+//! `results.csv`, the bench's table of runs: one [`RunResult`] per
+//! (planner, simulator, problem, seed), written by `bench` and read back by
+//! `bench merge`. The bench, its plots and its OMPL logs all read this
+//! table; it imports none of them.
+
+use crate::bad;
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One row of `results.csv`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunResult {
+    pub planner: String,
+    pub simulator: String,
+    pub problem: String,
+    pub seed: u64,
+    /// The planner's status, or `panicked` / `hung` / `error: ...`.
+    pub status: String,
+    /// The planner reached its goal (the exact goal state, or its goal region),
+    /// and the certified check found no collision and joints within tolerance.
+    pub success: bool,
+    pub wall_secs: f64,
+    /// Time to the first plan the planner returned (not a raw candidate), s.
+    pub first_plan_secs: Option<f64>,
+    /// Time to the first plan within tolerance, s.
+    pub solved_secs: Option<f64>,
+    pub plan_duration_secs: Option<f64>,
+    /// Max-norm distance of the plan's end from the goal state.
+    pub goal_error: Option<f64>,
+    /// Largest gap at the start and the joints.
+    pub max_gap: Option<f64>,
+    /// Sampled states touching an obstacle or outside the bounds.
+    pub touching_samples: Option<usize>,
+    /// Simulator calls (segments simulated, with or without sensitivities).
+    pub simulations: u64,
+    /// Peak resident memory of the bench process after the run, MiB.
+    pub peak_memory_mib: Option<f64>,
+    /// Where the time went, as `name=secs;...` where the planner reports it.
+    pub timings: String,
+}
+
+/// Writes `DIR/results.csv`, one row per run.
+pub fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
+    let path = dir.join("results.csv");
+    let mut csv = String::from(
+        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings\n",
+    );
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+    for r in results {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.planner,
+            r.simulator,
+            r.problem,
+            r.seed,
+            r.status.replace(',', ";"),
+            r.success,
+            r.wall_secs,
+            opt(r.first_plan_secs),
+            opt(r.solved_secs),
+            opt(r.plan_duration_secs),
+            opt(r.goal_error),
+            opt(r.max_gap),
+            r.touching_samples.map_or(String::new(), |x| x.to_string()),
+            r.simulations,
+            opt(r.peak_memory_mib),
+            r.timings
+        );
+    }
+    std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Reads a `results.csv` written by [`write_results`].
+pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad(format!("{}: cannot read: {e}", path.display())))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let err = || {
+            bad(format!(
+                "{}:{}: malformed results row",
+                path.display(),
+                i + 1
+            ))
+        };
+        if f.len() != 16 {
+            return Err(err());
+        }
+        let of = |s: &str| {
+            if s.is_empty() {
+                Ok(None)
+            } else {
+                s.parse::<f64>().map(Some)
+            }
+        };
+        out.push(RunResult {
+            planner: f[0].into(),
+            simulator: f[1].into(),
+            problem: f[2].into(),
+            seed: f[3].parse().map_err(|_| err())?,
+            status: f[4].into(),
+            success: f[5].parse().map_err(|_| err())?,
+            wall_secs: f[6].parse().map_err(|_| err())?,
+            first_plan_secs: of(f[7]).map_err(|_| err())?,
+            solved_secs: of(f[8]).map_err(|_| err())?,
+            plan_duration_secs: of(f[9]).map_err(|_| err())?,
+            goal_error: of(f[10]).map_err(|_| err())?,
+            max_gap: of(f[11]).map_err(|_| err())?,
+            touching_samples: if f[12].is_empty() {
+                None
+            } else {
+                Some(f[12].parse().map_err(|_| err())?)
+            },
+            simulations: f[13].parse().map_err(|_| err())?,
+            peak_memory_mib: of(f[14]).map_err(|_| err())?,
+            timings: f[15].into(),
+        });
+    }
+    Ok(out)
+}
