@@ -3,6 +3,7 @@
 //! against the SQP iteration, one curve per local search of the run
 //! (`DIR/convergence_PROBLEM.{png,svg}`).
 
+use crate::plot::PALETTE;
 use crate::results::RunResult;
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
@@ -102,18 +103,11 @@ fn file_part(name: &str) -> String {
         .collect()
 }
 
-/// Colours of the local-search rounds, in turn.
-const ROUND_COLORS: [RGBColor; 5] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-];
-
-/// The colour of local-search round `round` (from 1).
+/// The colour of local-search round `round` (from 1): the first five of
+/// the bench plots' palette, in turn.
 fn color(round: usize) -> RGBColor {
-    ROUND_COLORS[(round - 1) % ROUND_COLORS.len()]
+    let colors = &PALETTE[..5];
+    colors[(round - 1) % colors.len()]
 }
 
 /// `(iteration, f)` of round `round`'s iterates, where `f` is finite.

@@ -631,10 +631,7 @@ impl<'a> Parser<'a> {
         }
         let common = self.common_properties()?;
         let n_props = self.count_line(" properties for each run")?;
-        let mut properties = Vec::new();
-        for _ in 0..n_props {
-            properties.push(self.property("a run property")?);
-        }
+        let properties = self.properties(n_props, "a run property")?;
         let n_runs = self.count_line(" runs")?;
         let mut runs = Vec::new();
         for _ in 0..n_runs {
@@ -656,6 +653,11 @@ impl<'a> Parser<'a> {
             runs,
             progress,
         })
+    }
+
+    /// `n` properties, each `name TYPE`.
+    fn properties(&mut self, n: u64, what: &str) -> Result<Vec<String>, String> {
+        (0..n).map(|_| self.property(what)).collect()
     }
 
     /// `N common properties`, each `name = value`.
@@ -706,10 +708,7 @@ impl<'a> Parser<'a> {
             .map_err(|_| {
                 self.err("\".\" ending the planner, or \"N progress properties for each run\"")
             })?;
-        let mut props = Vec::new();
-        for _ in 0..n {
-            props.push(self.property("a progress property")?);
-        }
+        let props = self.properties(n, "a progress property")?;
         let n_prog_runs = self.count_line(" runs")?;
         let mut prog_runs = Vec::new();
         for _ in 0..n_prog_runs {

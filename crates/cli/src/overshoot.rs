@@ -94,13 +94,12 @@ pub fn run(registry: &Registry, o: &OvershootOptions) -> Result<ExitCode> {
     })
 }
 
-/// The problems (named by file stem) and the planners to run (every
-/// registered one when none is named), after checking the options: every
-/// error at once.
-fn validate(
-    registry: &Registry,
-    o: &OvershootOptions,
-) -> Result<(Vec<(String, Problem)>, Vec<String>)> {
+/// The problems (named by file stem) and the planners to run.
+type Inputs = (Vec<(String, Problem)>, Vec<String>);
+
+/// The [`Inputs`] (every registered planner when none is named), after
+/// checking the options: every error at once.
+fn validate(registry: &Registry, o: &OvershootOptions) -> Result<Inputs> {
     let mut errors = Vec::new();
     let mut problems: Vec<(String, Problem)> = Vec::new();
     for path in &o.problems {

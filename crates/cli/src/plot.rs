@@ -18,7 +18,8 @@ pub(crate) fn register_font() {
     });
 }
 
-const PALETTE: [RGBColor; 6] = [
+/// The plots' colours, one per planner (in turn).
+pub(crate) const PALETTE: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
