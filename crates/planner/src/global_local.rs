@@ -2,12 +2,10 @@
 //! random short segments, the cheapest path through their graph as the
 //! candidate, and local search (SQP) that closes the candidate's gaps.
 
-use crate::outcome::start_within_tolerance;
 use quadplan_core::{
-    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, PlanOutcome, PlanStatus,
-    Planner, PlannerError, Problem, Simulator, StepEvent, StepKind, Termination,
+    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, PlanOutcome, Planner,
+    PlannerError, Problem, Simulator,
 };
-use std::time::Instant;
 
 mod rounds;
 
@@ -117,55 +115,6 @@ pub struct TimeBreakdown {
 }
 
 impl GlobalLocal {
-    /// SPEC's algorithm: the hover value, the answer when the start is
-    /// already the goal, then the rounds of [`rounds::Run`].
-    fn run(
-        &self,
-        problem: &Problem,
-        sim: &dyn Simulator,
-        s: &GlobalLocalSettings,
-        cancel: &CancelToken,
-        events: &mut dyn EventSink,
-        threads: &rayon::ThreadPool,
-    ) -> (PlanOutcome, TimeBreakdown) {
-        let t_start = Instant::now();
-        let stop = Termination::with_time_limit(cancel.clone(), s.time_limit);
-        let hover = match quadplan_core::hover_actuator_by_bisection(sim, &problem.quadrotor) {
-            Ok(h) => h,
-            Err(e) => {
-                events.event(StepEvent::note(
-                    StepKind::Finished,
-                    t_start.elapsed().as_secs_f64(),
-                    format!("finished: NotFound; no hover actuator value: {e}"),
-                ));
-                let outcome = PlanOutcome {
-                    status: PlanStatus::NotFound,
-                    plan: None,
-                    reason: Some(format!("no hover actuator value: {e}")),
-                };
-                return (outcome, TimeBreakdown::default());
-            }
-        };
-        if let Some(done) =
-            start_within_tolerance(problem, sim, self.name(), s.seed, s.tolerance, events)
-        {
-            return (done, TimeBreakdown::default());
-        }
-        rounds::Run::new(
-            self.name(),
-            problem,
-            sim,
-            s,
-            cancel,
-            events,
-            threads,
-            t_start,
-            stop,
-            hover,
-        )
-        .plan()
-    }
-
     /// Runs with settings and returns where the time went too (for benches).
     pub fn solve_with_breakdown(
         &self,
@@ -191,7 +140,15 @@ impl GlobalLocal {
             .map_err(|e| {
                 PlannerError::Problem(vec![format!("cannot start {threads} threads: {e}")])
             })?;
-        Ok(self.run(problem, sim, s, cancel, events, &workers))
+        Ok(rounds::run(
+            self.name(),
+            problem,
+            sim,
+            s,
+            cancel,
+            events,
+            &workers,
+        ))
     }
 }
 

@@ -7,7 +7,7 @@ use crate::global::{Graph, PathStep, PoolSegment, generate};
 use crate::local::{
     LocalResult, LocalSettings, LocalStatus, SqpIterate, local_search_observed, sqp_iteration_event,
 };
-use crate::outcome::{finished_plan, metrics_violations};
+use crate::outcome::{finished_plan, metrics_violations, start_within_tolerance};
 use quadplan_core::check::{sample_plan, violations};
 use quadplan_core::validity::ClearanceRule;
 use quadplan_core::{
@@ -25,25 +25,84 @@ enum Round {
     End(PlanStatus),
 }
 
+/// A run of `planner` (SPEC's algorithm): the hover value, the answer
+/// when the start is already the goal, then the rounds of [`Run`].
+pub(super) fn run(
+    planner: &str,
+    problem: &Problem,
+    sim: &dyn Simulator,
+    s: &GlobalLocalSettings,
+    cancel: &CancelToken,
+    events: &mut dyn EventSink,
+    threads: &rayon::ThreadPool,
+) -> (PlanOutcome, TimeBreakdown) {
+    let t_start = Instant::now();
+    let stop = Termination::with_time_limit(cancel.clone(), s.time_limit);
+    let hover = match quadplan_core::hover_actuator_by_bisection(sim, &problem.quadrotor) {
+        Ok(h) => h,
+        Err(e) => {
+            events.event(StepEvent::note(
+                StepKind::Finished,
+                t_start.elapsed().as_secs_f64(),
+                format!("finished: NotFound; no hover actuator value: {e}"),
+            ));
+            let outcome = PlanOutcome {
+                status: PlanStatus::NotFound,
+                plan: None,
+                reason: Some(format!("no hover actuator value: {e}")),
+            };
+            return (outcome, TimeBreakdown::default());
+        }
+    };
+    if let Some(done) = start_within_tolerance(problem, sim, planner, s.seed, s.tolerance, events) {
+        return (done, TimeBreakdown::default());
+    }
+    let deadline = stop
+        .deadline()
+        .unwrap_or(t_start + Duration::from_secs(1 << 40));
+    Run {
+        planner,
+        problem,
+        sim,
+        s,
+        cancel,
+        events,
+        threads,
+        t_start,
+        stop,
+        deadline,
+        hover,
+        times: TimeBreakdown::default(),
+        rule: ClearanceRule::new(problem, s.clearance_margin),
+        pool: Vec::new(),
+        generated: 0,
+        penalties: Vec::new(),
+        best: None,
+        round: 0,
+        capped: false,
+    }
+    .plan()
+}
+
 /// A running `global-local`: the pool, the candidates' penalties, the best
 /// candidate so far and where the time went.
-pub(super) struct Run<'a> {
-    pub(super) planner: &'a str,
-    pub(super) problem: &'a Problem,
-    pub(super) sim: &'a dyn Simulator,
-    pub(super) s: &'a GlobalLocalSettings,
-    pub(super) cancel: &'a CancelToken,
-    pub(super) events: &'a mut dyn EventSink,
-    pub(super) threads: &'a rayon::ThreadPool,
+struct Run<'a> {
+    planner: &'a str,
+    problem: &'a Problem,
+    sim: &'a dyn Simulator,
+    s: &'a GlobalLocalSettings,
+    cancel: &'a CancelToken,
+    events: &'a mut dyn EventSink,
+    threads: &'a rayon::ThreadPool,
     /// The run's start, for the events' elapsed time.
-    pub(super) t_start: Instant,
+    t_start: Instant,
     /// The run's time limit and cancellation.
-    pub(super) stop: Termination,
+    stop: Termination,
     /// The run's deadline (far in the future without a time limit).
     deadline: Instant,
     /// The hover actuator value, found by bisection with the simulator.
-    pub(super) hover: f64,
-    pub(super) times: TimeBreakdown,
+    hover: f64,
+    times: TimeBreakdown,
     rule: ClearanceRule,
     /// The clear pool segments.
     pool: Vec<PoolSegment>,
@@ -60,54 +119,14 @@ pub(super) struct Run<'a> {
     capped: bool,
 }
 
-impl<'a> Run<'a> {
-    /// A run of `planner` with settings `s`, started at `t_start`, ending
-    /// when `stop` fires.
-    pub(super) fn new(
-        planner: &'a str,
-        problem: &'a Problem,
-        sim: &'a dyn Simulator,
-        s: &'a GlobalLocalSettings,
-        cancel: &'a CancelToken,
-        events: &'a mut dyn EventSink,
-        threads: &'a rayon::ThreadPool,
-        t_start: Instant,
-        stop: Termination,
-        hover: f64,
-    ) -> Self {
-        let deadline = stop
-            .deadline()
-            .unwrap_or(t_start + Duration::from_secs(1 << 40));
-        Self {
-            planner,
-            problem,
-            sim,
-            s,
-            cancel,
-            events,
-            threads,
-            t_start,
-            stop,
-            deadline,
-            hover,
-            times: TimeBreakdown::default(),
-            rule: ClearanceRule::new(problem, s.clearance_margin),
-            pool: Vec::new(),
-            generated: 0,
-            penalties: Vec::new(),
-            best: None,
-            round: 0,
-            capped: false,
-        }
-    }
-
+impl Run<'_> {
     /// Seconds since the run started.
-    pub(super) fn elapsed(&self) -> f64 {
+    fn elapsed(&self) -> f64 {
         self.t_start.elapsed().as_secs_f64()
     }
 
     /// The run: the first pool, the rounds, the end.
-    pub(super) fn plan(mut self) -> (PlanOutcome, TimeBreakdown) {
+    fn plan(mut self) -> (PlanOutcome, TimeBreakdown) {
         self.first_generation();
         let status = self.rounds();
         self.finish(status)
