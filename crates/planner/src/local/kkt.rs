@@ -167,6 +167,15 @@ impl Rows<'_> {
     }
     /// `R v`, one vector per block.
     fn apply(&self, v: &[f64]) -> Vec<Vec<f64>> {
+        self.apply_terms(v, |t| t)
+    }
+    /// `|R| |v|`, one vector per block: the size of each row's terms, for
+    /// the rounding error of a residual.
+    fn apply_abs(&self, v: &[f64]) -> Vec<Vec<f64>> {
+        self.apply_terms(v, f64::abs)
+    }
+    /// `R v` with each product term `x` summed as `term(x)`.
+    fn apply_terms(&self, v: &[f64], term: impl Fn(f64) -> f64) -> Vec<Vec<f64>> {
         let k = self.segments();
         (0..=k)
             .map(|r| {
@@ -174,7 +183,7 @@ impl Rows<'_> {
                 if r < k {
                     let s = x0_sign(r);
                     for q in 0..NE {
-                        out[q] += s * v[NV * r + q];
+                        out[q] += term(s * v[NV * r + q]);
                     }
                 }
                 if r >= 1 {
@@ -184,34 +193,7 @@ impl Rows<'_> {
                             .p_row(r, a)
                             .iter()
                             .zip(z)
-                            .map(|(x, y)| x * y)
-                            .sum::<f64>();
-                    }
-                }
-                out
-            })
-            .collect()
-    }
-    /// `|R| |v|`, one vector per block: the size of each row's terms, for
-    /// the rounding error of a residual.
-    fn apply_abs(&self, v: &[f64]) -> Vec<Vec<f64>> {
-        let k = self.segments();
-        (0..=k)
-            .map(|r| {
-                let mut out = vec![0.0; self.block_len(r)];
-                if r < k {
-                    for q in 0..NE {
-                        out[q] += v[NV * r + q].abs();
-                    }
-                }
-                if r >= 1 {
-                    let z = &v[NV * (r - 1)..NV * r];
-                    for (a, o) in out.iter_mut().enumerate() {
-                        *o += self
-                            .p_row(r, a)
-                            .iter()
-                            .zip(z)
-                            .map(|(x, y)| (x * y).abs())
+                            .map(|(x, y)| term(x * y))
                             .sum::<f64>();
                     }
                 }
