@@ -11,8 +11,8 @@ use quadplan_core::check::check_plan_with;
 use quadplan_core::event::Violations;
 use quadplan_core::validity::CONTACT_TOLERANCE;
 use quadplan_core::{
-    Actuators, CancelToken, ClearanceRule, Plan, Problem, Segment, Sensitivities, Simulator, State,
-    Stop, Termination,
+    Actuators, CancelToken, ClearanceRule, Plan, Problem, Segment, Simulator, State, Stop,
+    Termination,
 };
 use std::time::Instant;
 
@@ -408,9 +408,8 @@ impl Search<'_> {
         }
         self.segs = trial;
         self.evals = evals;
-        let all: Vec<Sensitivities> = sens.iter().map(|x| x.0.clone()).collect();
-        if self.segs.len() == all.len()
-            && split_long(self.problem, self.sim, &mut self.segs, Some(&all), self.s)
+        if self.segs.len() == sens.len()
+            && split_long(self.problem, self.sim, &mut self.segs, Some(sens), self.s)
         {
             self.qp.forget_clarabel();
             self.evals = evaluate_all(self.problem, self.sim, &self.segs, self.samples, self.cap)

@@ -2,14 +2,17 @@
 //! their simulated midpoint, so the chain stays exactly joined.
 
 use super::LocalSettings;
-use quadplan_core::{Problem, Segment, Sensitivities, Simulator};
+use super::eval::SegmentSensitivities;
+use quadplan_core::{Problem, Segment, Simulator};
 
-/// Splits segments per the splitting rule; returns whether any was split.
+/// Splits segments per the splitting rule, with `sens` (each segment's, as
+/// the last iteration computed them) as the indicator of stiffness;
+/// returns whether any was split.
 pub(super) fn split_long(
     problem: &Problem,
     sim: &dyn Simulator,
     segs: &mut Vec<Segment>,
-    sens: Option<&[Sensitivities]>,
+    sens: Option<&[SegmentSensitivities]>,
     s: &LocalSettings,
 ) -> bool {
     let mut out = Vec::with_capacity(segs.len());
@@ -17,6 +20,7 @@ pub(super) fn split_long(
     for (i, seg) in segs.iter().enumerate() {
         let stiff = sens.is_some_and(|all| {
             all[i]
+                .0
                 .wrt_start
                 .iter()
                 .flatten()
