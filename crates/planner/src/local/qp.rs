@@ -69,11 +69,6 @@ impl QpLayout {
     pub(super) fn clearance_slack(&self, r: usize) -> usize {
         self.steps() + 2 * self.gap_rows() + r
     }
-
-    /// The sizes as one key, for caches that belong to them.
-    fn key(&self) -> (usize, usize) {
-        (self.segments, self.samples)
-    }
 }
 
 /// Per-variable scale of the trust region: position m, angle rad, velocity
@@ -407,9 +402,11 @@ pub(super) struct SetupFailed;
 /// next: the structured solver's working set (for the sizes it belongs
 /// to) and Clarabel's factorised solver (for its pattern).
 pub(super) struct QpSolver {
-    clarabel: Option<((usize, usize), DefaultSolver<f64>)>,
+    /// Clarabel's solver, for the layout it was set up for.
+    clarabel: Option<(QpLayout, DefaultSolver<f64>)>,
+    /// The structured solver's last working set, for its layout.
     active: Vec<usize>,
-    active_key: Option<(usize, usize)>,
+    active_key: Option<QpLayout>,
     stop: Termination,
 }
 
@@ -444,7 +441,7 @@ impl QpSolver {
     /// over the clearance rows and the bounds, warm-started from the last
     /// iteration's active rows.
     fn structured(&mut self, qp: &Qp<'_>) -> Option<Vec<f64>> {
-        let key = qp.layout.key();
+        let key = qp.layout;
         if self.active_key != Some(key) {
             self.active.clear();
         }
@@ -470,7 +467,7 @@ impl QpSolver {
     fn clarabel(&mut self, qp: &Qp<'_>) -> Result<Option<Vec<f64>>, SetupFailed> {
         let (pm, q) = qp.clarabel_objective();
         let (am, b, cones) = qp.clarabel_constraints();
-        let key = qp.layout.key();
+        let key = qp.layout;
         if let Some((kk, solver)) = self.clarabel.as_mut()
             && *kk == key
             && solver.update_data(&pm, &q, &am, &b).is_err()
