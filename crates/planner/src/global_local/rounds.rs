@@ -412,33 +412,35 @@ impl Run<'_> {
         self.events.event(e);
     }
 
-    /// Why the run found no plan, where that needs saying: the pool's cap,
-    /// or no candidate at all before the time limit (then `NotFound`).
-    fn reason(&self, status: &mut PlanStatus) -> Option<String> {
+    /// The run's status and why it found no plan, where that needs saying:
+    /// the pool's cap, or no candidate at all before the time limit (then
+    /// `NotFound`, not `TimeLimit`).
+    fn ending(&self, status: PlanStatus) -> (PlanStatus, Option<String>) {
         if self.capped {
-            Some(format!(
+            let why = format!(
                 "no clear path from start to goal: the pool reached its cap of {MAX_POOL_SEGMENTS} segments ({} clear)",
                 self.pool.len()
-            ))
-        } else if self.best.is_none() && *status == PlanStatus::TimeLimit {
-            *status = PlanStatus::NotFound;
-            Some(format!(
+            );
+            (status, Some(why))
+        } else if self.best.is_none() && status == PlanStatus::TimeLimit {
+            let why = format!(
                 "no clear path from start to goal after growing the pool to {} segments ({} clear) in the {} s time limit",
                 self.generated,
                 self.pool.len(),
                 self.s.time_limit
-            ))
+            );
+            (PlanStatus::NotFound, Some(why))
         } else {
-            None
+            (status, None)
         }
     }
 
     /// The end: the best candidate checked as the plan, the statuses' rule
     /// applied (a candidate stopped by a limit is approximate, the limit
     /// in its reason), and the `finished` event that says so.
-    fn finish(mut self, mut status: PlanStatus) -> (PlanOutcome, TimeBreakdown) {
+    fn finish(mut self, status: PlanStatus) -> (PlanOutcome, TimeBreakdown) {
         self.times.total = self.elapsed();
-        let reason = self.reason(&mut status);
+        let (status, reason) = self.ending(status);
         let plan = self.best.take().map(|(_, segs)| {
             finished_plan(
                 self.problem,
