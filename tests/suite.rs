@@ -39,6 +39,7 @@ fn every_demo_problem_round_trips_through_its_file_format() {
         assert_eq!(p.goal, q.goal, "{}", f.display());
         assert_eq!(p.quadrotor, q.quadrotor, "{}", f.display());
         assert_eq!(p.bounds, q.bounds, "{}", f.display());
+        assert_eq!(p.limits, q.limits, "{}", f.display());
         assert_eq!(
             p.scene.obstacles().len(),
             q.scene.obstacles().len(),
@@ -70,12 +71,15 @@ fn solve_and_check(problem: &Problem, name: &str, seed: u64) {
     let check = check_plan(problem, sim.as_ref(), &plan).unwrap();
     assert!(
         check.passes(1e-6),
-        "{name} seed {seed}: gaps {:?}, {} colliding, {} outside, {} segments beyond the actuator limits",
+        "{name} seed {seed}: gaps {:?}, {} colliding, {} outside, {} segments beyond the actuator limits, {} samples beyond a limit, certificate {:?}",
         check.violations,
         check.touching_samples,
         check.outside_samples,
-        check.actuator_violations
+        check.actuator_violations,
+        check.limit_samples,
+        check.certificate.listed
     );
+    assert!(check.certificate.certified(), "{name} seed {seed}");
 }
 
 #[test]

@@ -22,9 +22,14 @@
 //! are turned accordingly (so a level goal with yaw 0 there has yaw π/4
 //! here). In the turned frame the inertia has an off-diagonal term
 //! `(Jy − Jx)/2`; quadplan's model is diagonal, so `Jx` and `Jy` are both
-//! set to their mean (they differ by 0.5% in `quad3d_v0`). Velocity and
-//! angular-velocity limits of the model have no counterpart in a problem
-//! file and are reported as notes.
+//! set to their mean (they differ by 0.5% in `quad3d_v0`). The model's
+//! bounds become `[limits]`: `max_vel` bounds each world-frame velocity
+//! component there as here (`velocity`); `max_angular_vel` bounds each of
+//! its body rates, in its X body frame, whose x and y rates are
+//! `(p ∓ q)/√2` of ours, so `|p|, |q| ≤ max_angular_vel/√2` (the largest
+//! square inside its bound) and `|r| ≤ max_angular_vel` keep every plan
+//! within its bounds. The acceleration bounds (`max_acc`,
+//! `max_angular_acc`) have no counterpart and are reported as notes.
 //!
 //! What it refuses, with the key path: other robot types, more than one
 //! robot, obstacles other than boxes, wrong counts of numbers, a zero
@@ -53,6 +58,10 @@ pub struct Quad3dModel {
     pub radius: f64,
     /// Gravity, m/s².
     pub gravity: f64,
+    /// Largest world-frame velocity component (`max_vel`), m/s.
+    pub max_vel: Option<f64>,
+    /// Largest body rate in its body frame (`max_angular_vel`), rad/s.
+    pub max_angular_vel: Option<f64>,
     /// Limits the problem file cannot hold, for the notes.
     pub unrepresented: Vec<String>,
 }
@@ -61,7 +70,9 @@ impl Default for Quad3dModel {
     /// The values published with the benchmark (iDb-A*, arXiv 2311.03553):
     /// m = 0.034 kg, arm 0.046 m, J = [16.571710, 16.655602, 29.261652]e-6
     /// kg m², thrust-to-torque 0.006 m, each motor at most 1.3 × its hover
-    /// share, collision sphere of radius 0.25 m.
+    /// share, collision sphere of radius 0.25 m; and the bounds of its
+    /// model file `quad3d_v0.yaml`: `max_vel` 4 m/s, `max_angular_vel`
+    /// 8 rad/s.
     fn default() -> Self {
         Self {
             mass: 0.034,
@@ -71,6 +82,8 @@ impl Default for Quad3dModel {
             max_f: 1.3,
             radius: 0.25,
             gravity: 9.81,
+            max_vel: Some(4.0),
+            max_angular_vel: Some(8.0),
             unrepresented: Vec::new(),
         }
     }
@@ -188,11 +201,29 @@ impl Quad3dModel {
             ));
         }
         let mut unrepresented = Vec::new();
-        for key in ["max_vel", "max_angular_vel", "max_acc", "max_angular_acc"] {
+        for key in ["max_acc", "max_angular_acc"] {
             if let Some(v) = number(&doc[key]) {
                 unrepresented.push(format!("{key} = {v}"));
             }
         }
+        let mut bound = |key: &str| {
+            let node = &doc[key];
+            if node.is_badvalue() {
+                return None;
+            }
+            match number(node) {
+                Some(v) if v.is_finite() && v > 0.0 => Some(v),
+                _ => {
+                    errors.push(format!(
+                        "{}: {key}: {node:?} must be a positive number",
+                        file.display()
+                    ));
+                    None
+                }
+            }
+        };
+        let max_vel = bound("max_vel");
+        let max_angular_vel = bound("max_angular_vel");
         if !errors.is_empty() {
             return Err(errors);
         }
@@ -204,6 +235,8 @@ impl Quad3dModel {
             max_f,
             radius,
             gravity: 9.81,
+            max_vel,
+            max_angular_vel,
             unrepresented,
         })
     }
@@ -414,6 +447,24 @@ fn problem_text(
         let _ = writeln!(out, "velocity = {}", toml_list(&s[6..9]));
         let _ = writeln!(out, "angular_velocity = {}", toml_list(&s[9..12]));
     }
+    if m.max_vel.is_some() || m.max_angular_vel.is_some() {
+        let _ = writeln!(out, "\n[limits]");
+    }
+    if let Some(v) = m.max_vel {
+        let _ = writeln!(
+            out,
+            "velocity = {:?}  # its max_vel, each world-frame velocity component",
+            v
+        );
+    }
+    if let Some(w) = m.max_angular_vel {
+        let xy = w / std::f64::consts::SQRT_2;
+        let _ = writeln!(
+            out,
+            "angular_velocity = {}  # its max_angular_vel {w:?} on each of its X-frame rates (p ∓ q)/√2 and r: |p|, |q| ≤ {w:?}/√2 keep both",
+            toml_list(&[xy, xy, w])
+        );
+    }
     let _ = writeln!(out, "\n[scene]");
     let list: Vec<String> = boxes
         .iter()
@@ -539,11 +590,38 @@ mod tests {
     }
 
     #[test]
+    fn the_models_bounds_become_limits_that_keep_its_x_frame_rates_within_them() {
+        let c = convert(WINDOW, Path::new("window.yaml"), &Quad3dModel::default()).unwrap();
+        let p = Problem::from_toml_str(&c.toml, Path::new("window.toml")).unwrap();
+        assert_eq!(p.limits.velocity, Some([4.0; 3]));
+        let [lp, lq, lr] = p.limits.angular_velocity.expect("written");
+        assert_eq!(lr, 8.0);
+        // Every rate our limits allow is within theirs in their X frame:
+        // the worst corner |p| = |q| = limit gives (p ± q)/√2 = 8.
+        let their_x = (lp + lq) / std::f64::consts::SQRT_2;
+        assert!(their_x <= 8.0 * (1.0 + 1e-12), "{their_x}");
+        assert!(
+            their_x >= 8.0 * (1.0 - 1e-12),
+            "as large as it can be: {their_x}"
+        );
+    }
+
+    #[test]
     fn a_model_file_is_read_and_checked() {
         let text = "max_vel: 4\nmax_angular_vel: 8\nm: 0.034\nmax_f: 1.4\narm_length: 0.046\nt2t: 0.006\nJ_v: [16.571710e-6, 16.655602e-6, 29.261652e-6]\ndt: .01\nsize: [.1]\ndynamics: quad3d\n";
         let m = Quad3dModel::from_yaml(text, Path::new("quad3d_v0.yaml")).unwrap();
         assert_eq!((m.max_f, m.radius, m.mass), (1.4, 0.1, 0.034));
-        assert_eq!(m.unrepresented, vec!["max_vel = 4", "max_angular_vel = 8"]);
+        assert_eq!((m.max_vel, m.max_angular_vel), (Some(4.0), Some(8.0)));
+        assert!(m.unrepresented.is_empty(), "{:?}", m.unrepresented);
+        let with_acc = format!("{text}max_acc: 10\n");
+        let m = Quad3dModel::from_yaml(&with_acc, Path::new("quad3d_v0.yaml")).unwrap();
+        assert_eq!(m.unrepresented, vec!["max_acc = 10"]);
+        let e = Quad3dModel::from_yaml(
+            &text.replace("max_vel: 4", "max_vel: -4"),
+            Path::new("m.yaml"),
+        )
+        .unwrap_err();
+        assert!(e[0].contains("m.yaml: max_vel"), "{e:?}");
         let e = Quad3dModel::from_yaml(
             &text.replace("max_f: 1.4", "max_f: 0.9"),
             Path::new("m.yaml"),

@@ -500,15 +500,42 @@ fn check(
         "outside bounds     {} of {}",
         c.outside_samples, c.samples_checked
     );
+    if !c.limit_peaks.is_empty() {
+        println!(
+            "beyond a limit     {} of {}",
+            c.limit_samples, c.samples_checked
+        );
+    }
+    for peak in &c.limit_peaks {
+        let q = peak.quantity;
+        println!(
+            "  largest {:<16} {:.6} {} (limit {}, {}){}",
+            q.name(),
+            peak.largest,
+            q.unit(),
+            peak.limit,
+            q.key(),
+            if peak.largest > peak.limit {
+                "  EXCEEDED"
+            } else {
+                ""
+            }
+        );
+    }
     let cert = &c.certificate;
+    let what = if c.limit_peaks.is_empty() {
+        "clear and in bounds"
+    } else {
+        "clear, in bounds and within every limit"
+    };
     if cert.certified() {
         println!(
-            "certified          yes: clear and in bounds between every two samples ({} intervals proved)",
+            "certified          yes: {what} between every two samples ({} intervals proved)",
             cert.proved
         );
     } else {
         println!(
-            "certified          NO: {} intervals not proved clear{}",
+            "certified          NO: {} intervals not proved {what}{}",
             cert.unproved,
             cert.stopped
                 .map_or(String::new(), |s| format!(" (stopped: {s:?})"))

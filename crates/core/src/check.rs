@@ -3,6 +3,7 @@
 //! bench, so all three judge a plan the same way.
 
 use crate::event::Violations;
+use crate::limits::Limited;
 use crate::motion::{Certificate, MotionValidator};
 use crate::plan::{Plan, PlanSample};
 use crate::problem::Problem;
@@ -44,24 +45,44 @@ pub struct PlanCheck {
     pub actuator_violations: usize,
     /// Sampled states whose position leaves the bounds.
     pub outside_samples: usize,
+    /// Sampled states beyond a limit of the problem's `[limits]`.
+    pub limit_samples: usize,
+    /// Each limited quantity's largest value over the samples, with its
+    /// limit (in [`Limited::ALL`](crate::Limited::ALL)'s order; empty
+    /// when the problem has no limits).
+    pub limit_peaks: Vec<LimitPeak>,
     /// Samples checked.
     pub samples_checked: usize,
     /// Total duration, s.
     pub duration_secs: f64,
     /// The continuous-time verdict between the samples (see
     /// [`motion`](crate::motion)): `certified()` when every interval is
-    /// proved free of penetration and inside the bounds.
+    /// proved free of penetration, inside the bounds and within every
+    /// limit.
     pub certificate: Certificate,
+}
+
+/// A limited quantity's largest value over a plan's samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimitPeak {
+    /// The quantity.
+    pub quantity: Limited,
+    /// Its largest sampled value.
+    pub largest: f64,
+    /// Its limit.
+    pub limit: f64,
 }
 
 impl PlanCheck {
     /// Whether every gap is within `tolerance`, the body provably stays out
-    /// of every obstacle and inside the bounds between the samples as well
-    /// as at them, and every actuator is within its limits.
+    /// of every obstacle, inside the bounds and within every limit between
+    /// the samples as well as at them, and every actuator is within its
+    /// limits.
     pub fn passes(&self, tolerance: f64) -> bool {
         self.violations.max() <= tolerance
             && self.touching_samples == 0
             && self.outside_samples == 0
+            && self.limit_samples == 0
             && self.actuator_violations == 0
             && self.certificate.certified()
     }
@@ -157,6 +178,16 @@ pub fn check_plan_with(
     let mut certificate = Certificate::default();
     let mut segment_ends = Vec::with_capacity(plan.segments.len());
     let (mut touching_samples, mut outside_samples, mut samples_checked) = (0, 0, 0);
+    let mut limit_samples = 0;
+    let mut limit_peaks: Vec<LimitPeak> = problem
+        .limits
+        .active()
+        .map(|(quantity, limit)| LimitPeak {
+            quantity,
+            largest: 0.0,
+            limit,
+        })
+        .collect();
     let mut t0 = 0.0;
     for (i, seg) in plan.segments.iter().enumerate() {
         if let Some(stop) = termination.stop() {
@@ -168,6 +199,10 @@ pub fn check_plan_with(
             samples_checked += 1;
             touching_samples += usize::from(crate::validity::penetrates(problem, &s.state));
             outside_samples += usize::from(!problem.bounds.contains(&s.state.pos_in_world));
+            limit_samples += usize::from(!problem.limits.holds(&s.state));
+            for peak in &mut limit_peaks {
+                peak.largest = crate::math::max_or_nan(peak.largest, peak.quantity.value(&s.state));
+            }
             last = s.state;
             let mut s = *s;
             s.time_secs += t0;
@@ -212,6 +247,8 @@ pub fn check_plan_with(
         touching_samples,
         actuator_violations,
         outside_samples,
+        limit_samples,
+        limit_peaks,
         duration_secs: plan.duration_secs(),
         segment_ends,
         certificate,

@@ -29,6 +29,7 @@
 pub mod check;
 pub mod event;
 pub mod hover;
+pub mod limits;
 pub mod math;
 pub mod motion;
 pub mod params;
@@ -46,6 +47,7 @@ pub mod view;
 
 pub use event::{Exploration, ExplorationLayer, StepEvent, StepKind, Violations};
 pub use hover::hover_actuator_by_bisection;
+pub use limits::{Limited, Limits};
 pub use motion::{Certificate, MotionValidator};
 pub use params::{ParamDescriptor, ParamError, ParamKind, ParamValues};
 pub use plan::{Plan, PlanSample, Segment};

@@ -31,11 +31,23 @@
 //!   what is still unproved there is reported with its times. A sample that
 //!   penetrates is reported as such.
 //!
+//! * **Limits.** Each limited quantity `f` of the problem's
+//!   [`limits`](crate::limits) with limit `L` changes at most as fast as a
+//!   bound `D` over the interval: a world velocity component or the speed
+//!   as fast as the centre's acceleration (`|a_a| + W·T·h`), a body rate as
+//!   the angular acceleration (`|α| + K·W²`), the tilt as the angular rate
+//!   (`W`). With `m = L − f` the margins at the two ends, `f` stays at or
+//!   below `L` in between when `m_a + m_b ≥ D·h` (a function of slope at
+//!   most `D` peaks at `(f_a + f_b + D·h)/2`). The same bisection applies;
+//!   an interval still unproved at [`MIN_INTERVAL_SECS`] is reported with
+//!   the quantity, and a sample beyond a limit with its value.
+//!
 //! The certificate is about the simulated trajectory: it is exact up to the
 //! simulator's own tolerance (1e-9 relative by default), far below
 //! [`CONTACT_TOLERANCE`].
 
 use crate::check::CHECK_STEP_SECS;
+use crate::limits::{LIMIT_TOLERANCE, Limited, Limits, RateKind};
 use crate::plan::{PlanSample, Segment};
 use crate::problem::Problem;
 use crate::quadrotor::Quadrotor;
@@ -76,6 +88,22 @@ pub enum Unproved {
     Unbounded,
     /// [`MAX_INTERVALS_PER_SEGMENT`] was reached in this segment.
     TooManyIntervals,
+    /// At a sample in the interval or at its end, `quantity` is beyond its
+    /// limit.
+    BeyondLimit {
+        /// The quantity.
+        quantity: Limited,
+        /// Its value there.
+        value: f64,
+        /// Its limit.
+        limit: f64,
+    },
+    /// Down to [`MIN_INTERVAL_SECS`] the margin of `quantity` below its
+    /// limit at the ends did not exceed what it can gain in between.
+    LimitNotProved {
+        /// The quantity.
+        quantity: Limited,
+    },
 }
 
 /// An interval the certificate could not prove clear.
@@ -111,6 +139,23 @@ impl std::fmt::Display for UnprovedInterval {
             Unproved::TooManyIntervals => write!(
                 f,
                 "more than {MAX_INTERVALS_PER_SEGMENT} intervals in one segment"
+            ),
+            Unproved::BeyondLimit {
+                quantity,
+                value,
+                limit,
+            } => write!(
+                f,
+                "{} is {value:.6} {}, beyond its limit {limit} ({})",
+                quantity.name(),
+                quantity.unit(),
+                quantity.key()
+            ),
+            Unproved::LimitNotProved { quantity } => write!(
+                f,
+                "{} not proved within its limit ({}): too close to it for how fast it can change",
+                quantity.name(),
+                quantity.key()
             ),
         }
     }
@@ -205,10 +250,10 @@ impl SpeedBound {
         }
     }
 
-    /// Bounds on the centre's speed and on every body point's speed over
-    /// `h` seconds from `x`, or `None` where the angular rate cannot be
-    /// bounded.
-    fn over(&self, x: &State, h: f64) -> Option<(f64, f64)> {
+    /// Bounds over `h` seconds from `x`: on the centre's speed, on every
+    /// body point's speed, on the angular rate `W` and on the centre's
+    /// acceleration; `None` where the angular rate cannot be bounded.
+    fn over(&self, x: &State, h: f64) -> Option<Over> {
         let w0 = x.ang_vel_in_body.norm();
         let w = w0 + 2.0 * (self.alpha + self.gyro * w0 * w0) * h + 1e-12;
         if w0 + (self.alpha + self.gyro * w * w) * h > w || !w.is_finite() {
@@ -217,9 +262,38 @@ impl SpeedBound {
         let r = crate::math::world_from_body(&x.rotation);
         let mut a = r.column(2) * self.thrust;
         a.z -= self.gravity;
+        let accel = a.norm() + w * self.thrust * h;
         let v = x.vel_in_body.norm() + a.norm() * h + w * self.thrust * h * h / 2.0;
-        Some((v, v + w * self.radius))
+        Some(Over {
+            centre: v,
+            body: v + w * self.radius,
+            rate: w,
+            accel,
+        })
     }
+
+    /// How fast a quantity of kind `kind` can change over the interval
+    /// `over` bounds.
+    fn change_rate(&self, kind: RateKind, over: &Over) -> f64 {
+        match kind {
+            RateKind::Acceleration => over.accel,
+            RateKind::AngularAcceleration => self.alpha + self.gyro * over.rate * over.rate,
+            RateKind::AngularRate => over.rate,
+        }
+    }
+}
+
+/// What [`SpeedBound::over`] bounds over one interval.
+#[derive(Clone, Copy, Debug)]
+struct Over {
+    /// The centre's speed, m/s.
+    centre: f64,
+    /// Any body point's speed, m/s.
+    body: f64,
+    /// The angular rate `W`, rad/s.
+    rate: f64,
+    /// The centre's acceleration, m/s².
+    accel: f64,
 }
 
 fn norm3(v: &[f64; 3]) -> f64 {
@@ -234,6 +308,23 @@ struct Point {
     state: State,
     /// Signed clearance less the required one, plus the contact tolerance.
     slack: f64,
+    /// Per [`Limited`] (by its index in [`Limited::ALL`]): its limit (with
+    /// [`LIMIT_TOLERANCE`]) less its value; infinite where not limited.
+    limit_slack: [f64; 8],
+}
+
+impl Point {
+    /// The first limited quantity beyond its limit here, with its value
+    /// and limit.
+    fn beyond_limit(&self, limits: &Limits) -> Option<Unproved> {
+        limits.active().find_map(|(q, limit)| {
+            (!(self.limit_slack[q as usize] >= 0.0)).then(|| Unproved::BeyondLimit {
+                quantity: q,
+                value: q.value(&self.state),
+                limit,
+            })
+        })
+    }
 }
 
 /// Checks motions against one problem at one clearance margin; shared by
@@ -284,10 +375,15 @@ impl<'a> MotionValidator<'a> {
     }
 
     fn point(&self, t: f64, state: State) -> Point {
+        let mut limit_slack = [f64::INFINITY; 8];
+        for (q, limit) in self.problem.limits.active() {
+            limit_slack[q as usize] = limit * (1.0 + LIMIT_TOLERANCE) - q.value(&state);
+        }
         Point {
             t,
             state,
             slack: self.slack(&state),
+            limit_slack,
         }
     }
 
@@ -405,18 +501,37 @@ impl<'v, 'a> SegmentRun<'v, 'a> {
         });
     }
 
+    /// Why the sample `p` itself fails (penetration first, then a limit).
+    fn sample_fails(&self, p: &Point) -> Option<Unproved> {
+        if p.slack < 0.0 {
+            return Some(Unproved::Penetrates { depth: -p.slack });
+        }
+        p.beyond_limit(&self.validator.problem.limits)
+    }
+
     fn push(&mut self, p: Point, termination: &Termination) -> Result<(), SimError> {
         let Some(a) = self.last.replace(p) else {
-            if p.slack < 0.0 {
-                self.report(p.t, p.t, Unproved::Penetrates { depth: -p.slack });
+            if let Some(why) = self.sample_fails(&p) {
+                self.report(p.t, p.t, why);
             }
             return Ok(());
         };
-        if p.slack < 0.0 {
-            self.report(a.t, p.t, Unproved::Penetrates { depth: -p.slack });
+        if let Some(why) = self.sample_fails(&p) {
+            self.report(a.t, p.t, why);
             return Ok(());
         }
         self.interval(a, p, termination)
+    }
+
+    /// The first limited quantity not proved over `[a, b]` by the bounds
+    /// `over` (see the module docs), if any.
+    fn unproved_limit(&self, a: &Point, b: &Point, over: &Over) -> Option<Limited> {
+        let h = b.t - a.t;
+        self.validator.problem.limits.active().find_map(|(q, _)| {
+            let i = q as usize;
+            let gain = self.bound.change_rate(q.rate_kind(), over) * h;
+            (!(a.limit_slack[i] + b.limit_slack[i] >= gain)).then_some(q)
+        })
     }
 
     /// Proves `[a, b]` clear, bisecting (an explicit stack, no recursion).
@@ -430,17 +545,18 @@ impl<'v, 'a> SegmentRun<'v, 'a> {
             }
             let h = b.t - a.t;
             let bound = self.bound.over(&a.state, h);
-            if let Some((v, s)) = bound
-                && a.slack + b.slack > (s + self.ramp * v) * h
-            {
+            let clear =
+                bound.is_some_and(|o| a.slack + b.slack > (o.body + self.ramp * o.centre) * h);
+            let limit = bound.and_then(|o| self.unproved_limit(&a, &b, &o));
+            if clear && limit.is_none() {
                 self.cert.proved += 1;
                 continue;
             }
             if h < 2.0 * MIN_INTERVAL_SECS {
-                let why = if bound.is_some() {
-                    Unproved::TooClose
-                } else {
-                    Unproved::Unbounded
+                let why = match (bound, limit) {
+                    (None, _) => Unproved::Unbounded,
+                    (Some(_), Some(quantity)) if clear => Unproved::LimitNotProved { quantity },
+                    _ => Unproved::TooClose,
                 };
                 self.report(a.t, b.t, why);
                 continue;
@@ -459,8 +575,8 @@ impl<'v, 'a> SegmentRun<'v, 'a> {
             let quad = &self.validator.problem.quadrotor;
             let mid_state = self.validator.simulator.end_state(quad, &half)?;
             let mid = self.validator.point(a.t + h / 2.0, mid_state);
-            if mid.slack < 0.0 {
-                self.report(a.t, b.t, Unproved::Penetrates { depth: -mid.slack });
+            if let Some(why) = self.sample_fails(&mid) {
+                self.report(a.t, b.t, why);
                 continue;
             }
             // Earlier half on top, so intervals are reported in time order.

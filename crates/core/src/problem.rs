@@ -17,6 +17,7 @@
 //! bounds = { min = [-1.0, -3.0, 0.0], max = [7.0, 7.0, 3.0] }
 //! ```
 
+use crate::limits::Limits;
 use crate::math::Vec3;
 use crate::params::nearest;
 use crate::quadrotor::Quadrotor;
@@ -88,6 +89,9 @@ pub struct Problem {
     pub bounds: Bounds,
     /// How the scene was written, so the problem can be saved again.
     pub source: SceneSource,
+    /// The limits every moment of a plan must hold (`[limits]`; none by
+    /// default).
+    pub limits: Limits,
 }
 
 /// How a problem's scene was given.
@@ -110,6 +114,7 @@ struct RawProblem {
     quadrotor: Option<Spanned<Quadrotor>>,
     start: Spanned<RawState>,
     goal: Spanned<RawState>,
+    limits: Option<Spanned<Limits>>,
     scene: Option<RawScene>,
 }
 
@@ -163,11 +168,11 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// The span of the key a `"quadrotor.KEY ..."` message names, found in the
-/// table that starts at `table`; `table` itself when the key is not written
-/// there.
-fn key_span(text: &str, table: Range<usize>, message: &str) -> Range<usize> {
-    let Some(key) = message.strip_prefix("quadrotor.").and_then(|m| {
+/// The span of the key a `"TABLE.KEY ..."` message names (`prefix` is
+/// `"TABLE."`), found in the table that starts at `table`; `table` itself
+/// when the key is not written there.
+fn key_span(text: &str, table: Range<usize>, message: &str, prefix: &str) -> Range<usize> {
+    let Some(key) = message.strip_prefix(prefix).and_then(|m| {
         m.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
             .next()
     }) else {
@@ -262,10 +267,23 @@ impl Problem {
             goal,
             Scene::new(obstacles),
             source,
+            Limits::default(),
         );
         let errors = problem.validate();
         if errors.is_empty() {
             Ok(problem)
+        } else {
+            Err(errors)
+        }
+    }
+
+    /// This problem with `limits`; fails with every problem found (see
+    /// [`Problem::validate`]: bad values, a start or goal beyond a limit).
+    pub fn with_limits(mut self, limits: Limits) -> Result<Self, Vec<String>> {
+        self.limits = limits;
+        let errors = self.validate();
+        if errors.is_empty() {
+            Ok(self)
         } else {
             Err(errors)
         }
@@ -278,6 +296,7 @@ impl Problem {
         goal: State,
         scene: Scene,
         source: SceneSource,
+        limits: Limits,
     ) -> Self {
         let bounds = source.bounds.unwrap_or_else(|| {
             let ends = Bounds::point(&start.pos_in_world).union(&Bounds::point(&goal.pos_in_world));
@@ -294,6 +313,7 @@ impl Problem {
             scene,
             bounds,
             source,
+            limits,
         }
     }
 
@@ -305,6 +325,7 @@ impl Problem {
         let mut errors = self.quadrotor.validate().err().unwrap_or_default();
         errors.extend(self.quadrotor.planning_errors());
         errors.extend(bounds_error(&self.bounds));
+        errors.extend(self.limits.validate());
         for (which, s) in [("start", &self.start), ("goal", &self.goal)] {
             errors.extend(self.check_state(which, s));
         }
@@ -328,6 +349,9 @@ impl Problem {
                 "{which} pitch {} must lie strictly between -(π/2 − 1e-9) and π/2 − 1e-9, where the simulators are defined",
                 s.rotation.y
             ));
+        }
+        if self.limits.validate().is_empty() {
+            errors.extend(self.limits.state_errors(which, s));
         }
         if self.quadrotor.validate().is_ok() && crate::validity::penetrates(self, s) {
             errors.push(format!(
@@ -376,7 +400,21 @@ impl Problem {
             errors.extend(
                 list.into_iter()
                     .chain(quadrotor.planning_errors())
-                    .map(|m| (place(key_span(text, q.span(), &m)), m)),
+                    .map(|m| (place(key_span(text, q.span(), &m, "quadrotor.")), m)),
+            );
+        }
+
+        let limits = raw
+            .limits
+            .as_ref()
+            .map(|l| *l.get_ref())
+            .unwrap_or_default();
+        if let Some(l) = &raw.limits {
+            errors.extend(
+                limits
+                    .validate()
+                    .into_iter()
+                    .map(|m| (place(key_span(text, l.span(), &m, "limits.")), m)),
             );
         }
 
@@ -431,6 +469,7 @@ impl Problem {
             raw.goal.get_ref().to_state(),
             Scene::new(obstacles),
             source,
+            limits,
         );
         if source_bounds_missing {
             // Bounds derived from the scene (padded) must be sane too.
@@ -476,6 +515,8 @@ impl Problem {
             quadrotor: &'a Quadrotor,
             start: RawState,
             goal: RawState,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            limits: Option<Limits>,
             scene: OutScene<'a>,
         }
         let out = Out {
@@ -483,6 +524,7 @@ impl Problem {
             quadrotor: &self.quadrotor,
             start: RawState::from_state(&self.start),
             goal: RawState::from_state(&self.goal),
+            limits: (self.limits != Limits::default()).then_some(self.limits),
             scene: OutScene {
                 file: self
                     .source
@@ -513,6 +555,7 @@ impl Problem {
             self.goal,
             Scene::new(obstacles),
             self.source.clone(),
+            self.limits,
         );
         *self = rebuilt;
         Ok(())

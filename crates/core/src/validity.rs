@@ -33,6 +33,7 @@
 //! The exact distance is never smaller than the largest margin the yes/no
 //! test accepts, so a plan either of them accepts passes `check`.
 
+use crate::limits::Limits;
 use crate::math::{Vec3, world_from_body, world_from_body_derivatives};
 use crate::problem::Problem;
 use crate::state::State;
@@ -56,6 +57,9 @@ pub struct ClearanceRule {
     pub margin: f64,
     /// The endpoints' positions: start, then goal.
     pub endpoints: [Vec3; 2],
+    /// The problem's limits, which a valid state holds (see
+    /// [`limits`](crate::limits)).
+    pub limits: Limits,
 }
 
 impl ClearanceRule {
@@ -64,6 +68,7 @@ impl ClearanceRule {
         Self {
             margin: margin.max(0.0),
             endpoints: [problem.start.pos_in_world, problem.goal.pos_in_world],
+            limits: problem.limits,
         }
     }
 
@@ -94,9 +99,12 @@ impl ClearanceRule {
         !problem.scene.touches(&problem.quadrotor, state, grow)
     }
 
-    /// Whether `state` is valid: inside the bounds and clear.
+    /// Whether `state` is valid: inside the bounds, within every limit of
+    /// the problem's `[limits]`, and clear.
     pub fn is_valid(&self, problem: &Problem, state: &State) -> bool {
-        problem.bounds.contains(&state.pos_in_world) && self.is_clear(problem, state)
+        problem.bounds.contains(&state.pos_in_world)
+            && self.limits.holds(state)
+            && self.is_clear(problem, state)
     }
 
     /// Whether the straight move of the body from `a` to `b` (at rest and

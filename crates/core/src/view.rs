@@ -6,6 +6,7 @@
 //! the quadrotor at the playback time) and [`PlotView`] (state variables and
 //! actuators against time).
 
+use crate::limits::Limited;
 use crate::math::{Vec3, world_from_body};
 use crate::params::ParamDescriptor;
 use crate::plan::{Plan, PlanSample};
@@ -473,15 +474,130 @@ impl View for PlotView {
                     .collect();
                 canvas.series("actuators", &format!("d{}", k + 1), &points);
             }
+            draw_limits(input, canvas);
         }
         canvas.layer(Layer::Moment);
         canvas.cursor(input.time_secs);
     }
 }
 
+/// The panel a limited quantity is plotted in, and its series' name.
+fn limit_panel(q: Limited) -> (&'static str, &'static str) {
+    match q {
+        Limited::VelocityX => ("world velocity (m/s)", "ẋ"),
+        Limited::VelocityY => ("world velocity (m/s)", "ẏ"),
+        Limited::VelocityZ => ("world velocity (m/s)", "ż"),
+        Limited::Speed => ("speed (m/s)", "speed"),
+        Limited::RollRate => ("body rate (rad/s)", "p"),
+        Limited::PitchRate => ("body rate (rad/s)", "q"),
+        Limited::YawRate => ("body rate (rad/s)", "r"),
+        Limited::Tilt => ("tilt (rad)", "tilt"),
+    }
+}
+
+/// For a problem with limits: the limited quantities that are not state
+/// variables (world velocity, speed, tilt) as series of their own, and
+/// each limit as a horizontal line (both signs for a signed quantity) on
+/// the plot of the quantity it bounds.
+fn draw_limits(input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
+    let limits = &input.problem.limits;
+    if limits.is_empty() || input.samples.is_empty() {
+        return;
+    }
+    let (t0, t1) = (
+        input.samples[0].time_secs,
+        input.samples[input.samples.len() - 1].time_secs,
+    );
+    let active: Vec<(Limited, f64)> = limits.active().collect();
+    let derived: [(Limited, fn(&State) -> f64); 5] = [
+        (Limited::VelocityX, |s| crate::limits::world_velocity(s).x),
+        (Limited::VelocityY, |s| crate::limits::world_velocity(s).y),
+        (Limited::VelocityZ, |s| crate::limits::world_velocity(s).z),
+        (Limited::Speed, |s| Limited::Speed.value(s)),
+        (Limited::Tilt, |s| Limited::Tilt.value(s)),
+    ];
+    for (q, f) in derived {
+        if active.iter().any(|(a, _)| *a == q) {
+            let (panel, name) = limit_panel(q);
+            let points: Vec<[f64; 2]> = input
+                .samples
+                .iter()
+                .map(|s| [s.time_secs, f(&s.state)])
+                .collect();
+            canvas.series(panel, name, &points);
+        }
+    }
+    for (q, limit) in active {
+        let (panel, name) = limit_panel(q);
+        let signed = !matches!(q, Limited::Speed | Limited::Tilt);
+        let mut line = |v: f64, label: String| canvas.series(panel, &label, &[[t0, v], [t1, v]]);
+        line(limit, format!("{name} limit"));
+        if signed {
+            line(-limit, format!("−{name} limit"));
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A canvas that keeps the series it is given.
+    #[derive(Default)]
+    struct Series(Vec<(String, String, Vec<[f64; 2]>)>);
+
+    impl Canvas for Series {
+        fn line(&mut self, _: Vec3, _: Vec3, _: Color) {}
+        fn series(&mut self, panel: &str, name: &str, points: &[[f64; 2]]) {
+            self.0.push((panel.into(), name.into(), points.to_vec()));
+        }
+    }
+
+    #[test]
+    fn the_plot_view_draws_each_limit_on_the_plot_of_its_quantity() {
+        let text = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n\
+                    [limits]\nangular_velocity = [3.0, 3.0, 2.0]\ntilt = 0.5\n";
+        let problem = crate::Problem::from_toml_str(text, std::path::Path::new("l.toml")).unwrap();
+        let sample = |t: f64, roll: f64| PlanSample {
+            time_secs: t,
+            state: State::from_array([0.0, 0.0, 1.0, roll, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]),
+            actuators: crate::Actuators([1.0; 4]),
+            segment: 0,
+        };
+        let samples = [sample(0.0, 0.0), sample(2.0, 0.3)];
+        let input = ViewInput {
+            problem: &problem,
+            plan: None,
+            samples: &samples,
+            segment_ends: &[],
+            time_secs: 0.0,
+            style: ViewStyle::default(),
+        };
+        let mut canvas = Series::default();
+        PlotView.draw(&input, &mut canvas);
+        let find = |panel: &str, name: &str| {
+            canvas
+                .0
+                .iter()
+                .find(|(p, n, _)| p == panel && n == name)
+                .map(|(_, _, pts)| pts.clone())
+        };
+        assert_eq!(
+            find("body rate (rad/s)", "r limit"),
+            Some(vec![[0.0, 2.0], [2.0, 2.0]])
+        );
+        assert_eq!(
+            find("body rate (rad/s)", "−p limit"),
+            Some(vec![[0.0, -3.0], [2.0, -3.0]])
+        );
+        assert_eq!(
+            find("tilt (rad)", "tilt limit"),
+            Some(vec![[0.0, 0.5], [2.0, 0.5]])
+        );
+        let tilt = find("tilt (rad)", "tilt").expect("the tilt is plotted");
+        assert!((tilt[1][1] - 0.3).abs() < 1e-12);
+        assert!(find("world velocity (m/s)", "ẋ").is_none(), "not limited");
+    }
 
     #[test]
     fn the_collision_body_drawn_is_the_problems_shape() {

@@ -286,7 +286,7 @@ mod tests {
         };
         let m = 6;
         let e = evaluate(&problem, &sim, &g, m, 1.0).expect("simulates");
-        let (end, inner) = segment_sensitivities(&sim, &quad, &g, &e, 1.0).expect("simulates");
+        let (end, inner) = segment_sensitivities(&sim, &quad, &g, &e).expect("simulates");
         let (_, direct_end) = sim
             .end_state_with_sensitivities(&quad, &g)
             .expect("simulates");

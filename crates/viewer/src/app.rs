@@ -549,7 +549,8 @@ impl QuadplanApp {
                 }
             }
             Tab::Quadrotor => {
-                if crate::quadrotor_panel::tab_ui(ui, &mut self.shared.doc.problem.quadrotor) {
+                let problem = &mut self.shared.doc.problem;
+                if crate::quadrotor_panel::tab_ui(ui, &mut problem.quadrotor, &mut problem.limits) {
                     a.push(Action::ProblemEdited);
                 }
             }

@@ -36,6 +36,11 @@ fn the_crazyflie_preset_sets_mass_rotor_limit_and_collision_sphere() {
     assert!((q.total_mass() - 0.034).abs() < 1e-12, "{q:?}");
     assert_eq!(q.collision, Some(CollisionShape::Sphere(0.25)));
     assert!((q.actuator_limit() / q.hover_actuator() - 1.3).abs() < 1e-12);
+    // With dynobench's bounds as the problem's limits.
+    assert_eq!(
+        h.state().problem().limits,
+        quadplan_viewer::quadrotor_panel::dynobench_limits()
+    );
     // The tab says what the preset gives.
     h.get_by_label_contains("rotors up to 0.10840");
     h.get_by_label("Defaults").click();
@@ -44,6 +49,7 @@ fn the_crazyflie_preset_sets_mass_rotor_limit_and_collision_sphere() {
         h.state().problem().quadrotor,
         quadplan_core::Quadrotor::default()
     );
+    assert!(h.state().problem().limits.is_empty());
 }
 
 /// Steps the UI until the planner has finished (it runs on its own thread).

@@ -4,7 +4,9 @@
 
 use super::clearance;
 use quadplan_core::event::Violations;
-use quadplan_core::{ClearanceRule, Problem, Quadrotor, Segment, Sensitivities, Simulator, State};
+use quadplan_core::{
+    ClearanceRule, Limits, Problem, Quadrotor, Segment, Sensitivities, Simulator, State,
+};
 use rayon::prelude::*;
 
 /// A segment's sensitivities: of its end state, and of each sample that
@@ -31,11 +33,10 @@ pub(super) fn all_sensitivities(
     quad: &Quadrotor,
     segs: &[Segment],
     evals: &[Eval],
-    cap: f64,
 ) -> Option<Vec<SegmentSensitivities>> {
     segs.par_iter()
         .zip(evals.par_iter())
-        .map(|(g, e)| segment_sensitivities(sim, quad, g, e, cap))
+        .map(|(g, e)| segment_sensitivities(sim, quad, g, e))
         .collect()
 }
 
@@ -46,6 +47,38 @@ pub(super) struct Eval {
     /// `(fraction of duration, state, clearance, its gradient with respect
     /// to position and attitude)` for j = 0..M.
     pub(super) samples: Vec<(f64, State, f64, [f64; 6])>,
+    /// Per sample: whether it gets rows with sensitivities (its clearance
+    /// below the cap, or a limited quantity within
+    /// [`LIMIT_ACTIVATION`] of its limit).
+    pub(super) needs_rows: Vec<bool>,
+}
+
+/// The local search keeps each limited quantity this fraction below its
+/// limit at its samples, so that the quantity's peaks between samples stay
+/// within the limit itself (which `check` certifies); the problem's start
+/// (its first sample) is held to the limit itself.
+pub(super) const LIMIT_MARGIN: f64 = 0.02;
+
+/// A sample whose limited quantity's margin is below this fraction of its
+/// limit gets a linearised row; farther ones a constant row.
+pub(super) const LIMIT_ACTIVATION: f64 = 0.5;
+
+/// The limit the local search holds a quantity with limit `limit` to at a
+/// sample (`at_start`: the problem's start, held to the limit itself).
+pub(super) fn row_limit(limit: f64, at_start: bool) -> f64 {
+    if at_start {
+        limit
+    } else {
+        limit * (1.0 - LIMIT_MARGIN)
+    }
+}
+
+/// Whether any limited quantity of `x` is within [`LIMIT_ACTIVATION`] of
+/// its limit.
+fn near_a_limit(limits: &Limits, x: &State) -> bool {
+    limits
+        .active()
+        .any(|(q, l)| q.row(x, row_limit(l, false)).0 < LIMIT_ACTIVATION * l)
 }
 
 /// Simulates `seg` and takes `m` clearance samples along it (from its
@@ -62,13 +95,19 @@ pub(super) fn evaluate(
     let samples = sim.sample(&problem.quadrotor, seg, step).ok()?;
     let end = samples.last()?.state;
     let mut out = Vec::with_capacity(m);
+    let mut needs_rows = Vec::with_capacity(m);
     for (j, s) in samples.iter().take(m).enumerate() {
         let c = clearance(problem, &s.state, cap);
         let r = c.rotation_gradient(&s.state.rotation);
         let grad = [c.normal.x, c.normal.y, c.normal.z, r[0], r[1], r[2]];
         out.push((j as f64 / m as f64, s.state, c.distance, grad));
+        needs_rows.push(c.distance < cap || near_a_limit(&problem.limits, &s.state));
     }
-    Some(Eval { end, samples: out })
+    Some(Eval {
+        end,
+        samples: out,
+        needs_rows,
+    })
 }
 
 /// The gaps of the chain: the first start less the problem's start, each
@@ -106,6 +145,8 @@ pub(super) struct Merit {
     pub(super) theta: f64,
     /// The smallest clearance at the sample points, m.
     pub(super) min_clearance: f64,
+    /// Whether a sample is beyond a limit itself (not only its margin).
+    pub(super) beyond_limit: bool,
 }
 
 /// The merit of `segs` with gaps `c` and samples `evals`, with time weight
@@ -121,10 +162,15 @@ pub(super) fn merit(
     let l1: f64 = c.iter().flatten().map(|v| v.abs()).sum();
     let mut pen = 0.0;
     let mut min_clearance = f64::INFINITY;
-    for e in evals {
-        for (_, x, d, _) in &e.samples {
+    let mut beyond_limit = false;
+    for (i, e) in evals.iter().enumerate() {
+        for (j, (_, x, d, _)) in e.samples.iter().enumerate() {
             pen += (rule.required(&x.pos_in_world) - d).max(0.0);
             min_clearance = min_clearance.min(*d);
+            for (q, l) in rule.limits.active() {
+                pen += (-q.row(x, row_limit(l, i == 0 && j == 0)).0).max(0.0);
+            }
+            beyond_limit |= !rule.limits.holds(x);
         }
     }
     let time: f64 = segs.iter().map(|g| 0.5 * g.duration * g.duration).sum();
@@ -132,11 +178,12 @@ pub(super) fn merit(
         value: w * time + rho * (l1 + pen),
         theta: c.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs())),
         min_clearance,
+        beyond_limit,
     }
 }
 
-/// Sensitivities of a segment's end and of its samples with clearance
-/// below `cap` (the others and the one at the start are `None`). Where a
+/// Sensitivities of a segment's end and of its samples that need rows
+/// ([`Eval::needs_rows`]; the others and the one at the start are `None`). Where a
 /// sample needs them, the segment is integrated piece by piece from each
 /// sample's state to the next (and the last to the end) and the pieces'
 /// sensitivities are chained, `∂x_{j+1} = A_j ∂x_j` and
@@ -148,9 +195,8 @@ pub(super) fn segment_sensitivities(
     quad: &Quadrotor,
     g: &Segment,
     e: &Eval,
-    cap: f64,
 ) -> Option<SegmentSensitivities> {
-    let needed = |j: usize| e.samples[j].0 > 0.0 && e.samples[j].2 < cap;
+    let needed = |j: usize| e.samples[j].0 > 0.0 && e.needs_rows[j];
     let n = e.samples.len();
     if !(0..n).any(needed) || e.samples[0].0 != 0.0 {
         let (_, end) = sim.end_state_with_sensitivities(quad, g).ok()?;

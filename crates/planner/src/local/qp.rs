@@ -2,7 +2,7 @@
 //! ([`QpLayout`]), its data ([`build_qp`]) and its solution ([`QpSolver`]:
 //! on its structure first, on Clarabel where that cannot).
 
-use super::eval::{Eval, SegmentSensitivities};
+use super::eval::{Eval, LIMIT_ACTIVATION, SegmentSensitivities, row_limit};
 use super::kkt::{self, NV};
 use quadplan_core::{ClearanceRule, Problem, Segment, Termination};
 
@@ -10,16 +10,18 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// Where everything sits in the QP of `segments` segments with `samples`
-/// clearance samples each.
+/// clearance samples each and `limits` limited quantities.
 ///
 /// Variables, in this order: each segment's step Δz (`NV` = 17: its start
 /// state's 12, its 4 actuators, its duration), then the elastic slacks
 /// `e⁺` and `e⁻` of the gap rows, then one clearance slack `σ` per sample.
 /// Rows of the general (Clarabel) form: the gap equalities (12 for the
 /// start, then 12 for each segment's end: to the next start, the last to
-/// the goal), then `e, σ ≥ 0`, then one clearance row per sample (segment
-/// by segment), then two bounds per Δz variable. Invariant: the pattern
-/// depends only on `(segments, samples)`, so a solver set up for one
+/// the goal), then `e, σ ≥ 0`, then the sample rows (segment by segment,
+/// sample by sample: its clearance row, then one row per limited quantity,
+/// each with its slack `σ`), then two bounds per Δz variable. Invariant:
+/// the pattern depends only on `(segments, samples, limits)`, so a solver
+/// set up for one
 /// iteration takes the next one's data when the sizes are the same.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) struct QpLayout {
@@ -27,6 +29,8 @@ pub(super) struct QpLayout {
     pub(super) segments: usize,
     /// Clearance samples per segment.
     pub(super) samples: usize,
+    /// Limited quantities (rows per sample besides the clearance row).
+    pub(super) limits: usize,
 }
 
 impl QpLayout {
@@ -40,9 +44,10 @@ impl QpLayout {
         12 * (self.segments + 1)
     }
 
-    /// Clearance rows: one per sample.
+    /// Sample rows: per sample, one for clearance and one per limited
+    /// quantity.
     pub(super) fn clearance_rows(&self) -> usize {
-        self.segments * self.samples
+        self.segments * self.samples * (1 + self.limits)
     }
 
     /// All variables: steps, both elastic slacks, clearance slacks.
@@ -113,8 +118,9 @@ pub(super) struct Qp<'a> {
     jac: Vec<kkt::SegmentJacobian>,
     /// The gaps (start, each joint, goal): the gap rows are `JΔ + e⁺ − e⁻ = −c`.
     gaps: &'a [[f64; 12]],
-    /// One per sample: (segment, the gradient of clearance less required
-    /// in the segment's variables, clearance less required).
+    /// Per sample, its clearance row, then one row per limited quantity:
+    /// (segment, the row's gradient in the segment's variables, its value:
+    /// clearance less required, or the quantity's margin below its limit).
     clear_rows: Vec<(usize, [f64; NV], f64)>,
     /// The step's box per Δz variable: the variable bounds ∩ trust region.
     boxes: Vec<(f64, f64)>,
@@ -145,7 +151,7 @@ pub(super) fn build_qp<'a>(
         lin,
         jac: end_jacobians(sens),
         gaps,
-        clear_rows: clearance_rows(rule, evals, sens, layout, cap),
+        clear_rows: sample_rows(rule, evals, sens, layout, cap),
         boxes: step_boxes(problem, segs, limits),
         rho,
     }
@@ -185,10 +191,14 @@ fn end_jacobians(sens: &[SegmentSensitivities]) -> Vec<kkt::SegmentJacobian> {
         .collect()
 }
 
-/// The clearance rows `gᵀSΔ + σ ≥ required − d`, g the distance's gradient
-/// in position and attitude, S the state's sensitivities; one row per
-/// sample, (segment, gradient in its variables, d − required).
-fn clearance_rows(
+/// The sample rows: the clearance rows `gᵀSΔ + σ ≥ required − d`, g the
+/// distance's gradient in position and attitude, S the state's
+/// sensitivities, and after each the limit rows `mᵀSΔ + σ ≥ −m`, `m` a
+/// limited quantity's smooth margin below its limit
+/// ([`Limited::row`](quadplan_core::Limited::row), at the limit less
+/// [`LIMIT_MARGIN`](super::eval::LIMIT_MARGIN)); (segment, gradient in its
+/// variables, value). A limit row far from its limit is constant.
+fn sample_rows(
     rule: &ClearanceRule,
     evals: &[Eval],
     sens: &[SegmentSensitivities],
@@ -219,6 +229,24 @@ fn clearance_rows(
                 [0.0; NV]
             };
             rows.push((i, grad, d.min(cap) - req));
+            for (q, l) in rule.limits.active() {
+                let (m, g) = q.row(&x, row_limit(l, i == 0 && j == 0));
+                let grad: [f64; NV] = if m >= LIMIT_ACTIVATION * l {
+                    rows.push((i, [0.0; NV], LIMIT_ACTIVATION * l));
+                    continue;
+                } else if frac == 0.0 {
+                    let mut out = [0.0; NV];
+                    out[..12].copy_from_slice(&g);
+                    out
+                } else if let Some(se) = &sens[i].1[j] {
+                    std::array::from_fn(|col| {
+                        (0..12).map(|r| g[r] * sensitivity_entry(se, r, col)).sum()
+                    })
+                } else {
+                    [0.0; NV]
+                };
+                rows.push((i, grad, m));
+            }
         }
     }
     rows

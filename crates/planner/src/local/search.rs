@@ -243,7 +243,10 @@ impl Search<'_> {
     /// clearance sampling is refined (up to [`MAX_SAMPLES`]) and the
     /// iterate looked at again.
     fn verify(&mut self, cur: &Merit) -> Result<Verdict, Exit> {
-        if !(cur.theta <= self.s.tolerance && cur.min_clearance >= -CONTACT_TOLERANCE) {
+        if !(cur.theta <= self.s.tolerance
+            && cur.min_clearance >= -CONTACT_TOLERANCE
+            && !cur.beyond_limit)
+        {
             return Ok(Verdict::NotYet);
         }
         let plan = Plan::from_segments(self.segs.clone());
@@ -251,6 +254,7 @@ impl Search<'_> {
             Ok(chk)
                 if chk.touching_samples == 0
                     && chk.outside_samples == 0
+                    && chk.limit_samples == 0
                     && chk.certificate.certified() =>
             {
                 Err(Exit::at(LocalStatus::Converged, cur.min_clearance))
@@ -283,13 +287,7 @@ impl Search<'_> {
 
         // Sensitivities: of each segment's end, and of active samples.
         let t0 = Instant::now();
-        let sens = all_sensitivities(
-            self.sim,
-            &self.problem.quadrotor,
-            &self.segs,
-            &self.evals,
-            self.cap,
-        );
+        let sens = all_sensitivities(self.sim, &self.problem.quadrotor, &self.segs, &self.evals);
         self.sensitivity_secs += t0.elapsed().as_secs_f64();
         let sens = sens.ok_or_else(|| at(LocalStatus::SimulationFailed))?;
         if let Some(why) = self.stop.stop() {
@@ -319,6 +317,7 @@ impl Search<'_> {
         let layout = QpLayout {
             segments: self.segs.len(),
             samples: self.samples,
+            limits: self.problem.limits.count(),
         };
         let limits = StepLimits {
             trust: self.trust,

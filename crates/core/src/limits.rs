@@ -1,0 +1,426 @@
+//! The limits a real drone flies within: world-frame velocity, speed, body
+//! rates and tilt (a problem's `[limits]` table).
+//!
+//! Each limit bounds one or more *limited quantities* ([`Limited`]), each a
+//! function of the state alone:
+//!
+//! | key | quantity | of the state |
+//! |---|---|---|
+//! | `velocity` | `|ẋ|`, `|ẏ|`, `|ż|` | `R·(u, v, w)`, each component |
+//! | `speed` | `|(ẋ, ẏ, ż)|` | `|(u, v, w)|` (a rotation keeps the norm) |
+//! | `angular_velocity` | `|p|`, `|q|`, `|r|` | the body rates |
+//! | `tilt` | angle of body z from world z | `acos(cos φ · cos θ)` |
+//!
+//! A plan holds a limit when the quantity stays at or below it at every
+//! moment of the flight, not only at samples: [`check`](crate::check)
+//! proves that between its samples (see [`motion`](crate::motion)), the
+//! planners' state validity rule ([`ClearanceRule::is_valid`](crate::ClearanceRule::is_valid))
+//! rejects states beyond a limit, and the local search constrains every
+//! limited quantity at its samples ([`Limited::row`]).
+
+use crate::math::{Vec3, world_from_body, world_from_body_derivatives};
+use crate::state::State;
+use serde::{Deserialize, Serialize};
+
+/// Relative slack on a limit, for rounding: a quantity within
+/// `limit · (1 + LIMIT_TOLERANCE)` holds it.
+pub const LIMIT_TOLERANCE: f64 = 1e-9;
+
+/// The limits of a problem; every one optional (`None`: not limited).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    /// Each world-frame velocity component `|ẋ|, |ẏ|, |ż|`, m/s.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "one_or_three"
+    )]
+    pub velocity: Option<[f64; 3]>,
+    /// The norm of the world-frame velocity, m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
+    /// Each body rate `|p|, |q|, |r|`, rad/s.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "one_or_three"
+    )]
+    pub angular_velocity: Option<[f64; 3]>,
+    /// The angle between the body's z axis and the world's, rad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tilt: Option<f64>,
+}
+
+/// One number for all three components, or three.
+fn one_or_three<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum OneOrThree {
+        One(f64),
+        Three([f64; 3]),
+    }
+    match OneOrThree::deserialize(d) {
+        Ok(OneOrThree::One(v)) => Ok(Some([v; 3])),
+        Ok(OneOrThree::Three(v)) => Ok(Some(v)),
+        Err(_) => Err(serde::de::Error::custom(
+            "expected one number or a list of three numbers",
+        )),
+    }
+}
+
+/// One limited quantity of the state (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Limited {
+    /// `|ẋ|`, m/s.
+    VelocityX,
+    /// `|ẏ|`, m/s.
+    VelocityY,
+    /// `|ż|`, m/s.
+    VelocityZ,
+    /// The world-frame velocity's norm, m/s.
+    Speed,
+    /// `|p|`, rad/s.
+    RollRate,
+    /// `|q|`, rad/s.
+    PitchRate,
+    /// `|r|`, rad/s.
+    YawRate,
+    /// The angle between the body's z axis and the world's, rad.
+    Tilt,
+}
+
+/// What the certificate bounds a limited quantity's rate of change by;
+/// see [`Limited::rate_kind`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RateKind {
+    /// A velocity: changes at most as fast as the world acceleration.
+    Acceleration,
+    /// A body rate: changes at most as fast as the angular acceleration.
+    AngularAcceleration,
+    /// An angle: changes at most as fast as the angular rate.
+    AngularRate,
+}
+
+impl Limited {
+    /// Every limited quantity, in the order [`Limits::active`] lists them.
+    pub const ALL: [Limited; 8] = [
+        Limited::VelocityX,
+        Limited::VelocityY,
+        Limited::VelocityZ,
+        Limited::Speed,
+        Limited::RollRate,
+        Limited::PitchRate,
+        Limited::YawRate,
+        Limited::Tilt,
+    ];
+
+    /// The quantity's name, as messages and `check` print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Limited::VelocityX => "velocity |ẋ|",
+            Limited::VelocityY => "velocity |ẏ|",
+            Limited::VelocityZ => "velocity |ż|",
+            Limited::Speed => "speed",
+            Limited::RollRate => "roll rate |p|",
+            Limited::PitchRate => "pitch rate |q|",
+            Limited::YawRate => "yaw rate |r|",
+            Limited::Tilt => "tilt",
+        }
+    }
+
+    /// The `[limits]` key that bounds it, with its component.
+    pub fn key(self) -> &'static str {
+        match self {
+            Limited::VelocityX => "limits.velocity[0]",
+            Limited::VelocityY => "limits.velocity[1]",
+            Limited::VelocityZ => "limits.velocity[2]",
+            Limited::Speed => "limits.speed",
+            Limited::RollRate => "limits.angular_velocity[0]",
+            Limited::PitchRate => "limits.angular_velocity[1]",
+            Limited::YawRate => "limits.angular_velocity[2]",
+            Limited::Tilt => "limits.tilt",
+        }
+    }
+
+    /// Its unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Limited::VelocityX | Limited::VelocityY | Limited::VelocityZ | Limited::Speed => "m/s",
+            Limited::RollRate | Limited::PitchRate | Limited::YawRate => "rad/s",
+            Limited::Tilt => "rad",
+        }
+    }
+
+    /// What bounds how fast it changes.
+    pub fn rate_kind(self) -> RateKind {
+        match self {
+            Limited::VelocityX | Limited::VelocityY | Limited::VelocityZ | Limited::Speed => {
+                RateKind::Acceleration
+            }
+            Limited::RollRate | Limited::PitchRate | Limited::YawRate => {
+                RateKind::AngularAcceleration
+            }
+            Limited::Tilt => RateKind::AngularRate,
+        }
+    }
+
+    /// Its value at `s` (never negative).
+    pub fn value(self, s: &State) -> f64 {
+        let world = |k: usize| (world_from_body(&s.rotation) * s.vel_in_body)[k].abs();
+        match self {
+            Limited::VelocityX => world(0),
+            Limited::VelocityY => world(1),
+            Limited::VelocityZ => world(2),
+            Limited::Speed => s.vel_in_body.norm(),
+            Limited::RollRate => s.ang_vel_in_body.x.abs(),
+            Limited::PitchRate => s.ang_vel_in_body.y.abs(),
+            Limited::YawRate => s.ang_vel_in_body.z.abs(),
+            Limited::Tilt => (s.rotation.x.cos() * s.rotation.y.cos())
+                .clamp(-1.0, 1.0)
+                .acos(),
+        }
+    }
+
+    /// A smooth margin `m(s)` that is positive exactly where the quantity
+    /// is below `limit`, in the quantity's units near the limit, and its
+    /// gradient in the 12 state variables: what the local search
+    /// linearises. Components and rates use the current sign
+    /// (`limit − sign·value`); speed `(limit² − |v|²)/(2·limit)`; tilt
+    /// `(cos φ cos θ − cos limit)/sin limit` (smooth at level, where the
+    /// angle itself is not).
+    pub fn row(self, s: &State, limit: f64) -> (f64, [f64; 12]) {
+        let mut grad = [0.0; 12];
+        let v = s.vel_in_body;
+        let value = match self {
+            Limited::VelocityX | Limited::VelocityY | Limited::VelocityZ => {
+                let k = self as usize;
+                let r = world_from_body(&s.rotation);
+                let vk = (r * v)[k];
+                let sign = if vk < 0.0 { -1.0 } else { 1.0 };
+                let d = world_from_body_derivatives(&s.rotation);
+                for a in 0..3 {
+                    grad[3 + a] = -sign * (d[a] * v)[k];
+                    grad[6 + a] = -sign * r[(k, a)];
+                }
+                limit - sign * vk
+            }
+            Limited::Speed => {
+                for a in 0..3 {
+                    grad[6 + a] = -v[a] / limit;
+                }
+                (limit * limit - v.norm_squared()) / (2.0 * limit)
+            }
+            Limited::RollRate | Limited::PitchRate | Limited::YawRate => {
+                let k = self as usize - Limited::RollRate as usize;
+                let w = s.ang_vel_in_body[k];
+                let sign = if w < 0.0 { -1.0 } else { 1.0 };
+                grad[9 + k] = -sign;
+                limit - sign * w
+            }
+            Limited::Tilt => {
+                let (sf, cf) = s.rotation.x.sin_cos();
+                let (st, ct) = s.rotation.y.sin_cos();
+                let sl = limit.sin().max(1e-3);
+                grad[3] = -sf * ct / sl;
+                grad[4] = -cf * st / sl;
+                (cf * ct - limit.cos()) / sl
+            }
+        };
+        (value, grad)
+    }
+}
+
+impl Limits {
+    /// No limit at all.
+    pub fn is_empty(&self) -> bool {
+        self.active().next().is_none()
+    }
+
+    /// The limit on `q`, if any.
+    pub fn bound(&self, q: Limited) -> Option<f64> {
+        match q {
+            Limited::VelocityX => self.velocity.map(|v| v[0]),
+            Limited::VelocityY => self.velocity.map(|v| v[1]),
+            Limited::VelocityZ => self.velocity.map(|v| v[2]),
+            Limited::Speed => self.speed,
+            Limited::RollRate => self.angular_velocity.map(|v| v[0]),
+            Limited::PitchRate => self.angular_velocity.map(|v| v[1]),
+            Limited::YawRate => self.angular_velocity.map(|v| v[2]),
+            Limited::Tilt => self.tilt,
+        }
+    }
+
+    /// Every limited quantity with its limit, in [`Limited::ALL`]'s order.
+    /// A tilt limit of π or more bounds nothing and is left out.
+    pub fn active(&self) -> impl Iterator<Item = (Limited, f64)> + '_ {
+        Limited::ALL.into_iter().filter_map(|q| {
+            let b = self.bound(q)?;
+            (q != Limited::Tilt || b < std::f64::consts::PI).then_some((q, b))
+        })
+    }
+
+    /// How many quantities are limited.
+    pub fn count(&self) -> usize {
+        self.active().count()
+    }
+
+    /// The first quantity of `s` beyond its limit (beyond
+    /// [`LIMIT_TOLERANCE`]), with its value and limit.
+    pub fn first_violation(&self, s: &State) -> Option<(Limited, f64, f64)> {
+        self.active().find_map(|(q, b)| {
+            let v = q.value(s);
+            (!(v <= b * (1.0 + LIMIT_TOLERANCE))).then_some((q, v, b))
+        })
+    }
+
+    /// Whether `s` holds every limit.
+    pub fn holds(&self, s: &State) -> bool {
+        self.first_violation(s).is_none()
+    }
+
+    /// Every problem with the values: each must be finite and positive.
+    /// Messages name the key.
+    pub fn validate(&self) -> Vec<String> {
+        let mut errors = Vec::new();
+        let mut one = |key: &str, v: f64, unit: &str| {
+            if !(v.is_finite() && v > 0.0) {
+                errors.push(format!(
+                    "{key} = {v} must be a positive finite number ({unit})"
+                ));
+            }
+        };
+        for (key, list, unit) in [
+            ("limits.velocity", self.velocity, "m/s"),
+            ("limits.angular_velocity", self.angular_velocity, "rad/s"),
+        ] {
+            if let Some(list) = list {
+                for (i, v) in list.iter().enumerate() {
+                    one(&format!("{key}[{i}]"), *v, unit);
+                }
+            }
+        }
+        if let Some(v) = self.speed {
+            one("limits.speed", v, "m/s");
+        }
+        if let Some(v) = self.tilt {
+            one("limits.tilt", v, "rad");
+        }
+        errors
+    }
+
+    /// Why `s` (named `which`, "start" or "goal") is beyond a limit, one
+    /// message per quantity: the key, the state and the value.
+    pub fn state_errors(&self, which: &str, s: &State) -> Vec<String> {
+        self.active()
+            .filter_map(|(q, b)| {
+                let v = q.value(s);
+                (!(v <= b * (1.0 + LIMIT_TOLERANCE))).then(|| {
+                    format!(
+                        "{which} is beyond {}: its {} is {v:.6} {}, the limit {b}",
+                        q.key(),
+                        q.name(),
+                        q.unit()
+                    )
+                })
+            })
+            .collect()
+    }
+}
+
+/// The world-frame velocity of `s`.
+pub fn world_velocity(s: &State) -> Vec3 {
+    world_from_body(&s.rotation) * s.vel_in_body
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state(a: [f64; 12]) -> State {
+        State::from_array(a)
+    }
+
+    #[test]
+    fn values_match_their_definitions() {
+        // Pitched 0.3 and rolled 0.4, moving forward in the body at 2 m/s.
+        let s = state([0.0, 0.0, 1.0, 0.4, 0.3, 0.2, 2.0, 0.0, 0.0, -1.5, 0.7, 3.0]);
+        let wv = world_velocity(&s);
+        assert!((Limited::VelocityX.value(&s) - wv.x.abs()).abs() < 1e-15);
+        assert!((Limited::VelocityZ.value(&s) - 2.0 * 0.3f64.sin()).abs() < 1e-12);
+        assert!((Limited::Speed.value(&s) - 2.0).abs() < 1e-15);
+        assert_eq!(Limited::RollRate.value(&s), 1.5);
+        assert_eq!(Limited::YawRate.value(&s), 3.0);
+        // The body z axis in world is R's third column; its angle from z.
+        let z = world_from_body(&s.rotation).column(2).into_owned();
+        assert!((Limited::Tilt.value(&s) - z.z.acos()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rows_vanish_at_the_limit_and_their_gradients_match_finite_differences() {
+        let s = state([
+            0.5, -0.2, 1.0, 0.4, -0.3, 0.9, 1.2, -0.7, 0.4, -1.5, 0.7, 3.0,
+        ]);
+        for q in Limited::ALL {
+            let limit = q.value(&s);
+            let (m, grad) = q.row(&s, limit);
+            assert!(m.abs() < 1e-12, "{q:?}: margin {m} at its own value");
+            let (m2, _) = q.row(&s, limit * 1.1);
+            assert!(m2 > 0.0, "{q:?} below a larger limit");
+            let x = s.to_array();
+            for k in 0..12 {
+                let h = 1e-6;
+                let mut xp = x;
+                xp[k] += h;
+                let mut xm = x;
+                xm[k] -= h;
+                let fd = (q.row(&state(xp), limit).0 - q.row(&state(xm), limit).0) / (2.0 * h);
+                assert!(
+                    (fd - grad[k]).abs() < 1e-6,
+                    "{q:?} ∂/∂x{k}: {} against {fd}",
+                    grad[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn holds_and_names_what_breaks_a_limit() {
+        let limits = Limits {
+            angular_velocity: Some([8.0; 3]),
+            tilt: Some(0.5),
+            ..Limits::default()
+        };
+        let fine = state([0.0, 0.0, 1.0, 0.3, 0.0, 0.0, 9.0, 0.0, 0.0, 7.9, -8.0, 0.0]);
+        assert!(limits.holds(&fine));
+        let spinning = state([0.0, 0.0, 1.0, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -8.5, 0.0]);
+        assert_eq!(
+            limits.first_violation(&spinning),
+            Some((Limited::PitchRate, 8.5, 8.0))
+        );
+        let errors = limits.state_errors("start", &spinning);
+        assert_eq!(errors.len(), 1);
+        assert!(errors[0].contains("limits.angular_velocity[1]") && errors[0].contains("8.5"));
+        assert_eq!(limits.count(), 4);
+    }
+
+    #[test]
+    fn bad_values_are_named_by_key() {
+        let limits = Limits {
+            velocity: Some([4.0, -1.0, f64::NAN]),
+            speed: Some(0.0),
+            angular_velocity: None,
+            tilt: Some(f64::INFINITY),
+        };
+        let errors = limits.validate();
+        assert_eq!(errors.len(), 4, "{errors:?}");
+        for key in [
+            "limits.velocity[1]",
+            "limits.velocity[2]",
+            "limits.speed",
+            "limits.tilt",
+        ] {
+            assert!(errors.iter().any(|e| e.contains(key)), "{key}: {errors:?}");
+        }
+    }
+}
