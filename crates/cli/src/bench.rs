@@ -460,10 +460,12 @@ fn fill_check(
         row.touching_samples = Some(touching);
         // Success: the planner's own goal reached (the exact goal state, or
         // for rrt and sst their goal region), the plan certified collision
-        // free, joined and within the actuator limits.
+        // free, joined, within the actuator limits and within every limit
+        // of the problem's `[limits]`.
         row.success = (status.is_solved() || status == PlanStatus::GoalRegion)
             && touching == 0
             && c.actuator_violations == 0
+            && c.limit_samples == 0
             && c.certificate.certified()
             && v.start.max(v.max_joint()) <= tolerance;
     }
@@ -628,7 +630,7 @@ fn write_reports(dir: &Path, results: &[RunResult], tolerance: f64) -> Result<()
     }
     let _ = writeln!(
         md,
-        "\nSuccess: the planner reported its goal reached (planners with an exact goal: every gap, the goal's included, within {tolerance:e}; planners with a goal region: the region reached, and the goal error column says how close), and re-simulation of every segment with the adaptive rk45 simulator found the start and every joint within {tolerance:e} and no sample touching an obstacle or leaving the bounds, the continuous-time certificate proving the same between the samples. Times are to the first such plan, over successful runs; the goal error and largest gap are max norms over the 12 state variables."
+        "\nSuccess: the planner reported its goal reached (planners with an exact goal: every gap, the goal's included, within {tolerance:e}; planners with a goal region: the region reached, and the goal error column says how close), and re-simulation of every segment with the adaptive rk45 simulator found the start and every joint within {tolerance:e} and no sample touching an obstacle, leaving the bounds or beyond a limit of the problem's `[limits]`, the continuous-time certificate proving the same between the samples. Times are to the first such plan, over successful runs; the goal error and largest gap are max norms over the 12 state variables."
     );
     // Where the time goes, for planners that report it.
     let mut breakdown: BTreeMap<String, BTreeMap<String, Vec<f64>>> = BTreeMap::new();
