@@ -12,6 +12,7 @@ mod bench;
 mod bench_ompl;
 mod convergence;
 mod export;
+mod exports;
 mod import;
 mod ompl_log;
 mod overshoot;
@@ -98,6 +99,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Writes a plan for other tools: Crazyflie polynomials, PX4 setpoints,
+    /// MCAP for Foxglove, dynobench results.
+    Export(exports::ExportArgs),
 }
 
 #[derive(Subcommand)]
@@ -300,6 +304,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Export(a) => exports::run(&registry, &a),
         Command::List => {
             list(&registry);
             Ok(ExitCode::SUCCESS)
