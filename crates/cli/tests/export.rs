@@ -12,6 +12,11 @@ use quadplan_core::{Actuators, Plan, Problem, Segment, Simulator, State, load_pr
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// How closely the exporter's samples (the simulator's dense output) and
+/// this test's re-simulation (an integration to each time) agree: the
+/// integrator's tolerance, with room.
+const SIM_TOL: f64 = 1e-6;
+
 fn cli(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
         .args(args)
@@ -51,7 +56,14 @@ fn text(b: &[u8]) -> String {
 
 /// Runs `export FORMAT PLAN PROBLEM --out OUT`; the output and stdout.
 fn export(format: &str, plan: &str, problem: &str, out: &Path) -> (Vec<u8>, String) {
-    let o = cli(&["export", format, plan, problem, "--out", &out.to_string_lossy()]);
+    let o = cli(&[
+        "export",
+        format,
+        plan,
+        problem,
+        "--out",
+        &out.to_string_lossy(),
+    ]);
     assert!(
         o.status.success(),
         "export {format} {plan}: {}{}",
@@ -156,7 +168,11 @@ fn crazyflie_pieces_stay_within_a_centimetre_and_join_smoothly_on_the_wall_task(
     }
     assert_eq!(lines.next(), Some(expected.as_str()));
     let pieces: Vec<Vec<f64>> = lines.map(numbers).collect();
-    assert!(!pieces.is_empty() && pieces.len() <= 31, "{} pieces", pieces.len());
+    assert!(
+        !pieces.is_empty() && pieces.len() <= 31,
+        "{} pieces",
+        pieces.len()
+    );
     assert!(pieces.iter().all(|p| p.len() == 33 && p[0] > 0.0));
     let flight = Flight::new(&plan, &problem);
     let total: f64 = pieces.iter().map(|p| p[0]).sum();
@@ -203,23 +219,26 @@ fn crazyflie_pieces_stay_within_a_centimetre_and_join_smoothly_on_the_wall_task(
         }
         t0 += w[0][0];
     }
-    // The start is the start state, at rest.
+    // The start is the start state (6, 1, 1), at rest.
     let e = eval(0.0);
-    assert!((e[0][0] - 6.0).abs() < 1e-9 && e[0][1].abs() < 1e-9 && e[2][2].abs() < 1e-6);
+    assert!((e[0][0] - 6.0).abs() < 1e-9 && (e[2][0] - 1.0).abs() < 1e-9);
+    assert!((0..3).all(|a| e[a][1].abs() < 1e-9));
 }
 
 #[test]
 fn a_flight_that_needs_more_than_31_pieces_is_refused_with_what_it_would_take() {
-    // 60 half-second segments alternating all rotors 20% up and down:
-    // 30 s of bouncing that no 31 polynomial pieces follow within 1 cm.
+    // 120 half-second segments alternating all rotors 20% up and down:
+    // a minute of bouncing that no 31 polynomial pieces follow within 1 cm.
     let problem = problem_path("clear.toml");
     let p = load_problem(Path::new(&problem)).unwrap();
     let h = p.quadrotor.hover_actuator();
     let registry = quadplan_builtin::builtin_registry();
-    let sim = registry.simulator("rk45", &Default::default()).unwrap_or_else(|_| panic!());
+    let sim = registry
+        .simulator("rk45", &Default::default())
+        .unwrap_or_else(|_| panic!());
     let mut start = p.start;
     let mut segments = Vec::new();
-    for k in 0..60 {
+    for k in 0..120 {
         let d = if k % 2 == 0 { 1.2 * h } else { 0.8 * h };
         let seg = Segment {
             start,
@@ -232,10 +251,20 @@ fn a_flight_that_needs_more_than_31_pieces_is_refused_with_what_it_would_take() 
     let plan = tmp("bouncing.json");
     std::fs::write(&plan, Plan::from_segments(segments).to_json()).unwrap();
     let out = tmp("bouncing.csv");
-    let o = cli(&["export", "crazyflie", &plan.to_string_lossy(), &problem, "--out", &out.to_string_lossy()]);
+    let o = cli(&[
+        "export",
+        "crazyflie",
+        &plan.to_string_lossy(),
+        &problem,
+        "--out",
+        &out.to_string_lossy(),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stdout));
     let e = text(&o.stderr);
-    assert!(e.contains("bouncing.json") && e.contains("pieces") && e.contains("holds 31"), "{e}");
+    assert!(
+        e.contains("bouncing.json") && e.contains("pieces") && e.contains("holds 31"),
+        "{e}"
+    );
     assert!(!out.exists());
 }
 
@@ -264,12 +293,15 @@ fn px4_setpoints_are_the_resimulated_flight_in_ned_at_50_hz() {
         // North, east, down.
         let ned = [p.y, p.x, -p.z];
         for i in 0..3 {
-            assert!((r[1 + i] - ned[i]).abs() < 1e-9, "row {k}: {r:?}");
+            assert!((r[1 + i] - ned[i]).abs() < SIM_TOL, "row {k}: {r:?}");
         }
         let v = flight.world_velocity(t);
         for (i, enu) in [1, 0, 2].into_iter().enumerate() {
             let sign = if i == 2 { -1.0 } else { 1.0 };
-            assert!((r[4 + i] - sign * v[enu]).abs() < 1e-9, "row {k} velocity");
+            assert!(
+                (r[4 + i] - sign * v[enu]).abs() < SIM_TOL,
+                "row {k} velocity"
+            );
         }
         // Acceleration: the velocity's central difference, away from joins.
         let joins: Vec<f64> = flight
@@ -286,7 +318,11 @@ fn px4_setpoints_are_the_resimulated_flight_in_ned_at_50_hz() {
             for (i, enu) in [1, 0, 2].into_iter().enumerate() {
                 let sign = if i == 2 { -1.0 } else { 1.0 };
                 let fd = sign * (a[enu] - b[enu]) / (2.0 * h);
-                assert!((r[7 + i] - fd).abs() < 1e-4, "row {k} acceleration {} vs {fd}", r[7 + i]);
+                assert!(
+                    (r[7 + i] - fd).abs() < 1e-4,
+                    "row {k} acceleration {} vs {fd}",
+                    r[7 + i]
+                );
             }
         }
         // Yaw: the heading of body x from north towards east.
@@ -304,7 +340,11 @@ fn px4_setpoints_are_the_resimulated_flight_in_ned_at_50_hz() {
     // The last row is at or after the end, at the goal (1, 1, 1) ENU.
     let last = rows.last().unwrap();
     assert!(last[0] * 1e-6 >= t_end - 1e-9);
-    assert!((last[1] - 1.0).abs() < 1e-4 && (last[2] - 1.0).abs() < 1e-4 && (last[3] + 1.0).abs() < 1e-4);
+    assert!(
+        (last[1] - 1.0).abs() < 1e-4
+            && (last[2] - 1.0).abs() < 1e-4
+            && (last[3] + 1.0).abs() < 1e-4
+    );
 }
 
 #[test]
@@ -313,18 +353,32 @@ fn mcap_reads_back_with_the_mcap_crate_on_the_wall_task() {
     let out = tmp("wall.mcap");
     let (bytes, _) = export("mcap", &plan, &problem, &out);
     let flight = Flight::new(&plan, &problem);
-    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a summary section");
     let stats = summary.stats.expect("statistics");
     let mut topics: Vec<(String, String, String, String)> = summary
         .channels
         .values()
         .map(|c| {
             let s = c.schema.as_ref().expect("a schema");
-            (c.topic.clone(), c.message_encoding.clone(), s.name.clone(), s.encoding.clone())
+            (
+                c.topic.clone(),
+                c.message_encoding.clone(),
+                s.name.clone(),
+                s.encoding.clone(),
+            )
         })
         .collect();
     topics.sort();
-    let json = |t: &str, s: &str| (t.to_string(), "json".to_string(), s.to_string(), "jsonschema".to_string());
+    let json = |t: &str, s: &str| {
+        (
+            t.to_string(),
+            "json".to_string(),
+            s.to_string(),
+            "jsonschema".to_string(),
+        )
+    };
     assert_eq!(
         topics,
         vec![
@@ -334,7 +388,8 @@ fn mcap_reads_back_with_the_mcap_crate_on_the_wall_task() {
             json("/tf", "foxglove.FrameTransform"),
         ]
     );
-    let mut by_topic: std::collections::BTreeMap<String, Vec<(u64, serde_json::Value)>> = Default::default();
+    let mut by_topic: std::collections::BTreeMap<String, Vec<(u64, serde_json::Value)>> =
+        Default::default();
     let mut count = 0;
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
@@ -343,7 +398,10 @@ fn mcap_reads_back_with_the_mcap_crate_on_the_wall_task() {
         let def: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
         assert_eq!(def["type"], "object");
         let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-        by_topic.entry(m.channel.topic.clone()).or_default().push((m.log_time, v));
+        by_topic
+            .entry(m.channel.topic.clone())
+            .or_default()
+            .push((m.log_time, v));
         count += 1;
     }
     assert_eq!(stats.message_count, count);
@@ -351,32 +409,47 @@ fn mcap_reads_back_with_the_mcap_crate_on_the_wall_task() {
     let scene = &by_topic["/scene"];
     assert_eq!(scene.len(), 1);
     let entities = scene[0].1["entities"].as_array().unwrap();
-    let cubes: Vec<&serde_json::Value> =
-        entities.iter().flat_map(|e| e["cubes"].as_array().unwrap()).collect();
+    let cubes: Vec<&serde_json::Value> = entities
+        .iter()
+        .flat_map(|e| e["cubes"].as_array().unwrap())
+        .collect();
     assert_eq!(cubes.len(), 4);
     let wall = cubes
         .iter()
-        .find(|c| (c["size"]["x"].as_f64().unwrap() - 0.1).abs() < 1e-12 && c["pose"]["position"]["x"] == 4.05)
+        .find(|c| {
+            (c["size"]["x"].as_f64().unwrap() - 0.1).abs() < 1e-12
+                && c["pose"]["position"]["x"] == 4.05
+        })
         .expect("the wall (4,0,0)-(4.1,2,2)");
     assert_eq!(wall["size"]["z"], 2.0);
-    let lines: Vec<&serde_json::Value> =
-        entities.iter().flat_map(|e| e["lines"].as_array().unwrap()).collect();
+    let lines: Vec<&serde_json::Value> = entities
+        .iter()
+        .flat_map(|e| e["lines"].as_array().unwrap())
+        .collect();
     assert_eq!(lines.len(), 1);
     assert_eq!(lines[0]["type"], 0);
     // world -> body at 100 Hz from 0, and at the end.
     let tf = &by_topic["/tf"];
     let n = (flight.duration() * 100.0).floor() as usize + 1;
-    assert!(tf.len() == n || tf.len() == n + 1, "{} transforms", tf.len());
+    assert!(
+        tf.len() == n || tf.len() == n + 1,
+        "{} transforms",
+        tf.len()
+    );
     assert_eq!(lines[0]["points"].as_array().unwrap().len(), tf.len());
     for (k, (time, m)) in tf.iter().enumerate() {
-        let t = if k < n { k as f64 * 0.01 } else { flight.duration() };
+        let t = if k < n {
+            k as f64 * 0.01
+        } else {
+            flight.duration()
+        };
         assert_eq!(*time, (t * 1e9).round() as u64, "transform {k}");
         assert_eq!(m["parent_frame_id"], "world");
         assert_eq!(m["child_frame_id"], "body");
         let (s, _) = flight.at(t);
         let tr = &m["translation"];
-        assert!((tr["x"].as_f64().unwrap() - s.pos_in_world.x).abs() < 1e-9);
-        assert!((tr["z"].as_f64().unwrap() - s.pos_in_world.z).abs() < 1e-9);
+        assert!((tr["x"].as_f64().unwrap() - s.pos_in_world.x).abs() < SIM_TOL);
+        assert!((tr["z"].as_f64().unwrap() - s.pos_in_world.z).abs() < SIM_TOL);
         // The rotation's matrix is world_from_body.
         let q = &m["rotation"];
         let (x, y, z, w) = (
@@ -386,14 +459,26 @@ fn mcap_reads_back_with_the_mcap_crate_on_the_wall_task() {
             q["w"].as_f64().unwrap(),
         );
         let r = [
-            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-            [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-            [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+            [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - z * w),
+                2.0 * (x * z + y * w),
+            ],
+            [
+                2.0 * (x * y + z * w),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - x * w),
+            ],
+            [
+                2.0 * (x * z - y * w),
+                2.0 * (y * z + x * w),
+                1.0 - 2.0 * (x * x + y * y),
+            ],
         ];
         let ours = world_from_body(&s.rotation);
         for i in 0..3 {
             for j in 0..3 {
-                assert!((r[i][j] - ours[(i, j)]).abs() < 1e-9, "transform {k}");
+                assert!((r[i][j] - ours[(i, j)]).abs() < SIM_TOL, "transform {k}");
             }
         }
     }
@@ -401,8 +486,8 @@ fn mcap_reads_back_with_the_mcap_crate_on_the_wall_task() {
     // The state channel: 12 states and 4 actuators.
     let state = &by_topic["/state"][5].1;
     let (s, d) = flight.at(0.05);
-    assert!((state["z"].as_f64().unwrap() - s.pos_in_world.z).abs() < 1e-9);
-    assert!((state["r"].as_f64().unwrap() - s.ang_vel_in_body.z).abs() < 1e-9);
+    assert!((state["z"].as_f64().unwrap() - s.pos_in_world.z).abs() < SIM_TOL);
+    assert!((state["r"].as_f64().unwrap() - s.ang_vel_in_body.z).abs() < SIM_TOL);
     assert_eq!(state["d3"].as_f64().unwrap(), d.0[2]);
 }
 
@@ -430,7 +515,16 @@ fn mcap_draws_a_mesh_as_a_triangle_list_and_carries_a_step_log() {
     let log = tmp("room.log");
     std::fs::write(&log, "{\"kind\": \"init\", \"elapsed_secs\": 0.001, \"description\": \"start\"}\n\n{\"kind\": \"local\", \"elapsed_secs\": 0.5}\n").unwrap();
     let out = tmp("room.mcap");
-    let o = cli(&["export", "mcap", &plan.to_string_lossy(), &problem, "--out", &out.to_string_lossy(), "--log", &log.to_string_lossy()]);
+    let o = cli(&[
+        "export",
+        "mcap",
+        &plan.to_string_lossy(),
+        &problem,
+        "--out",
+        &out.to_string_lossy(),
+        "--log",
+        &log.to_string_lossy(),
+    ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let bytes = std::fs::read(&out).unwrap();
     let mut points = 0;
@@ -451,12 +545,28 @@ fn mcap_draws_a_mesh_as_a_triangle_list_and_carries_a_step_log() {
         }
     }
     assert_eq!(points, 3 * triangles);
-    assert_eq!(steps, vec![(1_000_000, "init".into()), (500_000_000, "local".into())]);
+    assert_eq!(
+        steps,
+        vec![(1_000_000, "init".into()), (500_000_000, "local".into())]
+    );
     // A step log line that is not JSON is named with its line.
     std::fs::write(&log, "{\"elapsed_secs\": 0.1}\n{oops\n").unwrap();
-    let o = cli(&["export", "mcap", &plan.to_string_lossy(), &problem, "--out", &out.to_string_lossy(), "--log", &log.to_string_lossy()]);
+    let o = cli(&[
+        "export",
+        "mcap",
+        &plan.to_string_lossy(),
+        &problem,
+        "--out",
+        &out.to_string_lossy(),
+        "--log",
+        &log.to_string_lossy(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("room.log:2:"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("room.log:2:"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 /// dynobench's `quad3d` model as published (models/quad3d_v0.yaml).
@@ -481,15 +591,29 @@ fn qmul(p: [f64; 4], q: [f64; 4]) -> [f64; 4] {
 fn qmatrix(q: [f64; 4]) -> [[f64; 3]; 3] {
     let [x, y, z, w] = q;
     [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-        [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-        [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - z * w),
+            2.0 * (x * z + y * w),
+        ],
+        [
+            2.0 * (x * y + z * w),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - x * w),
+        ],
+        [
+            2.0 * (x * z - y * w),
+            2.0 * (y * z + x * w),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ]
 }
 
 /// `Model_quad3d::step` as in dynobench's src/quadrotor.cpp.
 fn step(x: &X, u: &[f64; 4], dt: f64) -> X {
     let nominal = MASS * 9.81 / 4.0;
+    // dynobench's own truncated 1/√2, so the residual is theirs.
+    #[allow(clippy::approx_constant)]
     let arm = 0.707106781 * ARM;
     let f = nominal * u.iter().sum::<f64>();
     let tau = [
@@ -499,10 +623,18 @@ fn step(x: &X, u: &[f64; 4], dt: f64) -> X {
     ];
     let q = [x[3], x[4], x[5], x[6]];
     let r = qmatrix(q);
-    let a = [r[0][2] * f / MASS, r[1][2] * f / MASS, r[2][2] * f / MASS - 9.81];
+    let a = [
+        r[0][2] * f / MASS,
+        r[1][2] * f / MASS,
+        r[2][2] * f / MASS - 9.81,
+    ];
     let w = [x[10], x[11], x[12]];
     let jw = [J[0] * w[0], J[1] * w[1], J[2] * w[2]];
-    let cross = [jw[1] * w[2] - jw[2] * w[1], jw[2] * w[0] - jw[0] * w[2], jw[0] * w[1] - jw[1] * w[0]];
+    let cross = [
+        jw[1] * w[2] - jw[2] * w[1],
+        jw[2] * w[0] - jw[0] * w[2],
+        jw[0] * w[1] - jw[1] * w[0],
+    ];
     let theta = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt() * dt;
     let dq = if theta < 1e-12 {
         [0.0, 0.0, 0.0, 1.0]
@@ -535,7 +667,12 @@ fn yaml_rows(doc: &yaml_rust2::Yaml, key: &str, n: usize) -> Vec<Vec<f64>> {
         .unwrap_or_else(|| panic!("{key}"))
         .iter()
         .map(|row| {
-            let r: Vec<f64> = row.as_vec().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            let r: Vec<f64> = row
+                .as_vec()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
             assert_eq!(r.len(), n, "{key}");
             r
         })
@@ -553,7 +690,9 @@ fn check_dynobench(name: &str, expect_accepted: bool) {
         .and_then(|l| l.split_whitespace().next())
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("{name}: no residual in {stdout}"));
-    let doc = yaml_rust2::YamlLoader::load_from_str(&text(&bytes)).unwrap().remove(0);
+    let doc = yaml_rust2::YamlLoader::load_from_str(&text(&bytes))
+        .unwrap()
+        .remove(0);
     let states = yaml_rows(&doc, "states", 13);
     let actions = yaml_rows(&doc, "actions", 4);
     let flight = Flight::new(&plan, &problem);
@@ -563,7 +702,10 @@ fn check_dynobench(name: &str, expect_accepted: bool) {
     assert_eq!(actions.len(), n, "{name}");
     assert_eq!(doc["num_states"].as_i64(), Some(states.len() as i64));
     // The X body frame is ours turned back by 45° about z.
-    let (c, s) = (std::f64::consts::FRAC_PI_4.cos(), std::f64::consts::FRAC_PI_4.sin());
+    let (c, s) = (
+        std::f64::consts::FRAC_PI_4.cos(),
+        std::f64::consts::FRAC_PI_4.sin(),
+    );
     let turn_back = [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]; // Rz(π/4)ᵀ
     let nominal = MASS * 9.81 / 4.0;
     let mut worst = 0.0_f64;
@@ -578,31 +720,53 @@ fn check_dynobench(name: &str, expect_accepted: bool) {
         let t = k as f64 * 0.01;
         let (st, d) = flight.at(t);
         let p = st.pos_in_world;
-        assert!((x[0] - p.x).abs() < 1e-9 && (x[1] - p.y).abs() < 1e-9 && (x[2] - p.z).abs() < 1e-9);
+        assert!(
+            (x[0] - p.x).abs() < SIM_TOL
+                && (x[1] - p.y).abs() < SIM_TOL
+                && (x[2] - p.z).abs() < SIM_TOL
+        );
         let q = [x[3], x[4], x[5], x[6]];
-        assert!((q.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12, "{name} state {k}");
+        assert!(
+            (q.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12,
+            "{name} state {k}"
+        );
         let ours = world_from_body(&st.rotation);
         let theirs = qmatrix(q);
         for i in 0..3 {
             for j in 0..3 {
                 let expected: f64 = (0..3).map(|m| ours[(i, m)] * turn_back[m][j]).sum();
-                assert!((theirs[i][j] - expected).abs() < 1e-9, "{name} state {k}");
+                assert!(
+                    (theirs[i][j] - expected).abs() < SIM_TOL,
+                    "{name} state {k}"
+                );
             }
         }
         let v = flight.world_velocity(t);
-        assert!((0..3).all(|i| (x[7 + i] - v[i]).abs() < 1e-9), "{name} velocity {k}");
+        assert!(
+            (0..3).all(|i| (x[7 + i] - v[i]).abs() < SIM_TOL),
+            "{name} velocity {k}"
+        );
         // Body rates in the X frame: ours turned forward.
         let w = st.ang_vel_in_body;
         let w_theirs = [c * w.x - s * w.y, s * w.x + c * w.y, w.z];
-        assert!((0..3).all(|i| (x[10 + i] - w_theirs[i]).abs() < 1e-9), "{name} rates {k}");
+        assert!(
+            (0..3).all(|i| (x[10 + i] - w_theirs[i]).abs() < SIM_TOL),
+            "{name} rates {k}"
+        );
         if k < actions.len() {
             let u = &actions[k];
-            assert!(u.iter().all(|v| (0.0..=MAX_F).contains(v)), "{name} action {k}: {u:?}");
+            assert!(
+                u.iter().all(|v| (0.0..=MAX_F).contains(v)),
+                "{name} action {k}: {u:?}"
+            );
             // A step inside one segment: its motors 1-4 are our rotors 2, 3, 4, 1.
             let (_, d_end) = flight.at(t + 0.01 - 1e-9);
             if d_end == d {
                 let expected = [d.0[1], d.0[2], d.0[3], d.0[0]].map(|f| f / nominal);
-                assert!((0..4).all(|i| (u[i] - expected[i]).abs() < 1e-12), "{name} action {k}");
+                assert!(
+                    (0..4).all(|i| (u[i] - expected[i]).abs() < 1e-12),
+                    "{name} action {k}"
+                );
             }
             let next = step(
                 &x.clone().try_into().unwrap(),
@@ -614,20 +778,32 @@ fn check_dynobench(name: &str, expect_accepted: bool) {
     }
     // Below traj_tol, and what the exporter reports.
     assert!(worst < 1e-2, "{name}: largest one-step residual {worst}");
-    assert!((reported - worst).abs() <= 1e-9 * worst.max(1e-12), "{name}: {reported} vs {worst}");
+    assert!(
+        (reported - worst).abs() <= 1e-9 * worst.max(1e-12),
+        "{name}: {reported} vs {worst}"
+    );
     // The goal in dynobench's terms (its goal_tol 3e-2): the goal's
     // position and, level at yaw π/4 here, the identity quaternion there.
     let p = load_problem(Path::new(&problem)).unwrap();
     let g = p.goal.pos_in_world;
     let last = states.last().unwrap();
-    assert!(((last[0] - g.x).powi(2) + (last[1] - g.y).powi(2) + (last[2] - g.z).powi(2)).sqrt() < 1e-3);
+    assert!(
+        ((last[0] - g.x).powi(2) + (last[1] - g.y).powi(2) + (last[2] - g.z).powi(2)).sqrt() < 1e-3
+    );
     assert!(last[6].abs() > 1.0 - 1e-6, "{name}: {last:?}");
     // The verdict is the thresholds' reading of these numbers (collisions
     // aside): residual, goal, state and action bounds.
     let accepted = worst < 1e-2 && x_excess < 1e-2;
-    let verdict = if accepted { "verdict                    accepted" } else { "verdict                    NOT accepted" };
+    let verdict = if accepted {
+        "verdict                    accepted"
+    } else {
+        "verdict                    NOT accepted"
+    };
     assert!(stdout.contains(verdict), "{name}: {stdout}");
-    assert_eq!(accepted, expect_accepted, "{name}: residual {worst}, bounds exceeded by {x_excess}");
+    assert_eq!(
+        accepted, expect_accepted,
+        "{name}: residual {worst}, bounds exceeded by {x_excess}"
+    );
 }
 
 #[test]
@@ -636,8 +812,10 @@ fn the_six_dynobench_problems_export_to_dynobench_results() {
         ("empty_0_easy", true),
         ("empty_1_easy", true),
         ("quad_one_obs", true),
-        ("recovery", true),
-        ("recovery_with_obs", true),
+        // These two plans spin faster than the model's max_angular_vel
+        // (8 rad/s): they were planned before `[limits]` carried it.
+        ("recovery", false),
+        ("recovery_with_obs", false),
         ("window", true),
     ] {
         check_dynobench(name, accepted);
@@ -647,14 +825,36 @@ fn the_six_dynobench_problems_export_to_dynobench_results() {
 #[test]
 fn dynobench_refuses_a_problem_not_from_dynobench_and_bad_plans_are_named() {
     let out = tmp("wall.yaml");
-    let o = cli(&["export", "dynobench", &plan_path("wall.json"), &problem_path("wall.toml"), "--out", &out.to_string_lossy()]);
+    let o = cli(&[
+        "export",
+        "dynobench",
+        &plan_path("wall.json"),
+        &problem_path("wall.toml"),
+        "--out",
+        &out.to_string_lossy(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("not a problem imported from dynobench"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("not a problem imported from dynobench"),
+        "{}",
+        text(&o.stderr)
+    );
     let bad = tmp("bad.json");
     std::fs::write(&bad, "{\"segments\": [{\"start\": [0, 0]}]}").unwrap();
     for format in ["crazyflie", "px4", "mcap"] {
-        let o = cli(&["export", format, &bad.to_string_lossy(), &problem_path("wall.toml"), "--out", &out.to_string_lossy()]);
+        let o = cli(&[
+            "export",
+            format,
+            &bad.to_string_lossy(),
+            &problem_path("wall.toml"),
+            "--out",
+            &out.to_string_lossy(),
+        ]);
         assert_eq!(o.status.code(), Some(2), "{format}");
-        assert!(text(&o.stderr).contains("bad.json"), "{format}: {}", text(&o.stderr));
+        assert!(
+            text(&o.stderr).contains("bad.json"),
+            "{format}: {}",
+            text(&o.stderr)
+        );
     }
 }

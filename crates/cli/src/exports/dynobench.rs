@@ -203,6 +203,8 @@ pub fn their_action(d: &Actuators, model: &Model) -> [f64; 4] {
 pub fn their_step(model: &Model, x: &[f64; 13], u: &[f64; 4], dt: f64) -> [f64; 13] {
     let m = &model.quad;
     let nominal = model.nominal_force();
+    // dynobench's own truncated 1/√2, so the residual is theirs.
+    #[allow(clippy::approx_constant)]
     let arm = 0.707106781 * m.arm_length;
     let thrust = nominal * (u[0] + u[1] + u[2] + u[3]);
     let tau = Vector3::new(
@@ -214,8 +216,8 @@ pub fn their_step(model: &Model, x: &[f64; 13], u: &[f64; 4], dt: f64) -> [f64; 
     let v = Vector3::new(x[7], x[8], x[9]);
     let w = Vector3::new(x[10], x[11], x[12]);
     let j = Vector3::from(m.inertia);
-    let a = (Vector3::new(0.0, 0.0, -m.mass * m.gravity) + q * Vector3::new(0.0, 0.0, thrust))
-        / m.mass;
+    let a =
+        (Vector3::new(0.0, 0.0, -m.mass * m.gravity) + q * Vector3::new(0.0, 0.0, thrust)) / m.mass;
     let w_dot = (j.component_mul(&w).cross(&w) + tau).component_div(&j);
     let q_next = q * UnitQuaternion::from_scaled_axis(w * dt);
     let c = q_next.coords;
@@ -341,7 +343,15 @@ pub fn export(
         .windows(2)
         .map(|w| {
             let avg = average_actuators(plan, hover, w[0].time_secs, w[1].time_secs);
-            their_action(&Actuators(avg), model)
+            // An average of values at a bound is the bound, not a rounding
+            // error beyond it.
+            their_action(&Actuators(avg), model).map(|u| {
+                if u > model.quad.max_f && u - model.quad.max_f < 1e-9 {
+                    model.quad.max_f
+                } else {
+                    u.max(0.0)
+                }
+            })
         })
         .collect();
     let mut max_residual = (0.0, 0);
@@ -381,10 +391,7 @@ pub fn export(
          # states: x y z qx qy qz qw vx vy vz wx wy wz (velocity in world, rates in body),\n\
          # every {dt} s; actions: each motor's force / (m g / 4), the average over the step.\n\
          # largest one-step residual {:e} (step {}), goal distance {:e}, start distance {:e}",
-        report.max_residual.0,
-        report.max_residual.1,
-        report.goal_distance,
-        report.start_distance
+        report.max_residual.0, report.max_residual.1, report.goal_distance, report.start_distance
     );
     let _ = writeln!(out, "cost: {:?}", (states.len() - 1) as f64 * dt);
     let _ = writeln!(out, "num_states: {}", states.len());
@@ -432,7 +439,9 @@ mod tests {
         let m = Model::default();
         let d = Actuators::uniform(m.nominal_force());
         assert_eq!(their_action(&d, &m), [1.0; 4]);
-        let x = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let x = [
+            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ];
         let next = their_step(&m, &x, &[1.0; 4], 0.01);
         assert!(their_distance(&m, &x, &next) < 1e-15, "{next:?}");
     }

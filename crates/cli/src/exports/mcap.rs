@@ -184,7 +184,10 @@ pub const STATE_FIELDS: [&str; 16] = [
 
 fn state_schema() -> Value {
     let mut props = serde_json::Map::new();
-    props.insert("t".into(), json!({"type": "number", "description": "s from the plan's start"}));
+    props.insert(
+        "t".into(),
+        json!({"type": "number", "description": "s from the plan's start"}),
+    );
     props.insert("segment".into(), json!({"type": "integer"}));
     for f in STATE_FIELDS {
         props.insert(f.into(), json!({"type": "number"}));
@@ -203,10 +206,9 @@ fn v3(x: f64, y: f64, z: f64) -> Value {
 }
 
 fn quat(rotation: &quadplan_core::math::Vec3) -> Value {
-    let q =
-        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(world_from_body(
-            rotation,
-        )));
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        world_from_body(rotation),
+    ));
     json!({"x": q.i, "y": q.j, "z": q.k, "w": q.w})
 }
 

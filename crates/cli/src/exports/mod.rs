@@ -73,7 +73,9 @@ fn step_log(path: &Path) -> Result<Vec<(f64, serde_json::Value)>> {
                 e.column()
             ))
         })?;
-        let t = v["elapsed_secs"].as_f64().filter(|t| t.is_finite() && *t >= 0.0);
+        let t = v["elapsed_secs"]
+            .as_f64()
+            .filter(|t| t.is_finite() && *t >= 0.0);
         let Some(t) = t else {
             return Err(bad(format!(
                 "{}:{}: the step has no `elapsed_secs` >= 0",
@@ -117,10 +119,7 @@ pub fn run(registry: &Registry, a: &ExportArgs) -> Result<ExitCode> {
         }
         Format::Px4 => {
             let (text, rows) = px4::export(&problem, sim, &plan).map_err(failed)?;
-            println!(
-                "px4: {rows} setpoints at {} Hz in local NED",
-                px4::RATE_HZ
-            );
+            println!("px4: {rows} setpoints at {} Hz in local NED", px4::RATE_HZ);
             text.into_bytes()
         }
         Format::Mcap => {
@@ -134,8 +133,9 @@ pub fn run(registry: &Registry, a: &ExportArgs) -> Result<ExitCode> {
         }
         Format::Dynobench => {
             let model = match &a.model {
-                Some(m) => dynobench::Model::from_yaml(&read(m)?, m)
-                    .map_err(|e| bad(e.join("\n")))?,
+                Some(m) => {
+                    dynobench::Model::from_yaml(&read(m)?, m).map_err(|e| bad(e.join("\n")))?
+                }
                 None => dynobench::Model::default(),
             };
             dynobench::check_problem(&problem, &model, &a.problem.display().to_string())
