@@ -812,10 +812,10 @@ fn the_six_dynobench_problems_export_to_dynobench_results() {
         ("empty_0_easy", true),
         ("empty_1_easy", true),
         ("quad_one_obs", true),
-        // These two plans spin faster than the model's max_angular_vel
-        // (8 rad/s): they were planned before `[limits]` carried it.
-        ("recovery", false),
-        ("recovery_with_obs", false),
+        // Planned under the problems' `[limits]` (the model's max_vel and
+        // max_angular_vel), so every plan stays within dynobench's bounds.
+        ("recovery", true),
+        ("recovery_with_obs", true),
         ("window", true),
     ] {
         check_dynobench(name, accepted);
