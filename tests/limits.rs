@@ -121,7 +121,7 @@ fn precessing(limit_p: f64) -> (Problem, Plan) {
 
 #[test]
 fn a_body_rate_peaking_above_its_limit_between_two_samples_fails_check_with_the_interval_named() {
-    assert!(0.004 < CHECK_STEP_SECS, "the segment is one check interval");
+    const { assert!(0.004 < CHECK_STEP_SECS, "the segment is one check interval") };
     let (problem, plan) = precessing(4.99);
     let sim = Rk45Simulator::default();
     let c = check_plan(&problem, &sim, &plan).unwrap();

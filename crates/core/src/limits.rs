@@ -270,7 +270,7 @@ impl Limits {
     pub fn first_violation(&self, s: &State) -> Option<(Limited, f64, f64)> {
         self.active().find_map(|(q, b)| {
             let v = q.value(s);
-            (!(v <= b * (1.0 + LIMIT_TOLERANCE))).then_some((q, v, b))
+            (!within(v, b)).then_some((q, v, b))
         })
     }
 
@@ -315,7 +315,7 @@ impl Limits {
         self.active()
             .filter_map(|(q, b)| {
                 let v = q.value(s);
-                (!(v <= b * (1.0 + LIMIT_TOLERANCE))).then(|| {
+                (!within(v, b)).then(|| {
                     format!(
                         "{which} is beyond {}: its {} is {v:.6} {}, the limit {b}",
                         q.key(),
@@ -326,6 +326,12 @@ impl Limits {
             })
             .collect()
     }
+}
+
+/// Whether a value `v` holds the limit `b` (within [`LIMIT_TOLERANCE`]);
+/// NaN never does.
+pub fn within(v: f64, b: f64) -> bool {
+    v <= b * (1.0 + LIMIT_TOLERANCE)
 }
 
 /// The world-frame velocity of `s`.

@@ -296,6 +296,11 @@ struct Over {
     accel: f64,
 }
 
+/// Whether `a ≥ b`; false when either is NaN.
+fn at_least(a: f64, b: f64) -> bool {
+    a >= b
+}
+
 fn norm3(v: &[f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
@@ -318,7 +323,7 @@ impl Point {
     /// and limit.
     fn beyond_limit(&self, limits: &Limits) -> Option<Unproved> {
         limits.active().find_map(|(q, limit)| {
-            (!(self.limit_slack[q as usize] >= 0.0)).then(|| Unproved::BeyondLimit {
+            (!at_least(self.limit_slack[q as usize], 0.0)).then(|| Unproved::BeyondLimit {
                 quantity: q,
                 value: q.value(&self.state),
                 limit,
@@ -530,7 +535,7 @@ impl<'v, 'a> SegmentRun<'v, 'a> {
         self.validator.problem.limits.active().find_map(|(q, _)| {
             let i = q as usize;
             let gain = self.bound.change_rate(q.rate_kind(), over) * h;
-            (!(a.limit_slack[i] + b.limit_slack[i] >= gain)).then_some(q)
+            (!at_least(a.limit_slack[i] + b.limit_slack[i], gain)).then_some(q)
         })
     }
 

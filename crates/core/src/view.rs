@@ -509,7 +509,8 @@ fn draw_limits(input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
         input.samples[input.samples.len() - 1].time_secs,
     );
     let active: Vec<(Limited, f64)> = limits.active().collect();
-    let derived: [(Limited, fn(&State) -> f64); 5] = [
+    type Quantity = fn(&State) -> f64;
+    let derived: [(Limited, Quantity); 5] = [
         (Limited::VelocityX, |s| crate::limits::world_velocity(s).x),
         (Limited::VelocityY, |s| crate::limits::world_velocity(s).y),
         (Limited::VelocityZ, |s| crate::limits::world_velocity(s).z),
