@@ -1,6 +1,7 @@
 //! Fuzz targets for every input a user hands quadplan: problem files
-//! (TOML), scene meshes (OBJ), plan files (JSON) and planner or simulator
-//! parameters (`--param NAME=VALUE`). Shared by the property tests
+//! (TOML), scene meshes (OBJ), plan files (JSON), planner or simulator
+//! parameters (`--param NAME=VALUE`), and map files (STL, PLY, PCD, XYZ,
+//! OctoMap `.bt`, glTF/GLB). Shared by the property tests
 //! (`tests/fuzz_inputs.rs`, run by `cargo test`) and the long-running
 //! driver (`cargo run --release -p quadplan-tests --bin quadplan-fuzz`,
 //! see docs/fuzzing.md).
@@ -19,9 +20,11 @@
 //! which are the real files in `assets/` and `tests/fuzz/seeds/`.
 
 use quadplan_core::math::Vec3;
+use quadplan_core::maps;
 use quadplan_core::problem::parse_obj;
 use quadplan_core::{
-    Actuators, ParamDescriptor, ParamValues, Plan, Problem, Quadrotor, Scene, Segment, State,
+    Actuators, Obstacle, ParamDescriptor, ParamValues, Plan, Problem, Quadrotor, Scene, Segment,
+    State, Transform,
 };
 use std::panic::{self, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -40,6 +43,18 @@ pub enum Target {
     /// first line names the planner or simulator, each further line is
     /// one `--param`.
     Params,
+    /// An STL mesh (ASCII or binary): `maps::parse_mesh`, then a scene.
+    Stl,
+    /// A PLY file, read both as a mesh and as a cloud.
+    Ply,
+    /// A PCD point cloud (ascii, binary, binary_compressed).
+    Pcd,
+    /// An XYZ text cloud.
+    Xyz,
+    /// An OctoMap binary tree (`.bt`).
+    Octomap,
+    /// A glTF (JSON) or GLB (binary) model.
+    Gltf,
 }
 
 /// The directory of the repository's assets.
@@ -82,7 +97,28 @@ fn read_all(files: &[PathBuf]) -> Vec<Vec<u8>> {
 
 impl Target {
     /// Every target.
-    pub const ALL: [Target; 4] = [Target::Problem, Target::Obj, Target::Plan, Target::Params];
+    pub const ALL: [Target; 10] = [
+        Target::Problem,
+        Target::Obj,
+        Target::Plan,
+        Target::Params,
+        Target::Stl,
+        Target::Ply,
+        Target::Pcd,
+        Target::Xyz,
+        Target::Octomap,
+        Target::Gltf,
+    ];
+
+    /// The map-file targets.
+    pub const MAPS: [Target; 6] = [
+        Target::Stl,
+        Target::Ply,
+        Target::Pcd,
+        Target::Xyz,
+        Target::Octomap,
+        Target::Gltf,
+    ];
 
     /// Its name on the driver's command line.
     pub fn name(self) -> &'static str {
@@ -91,6 +127,25 @@ impl Target {
             Target::Obj => "obj",
             Target::Plan => "plan",
             Target::Params => "params",
+            Target::Stl => "stl",
+            Target::Ply => "ply",
+            Target::Pcd => "pcd",
+            Target::Xyz => "xyz",
+            Target::Octomap => "octomap",
+            Target::Gltf => "gltf",
+        }
+    }
+
+    /// The file extensions of a map target's seeds.
+    fn extensions(self) -> &'static [&'static str] {
+        match self {
+            Target::Stl => &["stl"],
+            Target::Ply => &["ply"],
+            Target::Pcd => &["pcd"],
+            Target::Xyz => &["xyz"],
+            Target::Octomap => &["bt"],
+            Target::Gltf => &["gltf", "glb"],
+            _ => &[],
         }
     }
 
@@ -119,6 +174,14 @@ impl Target {
                 seeds
             }
             Target::Plan => read_all(&read_dir_sorted(&fuzz_dir().join("seeds/plan"), "json")),
+            Target::Stl | Target::Ply | Target::Pcd | Target::Xyz | Target::Octomap | Target::Gltf => {
+                let mut files = Vec::new();
+                for ext in self.extensions() {
+                    files.extend(read_dir_sorted(&maps_dir(), ext));
+                    files.extend(read_dir_sorted(&a.join("problems"), ext));
+                }
+                read_all(&files)
+            }
             Target::Params => {
                 let mut seeds = Vec::new();
                 for (name, descriptors) in modules() {
@@ -258,6 +321,83 @@ impl Target {
                 "}",
                 "\n",
             ],
+            Target::Stl => &[
+                "solid x\n",
+                "facet normal 0 0 1\n",
+                "outer loop\n",
+                "vertex 0 0 0\n",
+                "vertex 1e38 nan 0\n",
+                "endloop\n",
+                "endfacet\n",
+                "endsolid\n",
+                "\u{ff}\u{ff}\u{ff}\u{ff}",
+            ],
+            Target::Ply => &[
+                "ply\n",
+                "format ascii 1.0\n",
+                "format binary_little_endian 1.0\n",
+                "format binary_big_endian 1.0\n",
+                "element vertex 4294967295\n",
+                "element face 1\n",
+                "property float x\n",
+                "property double y\n",
+                "property uchar z\n",
+                "property list uchar int vertex_indices\n",
+                "property list int int vertex_index\n",
+                "end_header\n",
+                "4 0 1 2 3\n",
+                "255 ",
+            ],
+            Target::Pcd => &[
+                "FIELDS x y z\n",
+                "FIELDS x y z _\n",
+                "SIZE 4 4 4\n",
+                "SIZE 8 8 8\n",
+                "TYPE F F F\n",
+                "TYPE U I F\n",
+                "COUNT 1 1 1\n",
+                "COUNT 3 1 1\n",
+                "WIDTH 4294967295\n",
+                "HEIGHT 0\n",
+                "POINTS 1\n",
+                "DATA ascii\n",
+                "DATA binary\n",
+                "DATA binary_compressed\n",
+                "\u{1f}",
+                "\u{e0}\u{ff}",
+            ],
+            Target::Xyz => &["1 2 3\n", "nan nan nan\n", "1,2\n", "# c\n", "1e308 1e308 1e308\n"],
+            Target::Octomap => &[
+                "# Octomap OcTree binary file\n",
+                "id OcTree\n",
+                "id ColorOcTree\n",
+                "size 0\n",
+                "size 17\n",
+                "res 0.1\n",
+                "res 1e-300\n",
+                "data\n",
+                "\u{ff}\u{ff}",
+                "\u{0}\u{0}",
+                "UU",
+            ],
+            Target::Gltf => &[
+                "\"nodes\"",
+                "\"children\":[0]",
+                "\"mesh\":0",
+                "\"matrix\":[0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0]",
+                "\"rotation\":[0,0,0,0]",
+                "\"scale\":[1e308,1e308,1e308]",
+                "\"mode\":5",
+                "\"mode\":6",
+                "\"count\":4294967295",
+                "\"byteStride\":0",
+                "\"byteOffset\":4294967295",
+                "\"componentType\":5121",
+                "\"uri\":\"missing.bin\"",
+                "\"uri\":\"data:;base64,AAAA\"",
+                "\"sparse\":{}",
+                "glTF",
+            ],
             Target::Params => &[
                 "=",
                 " = ",
@@ -317,6 +457,7 @@ impl Target {
             Target::Obj => check_obj(input),
             Target::Plan => check_plan_file(input),
             Target::Params => check_params(input),
+            _ => check_map(self, input),
         }
     }
 }
@@ -523,6 +664,88 @@ fn check_obj(input: &[u8]) -> Result<String, String> {
             }
         }
     }
+}
+
+/// The directory of the map test data.
+pub fn maps_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/maps")
+}
+
+/// A map file's contract: no panic; an accepted map gives obstacles with
+/// finite bounds, and a scene of them answers `touches` and `clearance`
+/// (no NaN) at a few poses; every error names the file (and, from the
+/// readers, a line or a byte offset).
+fn check_map(target: Target, input: &[u8]) -> Result<String, String> {
+    let ext = match target {
+        Target::Gltf if input.starts_with(b"glTF") => "glb",
+        t => t.extensions()[0],
+    };
+    let path = maps_dir().join(format!("fuzzed.{ext}"));
+    let name = format!("fuzzed.{ext}");
+    let mut results: Vec<Result<Vec<Obstacle>, String>> = Vec::new();
+    let as_mesh = |input: &[u8]| {
+        maps::parse_mesh(input, &path, ext).and_then(|list| {
+            list.into_iter()
+                .map(|m| Obstacle::new_mesh(m.name, m.vertices, m.triangles))
+                .collect::<Result<Vec<_>, _>>()
+        })
+    };
+    let as_cloud = |input: &[u8]| {
+        maps::parse_points(input, &path, ext)
+            .and_then(|c| Obstacle::new_balls(name.clone(), c.points, 0.05, c.skipped))
+            .map(|o| vec![o])
+    };
+    match target {
+        Target::Stl | Target::Gltf => results.push(as_mesh(input)),
+        Target::Ply => {
+            results.push(as_mesh(input));
+            results.push(as_cloud(input));
+        }
+        Target::Pcd | Target::Xyz => results.push(as_cloud(input)),
+        _ => results.push(
+            maps::octomap::parse(input, &path)
+                .and_then(|m| Obstacle::new_leaves(name.clone(), m.occupied, Transform::default()))
+                .map(|o| vec![o]),
+        ),
+    }
+    let mut signatures = Vec::new();
+    for r in results {
+        match r {
+            Ok(obstacles) => signatures.push(query_scene(obstacles)?),
+            Err(m) if m.contains(&name) => signatures.push(signature([&m])),
+            Err(m) => return Err(format!("the error does not name the file: {m}")),
+        }
+    }
+    Ok(signatures.join(" | "))
+}
+
+/// Builds a scene of `obstacles` and asks it what planners ask.
+fn query_scene(obstacles: Vec<Obstacle>) -> Result<String, String> {
+    if obstacles.is_empty() {
+        return Err("accepted a map with no obstacle".into());
+    }
+    for o in &obstacles {
+        let b = o.bounds();
+        if b.min.iter().chain(&b.max).any(|v| !v.is_finite()) {
+            return Err(format!("{}: bounds not finite: {b:?}", o.name));
+        }
+    }
+    let scene = Scene::new(obstacles);
+    let quad = Quadrotor::default();
+    let centre = scene.bounds().map_or_else(Vec3::zeros, |b| {
+        (Vec3::from(b.min) + Vec3::from(b.max)) / 2.0
+    });
+    for pos in [centre, Vec3::zeros(), Vec3::new(2.1, 1.0, 1.0)] {
+        let mut s = State::at_rest(pos);
+        s.rotation = Vec3::new(0.3, -0.2, 1.0);
+        let _ = scene.touches(&quad, &s, 0.0);
+        if let Some(c) = scene.clearance(&quad, &s, 0.0, 1.0)
+            && c.distance.is_nan()
+        {
+            return Err(format!("clearance is NaN at {pos:?}"));
+        }
+    }
+    Ok(format!("ok {}", scene.obstacles().len().min(4)))
 }
 
 fn check_plan_file(input: &[u8]) -> Result<String, String> {

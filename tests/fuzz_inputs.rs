@@ -40,6 +40,15 @@ fn mutated(target: Target) -> impl Strategy<Value = Vec<u8>> {
     })
 }
 
+/// A mutation of a seed of one of the map targets.
+fn mutated_maps() -> impl Strategy<Value = (Target, Vec<u8>)> {
+    let arms: Vec<_> = Target::MAPS
+        .iter()
+        .map(|&t| mutated(t).prop_map(move |v| (t, v)).boxed())
+        .collect();
+    proptest::strategy::Union::new(arms)
+}
+
 fn holds(target: Target, input: &[u8]) -> Result<(), TestCaseError> {
     target.check(input).map_err(|m| {
         TestCaseError::fail(format!(
@@ -122,6 +131,11 @@ proptest! {
     #[test]
     fn mutated_parameter_strings_parse_or_name_the_parameter(input in mutated(Target::Params)) {
         holds(Target::Params, &input)?;
+    }
+
+    #[test]
+    fn mutated_map_files_load_or_name_the_file((target, input) in mutated_maps()) {
+        holds(target, &input)?;
     }
 
     #[test]

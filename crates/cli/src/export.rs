@@ -11,7 +11,9 @@ use serde_json::{Value, json};
 /// `inertia`, `arm_length`, `k1`, `k2`, `gravity`, `hover_actuator`,
 /// `actuator_limit`, `collision`: `{"box": [x, y, z]}` side lengths or
 /// `{"sphere": r}`), `boxes` (axis-aligned, `min` and `max`) and
-/// `triangles` (three vertices each, from the meshes).
+/// `triangles` (three vertices each, from the meshes), and `spheres`
+/// (`centre`, `radius`: a point cloud's balls). OctoMap leaves are boxes
+/// when the scene's transform does not turn them, else triangles.
 pub fn problem_json(problem: &Problem) -> Value {
     let q = &problem.quadrotor;
     let collision = match q.collision_shape() {
@@ -20,10 +22,24 @@ pub fn problem_json(problem: &Problem) -> Value {
     };
     let mut boxes = Vec::new();
     let mut triangles = Vec::new();
+    let mut spheres = Vec::new();
     for o in problem.scene.obstacles() {
         match &o.shape {
             ObstacleShape::Box(b) => boxes.push(json!({ "min": b.min, "max": b.max })),
             ObstacleShape::Mesh { .. } => triangles.extend(o.triangles()),
+            ObstacleShape::Balls {
+                centres, radius, ..
+            } => spheres.extend(
+                centres
+                    .iter()
+                    .map(|c| json!({ "centre": c, "radius": radius })),
+            ),
+            ObstacleShape::Leaves { boxes: leaves, transform } if transform.rotation == [0.0; 3] => {
+                boxes.extend(leaves.iter().map(|b| {
+                    json!({ "min": transform.apply(b.min), "max": transform.apply(b.max) })
+                }))
+            }
+            ObstacleShape::Leaves { .. } => triangles.extend(o.triangles()),
         }
     }
     json!({
@@ -44,6 +60,7 @@ pub fn problem_json(problem: &Problem) -> Value {
         },
         "boxes": boxes,
         "triangles": triangles,
+        "spheres": spheres,
     })
 }
 
@@ -84,7 +101,7 @@ mod tests {
             .iter()
             .map(|o| match &o.shape {
                 ObstacleShape::Mesh { triangles, .. } => triangles.len(),
-                ObstacleShape::Box(_) => 0,
+                _ => 0,
             })
             .sum();
         assert_eq!(tris.len(), in_meshes);

@@ -21,14 +21,16 @@
 //! # Invariants
 //!
 //! This crate knows no solver, no GPU and no sibling crate. Reading files
-//! happens only in [`problem::load_problem`] and [`plan::Plan::load`], which
-//! the front ends call; simulators and planners never touch the file system.
+//! happens only in [`problem::load_problem`] (and the map readers of
+//! [`maps`] it calls) and [`plan::Plan::load`], which the front ends call;
+//! simulators and planners never touch the file system.
 
 #![warn(missing_docs)]
 
 pub mod check;
 pub mod event;
 pub mod hover;
+pub mod maps;
 pub mod math;
 pub mod motion;
 pub mod params;
@@ -55,7 +57,7 @@ pub use planner::{
 pub use problem::{LoadError, Problem, load_problem};
 pub use quadrotor::{Actuators, CollisionShape, Quadrotor};
 pub use registry::{ModuleInfo, Registry};
-pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene};
+pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene, Transform};
 pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;
 pub use termination::{Stop, Termination};

@@ -12,7 +12,11 @@
 //! [goal]
 //! position = [1.0, 1.0, 1.0]
 //! [scene]
-//! file = "room.obj"                   # relative to this file
+//! file = "room.obj"                   # relative to this file: .obj, .stl, .ply, .gltf, .glb
+//! files = ["hall.stl", "shelf.glb"]   # several meshes
+//! points = { file = "scan.pcd", radius = 0.05 }  # .pcd, .ply, .xyz: a ball per point
+//! octomap = "map.bt"                  # OctoMap binary tree: a box per occupied leaf
+//! transform = { translation = [0.0, 0.0, 0.0], rotation = [0.0, 0.0, 0.0] }  # files' frame to this one
 //! boxes = [ { min = [4.0, 0.0, 0.0], max = [4.1, 2.0, 2.0] } ]
 //! bounds = { min = [-1.0, -3.0, 0.0], max = [7.0, 7.0, 3.0] }
 //! ```
@@ -20,7 +24,7 @@
 use crate::math::Vec3;
 use crate::params::nearest;
 use crate::quadrotor::Quadrotor;
-use crate::scene::{Bounds, Obstacle, Scene};
+use crate::scene::{Bounds, Obstacle, Scene, Transform};
 use crate::state::State;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -93,8 +97,17 @@ pub struct Problem {
 /// How a problem's scene was given.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SceneSource {
-    /// The OBJ file as written in the problem (relative to it).
+    /// The mesh file (`file`) as written in the problem (relative to it).
     pub file: Option<PathBuf>,
+    /// More mesh files (`files`).
+    pub files: Vec<PathBuf>,
+    /// A point cloud file and its balls' radius (`points`).
+    pub points: Option<PointsSource>,
+    /// An OctoMap binary tree (`octomap`).
+    pub octomap: Option<PathBuf>,
+    /// From the files' frame to the problem's (`transform`); boxes are not
+    /// moved.
+    pub transform: Option<Transform>,
     /// The directory relative paths start from.
     pub base_dir: PathBuf,
     /// Inline boxes.
@@ -146,10 +159,73 @@ impl RawState {
     }
 }
 
+/// A point cloud named by a problem: `points = { file = "scan.pcd", radius = 0.05 }`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointsSource {
+    /// The file, relative to the problem.
+    pub file: PathBuf,
+    /// Radius of the ball around each point, m.
+    pub radius: f64,
+}
+
+/// Which map key of `[scene]` a loading error belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum MapKey {
+    File,
+    Files(usize),
+    Points,
+    Octomap,
+}
+
+impl SceneSource {
+    /// Loads every map file the source names (not the boxes), with the
+    /// key each error belongs to.
+    fn load_maps(&self) -> (Vec<Obstacle>, Vec<(MapKey, String)>) {
+        let t = self.transform.unwrap_or_default();
+        let mut obstacles = Vec::new();
+        let mut errors = Vec::new();
+        let meshes = self
+            .file
+            .iter()
+            .map(|f| (MapKey::File, "scene.file", f))
+            .chain(
+                self.files
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| (MapKey::Files(i), "scene.files", f)),
+            );
+        for (key, name, f) in meshes {
+            match crate::maps::mesh_obstacles(&self.base_dir.join(f), &t) {
+                Ok(mut list) => obstacles.append(&mut list),
+                Err(m) => errors.push((key, format!("{name}: {m}"))),
+            }
+        }
+        if let Some(p) = &self.points {
+            match crate::maps::cloud_obstacle(&self.base_dir.join(&p.file), p.radius, &t) {
+                Ok(o) => obstacles.push(o),
+                Err(m) => errors.push((MapKey::Points, format!("scene.points: {m}"))),
+            }
+        }
+        if let Some(f) = &self.octomap {
+            match crate::maps::octomap_obstacle(&self.base_dir.join(f), &t) {
+                Ok(o) => obstacles.push(o),
+                Err(m) => errors.push((MapKey::Octomap, format!("scene.octomap: {m}"))),
+            }
+        }
+        (obstacles, errors)
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScene {
     file: Option<Spanned<String>>,
+    #[serde(default)]
+    files: Vec<Spanned<String>>,
+    points: Option<Spanned<PointsSource>>,
+    octomap: Option<Spanned<String>>,
+    transform: Option<Spanned<Transform>>,
     #[serde(default)]
     boxes: Vec<Spanned<Bounds>>,
     bounds: Option<Spanned<Bounds>>,
@@ -387,16 +463,7 @@ impl Problem {
         };
         let mut obstacles = Vec::new();
         if let Some(scene) = &raw.scene {
-            if let Some(f) = &scene.file {
-                let rel = PathBuf::from(f.get_ref());
-                match load_obj(&base_dir.join(&rel)) {
-                    Ok(mut list) => obstacles.append(&mut list),
-                    Err(message) => {
-                        errors.push((place(f.span()), format!("scene.file: {message}")))
-                    }
-                }
-                source.file = Some(rel);
-            }
+            errors.extend(read_map_keys(scene, &mut source, &mut obstacles, text));
             for (i, b) in scene.boxes.iter().enumerate() {
                 match Obstacle::new_box(format!("scene.boxes[{i}]"), *b.get_ref()) {
                     Ok(o) => obstacles.push(o),
@@ -466,6 +533,14 @@ impl Problem {
         struct OutScene<'a> {
             #[serde(skip_serializing_if = "Option::is_none")]
             file: Option<String>,
+            #[serde(skip_serializing_if = "<[PathBuf]>::is_empty")]
+            files: &'a [PathBuf],
+            #[serde(skip_serializing_if = "Option::is_none")]
+            points: Option<&'a PointsSource>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            octomap: Option<&'a PathBuf>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            transform: Option<Transform>,
             boxes: &'a [Bounds],
             #[serde(skip_serializing_if = "Option::is_none")]
             bounds: Option<Bounds>,
@@ -489,6 +564,10 @@ impl Problem {
                     .file
                     .as_ref()
                     .map(|p| p.to_string_lossy().into_owned()),
+                files: &self.source.files,
+                points: self.source.points.as_ref(),
+                octomap: self.source.octomap.as_ref(),
+                transform: self.source.transform,
                 boxes: &self.source.boxes,
                 bounds: self.source.bounds,
             },
@@ -496,12 +575,13 @@ impl Problem {
         toml::to_string(&out).expect("a problem always serialises")
     }
 
-    /// Reloads the scene after `source` changed (a new OBJ file or boxes),
+    /// Reloads the scene after `source` changed (new map files or boxes),
     /// keeping everything else. Errors name the problem's place by key.
     pub fn rebuild_scene(&mut self) -> Result<(), String> {
-        let mut obstacles = Vec::new();
-        if let Some(f) = &self.source.file {
-            obstacles = load_obj(&self.source.base_dir.join(f))?;
+        let (mut obstacles, errors) = self.source.load_maps();
+        if !errors.is_empty() {
+            let lines: Vec<String> = errors.into_iter().map(|(_, m)| m).collect();
+            return Err(lines.join("\n"));
         }
         for (i, b) in self.source.boxes.iter().enumerate() {
             obstacles.push(Obstacle::new_box(format!("scene.boxes[{i}]"), *b)?);
@@ -517,6 +597,42 @@ impl Problem {
         *self = rebuilt;
         Ok(())
     }
+}
+
+/// Reads the map keys of `[scene]` (`file`, `files`, `points`, `octomap`,
+/// `transform`) into `source`, loads the files into `obstacles`, and
+/// returns each problem at the key it belongs to.
+fn read_map_keys(
+    scene: &RawScene,
+    source: &mut SceneSource,
+    obstacles: &mut Vec<Obstacle>,
+    text: &str,
+) -> Vec<(Option<(usize, usize)>, String)> {
+    let place = |span: Range<usize>| Some(line_col(text, span.start));
+    let mut errors = Vec::new();
+    source.file = scene.file.as_ref().map(|f| PathBuf::from(f.get_ref()));
+    source.files = scene.files.iter().map(|f| PathBuf::from(f.get_ref())).collect();
+    source.octomap = scene.octomap.as_ref().map(|f| PathBuf::from(f.get_ref()));
+    source.points = scene.points.as_ref().map(|p| p.get_ref().clone());
+    source.transform = scene.transform.as_ref().map(|t| *t.get_ref());
+    if let Some(t) = &scene.transform
+        && let Some(e) = t.get_ref().error()
+    {
+        errors.push((place(t.span()), e));
+        return errors;
+    }
+    let (mut list, failures) = source.load_maps();
+    obstacles.append(&mut list);
+    for (key, m) in failures {
+        let span = match key {
+            MapKey::File => scene.file.as_ref().map(Spanned::span),
+            MapKey::Files(i) => scene.files.get(i).map(Spanned::span),
+            MapKey::Points => scene.points.as_ref().map(Spanned::span),
+            MapKey::Octomap => scene.octomap.as_ref().map(Spanned::span),
+        };
+        errors.push((span.and_then(place), m));
+    }
+    errors
 }
 
 /// Reads a problem file.

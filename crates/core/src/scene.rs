@@ -4,10 +4,14 @@
 //! (by default SPEC's box of `2l × 2l × h`) centred on the position and
 //! turned with the attitude, grown on every side by an optional safety
 //! margin (a negative margin shrinks it, which is how "penetrates deeper
-//! than a tolerance" is asked). Obstacles are boxes and triangle meshes, with their real
-//! geometry (no bounding box of a whole mesh). All obstacles sit in one
-//! bounding-volume hierarchy; meshes carry their own hierarchy inside.
+//! than a tolerance" is asked). Obstacles are boxes, triangle meshes, point
+//! clouds (a ball per point) and OctoMap leaves (a box per occupied leaf),
+//! with their real geometry (no bounding box of a whole mesh). All
+//! obstacles sit in one bounding-volume hierarchy; meshes carry their own
+//! hierarchy inside, and so do clouds and leaves
+//! ([`crate::maps::set::PrimitiveSet`]).
 
+use crate::maps::set::PrimitiveSet;
 use crate::math::{Vec3, from_parry, to_parry};
 use crate::quadrotor::{CollisionShape, Quadrotor};
 use crate::state::State;
@@ -18,6 +22,60 @@ use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry3d_f64::query;
 use parry3d_f64::shape::{Ball, Cuboid, Shape, SharedShape, TriMesh, TriMeshFlags};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// A rigid transform from a map file's frame to the problem's: first the
+/// rotation (roll about x, pitch about y, yaw about z, rad, applied as the
+/// body's attitude is: `Rz(yaw) Ry(pitch) Rx(roll)`), then the translation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Transform {
+    /// Translation, m.
+    #[serde(default)]
+    pub translation: [f64; 3],
+    /// Roll, pitch, yaw, rad.
+    #[serde(default)]
+    pub rotation: [f64; 3],
+}
+
+impl Transform {
+    /// Whether it moves nothing.
+    pub fn is_identity(&self) -> bool {
+        self.translation == [0.0; 3] && self.rotation == [0.0; 3]
+    }
+
+    /// What is wrong with it, if anything.
+    pub fn error(&self) -> Option<String> {
+        (self.translation.iter().chain(&self.rotation).any(|v| !v.is_finite())
+            || self.translation.iter().any(|v| v.abs() > crate::problem::MAX_COORDINATE))
+        .then(|| {
+            format!(
+                "scene.transform {:?} / {:?} must hold finite numbers, the translation within ±{:e} m",
+                self.translation,
+                self.rotation,
+                crate::problem::MAX_COORDINATE
+            )
+        })
+    }
+
+    /// As a parry pose.
+    pub fn pose(&self) -> Pose {
+        let r = self.rotation;
+        Pose::from_parts(
+            Vector::new(self.translation[0], self.translation[1], self.translation[2]),
+            DQuat::from_euler(EulerRot::ZYX, r[2], r[1], r[0]),
+        )
+    }
+
+    /// A point of the file's frame in the problem's.
+    pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
+        if self.is_identity() {
+            return p;
+        }
+        let w = self.pose().transform_point(Vector::new(p[0], p[1], p[2]));
+        [w.x, w.y, w.z]
+    }
+}
 
 /// An axis-aligned box, given by its min and max corners, m.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,7 +137,36 @@ pub enum ObstacleShape {
         /// Vertex indices, three per triangle.
         triangles: Vec<[u32; 3]>,
     },
+    /// A point cloud: a ball of `radius` around each point.
+    Balls {
+        /// The points (already in the problem's frame), m.
+        centres: Vec<[f64; 3]>,
+        /// The balls' radius, m.
+        radius: f64,
+        /// Points of the file skipped for a NaN or infinite coordinate.
+        skipped: usize,
+    },
+    /// Boxes in a frame of their own, as an OctoMap's occupied leaves.
+    Leaves {
+        /// The boxes, in the map's frame.
+        boxes: Vec<Bounds>,
+        /// From the map's frame to the problem's.
+        transform: Transform,
+    },
 }
+
+/// What answers an obstacle's queries.
+#[derive(Clone)]
+enum Collider {
+    /// One parry shape at a pose.
+    Shape { shape: SharedShape, pose: Pose },
+    /// Many balls or boxes in a hierarchy of their own.
+    Set(Arc<PrimitiveSet>),
+}
+
+/// A contact: distance, normal from the obstacle towards the body, point
+/// on the body, point on the obstacle (world).
+type Touch = (f64, Vector, Vector, Vector);
 
 /// An obstacle: where it came from, and its geometry.
 #[derive(Clone)]
@@ -88,8 +175,7 @@ pub struct Obstacle {
     pub name: String,
     /// Its geometry.
     pub shape: ObstacleShape,
-    collider: SharedShape,
-    pose: Pose,
+    collider: Collider,
     /// Whether a mesh is closed, so its inside is solid.
     closed: bool,
 }
@@ -129,8 +215,10 @@ impl Obstacle {
         Ok(Self {
             name,
             shape: ObstacleShape::Box(b),
-            collider: SharedShape::new(Cuboid::new(half)),
-            pose: Pose::from_translation(centre),
+            collider: Collider::Shape {
+                shape: SharedShape::new(Cuboid::new(half)),
+                pose: Pose::from_translation(centre),
+            },
             closed: true,
         })
     }
@@ -176,18 +264,162 @@ impl Obstacle {
                 vertices,
                 triangles,
             },
-            collider: SharedShape::new(mesh),
-            pose: Pose::IDENTITY,
+            collider: Collider::Shape {
+                shape: SharedShape::new(mesh),
+                pose: Pose::IDENTITY,
+            },
             closed,
         })
     }
 
+    /// A point cloud obstacle: a ball of `radius` around each point (in
+    /// the problem's frame). `skipped` counts the file's points left out
+    /// for a NaN or infinite coordinate. Fails on no points, a radius that
+    /// is not a positive length, or a point that is not finite.
+    pub fn new_balls(
+        name: impl Into<String>,
+        centres: Vec<[f64; 3]>,
+        radius: f64,
+        skipped: usize,
+    ) -> Result<Self, String> {
+        let name = name.into();
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(format!("{name}: the radius {radius} must be a length above 0, m"));
+        }
+        if centres.is_empty() {
+            return Err(format!(
+                "{name}: the cloud has no finite points ({skipped} skipped as NaN or infinite)"
+            ));
+        }
+        if let Some(p) = centres
+            .iter()
+            .find(|p| p.iter().any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE))
+        {
+            return Err(format!(
+                "{name}: the point {p:?} is not finite or lies beyond ±{:e} m",
+                crate::problem::MAX_COORDINATE
+            ));
+        }
+        let set = PrimitiveSet::balls(centres.clone(), radius);
+        Ok(Self {
+            name,
+            shape: ObstacleShape::Balls {
+                centres,
+                radius,
+                skipped,
+            },
+            collider: Collider::Set(Arc::new(set)),
+            closed: true,
+        })
+    }
+
+    /// Boxes in a frame placed by `transform` (an OctoMap's occupied
+    /// leaves). Fails on no boxes or a bad box.
+    pub fn new_leaves(
+        name: impl Into<String>,
+        boxes: Vec<Bounds>,
+        transform: Transform,
+    ) -> Result<Self, String> {
+        let name = name.into();
+        if boxes.is_empty() {
+            return Err(format!("{name}: the map has no occupied leaves"));
+        }
+        if let Some(e) = transform.error() {
+            return Err(format!("{name}: {e}"));
+        }
+        let mut centres = Vec::with_capacity(boxes.len());
+        let mut halves = Vec::with_capacity(boxes.len());
+        for b in &boxes {
+            if b.min.iter().chain(&b.max).any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE)
+                || (0..3).any(|i| b.max[i] <= b.min[i])
+            {
+                return Err(format!("{name}: the leaf {:?}–{:?} is not a finite box", b.min, b.max));
+            }
+            centres.push(std::array::from_fn(|k| (b.min[k] + b.max[k]) / 2.0));
+            halves.push(std::array::from_fn(|k| (b.max[k] - b.min[k]) / 2.0));
+        }
+        let set = PrimitiveSet::boxes(centres, halves, transform.pose());
+        Ok(Self {
+            name,
+            shape: ObstacleShape::Leaves { boxes, transform },
+            collider: Collider::Set(Arc::new(set)),
+            closed: true,
+        })
+    }
+
+    fn aabb(&self) -> Aabb {
+        match &self.collider {
+            Collider::Shape { shape, pose } => shape.compute_aabb(pose),
+            Collider::Set(set) => {
+                let (min, max) = set.world_bounds().unwrap_or(([0.0; 3], [0.0; 3]));
+                Aabb::new(
+                    Vector::new(min[0], min[1], min[2]),
+                    Vector::new(max[0], max[1], max[2]),
+                )
+            }
+        }
+    }
+
     /// Its bounding box.
     pub fn bounds(&self) -> Bounds {
-        let a = self.collider.compute_aabb(&self.pose);
+        let a = self.aabb();
         Bounds {
             min: [a.mins.x, a.mins.y, a.mins.z],
             max: [a.maxs.x, a.maxs.y, a.maxs.z],
+        }
+    }
+
+    /// How many primitives (triangles, balls or boxes) it is made of.
+    pub fn primitive_count(&self) -> usize {
+        match &self.shape {
+            ObstacleShape::Box(_) => 1,
+            ObstacleShape::Mesh { triangles, .. } => triangles.len(),
+            ObstacleShape::Balls { centres, .. } => centres.len(),
+            ObstacleShape::Leaves { boxes, .. } => boxes.len(),
+        }
+    }
+
+    /// Whether the body (`body` at `pose`, reaching `radius` from its
+    /// centre) meets it.
+    fn touches_body(&self, body: &dyn Shape, pose: &Pose, radius: f64) -> bool {
+        match &self.collider {
+            Collider::Shape { shape, pose: at } => {
+                query::intersection_test(pose, body, at, shape.as_ref())
+                    .map_or(true, |r| r.intersecting)
+                    || self.contains_point(pose.translation)
+            }
+            Collider::Set(set) => set.touches(body, pose, radius),
+        }
+    }
+
+    /// The body's contact with it within `max_distance`.
+    fn contact_body(
+        &self,
+        body: &dyn Shape,
+        pose: &Pose,
+        radius: f64,
+        max_distance: f64,
+    ) -> Option<Touch> {
+        match &self.collider {
+            Collider::Shape { shape, pose: at } => {
+                let Ok(Some(c)) = query::contact(pose, body, at, shape.as_ref(), max_distance)
+                else {
+                    return None;
+                };
+                let mut distance = c.dist;
+                let mut normal = -c.normal1;
+                if self.contains_point(pose.translation) && distance > 0.0 {
+                    // Inside a closed mesh: the surface is `distance` away,
+                    // but the body is buried; point out through the nearest
+                    // surface.
+                    distance = -distance;
+                    normal = -normal;
+                }
+                Some((distance, normal, c.point1, c.point2))
+            }
+            Collider::Set(set) => set
+                .nearest(body, pose, radius, max_distance)
+                .map(|h| (h.distance, h.normal, h.point_on_body, h.point_on_obstacle)),
         }
     }
 
@@ -202,11 +434,23 @@ impl Obstacle {
                 .iter()
                 .map(|t| t.map(|i| vertices[i as usize]))
                 .collect(),
+            ObstacleShape::Balls { centres, radius, .. } => centres
+                .iter()
+                .flat_map(|c| octahedron(c, *radius))
+                .collect(),
+            ObstacleShape::Leaves { boxes, transform } => boxes
+                .iter()
+                .flat_map(box_triangles)
+                .map(|t| t.map(|p| transform.apply(p)))
+                .collect(),
         }
     }
 
     fn contains_point(&self, p: Vector) -> bool {
-        self.closed && self.collider.contains_point(&self.pose, p)
+        match &self.collider {
+            Collider::Shape { shape, pose } => self.closed && shape.contains_point(pose, p),
+            Collider::Set(_) => false,
+        }
     }
 }
 
@@ -235,6 +479,31 @@ fn is_closed(triangles: &[[u32; 3]]) -> bool {
         }
     }
     edges.values().all(|&n| n == 2)
+}
+
+/// The 8 triangles of an octahedron of `radius` around `c` (how a cloud's
+/// ball is drawn).
+pub fn octahedron(c: &[f64; 3], radius: f64) -> Vec<[[f64; 3]; 3]> {
+    let p = |k: usize, s: f64| {
+        let mut v = *c;
+        v[k] += s * radius;
+        v
+    };
+    let mut out = Vec::with_capacity(8);
+    for sx in [1.0, -1.0] {
+        for sy in [1.0, -1.0] {
+            for sz in [1.0, -1.0] {
+                let t = [p(0, sx), p(1, sy), p(2, sz)];
+                // Outward: flip the winding where an odd number of axes is negative.
+                if sx * sy * sz > 0.0 {
+                    out.push(t);
+                } else {
+                    out.push([t[0], t[2], t[1]]);
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The 12 triangles of a box, outward-facing.
@@ -292,10 +561,7 @@ impl Default for Scene {
 impl Scene {
     /// A scene of these obstacles.
     pub fn new(obstacles: Vec<Obstacle>) -> Self {
-        let aabbs: Vec<Aabb> = obstacles
-            .iter()
-            .map(|o| o.collider.compute_aabb(&o.pose))
-            .collect();
+        let aabbs: Vec<Aabb> = obstacles.iter().map(Obstacle::aabb).collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &aabbs);
         Self { obstacles, bvh }
     }
@@ -313,13 +579,16 @@ impl Scene {
             .reduce(|a, b| a.union(&b))
     }
 
-    /// Number of triangles to draw (boxes count 12).
+    /// Number of triangles to draw (boxes and leaves count 12, a cloud's
+    /// balls 8).
     pub fn triangle_count(&self) -> usize {
         self.obstacles
             .iter()
             .map(|o| match &o.shape {
                 ObstacleShape::Box(_) => 12,
                 ObstacleShape::Mesh { triangles, .. } => triangles.len(),
+                ObstacleShape::Balls { centres, .. } => 8 * centres.len(),
+                ObstacleShape::Leaves { boxes, .. } => 12 * boxes.len(),
             })
             .sum()
     }
@@ -341,10 +610,7 @@ impl Scene {
         let (body, pose) = body_shape(quad, state, margin);
         let radius = body.radius();
         self.candidates(&state.pos_in_world, radius).any(|i| {
-            let o = &self.obstacles[i];
-            query::intersection_test(&pose, body.shape(), &o.pose, o.collider.as_ref())
-                .map_or(true, |r| r.intersecting)
-                || o.contains_point(pose.translation)
+            self.obstacles[i].touches_body(body.shape(), &pose, body.radius())
         })
     }
 
@@ -363,29 +629,17 @@ impl Scene {
         let mut best: Option<Clearance> = None;
         for i in self.candidates(&state.pos_in_world, radius) {
             let o = &self.obstacles[i];
-            let Ok(Some(c)) = query::contact(
-                &pose,
-                body.shape(),
-                &o.pose,
-                o.collider.as_ref(),
-                max_distance,
-            ) else {
+            let Some((distance, normal, on_body, on_obstacle)) =
+                o.contact_body(body.shape(), &pose, body.radius(), max_distance)
+            else {
                 continue;
             };
-            let mut distance = c.dist;
-            let mut normal = -from_parry(c.normal1);
-            if o.contains_point(pose.translation) && distance > 0.0 {
-                // Inside a closed mesh: the surface is `distance` away, but
-                // the body is buried; point out through the nearest surface.
-                distance = -distance;
-                normal = -normal;
-            }
             if best.is_none_or(|b| distance < b.distance) {
                 best = Some(Clearance {
                     distance,
-                    normal,
-                    point_on_body: from_parry(c.point1),
-                    point_on_obstacle: from_parry(c.point2),
+                    normal: from_parry(normal),
+                    point_on_body: from_parry(on_body),
+                    point_on_obstacle: from_parry(on_obstacle),
                     obstacle: i,
                 });
             }

@@ -1,0 +1,287 @@
+//! Real maps as scenes: every format reads what an independent writer
+//! wrote (`scripts/make_map_data.py`: trimesh, plyfile, pypcd4, OctoMap's
+//! own library; the writers' numbers are in `tests/data/maps/expected.json`),
+//! global-local plans through a wall given in each format, and the plan is
+//! checked against the map itself (every ball, leaf or triangle, by brute
+//! force, not through the scene's hierarchy).
+
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::query;
+use parry3d_f64::shape::{Ball, Cuboid, Shape, Triangle};
+use quadplan_core::maps;
+use quadplan_core::scene::body_shape;
+use quadplan_core::{CancelToken, ObstacleShape, ParamValues, Plan, Problem, load_problem};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/maps").join(name)
+}
+
+fn expected(name: &str) -> Value {
+    let text = std::fs::read_to_string(data("expected.json")).unwrap();
+    let all: Value = serde_json::from_str(&text).unwrap();
+    all[name].clone()
+}
+
+fn triple(v: &Value) -> [f64; 3] {
+    std::array::from_fn(|k| v[k].as_f64().unwrap())
+}
+
+fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
+    (0..3).all(|k| (a[k] - b[k]).abs() <= tol)
+}
+
+#[test]
+fn meshes_read_what_trimesh_and_plyfile_wrote() {
+    for name in ["wall_ascii.stl", "wall_binary.stl", "wall_mesh.ply", "wall.glb", "wall.gltf"] {
+        let e = expected(name);
+        let ext = Path::new(name).extension().unwrap().to_str().unwrap();
+        let bytes = std::fs::read(data(name)).unwrap();
+        let meshes = maps::parse_mesh(&bytes, &data(name), ext).unwrap_or_else(|m| panic!("{m}"));
+        let triangles: usize = meshes.iter().map(|m| m.triangles.len()).sum();
+        assert_eq!(triangles as u64, e["triangles"].as_u64().unwrap(), "{name}");
+        let all: Vec<[f64; 3]> = meshes.iter().flat_map(|m| m.vertices.clone()).collect();
+        let min = std::array::from_fn(|k| all.iter().map(|v| v[k]).fold(f64::INFINITY, f64::min));
+        let max = std::array::from_fn(|k| all.iter().map(|v| v[k]).fold(f64::NEG_INFINITY, f64::max));
+        // f32 data: a few ulps of 2 m.
+        assert!(close(min, triple(&e["min"]), 1e-6), "{name}: {min:?}");
+        assert!(close(max, triple(&e["max"]), 1e-6), "{name}: {max:?}");
+    }
+}
+
+#[test]
+fn clouds_read_what_pypcd4_plyfile_and_numpy_wrote() {
+    for name in [
+        "wall_ascii.pcd",
+        "wall_binary.pcd",
+        "wall_binary_compressed.pcd",
+        "wall_cloud.ply",
+        "wall.xyz",
+    ] {
+        let e = expected(name);
+        let cloud = maps::load_points(&data(name)).unwrap_or_else(|m| panic!("{m}"));
+        assert_eq!(cloud.points.len() as u64, e["points"].as_u64().unwrap(), "{name}");
+        assert_eq!(cloud.skipped as u64, e["skipped"].as_u64().unwrap(), "{name}");
+        let sum = std::array::from_fn(|k| cloud.points.iter().map(|p| p[k]).sum::<f64>());
+        // The text files hold 7 significant digits.
+        assert!(close(sum, triple(&e["sum"]), 1e-3), "{name}: {sum:?}");
+    }
+}
+
+#[test]
+fn octomap_leaves_are_those_octomap_reads_back() {
+    let e = expected("wall.bt");
+    let bytes = std::fs::read(data("wall.bt")).unwrap();
+    let map = maps::octomap::parse(&bytes, &data("wall.bt")).unwrap();
+    assert_eq!(map.nodes as u64, e["nodes"].as_u64().unwrap());
+    let mut got: Vec<[f64; 4]> = map
+        .occupied
+        .iter()
+        .map(|b| {
+            let c: [f64; 3] = std::array::from_fn(|k| (b.min[k] + b.max[k]) / 2.0);
+            [c[0], c[1], c[2], b.max[0] - b.min[0]]
+        })
+        .collect();
+    got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let want: Vec<[f64; 4]> = e["leaves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| std::array::from_fn(|k| l[k].as_f64().unwrap()))
+        .collect();
+    assert_eq!(got.len(), want.len());
+    // OctoMap gives centres as f32.
+    for (g, w) in got.iter().zip(&want) {
+        assert!((0..4).all(|k| (g[k] - w[k]).abs() < 1e-6), "{g:?} vs {w:?}");
+    }
+    // Pruned: the 800 cells inserted are 100 cubes of 0.2 m.
+    assert_eq!(got.len(), 100);
+    assert!(got.iter().all(|l| (l[3] - 0.2).abs() < 1e-9));
+}
+
+/// The wall task's wall (x from 2.0 to 2.2, y and z from 0 to 2) given as
+/// `scene_keys`; start before it, goal behind it.
+fn wall_problem(scene_keys: &str) -> Problem {
+    let text = format!(
+        "[start]\nposition = [1.0, 1.0, 1.0]\n[goal]\nposition = [3.2, 1.0, 1.0]\n[scene]\n{scene_keys}\nbounds = {{ min = [0.0, -1.0, 0.0], max = [4.0, 3.0, 2.8] }}\n"
+    );
+    Problem::from_toml_str(&text, &data("wall.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn plan(problem: &Problem) -> Plan {
+    let registry = quadplan_builtin::builtin_registry();
+    let planner = registry.planner("global-local").unwrap();
+    let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
+    let mut params = ParamValues::default();
+    params.set("seed", 0.0);
+    params.set("time_limit", 30.0);
+    let outcome = planner
+        .solve(problem, sim.as_ref(), &params, &CancelToken::new(), &mut Vec::new())
+        .unwrap();
+    assert!(outcome.status.is_solved(), "{:?}", outcome.status);
+    let plan = outcome.plan.unwrap();
+    let check = quadplan_core::check::check_plan(problem, sim.as_ref(), &plan).unwrap();
+    assert!(check.passes(1e-6), "{:?}", check.violations);
+    plan
+}
+
+/// The smallest distance from the body, along the plan sampled every
+/// 5 ms, to any of `parts` (each a shape at a pose), asked one by one.
+fn min_distance(problem: &Problem, plan: &Plan, parts: &[(Box<dyn Shape>, Pose)]) -> f64 {
+    let sim = quadplan_builtin::builtin_registry()
+        .simulator("rk45", &ParamValues::default())
+        .unwrap();
+    let mut best = f64::INFINITY;
+    for seg in &plan.segments {
+        for s in sim.sample(&problem.quadrotor, seg, 0.005).unwrap() {
+            let (body, pose) = body_shape(&problem.quadrotor, &s.state, 0.0);
+            for (shape, at) in parts {
+                let d = query::distance(&pose, body.shape(), at, shape.as_ref()).unwrap();
+                best = best.min(d);
+            }
+        }
+    }
+    best
+}
+
+fn at(c: [f64; 3]) -> Pose {
+    Pose::from_translation(Vector::new(c[0], c[1], c[2]))
+}
+
+/// The plan passes the wall: it starts before x = 2 and ends behind 2.2.
+fn goes_past_the_wall(plan: &Plan, problem: &Problem) {
+    let sim = quadplan_builtin::builtin_registry()
+        .simulator("rk45", &ParamValues::default())
+        .unwrap();
+    let last = plan.segments.last().unwrap();
+    let end = sim.sample(&problem.quadrotor, last, last.duration).unwrap();
+    assert!(end.last().unwrap().state.pos_in_world.x > 3.0);
+}
+
+#[test]
+fn global_local_plans_past_a_scanned_wall_and_clears_every_point() {
+    for name in ["wall_binary_compressed.pcd", "wall_cloud.ply", "wall.xyz"] {
+        let p = wall_problem(&format!("points = {{ file = \"{name}\", radius = 0.05 }}"));
+        let plan = plan(&p);
+        goes_past_the_wall(&plan, &p);
+        let cloud = maps::load_points(&data(name)).unwrap();
+        let parts: Vec<(Box<dyn Shape>, Pose)> = cloud
+            .points
+            .iter()
+            .map(|&c| (Box::new(Ball::new(0.05)) as Box<dyn Shape>, at(c)))
+            .collect();
+        let d = min_distance(&p, &plan, &parts);
+        assert!(d > -1e-5, "{name}: the body comes {d} m into a ball");
+    }
+}
+
+#[test]
+fn global_local_plans_past_an_octomap_wall_and_clears_every_leaf() {
+    let p = wall_problem("octomap = \"wall.bt\"");
+    let plan = plan(&p);
+    goes_past_the_wall(&plan, &p);
+    // The leaves as OctoMap itself listed them.
+    let parts: Vec<(Box<dyn Shape>, Pose)> = expected("wall.bt")["leaves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| {
+            let h = l[3].as_f64().unwrap() / 2.0;
+            let c = std::array::from_fn(|k| l[k].as_f64().unwrap());
+            (Box::new(Cuboid::new(Vector::splat(h))) as Box<dyn Shape>, at(c))
+        })
+        .collect();
+    let d = min_distance(&p, &plan, &parts);
+    assert!(d > -1e-5, "the body comes {d} m into a leaf");
+}
+
+#[test]
+fn global_local_plans_past_a_mesh_wall_and_clears_every_triangle() {
+    for name in ["wall_binary.stl", "wall_mesh.ply", "wall.glb"] {
+        let p = wall_problem(&format!("file = \"{name}\""));
+        let plan = plan(&p);
+        goes_past_the_wall(&plan, &p);
+        let mut parts: Vec<(Box<dyn Shape>, Pose)> = Vec::new();
+        for o in p.scene.obstacles() {
+            for t in o.triangles() {
+                let v = t.map(|c| Vector::new(c[0], c[1], c[2]));
+                parts.push((Box::new(Triangle::new(v[0], v[1], v[2])), Pose::IDENTITY));
+            }
+        }
+        assert_eq!(parts.len(), expected(name)["triangles"].as_u64().unwrap() as usize);
+        let d = min_distance(&p, &plan, &parts);
+        assert!(d > -1e-5, "{name}: the body comes {d} m into a triangle");
+    }
+}
+
+#[test]
+fn a_transform_moves_every_kind_of_map() {
+    let moved = "transform = { translation = [0.5, 0.0, 0.0], rotation = [0.0, 0.0, 0.0] }";
+    for keys in [
+        "file = \"wall_ascii.stl\"",
+        "points = { file = \"wall.xyz\", radius = 0.05 }",
+        "octomap = \"wall.bt\"",
+    ] {
+        let plain = wall_problem(keys).scene.bounds().unwrap();
+        let shifted = wall_problem(&format!("{keys}\n{moved}")).scene.bounds().unwrap();
+        assert!((shifted.min[0] - plain.min[0] - 0.5).abs() < 1e-9, "{keys}");
+        assert!((shifted.max[1] - plain.max[1]).abs() < 1e-9, "{keys}");
+    }
+    // A quarter turn in yaw about the origin takes the wall (x 2.0..2.2,
+    // y 0..2) to x -2..0, y 2.0..2.2.
+    let turned = wall_problem(
+        "octomap = \"wall.bt\"\ntransform = { rotation = [0.0, 0.0, 1.5707963267948966] }",
+    );
+    let b = turned.scene.bounds().unwrap();
+    assert!(close(b.min, [-2.0, 2.0, 0.0], 1e-6) && close(b.max, [0.0, 2.2, 2.0], 1e-6), "{b:?}");
+}
+
+#[test]
+fn map_keys_survive_a_save_and_reload() {
+    let p = wall_problem(
+        "files = [\"wall_binary.stl\", \"wall.glb\"]\npoints = { file = \"wall.xyz\", radius = 0.04 }\noctomap = \"wall.bt\"\ntransform = { translation = [0.0, 0.0, 0.1] }",
+    );
+    let text = p.to_toml();
+    let q = Problem::from_toml_str(&text, &data("wall.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(p.source, q.source);
+    assert_eq!(p.scene.obstacles().len(), q.scene.obstacles().len());
+    let kinds: Vec<&str> = q
+        .scene
+        .obstacles()
+        .iter()
+        .map(|o| match o.shape {
+            ObstacleShape::Mesh { .. } => "mesh",
+            ObstacleShape::Balls { .. } => "balls",
+            ObstacleShape::Leaves { .. } => "leaves",
+            ObstacleShape::Box(_) => "box",
+        })
+        .collect();
+    assert_eq!(kinds, ["mesh", "mesh", "mesh", "balls", "leaves"]);
+}
+
+#[test]
+fn a_bad_map_names_the_key_file_and_place() {
+    let dir = std::env::temp_dir().join(format!("quadplan-maps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        ("cut.pcd", "points = { file = \"cut.pcd\", radius = 0.05 }", "wall_binary.pcd", 600, "byte "),
+        ("cut.bt", "octomap = \"cut.bt\"", "wall.bt", 300, "byte "),
+        ("cut.stl", "file = \"cut.stl\"", "wall_binary.stl", 300, "byte 300"),
+        ("cut.glb", "file = \"cut.glb\"", "wall.glb", 700, "cut.glb"),
+        ("cut.ply", "points = { file = \"cut.ply\", radius = 0.05 }", "wall_cloud.ply", 3000, "cut.ply:"),
+    ];
+    for (file, keys, source, keep, place) in cases {
+        let bytes = std::fs::read(data(source)).unwrap();
+        std::fs::write(dir.join(file), &bytes[..keep]).unwrap();
+        let text = format!(
+            "[start]\nposition = [1.0, 1.0, 1.0]\n[goal]\nposition = [3.2, 1.0, 1.0]\n[scene]\n{keys}\n"
+        );
+        let e = Problem::from_toml_str(&text, &dir.join("p.toml")).unwrap_err().to_string();
+        assert!(e.contains("p.toml:6:"), "{file}: {e}");
+        assert!(e.contains(file) && e.contains(place), "{file}: {e}");
+    }
+    let e = load_problem(&dir.join("missing.toml")).unwrap_err().to_string();
+    assert!(e.contains("missing.toml"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
