@@ -126,8 +126,9 @@ fn plan(problem: &Problem) -> Plan {
     plan
 }
 
-/// The smallest distance from the body, along the plan sampled every
-/// 5 ms, to any of `parts` (each a shape at a pose), asked one by one.
+/// The smallest signed distance (up to 0.5 m) from the body, along the
+/// plan sampled every 5 ms, to any of `parts` (each a shape at a pose),
+/// asked one by one.
 fn min_distance(problem: &Problem, plan: &Plan, parts: &[(Box<dyn Shape>, Pose)]) -> f64 {
     let sim = quadplan_builtin::builtin_registry()
         .simulator("rk45", &ParamValues::default())
@@ -137,8 +138,10 @@ fn min_distance(problem: &Problem, plan: &Plan, parts: &[(Box<dyn Shape>, Pose)]
         for s in sim.sample(&problem.quadrotor, seg, 0.005).unwrap() {
             let (body, pose) = body_shape(&problem.quadrotor, &s.state, 0.0);
             for (shape, at) in parts {
-                let d = query::distance(&pose, body.shape(), at, shape.as_ref()).unwrap();
-                best = best.min(d);
+                // Signed: negative is the depth of a penetration.
+                if let Some(c) = query::contact(&pose, body.shape(), at, shape.as_ref(), 0.5).unwrap() {
+                    best = best.min(c.dist);
+                }
             }
         }
     }

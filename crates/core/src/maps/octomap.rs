@@ -6,9 +6,10 @@
 //! comment lines, and `data`. Then the tree, depth first from the root:
 //! each inner node is two bytes giving its eight children two bits each
 //! (children 0–3 in the first byte, 4–7 in the second, child `i` in bits
-//! `2i` and `2i+1`): `01` an occupied leaf, `10` a free leaf, `11` an inner
-//! node whose own two bytes follow (after those of its earlier siblings'
-//! subtrees), `00` no child. The tree is 16 levels deep: the root spans
+//! `2i` and `2i+1` of its byte, counted from the lowest): only bit `2i+1`
+//! set, an occupied leaf; only bit `2i`, a free leaf; both, an inner node
+//! whose own two bytes follow (after those of its earlier siblings'
+//! subtrees); neither, no child (OctoMap's `writeBinaryNode`). The tree is 16 levels deep: the root spans
 //! `res · 2¹⁶` metres centred on the origin, and child `i` takes the upper
 //! half in x when bit 0 of `i` is set, in y for bit 1, in z for bit 2.
 //! A leaf above the deepest level is a pruned cube, wholly occupied or
@@ -154,11 +155,11 @@ fn read_node(
             }
         });
         match bits {
-            1 => map.occupied.push(Bounds {
+            2 => map.occupied.push(Bounds {
                 min: c.map(|v| v - child_half),
                 max: c.map(|v| v + child_half),
             }),
-            2 => map.free += 1,
+            1 => map.free += 1,
             _ => inner.push(c),
         }
     }
@@ -189,7 +190,7 @@ mod tests {
     fn a_pruned_octant_and_a_deep_leaf() {
         // Root: child 7 (upper x, y, z) an occupied leaf (a cube of
         // 0.5·2¹⁵ m), child 0 inner; that node's child 1 is free.
-        let data = [0x03, 0x40, 0x08, 0x00];
+        let data = [0x03, 0x80, 0x04, 0x00];
         let m = parse(&file(4, &data), Path::new("m.bt")).unwrap();
         assert_eq!(m.nodes, 4);
         assert_eq!(m.free, 1);
@@ -201,10 +202,10 @@ mod tests {
 
     #[test]
     fn truncated_or_inconsistent_trees_name_the_byte() {
-        let e = parse(&file(4, &[0x03, 0x40, 0x08]), Path::new("m.bt")).unwrap_err();
+        let e = parse(&file(4, &[0x03, 0x80, 0x04]), Path::new("m.bt")).unwrap_err();
         let head = file(0, &[]).len();
         assert!(e.starts_with(&format!("m.bt: byte {}: the file ends inside", head + 3)), "{e}");
-        let e = parse(&file(9, &[0x03, 0x40, 0x08, 0x00]), Path::new("m.bt")).unwrap_err();
+        let e = parse(&file(9, &[0x03, 0x80, 0x04, 0x00]), Path::new("m.bt")).unwrap_err();
         assert!(e.contains("the tree has 4 nodes, the header says 9"), "{e}");
         let e = parse(b"# Octomap OcTree binary file\nid OcTree\nres -1\ndata\n", Path::new("m.bt"))
             .unwrap_err();
