@@ -19,8 +19,8 @@
 //! number literals replaced by such numbers, and splices of the seeds,
 //! which are the real files in `assets/` and `tests/fuzz/seeds/`.
 
-use quadplan_core::math::Vec3;
 use quadplan_core::maps;
+use quadplan_core::math::Vec3;
 use quadplan_core::problem::parse_obj;
 use quadplan_core::{
     Actuators, Obstacle, ParamDescriptor, ParamValues, Plan, Problem, Quadrotor, Scene, Segment,
@@ -174,7 +174,12 @@ impl Target {
                 seeds
             }
             Target::Plan => read_all(&read_dir_sorted(&fuzz_dir().join("seeds/plan"), "json")),
-            Target::Stl | Target::Ply | Target::Pcd | Target::Xyz | Target::Octomap | Target::Gltf => {
+            Target::Stl
+            | Target::Ply
+            | Target::Pcd
+            | Target::Xyz
+            | Target::Octomap
+            | Target::Gltf => {
                 let mut files = Vec::new();
                 for ext in self.extensions() {
                     files.extend(read_dir_sorted(&maps_dir(), ext));
@@ -366,7 +371,13 @@ impl Target {
                 "\u{1f}",
                 "\u{e0}\u{ff}",
             ],
-            Target::Xyz => &["1 2 3\n", "nan nan nan\n", "1,2\n", "# c\n", "1e308 1e308 1e308\n"],
+            Target::Xyz => &[
+                "1 2 3\n",
+                "nan nan nan\n",
+                "1,2\n",
+                "# c\n",
+                "1e308 1e308 1e308\n",
+            ],
             Target::Octomap => &[
                 "# Octomap OcTree binary file\n",
                 "id OcTree\n",
@@ -708,15 +719,18 @@ fn check_map(target: Target, input: &[u8]) -> Result<String, String> {
                 .map(|o| vec![o]),
         ),
     }
-    let mut signatures = Vec::new();
+    // Accepted readings first: a PLY is fine as a mesh or as a cloud.
+    let mut accepted = Vec::new();
+    let mut refused = Vec::new();
     for r in results {
         match r {
-            Ok(obstacles) => signatures.push(query_scene(obstacles)?),
-            Err(m) if m.contains(&name) => signatures.push(signature([&m])),
+            Ok(obstacles) => accepted.push(query_scene(obstacles)?),
+            Err(m) if m.contains(&name) => refused.push(signature([&m])),
             Err(m) => return Err(format!("the error does not name the file: {m}")),
         }
     }
-    Ok(signatures.join(" | "))
+    accepted.extend(refused);
+    Ok(accepted.join(" | "))
 }
 
 /// Builds a scene of `obstacles` and asks it what planners ask.

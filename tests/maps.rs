@@ -15,7 +15,9 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/maps").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("data/maps")
+        .join(name)
 }
 
 fn expected(name: &str) -> Value {
@@ -34,7 +36,13 @@ fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
 
 #[test]
 fn meshes_read_what_trimesh_and_plyfile_wrote() {
-    for name in ["wall_ascii.stl", "wall_binary.stl", "wall_mesh.ply", "wall.glb", "wall.gltf"] {
+    for name in [
+        "wall_ascii.stl",
+        "wall_binary.stl",
+        "wall_mesh.ply",
+        "wall.glb",
+        "wall.gltf",
+    ] {
         let e = expected(name);
         let ext = Path::new(name).extension().unwrap().to_str().unwrap();
         let bytes = std::fs::read(data(name)).unwrap();
@@ -43,7 +51,8 @@ fn meshes_read_what_trimesh_and_plyfile_wrote() {
         assert_eq!(triangles as u64, e["triangles"].as_u64().unwrap(), "{name}");
         let all: Vec<[f64; 3]> = meshes.iter().flat_map(|m| m.vertices.clone()).collect();
         let min = std::array::from_fn(|k| all.iter().map(|v| v[k]).fold(f64::INFINITY, f64::min));
-        let max = std::array::from_fn(|k| all.iter().map(|v| v[k]).fold(f64::NEG_INFINITY, f64::max));
+        let max =
+            std::array::from_fn(|k| all.iter().map(|v| v[k]).fold(f64::NEG_INFINITY, f64::max));
         // f32 data: a few ulps of 2 m.
         assert!(close(min, triple(&e["min"]), 1e-6), "{name}: {min:?}");
         assert!(close(max, triple(&e["max"]), 1e-6), "{name}: {max:?}");
@@ -61,8 +70,16 @@ fn clouds_read_what_pypcd4_plyfile_and_numpy_wrote() {
     ] {
         let e = expected(name);
         let cloud = maps::load_points(&data(name)).unwrap_or_else(|m| panic!("{m}"));
-        assert_eq!(cloud.points.len() as u64, e["points"].as_u64().unwrap(), "{name}");
-        assert_eq!(cloud.skipped as u64, e["skipped"].as_u64().unwrap(), "{name}");
+        assert_eq!(
+            cloud.points.len() as u64,
+            e["points"].as_u64().unwrap(),
+            "{name}"
+        );
+        assert_eq!(
+            cloud.skipped as u64,
+            e["skipped"].as_u64().unwrap(),
+            "{name}"
+        );
         let sum = std::array::from_fn(|k| cloud.points.iter().map(|p| p[k]).sum::<f64>());
         // The text files hold 7 significant digits.
         assert!(close(sum, triple(&e["sum"]), 1e-3), "{name}: {sum:?}");
@@ -117,7 +134,13 @@ fn plan(problem: &Problem) -> Plan {
     params.set("seed", 0.0);
     params.set("time_limit", 30.0);
     let outcome = planner
-        .solve(problem, sim.as_ref(), &params, &CancelToken::new(), &mut Vec::new())
+        .solve(
+            problem,
+            sim.as_ref(),
+            &params,
+            &CancelToken::new(),
+            &mut Vec::new(),
+        )
         .unwrap();
     assert!(outcome.status.is_solved(), "{:?}", outcome.status);
     let plan = outcome.plan.unwrap();
@@ -139,7 +162,9 @@ fn min_distance(problem: &Problem, plan: &Plan, parts: &[(Box<dyn Shape>, Pose)]
             let (body, pose) = body_shape(&problem.quadrotor, &s.state, 0.0);
             for (shape, at) in parts {
                 // Signed: negative is the depth of a penetration.
-                if let Some(c) = query::contact(&pose, body.shape(), at, shape.as_ref(), 0.5).unwrap() {
+                if let Some(c) =
+                    query::contact(&pose, body.shape(), at, shape.as_ref(), 0.5).unwrap()
+                {
                     best = best.min(c.dist);
                 }
             }
@@ -192,7 +217,10 @@ fn global_local_plans_past_an_octomap_wall_and_clears_every_leaf() {
         .map(|l| {
             let h = l[3].as_f64().unwrap() / 2.0;
             let c = std::array::from_fn(|k| l[k].as_f64().unwrap());
-            (Box::new(Cuboid::new(Vector::splat(h))) as Box<dyn Shape>, at(c))
+            (
+                Box::new(Cuboid::new(Vector::splat(h))) as Box<dyn Shape>,
+                at(c),
+            )
         })
         .collect();
     let d = min_distance(&p, &plan, &parts);
@@ -212,7 +240,10 @@ fn global_local_plans_past_a_mesh_wall_and_clears_every_triangle() {
                 parts.push((Box::new(Triangle::new(v[0], v[1], v[2])), Pose::IDENTITY));
             }
         }
-        assert_eq!(parts.len(), expected(name)["triangles"].as_u64().unwrap() as usize);
+        assert_eq!(
+            parts.len(),
+            expected(name)["triangles"].as_u64().unwrap() as usize
+        );
         let d = min_distance(&p, &plan, &parts);
         assert!(d > -1e-5, "{name}: the body comes {d} m into a triangle");
     }
@@ -227,7 +258,10 @@ fn a_transform_moves_every_kind_of_map() {
         "octomap = \"wall.bt\"",
     ] {
         let plain = wall_problem(keys).scene.bounds().unwrap();
-        let shifted = wall_problem(&format!("{keys}\n{moved}")).scene.bounds().unwrap();
+        let shifted = wall_problem(&format!("{keys}\n{moved}"))
+            .scene
+            .bounds()
+            .unwrap();
         assert!((shifted.min[0] - plain.min[0] - 0.5).abs() < 1e-9, "{keys}");
         assert!((shifted.max[1] - plain.max[1]).abs() < 1e-9, "{keys}");
     }
@@ -237,7 +271,10 @@ fn a_transform_moves_every_kind_of_map() {
         "octomap = \"wall.bt\"\ntransform = { rotation = [0.0, 0.0, 1.5707963267948966] }",
     );
     let b = turned.scene.bounds().unwrap();
-    assert!(close(b.min, [-2.0, 2.0, 0.0], 1e-6) && close(b.max, [0.0, 2.2, 2.0], 1e-6), "{b:?}");
+    assert!(
+        close(b.min, [-2.0, 2.0, 0.0], 1e-6) && close(b.max, [0.0, 2.2, 2.0], 1e-6),
+        "{b:?}"
+    );
 }
 
 #[test]
@@ -246,7 +283,8 @@ fn map_keys_survive_a_save_and_reload() {
         "files = [\"wall_binary.stl\", \"wall.glb\"]\npoints = { file = \"wall.xyz\", radius = 0.04 }\noctomap = \"wall.bt\"\ntransform = { translation = [0.0, 0.0, 0.1] }",
     );
     let text = p.to_toml();
-    let q = Problem::from_toml_str(&text, &data("wall.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let q =
+        Problem::from_toml_str(&text, &data("wall.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
     assert_eq!(p.source, q.source);
     assert_eq!(p.scene.obstacles().len(), q.scene.obstacles().len());
     let kinds: Vec<&str> = q
@@ -268,11 +306,29 @@ fn a_bad_map_names_the_key_file_and_place() {
     let dir = std::env::temp_dir().join(format!("quadplan-maps-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cases = [
-        ("cut.pcd", "points = { file = \"cut.pcd\", radius = 0.05 }", "wall_binary.pcd", 600, "byte "),
+        (
+            "cut.pcd",
+            "points = { file = \"cut.pcd\", radius = 0.05 }",
+            "wall_binary.pcd",
+            600,
+            "byte ",
+        ),
         ("cut.bt", "octomap = \"cut.bt\"", "wall.bt", 300, "byte "),
-        ("cut.stl", "file = \"cut.stl\"", "wall_binary.stl", 300, "byte 300"),
+        (
+            "cut.stl",
+            "file = \"cut.stl\"",
+            "wall_binary.stl",
+            300,
+            "byte 300",
+        ),
         ("cut.glb", "file = \"cut.glb\"", "wall.glb", 700, "cut.glb"),
-        ("cut.ply", "points = { file = \"cut.ply\", radius = 0.05 }", "wall_cloud.ply", 3000, "cut.ply:"),
+        (
+            "cut.ply",
+            "points = { file = \"cut.ply\", radius = 0.05 }",
+            "wall_cloud.ply",
+            3000,
+            "cut.ply:",
+        ),
     ];
     for (file, keys, source, keep, place) in cases {
         let bytes = std::fs::read(data(source)).unwrap();
@@ -280,11 +336,15 @@ fn a_bad_map_names_the_key_file_and_place() {
         let text = format!(
             "[start]\nposition = [1.0, 1.0, 1.0]\n[goal]\nposition = [3.2, 1.0, 1.0]\n[scene]\n{keys}\n"
         );
-        let e = Problem::from_toml_str(&text, &dir.join("p.toml")).unwrap_err().to_string();
+        let e = Problem::from_toml_str(&text, &dir.join("p.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("p.toml:6:"), "{file}: {e}");
         assert!(e.contains(file) && e.contains(place), "{file}: {e}");
     }
-    let e = load_problem(&dir.join("missing.toml")).unwrap_err().to_string();
+    let e = load_problem(&dir.join("missing.toml"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("missing.toml"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -98,13 +98,23 @@ fn main() {
     params.set("time_limit", 30.0);
     let t = Instant::now();
     let outcome = planner
-        .solve(&problem, sim.as_ref(), &params, &CancelToken::new(), &mut Vec::new())
+        .solve(
+            &problem,
+            sim.as_ref(),
+            &params,
+            &CancelToken::new(),
+            &mut Vec::new(),
+        )
         .expect("the planner runs");
     let plan_secs = t.elapsed().as_secs_f64();
     let verdict = match &outcome.plan {
         Some(plan) => {
             let c = check_plan(&problem, sim.as_ref(), plan).expect("checkable");
-            if c.passes(1e-6) { "passes check at 1e-6" } else { "FAILS check" }
+            if c.passes(1e-6) {
+                "passes check at 1e-6"
+            } else {
+                "FAILS check"
+            }
         }
         None => "no plan",
     };

@@ -34,10 +34,13 @@ pub fn problem_json(problem: &Problem) -> Value {
                     .iter()
                     .map(|c| json!({ "centre": c, "radius": radius })),
             ),
-            ObstacleShape::Leaves { boxes: leaves, transform } if transform.rotation == [0.0; 3] => {
-                boxes.extend(leaves.iter().map(|b| {
-                    json!({ "min": transform.apply(b.min), "max": transform.apply(b.max) })
-                }))
+            ObstacleShape::Leaves {
+                boxes: leaves,
+                transform,
+            } if transform.rotation == [0.0; 3] => {
+                boxes.extend(leaves.iter().map(
+                    |b| json!({ "min": transform.apply(b.min), "max": transform.apply(b.max) }),
+                ))
             }
             ObstacleShape::Leaves { .. } => triangles.extend(o.triangles()),
         }

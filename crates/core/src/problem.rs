@@ -500,8 +500,14 @@ impl Problem {
             source,
         );
         if source_bounds_missing {
-            // Bounds derived from the scene (padded) must be sane too.
-            errors.extend(bounds_error(&problem.bounds).map(|e| (None, e)));
+            // Bounds derived from the scene (padded) must be sane too; the
+            // error is placed at what lies that far.
+            errors.extend(bounds_error(&problem.bounds).map(|e| {
+                (
+                    place(derived_bounds_culprit(&raw)),
+                    format!("{e} (derived)"),
+                )
+            }));
         }
         for (which, s) in [("start", &raw.start), ("goal", &raw.goal)] {
             for m in problem.check_state(which, &problem.start_or_goal(which)) {
@@ -599,6 +605,38 @@ impl Problem {
     }
 }
 
+/// Where to place an error in bounds derived from the scene: the first box
+/// reaching beyond ±[`MAX_COORDINATE`] (less the padding), else the first
+/// map key, else the start or goal that lies that far.
+fn derived_bounds_culprit(raw: &RawProblem) -> Range<usize> {
+    let far = |p: &[f64; 3]| {
+        p.iter()
+            .any(|v| !v.is_finite() || v.abs() + DEFAULT_BOUNDS_PADDING > MAX_COORDINATE)
+    };
+    let scene = raw.scene.as_ref();
+    let boxes = scene.into_iter().flat_map(|s| &s.boxes);
+    let maps = scene.into_iter().flat_map(|s| {
+        s.file
+            .iter()
+            .chain(&s.files)
+            .chain(&s.octomap)
+            .map(Spanned::span)
+            .chain(s.points.as_ref().map(Spanned::span))
+    });
+    boxes
+        .filter(|b| far(&b.get_ref().min) || far(&b.get_ref().max))
+        .map(Spanned::span)
+        .chain(maps)
+        .next()
+        .unwrap_or_else(|| {
+            if far(&raw.start.get_ref().position) {
+                raw.start.span()
+            } else {
+                raw.goal.span()
+            }
+        })
+}
+
 /// Reads the map keys of `[scene]` (`file`, `files`, `points`, `octomap`,
 /// `transform`) into `source`, loads the files into `obstacles`, and
 /// returns each problem at the key it belongs to.
@@ -611,7 +649,11 @@ fn read_map_keys(
     let place = |span: Range<usize>| Some(line_col(text, span.start));
     let mut errors = Vec::new();
     source.file = scene.file.as_ref().map(|f| PathBuf::from(f.get_ref()));
-    source.files = scene.files.iter().map(|f| PathBuf::from(f.get_ref())).collect();
+    source.files = scene
+        .files
+        .iter()
+        .map(|f| PathBuf::from(f.get_ref()))
+        .collect();
     source.octomap = scene.octomap.as_ref().map(|f| PathBuf::from(f.get_ref()));
     source.points = scene.points.as_ref().map(|p| p.get_ref().clone());
     source.transform = scene.transform.as_ref().map(|t| *t.get_ref());
@@ -962,5 +1004,9 @@ position = [0.0, 0.0, 2.0]
             "{e}"
         );
         assert!(parse(&text.replace("1e300", "1e5")).is_ok());
+        // Bounds derived from a box that far: the error is at the box.
+        let far = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n[scene]\nboxes = [\n  { min = [2.0, 0.0, 0.0], max = [3.0, 1.0, 1.0] },\n  { min = [2.0, 0.0, 0.0], max = [3.0, 1.0, 5e18] },\n]\n";
+        let e = parse(far).unwrap_err().to_string();
+        assert!(e.contains("quad.toml:8:3: scene.bounds") && e.contains("(derived)"), "{e}");
     }
 }

@@ -62,7 +62,11 @@ impl Transform {
     pub fn pose(&self) -> Pose {
         let r = self.rotation;
         Pose::from_parts(
-            Vector::new(self.translation[0], self.translation[1], self.translation[2]),
+            Vector::new(
+                self.translation[0],
+                self.translation[1],
+                self.translation[2],
+            ),
             DQuat::from_euler(EulerRot::ZYX, r[2], r[1], r[0]),
         )
     }
@@ -284,17 +288,19 @@ impl Obstacle {
     ) -> Result<Self, String> {
         let name = name.into();
         if !(radius.is_finite() && radius > 0.0) {
-            return Err(format!("{name}: the radius {radius} must be a length above 0, m"));
+            return Err(format!(
+                "{name}: the radius {radius} must be a length above 0, m"
+            ));
         }
         if centres.is_empty() {
             return Err(format!(
                 "{name}: the cloud has no finite points ({skipped} skipped as NaN or infinite)"
             ));
         }
-        if let Some(p) = centres
-            .iter()
-            .find(|p| p.iter().any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE))
-        {
+        if let Some(p) = centres.iter().find(|p| {
+            p.iter()
+                .any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE)
+        }) {
             return Err(format!(
                 "{name}: the point {p:?} is not finite or lies beyond ±{:e} m",
                 crate::problem::MAX_COORDINATE
@@ -330,10 +336,16 @@ impl Obstacle {
         let mut centres = Vec::with_capacity(boxes.len());
         let mut halves = Vec::with_capacity(boxes.len());
         for b in &boxes {
-            if b.min.iter().chain(&b.max).any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE)
+            if b.min
+                .iter()
+                .chain(&b.max)
+                .any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE)
                 || (0..3).any(|i| b.max[i] <= b.min[i])
             {
-                return Err(format!("{name}: the leaf {:?}–{:?} is not a finite box", b.min, b.max));
+                return Err(format!(
+                    "{name}: the leaf {:?}–{:?} is not a finite box",
+                    b.min, b.max
+                ));
             }
             centres.push(std::array::from_fn(|k| (b.min[k] + b.max[k]) / 2.0));
             halves.push(std::array::from_fn(|k| (b.max[k] - b.min[k]) / 2.0));
@@ -434,7 +446,9 @@ impl Obstacle {
                 .iter()
                 .map(|t| t.map(|i| vertices[i as usize]))
                 .collect(),
-            ObstacleShape::Balls { centres, radius, .. } => centres
+            ObstacleShape::Balls {
+                centres, radius, ..
+            } => centres
                 .iter()
                 .flat_map(|c| octahedron(c, *radius))
                 .collect(),
@@ -609,9 +623,8 @@ impl Scene {
     pub fn touches(&self, quad: &Quadrotor, state: &State, margin: f64) -> bool {
         let (body, pose) = body_shape(quad, state, margin);
         let radius = body.radius();
-        self.candidates(&state.pos_in_world, radius).any(|i| {
-            self.obstacles[i].touches_body(body.shape(), &pose, body.radius())
-        })
+        self.candidates(&state.pos_in_world, radius)
+            .any(|i| self.obstacles[i].touches_body(body.shape(), &pose, body.radius()))
     }
 
     /// The nearest obstacle within `max_distance` of the body at `state`

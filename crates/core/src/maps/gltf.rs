@@ -37,9 +37,12 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<MeshData>, String> {
     let roots: Vec<usize> = match doc.get("scenes").and_then(Value::as_array) {
         Some(scenes) if !scenes.is_empty() => {
             let s = doc.get("scene").and_then(Value::as_u64).unwrap_or(0) as usize;
-            let scene = scenes
-                .get(s)
-                .ok_or_else(|| g.err(format!("`scene` {s} is not among the {} scenes", scenes.len())))?;
+            let scene = scenes.get(s).ok_or_else(|| {
+                g.err(format!(
+                    "`scene` {s} is not among the {} scenes",
+                    scenes.len()
+                ))
+            })?;
             index_list(scene.get("nodes"), &format!("scenes[{s}].nodes"), &g)?
         }
         _ => {
@@ -55,8 +58,11 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<MeshData>, String> {
             (0..n).filter(|&i| !held[i]).collect()
         }
     };
-    let mut stack: Vec<(usize, Matrix4<f64>)> =
-        roots.into_iter().rev().map(|i| (i, Matrix4::identity())).collect();
+    let mut stack: Vec<(usize, Matrix4<f64>)> = roots
+        .into_iter()
+        .rev()
+        .map(|i| (i, Matrix4::identity()))
+        .collect();
     let mut seen = vec![false; g.nodes.len()];
     while let Some((i, parent)) = stack.pop() {
         let node = g
@@ -72,7 +78,8 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<MeshData>, String> {
         if let Some(m) = node.get("mesh") {
             let m = m
                 .as_u64()
-                .ok_or_else(|| g.err(format!("nodes[{i}].mesh is not an index")))? as usize;
+                .ok_or_else(|| g.err(format!("nodes[{i}].mesh is not an index")))?
+                as usize;
             let name = node
                 .get("name")
                 .and_then(Value::as_str)
@@ -136,12 +143,20 @@ fn glb_chunks<'a>(bytes: &'a [u8], path: &'a Path) -> Result<(&'a [u8], Option<&
             0x4E4F_534A if json.is_none() => json = Some(data),
             0x004E_4942 if bin.is_none() => bin = Some(data),
             0x4E4F_534A | 0x004E_4942 => {
-                return Err(format!("{}: byte {at}: a second chunk of one type", path.display()));
+                return Err(format!(
+                    "{}: byte {at}: a second chunk of one type",
+                    path.display()
+                ));
             }
             _ => {}
         }
     }
-    let json = json.ok_or_else(|| format!("{}: byte 12: the GLB file has no JSON chunk", path.display()))?;
+    let json = json.ok_or_else(|| {
+        format!(
+            "{}: byte 12: the GLB file has no JSON chunk",
+            path.display()
+        )
+    })?;
     Ok((json, bin))
 }
 
@@ -155,12 +170,17 @@ struct Gltf<'a> {
 }
 
 fn array(doc: &Value, key: &str) -> Vec<Value> {
-    doc.get(key).and_then(Value::as_array).cloned().unwrap_or_default()
+    doc.get(key)
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default()
 }
 
 fn index_list(v: Option<&Value>, what: &str, g: &Gltf) -> Result<Vec<usize>, String> {
     let Some(v) = v else { return Ok(Vec::new()) };
-    let a = v.as_array().ok_or_else(|| g.err(format!("{what} is not a list")))?;
+    let a = v
+        .as_array()
+        .ok_or_else(|| g.err(format!("{what} is not a list")))?;
     a.iter()
         .map(|x| {
             x.as_u64()
@@ -204,7 +224,9 @@ fn local_transform(node: &Value, i: usize, g: &Gltf) -> Result<Matrix4<f64>, Str
     };
     let q = Quaternion::new(r[3], r[0], r[1], r[2]);
     if q.norm() < 1e-9 {
-        return Err(g.err(format!("nodes[{i}].rotation is not a rotation (zero quaternion)")));
+        return Err(g.err(format!(
+            "nodes[{i}].rotation is not a rotation (zero quaternion)"
+        )));
     }
     let rot = UnitQuaternion::from_quaternion(q).to_homogeneous();
     Ok(Matrix4::new_translation(&Vector3::from(t))
@@ -226,21 +248,29 @@ impl<'a> Gltf<'a> {
             let len = b
                 .get("byteLength")
                 .and_then(Value::as_u64)
-                .ok_or_else(|| g.err(format!("buffers[{i}] has no byteLength")))? as usize;
+                .ok_or_else(|| g.err(format!("buffers[{i}] has no byteLength")))?
+                as usize;
             let data = match b.get("uri").and_then(Value::as_str) {
                 None => bin
-                    .ok_or_else(|| g.err(format!("buffers[{i}] has no uri and the file no BIN chunk")))?
+                    .ok_or_else(|| {
+                        g.err(format!("buffers[{i}] has no uri and the file no BIN chunk"))
+                    })?
                     .to_vec(),
                 Some(uri) if uri.starts_with("data:") => {
-                    let (_, b64) = uri
-                        .split_once(";base64,")
-                        .ok_or_else(|| g.err(format!("buffers[{i}]: a data URI that is not base64")))?;
+                    let (_, b64) = uri.split_once(";base64,").ok_or_else(|| {
+                        g.err(format!("buffers[{i}]: a data URI that is not base64"))
+                    })?;
                     base64(b64).map_err(|at| {
-                        g.err(format!("buffers[{i}]: bad base64 at character {at} of the data"))
+                        g.err(format!(
+                            "buffers[{i}]: bad base64 at character {at} of the data"
+                        ))
                     })?
                 }
                 Some(uri) => {
-                    let file = path.parent().unwrap_or(Path::new("")).join(percent_decode(uri));
+                    let file = path
+                        .parent()
+                        .unwrap_or(Path::new(""))
+                        .join(percent_decode(uri));
                     std::fs::read(&file).map_err(|e| {
                         g.err(format!("buffers[{i}]: cannot read {}: {e}", file.display()))
                     })?
@@ -262,10 +292,12 @@ impl<'a> Gltf<'a> {
     }
 
     fn mesh(&self, m: usize) -> Result<Vec<MeshData>, String> {
-        let mesh = self
-            .meshes
-            .get(m)
-            .ok_or_else(|| self.err(format!("mesh {m} does not exist ({} meshes)", self.meshes.len())))?;
+        let mesh = self.meshes.get(m).ok_or_else(|| {
+            self.err(format!(
+                "mesh {m} does not exist ({} meshes)",
+                self.meshes.len()
+            ))
+        })?;
         let prims = mesh
             .get("primitives")
             .and_then(Value::as_array)
@@ -284,7 +316,8 @@ impl<'a> Gltf<'a> {
                 .get("attributes")
                 .and_then(|a| a.get("POSITION"))
                 .and_then(Value::as_u64)
-                .ok_or_else(|| self.err(format!("{what} has no POSITION attribute")))? as usize;
+                .ok_or_else(|| self.err(format!("{what} has no POSITION attribute")))?
+                as usize;
             let vertices = self.positions(pos)?;
             let indices: Vec<u32> = match p.get("indices") {
                 Some(v) => {
@@ -302,7 +335,10 @@ impl<'a> Gltf<'a> {
                 )));
             }
             let triangles: Vec<[u32; 3]> = match mode {
-                4 => indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+                4 => indices
+                    .chunks_exact(3)
+                    .map(|c| [c[0], c[1], c[2]])
+                    .collect(),
                 5 => (2..indices.len())
                     .map(|j| {
                         if j % 2 == 0 {
@@ -349,7 +385,9 @@ impl<'a> Gltf<'a> {
             Some("SCALAR") => 1,
             Some("VEC3") => 3,
             other => {
-                return Err(self.err(format!("{what}: type {other:?} (SCALAR or VEC3 expected here)")));
+                return Err(self.err(format!(
+                    "{what}: type {other:?} (SCALAR or VEC3 expected here)"
+                )));
             }
         };
         let size = match ctype {
@@ -358,19 +396,23 @@ impl<'a> Gltf<'a> {
             5125 | 5126 => 4,
             t => return Err(self.err(format!("{what}: component type {t} is not read here"))),
         };
-        let view_index = acc
-            .get("bufferView")
-            .and_then(Value::as_u64)
-            .ok_or_else(|| self.err(format!("{what} has no bufferView")))? as usize;
+        let view_index =
+            acc.get("bufferView")
+                .and_then(Value::as_u64)
+                .ok_or_else(|| self.err(format!("{what} has no bufferView")))? as usize;
         let view = self
             .views
             .get(view_index)
             .ok_or_else(|| self.err(format!("{what}: bufferView {view_index} does not exist")))?;
-        let buffer = view.get("buffer").and_then(Value::as_u64).unwrap_or(u64::MAX) as usize;
-        let data = self
-            .buffers
-            .get(buffer)
-            .ok_or_else(|| self.err(format!("bufferViews[{view_index}]: buffer {buffer} does not exist")))?;
+        let buffer = view
+            .get("buffer")
+            .and_then(Value::as_u64)
+            .unwrap_or(u64::MAX) as usize;
+        let data = self.buffers.get(buffer).ok_or_else(|| {
+            self.err(format!(
+                "bufferViews[{view_index}]: buffer {buffer} does not exist"
+            ))
+        })?;
         let view_offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0);
         let view_length = view
             .get("byteLength")
@@ -406,7 +448,13 @@ impl<'a> Gltf<'a> {
                 view_data.len()
             )));
         }
-        Ok((&view_data[offset.min(view_data.len())..], stride, count, ctype, components))
+        Ok((
+            &view_data[offset.min(view_data.len())..],
+            stride,
+            count,
+            ctype,
+            components,
+        ))
     }
 
     fn positions(&self, a: usize) -> Result<Vec<[f64; 3]>, String> {
@@ -533,7 +581,10 @@ mod tests {
     fn node_transforms_compose() {
         let m = parse(doc("[10,0,0]").as_bytes(), Path::new("t.gltf")).unwrap();
         assert_eq!(m.len(), 1);
-        assert_eq!(m[0].vertices, vec![[10.0, 0.0, 0.0], [12.0, 0.0, 0.0], [10.0, 2.0, 0.0]]);
+        assert_eq!(
+            m[0].vertices,
+            vec![[10.0, 0.0, 0.0], [12.0, 0.0, 0.0], [10.0, 2.0, 0.0]]
+        );
         assert_eq!(m[0].triangles, vec![[0, 1, 2]]);
         let e = parse(doc("[10,0]").as_bytes(), Path::new("t.gltf")).unwrap_err();
         assert_eq!(e, "t.gltf: nodes[0].translation is not a list of 3 numbers");

@@ -54,7 +54,11 @@ pub fn mesh_obstacles(path: &Path, transform: &Transform) -> Result<Vec<Obstacle
 /// point, moved by `transform`.
 pub fn cloud_obstacle(path: &Path, radius: f64, transform: &Transform) -> Result<Obstacle, String> {
     let cloud = load_points(path)?;
-    let points: Vec<[f64; 3]> = cloud.points.into_iter().map(|p| transform.apply(p)).collect();
+    let points: Vec<[f64; 3]> = cloud
+        .points
+        .into_iter()
+        .map(|p| transform.apply(p))
+        .collect();
     let name = format!(
         "{}: {} points ({} skipped as NaN or infinite)",
         file_name(path),
@@ -193,8 +197,10 @@ pub fn parse_points(bytes: &[u8], path: &Path, ext: &str) -> Result<Cloud, Strin
 
 /// The file's name, for obstacle names.
 pub(crate) fn file_name(path: &Path) -> String {
-    path.file_name()
-        .map_or_else(|| path.display().to_string(), |f| f.to_string_lossy().into_owned())
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |f| f.to_string_lossy().into_owned(),
+    )
 }
 
 /// A reader over binary data whose errors name the file and byte offset.

@@ -77,11 +77,19 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<OctoMap, String> {
                         .ok()
                         .filter(|r| r.is_finite() && *r > 0.0 && *r <= 1e3)
                         .ok_or_else(|| {
-                            err(number, format!("bad resolution `{v}` (a length above 0, m)"))
+                            err(
+                                number,
+                                format!("bad resolution `{v}` (a length above 0, m)"),
+                            )
                         })?,
                 )
             }
-            _ => return Err(err(number, format!("unknown header line `{}`", text.trim()))),
+            _ => {
+                return Err(err(
+                    number,
+                    format!("unknown header line `{}`", text.trim()),
+                ));
+            }
         }
     }
     let Some((data_line, body)) = body else {
@@ -180,8 +188,10 @@ mod tests {
     use super::*;
 
     fn file(size: u32, data: &[u8]) -> Vec<u8> {
-        let mut v = format!("# Octomap OcTree binary file\n# a comment\nid OcTree\nsize {size}\nres 0.5\ndata\n")
-            .into_bytes();
+        let mut v = format!(
+            "# Octomap OcTree binary file\n# a comment\nid OcTree\nsize {size}\nres 0.5\ndata\n"
+        )
+        .into_bytes();
         v.extend_from_slice(data);
         v
     }
@@ -204,11 +214,17 @@ mod tests {
     fn truncated_or_inconsistent_trees_name_the_byte() {
         let e = parse(&file(4, &[0x03, 0x80, 0x04]), Path::new("m.bt")).unwrap_err();
         let head = file(0, &[]).len();
-        assert!(e.starts_with(&format!("m.bt: byte {}: the file ends inside", head + 3)), "{e}");
+        assert!(
+            e.starts_with(&format!("m.bt: byte {}: the file ends inside", head + 3)),
+            "{e}"
+        );
         let e = parse(&file(9, &[0x03, 0x80, 0x04, 0x00]), Path::new("m.bt")).unwrap_err();
         assert!(e.contains("the tree has 4 nodes, the header says 9"), "{e}");
-        let e = parse(b"# Octomap OcTree binary file\nid OcTree\nres -1\ndata\n", Path::new("m.bt"))
-            .unwrap_err();
+        let e = parse(
+            b"# Octomap OcTree binary file\nid OcTree\nres -1\ndata\n",
+            Path::new("m.bt"),
+        )
+        .unwrap_err();
         assert!(e.starts_with("m.bt:3: bad resolution"), "{e}");
         // Every child an inner node, forever: stops at depth 16.
         let e = parse(&file(100, &[0xff; 64]), Path::new("m.bt")).unwrap_err();

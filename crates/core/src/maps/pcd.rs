@@ -120,18 +120,16 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, String> {
     let (names_line, names) =
         names.ok_or_else(|| err(data_line, "the header has no `FIELDS` line".into()))?;
     let n_fields = names.len();
-    let per_field = |v: Option<(usize, Vec<String>)>, what: &str, default: Option<&str>| {
-        match v {
-            Some((line, v)) if v.len() == n_fields => Ok((line, v)),
-            Some((line, v)) => Err(err(
-                line,
-                format!("{what} lists {} values for {n_fields} fields", v.len()),
-            )),
-            None => match default {
-                Some(d) => Ok((names_line, vec![d.to_string(); n_fields])),
-                None => Err(err(data_line, format!("the header has no `{what}` line"))),
-            },
-        }
+    let per_field = |v: Option<(usize, Vec<String>)>, what: &str, default: Option<&str>| match v {
+        Some((line, v)) if v.len() == n_fields => Ok((line, v)),
+        Some((line, v)) => Err(err(
+            line,
+            format!("{what} lists {} values for {n_fields} fields", v.len()),
+        )),
+        None => match default {
+            Some(d) => Ok((names_line, vec![d.to_string(); n_fields])),
+            None => Err(err(data_line, format!("the header has no `{what}` line"))),
+        },
     };
     let (size_line, sizes) = per_field(sizes, "SIZE", None)?;
     let (type_line, types) = per_field(types, "TYPE", None)?;
@@ -155,14 +153,17 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, String> {
             (t, s) => {
                 return Err(err(
                     type_line,
-                    format!("field `{}` has type {t} of size {s}, which PCD does not have", names[i]),
+                    format!(
+                        "field `{}` has type {t} of size {s}, which PCD does not have",
+                        names[i]
+                    ),
                 ));
             }
         };
         let count: usize = counts[i]
             .parse()
             .ok()
-            .filter(|&c| c >= 1 && c <= 1 << 20)
+            .filter(|c| (1..=1 << 20).contains(c))
             .ok_or_else(|| err(count_line, format!("bad count `{}`", counts[i])))?;
         fields.push(Field {
             name: names[i].clone(),
@@ -180,7 +181,12 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, String> {
     let n = match (points, width) {
         (Some((_, p)), _) => p,
         (None, Some(w)) => w.saturating_mul(height),
-        (None, None) => return Err(err(data_line, "the header has neither POINTS nor WIDTH".into())),
+        (None, None) => {
+            return Err(err(
+                data_line,
+                "the header has neither POINTS nor WIDTH".into(),
+            ));
+        }
     };
     if let (Some((line, p)), Some(w)) = (points, width)
         && p != w.saturating_mul(height)
@@ -247,8 +253,7 @@ fn read_ascii(bytes: &[u8], path: &Path, h: &Header) -> Result<Cloud, String> {
         let mut p = [0.0; 3];
         for (a, &f) in axes.iter().enumerate() {
             let w = words[offsets[f]];
-            p[a] = super::number(w)
-                .ok_or_else(|| err(number, format!("`{w}` is not a number")))?;
+            p[a] = super::number(w).ok_or_else(|| err(number, format!("`{w}` is not a number")))?;
         }
         cloud.push(p);
         read += 1;
@@ -308,7 +313,11 @@ fn read_compressed(bytes: &[u8], path: &Path, h: &Header) -> Result<Cloud, Strin
     let start = r.pos;
     let input = r.take(compressed, "the compressed data")?;
     let raw = lzf_decompress(input, size).map_err(|(at, m)| {
-        format!("{}: byte {}: corrupt LZF data: {m}", path.display(), start + at)
+        format!(
+            "{}: byte {}: corrupt LZF data: {m}",
+            path.display(),
+            start + at
+        )
     })?;
     // Field-major: field f's values for all points, in turn.
     let mut block = Vec::with_capacity(n_fields);
@@ -353,10 +362,16 @@ pub fn lzf_decompress(input: &[u8], size: usize) -> Result<Vec<u8>, (usize, Stri
         if ctrl < 32 {
             let len = ctrl + 1;
             if i + len > input.len() {
-                return Err((at, format!("a literal run of {len} bytes passes the end of the data")));
+                return Err((
+                    at,
+                    format!("a literal run of {len} bytes passes the end of the data"),
+                ));
             }
             if out.len() + len > size {
-                return Err((at, format!("the output grows beyond the {size} bytes announced")));
+                return Err((
+                    at,
+                    format!("the output grows beyond the {size} bytes announced"),
+                ));
             }
             out.extend_from_slice(&input[i..i + len]);
             i += len;
@@ -376,10 +391,16 @@ pub fn lzf_decompress(input: &[u8], size: usize) -> Result<Vec<u8>, (usize, Stri
             let back = ((ctrl & 0x1f) << 8) + low as usize + 1;
             len += 2;
             if back > out.len() {
-                return Err((at, format!("a back reference reaches {back} bytes back, before the start")));
+                return Err((
+                    at,
+                    format!("a back reference reaches {back} bytes back, before the start"),
+                ));
             }
             if out.len() + len > size {
-                return Err((at, format!("the output grows beyond the {size} bytes announced")));
+                return Err((
+                    at,
+                    format!("the output grows beyond the {size} bytes announced"),
+                ));
             }
             let from = out.len() - back;
             for k in 0..len {
@@ -391,7 +412,10 @@ pub fn lzf_decompress(input: &[u8], size: usize) -> Result<Vec<u8>, (usize, Stri
     if out.len() != size {
         return Err((
             input.len(),
-            format!("the data decompresses to {} bytes, not the {size} announced", out.len()),
+            format!(
+                "the data decompresses to {} bytes, not the {size} announced",
+                out.len()
+            ),
         ));
     }
     Ok(out)
@@ -409,12 +433,24 @@ mod tests {
         let c = parse(text.as_bytes(), Path::new("s.pcd")).unwrap();
         assert_eq!(c.points, vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
         assert_eq!(c.skipped, 1);
-        let e = parse(format!("{HEAD}DATA ascii\n1 2 3\n4 5\n").as_bytes(), Path::new("s.pcd"))
-            .unwrap_err();
-        assert!(e.starts_with("s.pcd:13: 2 values where each point has 3"), "{e}");
-        let e = parse(format!("{HEAD}DATA ascii\n1 2 3\n").as_bytes(), Path::new("s.pcd"))
-            .unwrap_err();
-        assert!(e.contains("s.pcd:11: the file ends after 1 of the 3 points"), "{e}");
+        let e = parse(
+            format!("{HEAD}DATA ascii\n1 2 3\n4 5\n").as_bytes(),
+            Path::new("s.pcd"),
+        )
+        .unwrap_err();
+        assert!(
+            e.starts_with("s.pcd:13: 2 values where each point has 3"),
+            "{e}"
+        );
+        let e = parse(
+            format!("{HEAD}DATA ascii\n1 2 3\n").as_bytes(),
+            Path::new("s.pcd"),
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("s.pcd:11: the file ends after 1 of the 3 points"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -78,7 +78,10 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, String> {
         let words: Vec<&str> = text.split_whitespace().collect();
         if number == 1 {
             if words != ["ply"] {
-                return Err(err(1, "not a PLY file (the first line must be `ply`)".into()));
+                return Err(err(
+                    1,
+                    "not a PLY file (the first line must be `ply`)".into(),
+                ));
             }
             continue;
         }
@@ -136,7 +139,10 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, String> {
         }
     }
     let Some(body) = body else {
-        return Err(err(header_lines.max(1), "the header has no `end_header`".into()));
+        return Err(err(
+            header_lines.max(1),
+            "the header has no `end_header`".into(),
+        ));
     };
     let format = format.ok_or_else(|| err(1, "the header has no `format` line".into()))?;
     Ok(Header {
@@ -219,7 +225,12 @@ struct Context<'a> {
 }
 
 /// Reads every item of element `e` into `ply`.
-fn read_element(reader: &mut Reader, e: &Element, cx: &Context, ply: &mut Ply) -> Result<(), String> {
+fn read_element(
+    reader: &mut Reader,
+    e: &Element,
+    cx: &Context,
+    ply: &mut Ply,
+) -> Result<(), String> {
     let face_list = (e.name == "face")
         .then(|| {
             e.properties.iter().position(|p| {
@@ -251,7 +262,8 @@ fn read_element(reader: &mut Reader, e: &Element, cx: &Context, ply: &mut Ply) -
                         list.push(reader.value(*it, &e.name)?);
                     }
                     if face_list == Some(k) {
-                        add_face(&list, item, cx.vertices, ply).map_err(|m| reader.error_at(&place, m))?;
+                        add_face(&list, item, cx.vertices, ply)
+                            .map_err(|m| reader.error_at(&place, m))?;
                     }
                 }
             }
@@ -259,10 +271,8 @@ fn read_element(reader: &mut Reader, e: &Element, cx: &Context, ply: &mut Ply) -
         if e.name == "vertex" {
             if !point.iter().all(|v| v.is_finite()) {
                 if cx.has_faces {
-                    return Err(reader.error_at(
-                        &reader.place(),
-                        format!("vertex {item} is NaN or infinite"),
-                    ));
+                    return Err(reader
+                        .error_at(&reader.place(), format!("vertex {item} is NaN or infinite")));
                 }
                 ply.skipped += 1;
                 continue;
@@ -362,9 +372,8 @@ impl Reader<'_> {
                     );
                 }
                 let w = words.pop().unwrap_or_default();
-                super::number(&w).ok_or_else(|| {
-                    format!("{}:{line}: `{w}` is not a number", path.display())
-                })
+                super::number(&w)
+                    .ok_or_else(|| format!("{}:{line}: `{w}` is not a number", path.display()))
             }
         }
     }
@@ -386,14 +395,27 @@ mod tests {
 
     #[test]
     fn errors_name_the_line_or_byte() {
-        let e = parse(QUAD.replace("4 0 1 2 3", "4 0 1 2 9").as_bytes(), Path::new("q.ply"))
-            .unwrap_err();
+        let e = parse(
+            QUAD.replace("4 0 1 2 3", "4 0 1 2 9").as_bytes(),
+            Path::new("q.ply"),
+        )
+        .unwrap_err();
         assert!(e.starts_with("q.ply:16: face 0 refers to vertex 9"), "{e}");
-        let e = parse(QUAD.replace("1 1 0 1\n", "1 1 0 1\n").trim_end_matches("4 0 1 2 3\n").as_bytes(), Path::new("q.ply"))
-            .unwrap_err();
-        assert!(e.contains("ends inside a `face` element"), "{e}");
-        let e = parse(QUAD.replace("end_header\n", "").as_bytes(), Path::new("q.ply")).unwrap_err();
-        assert!(e.contains("q.ply:11: unknown PLY header line `0 0 0 1`"), "{e}");
+        let e = parse(
+            QUAD.trim_end_matches("4 0 1 2 3\n").as_bytes(),
+            Path::new("q.ply"),
+        )
+        .unwrap_err();
+        assert_eq!(e, "q.ply:15: the file ends inside a `face` element");
+        let e = parse(
+            QUAD.replace("end_header\n", "").as_bytes(),
+            Path::new("q.ply"),
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("q.ply:11: unknown PLY header line `0 0 0 1`"),
+            "{e}"
+        );
         let mut bin = b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
         let head = bin.len();
         for v in [1.0f32, 2.0, 3.0, f32::NAN] {

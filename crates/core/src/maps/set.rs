@@ -301,7 +301,8 @@ impl PrimitiveSet {
             || 0.0,
             |p| {
                 hit = self.with_shape(p, |shape, at| {
-                    query::intersection_test(&local, body, at, shape).map_or(true, |r| r.intersecting)
+                    query::intersection_test(&local, body, at, shape)
+                        .map_or(true, |r| r.intersecting)
                 });
                 hit
             },
@@ -369,11 +370,17 @@ mod tests {
         // A pseudo-random cloud; a turned box body at several places.
         let mut x = 12345u64;
         let mut rnd = || {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (x >> 11) as f64 / (1u64 << 53) as f64
         };
-        let centres: Vec<[f64; 3]> = (0..2000).map(|_| [rnd() * 4.0, rnd() * 4.0, rnd() * 2.0]).collect();
-        let halves: Vec<[f64; 3]> = (0..2000).map(|_| [0.01 + rnd() * 0.05, 0.02, 0.03]).collect();
+        let centres: Vec<[f64; 3]> = (0..2000)
+            .map(|_| [rnd() * 4.0, rnd() * 4.0, rnd() * 2.0])
+            .collect();
+        let halves: Vec<[f64; 3]> = (0..2000)
+            .map(|_| [0.01 + rnd() * 0.05, 0.02, 0.03])
+            .collect();
         let turned = Pose::from_parts(
             Vector::new(0.5, -0.3, 0.2),
             parry3d_f64::glamx::DQuat::from_rotation_z(0.4),

@@ -57,7 +57,11 @@ fn parse_binary(bytes: &[u8], path: &Path) -> Result<MeshData, String> {
         r.take(12, "a normal")?;
         for _ in 0..3 {
             let at = r.pos;
-            let v = [r.f32_le("a vertex")?, r.f32_le("a vertex")?, r.f32_le("a vertex")?];
+            let v = [
+                r.f32_le("a vertex")?,
+                r.f32_le("a vertex")?,
+                r.f32_le("a vertex")?,
+            ];
             if v.iter().any(|x| !x.is_finite()) {
                 return Err(format!(
                     "{}: byte {at}: triangle {t} has a vertex that is NaN or infinite",
@@ -104,14 +108,18 @@ fn parse_ascii(bytes: &[u8], path: &Path) -> Result<MeshData, String> {
                     return Err(err(number, "`vertex` outside a facet".into()));
                 };
                 if *count == 3 {
+                    return Err(err(number, "a facet has more than three vertices".into()));
+                }
+                let v: Vec<f64> = words
+                    .by_ref()
+                    .take(3)
+                    .filter_map(|w| w.parse().ok())
+                    .collect();
+                if v.len() != 3 {
                     return Err(err(
                         number,
-                        "a facet has more than three vertices".into(),
+                        format!("`{}` needs three numbers", text.trim()),
                     ));
-                }
-                let v: Vec<f64> = words.by_ref().take(3).filter_map(|w| w.parse().ok()).collect();
-                if v.len() != 3 {
-                    return Err(err(number, format!("`{}` needs three numbers", text.trim())));
                 }
                 if v.iter().any(|x| !x.is_finite()) {
                     return Err(err(number, "a vertex is NaN or infinite".into()));
@@ -134,10 +142,7 @@ fn parse_ascii(bytes: &[u8], path: &Path) -> Result<MeshData, String> {
             }
             "outer" | "endloop" | "endsolid" => {}
             other => {
-                return Err(err(
-                    number,
-                    format!("unknown ASCII STL keyword `{other}`"),
-                ));
+                return Err(err(number, format!("unknown ASCII STL keyword `{other}`")));
             }
         }
     }
@@ -162,7 +167,9 @@ mod tests {
         let a = parse(ASCII.as_bytes(), Path::new("t.stl")).unwrap();
         let mut bin = vec![0u8; 80];
         bin.extend(1u32.to_le_bytes());
-        for v in [0.0f32, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        for v in [
+            0.0f32, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ] {
             bin.extend(v.to_le_bytes());
         }
         bin.extend([0, 0]);
@@ -171,21 +178,43 @@ mod tests {
         assert_eq!(a.triangles, b.triangles);
         // A binary file whose header starts with "solid".
         bin[..5].copy_from_slice(b"solid");
-        assert_eq!(parse(&bin, Path::new("t.stl")).unwrap().vertices, a.vertices);
+        assert_eq!(
+            parse(&bin, Path::new("t.stl")).unwrap().vertices,
+            a.vertices
+        );
         let e = parse(&bin[..100], Path::new("t.stl")).unwrap_err();
-        assert!(e.starts_with("t.stl: byte 100: the file ends inside triangle 0"), "{e}");
+        assert!(
+            e.starts_with("t.stl: byte 100: the file ends inside triangle 0"),
+            "{e}"
+        );
         bin[..5].copy_from_slice(b"\0\0\0\0\0");
         let e = parse(&bin[..100], Path::new("t.stl")).unwrap_err();
-        assert!(e.starts_with("t.stl: byte 100: the file ends inside triangle 0"), "{e}");
+        assert!(
+            e.starts_with("t.stl: byte 100: the file ends inside triangle 0"),
+            "{e}"
+        );
     }
 
     #[test]
     fn ascii_errors_name_the_line() {
-        let e = parse(ASCII.replace("vertex 1 0 0", "vertex 1 x 0").as_bytes(), Path::new("t.stl"))
-            .unwrap_err();
-        assert!(e.starts_with("t.stl:5: `vertex 1 x 0` needs three numbers"), "{e}");
-        let e = parse(ASCII.replace("endfacet\n", "").as_bytes(), Path::new("t.stl")).unwrap_err();
-        assert!(e.starts_with("t.stl:2: the file ends inside this facet"), "{e}");
+        let e = parse(
+            ASCII.replace("vertex 1 0 0", "vertex 1 x 0").as_bytes(),
+            Path::new("t.stl"),
+        )
+        .unwrap_err();
+        assert!(
+            e.starts_with("t.stl:5: `vertex 1 x 0` needs three numbers"),
+            "{e}"
+        );
+        let e = parse(
+            ASCII.replace("endfacet\n", "").as_bytes(),
+            Path::new("t.stl"),
+        )
+        .unwrap_err();
+        assert!(
+            e.starts_with("t.stl:2: the file ends inside this facet"),
+            "{e}"
+        );
         let e = parse(b"solid empty\nendsolid\n", Path::new("t.stl")).unwrap_err();
         assert!(e.contains("no triangles"), "{e}");
     }

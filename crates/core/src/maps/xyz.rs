@@ -25,9 +25,8 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Cloud, String> {
                     path.display()
                 ));
             };
-            *v = super::number(w).ok_or_else(|| {
-                format!("{}:{number}: `{w}` is not a number", path.display())
-            })?;
+            *v = super::number(w)
+                .ok_or_else(|| format!("{}:{number}: `{w}` is not a number", path.display()))?;
         }
         cloud.push(p);
     }
@@ -43,11 +42,18 @@ mod tests {
 
     #[test]
     fn reads_points_and_names_bad_lines() {
-        let c = parse(b"# scan\n1 2 3 255 0 0\n4,5,6\n\ninf 0 0\n", Path::new("a.xyz")).unwrap();
+        let c = parse(
+            b"# scan\n1 2 3 255 0 0\n4,5,6\n\ninf 0 0\n",
+            Path::new("a.xyz"),
+        )
+        .unwrap();
         assert_eq!(c.points, vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
         assert_eq!(c.skipped, 1);
         let e = parse(b"1 2 3\n1 2\n", Path::new("a.xyz")).unwrap_err();
-        assert_eq!(e, "a.xyz:2: a point needs three coordinates, the line has 2");
+        assert_eq!(
+            e,
+            "a.xyz:2: a point needs three coordinates, the line has 2"
+        );
         let e = parse(b"1 2 z\n", Path::new("a.xyz")).unwrap_err();
         assert_eq!(e, "a.xyz:1: `z` is not a number");
     }
