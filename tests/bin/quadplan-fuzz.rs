@@ -6,7 +6,8 @@
 //! cargo run --release -p quadplan-tests --bin quadplan-fuzz -- TARGET SECONDS [--out DIR] [--seed N]
 //! ```
 //!
-//! TARGET is `problem`, `obj`, `plan` or `params`. Crashing inputs go to
+//! TARGET is `problem`, `obj`, `plan`, `params`, `stl`, `ply`, `pcd`,
+//! `xyz`, `octomap` or `gltf`. Crashing inputs go to
 //! `DIR/TARGET/` (default `fuzz-crashes/`), one file per distinct failure,
 //! named by a hash of the input. Exit code 0 when nothing broke, 1 when
 //! something did, 2 on bad arguments.

@@ -238,8 +238,17 @@ impl Obstacle {
         if triangles.is_empty() {
             return Err(format!("{name}: the mesh has no triangles"));
         }
-        if vertices.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(format!("{name}: a vertex is not finite"));
+        // Beyond ±1e6 m parry's penetration queries break down (an index
+        // out of bounds in its EPA, found by fuzzing STL files).
+        if vertices
+            .iter()
+            .flatten()
+            .any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE)
+        {
+            return Err(format!(
+                "{name}: a vertex is not finite or lies beyond ±{:e} m",
+                crate::problem::MAX_COORDINATE
+            ));
         }
         if let Some(t) = triangles
             .iter()
@@ -287,9 +296,10 @@ impl Obstacle {
         skipped: usize,
     ) -> Result<Self, String> {
         let name = name.into();
-        if !(radius.is_finite() && radius > 0.0) {
+        if !(radius > 0.0 && radius <= crate::problem::MAX_COORDINATE) {
             return Err(format!(
-                "{name}: the radius {radius} must be a length above 0, m"
+                "{name}: the radius {radius} must be a length above 0 and at most {:e}, m",
+                crate::problem::MAX_COORDINATE
             ));
         }
         if centres.is_empty() {

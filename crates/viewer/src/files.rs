@@ -43,7 +43,10 @@ impl FileRequest {
     fn filter(self) -> (&'static str, &'static [&'static str]) {
         match self {
             Self::OpenProblem | Self::SaveProblemAs => ("Problem (TOML)", &["toml"]),
-            Self::ChooseScene => ("Wavefront OBJ", &["obj"]),
+            Self::ChooseScene => (
+                "Map (mesh, point cloud, OctoMap)",
+                &["obj", "stl", "ply", "gltf", "glb", "pcd", "xyz", "bt"],
+            ),
             Self::OpenPlan | Self::SavePlan => ("Plan (JSON)", &["json"]),
             Self::ExportCsv => ("CSV", &["csv"]),
         }

@@ -256,7 +256,7 @@ impl PrimitiveSet {
         };
         let mut stack = vec![(0usize, bound(&self.nodes[0].min, &self.nodes[0].max))];
         while let Some((i, lb)) = stack.pop() {
-            if lb > limit() {
+            if lb >= limit() {
                 continue;
             }
             let node = &self.nodes[i];
@@ -279,7 +279,7 @@ impl PrimitiveSet {
                 let h = self.half(p);
                 let min = std::array::from_fn(|k| c[k] - h[k]);
                 let max = std::array::from_fn(|k| c[k] + h[k]);
-                if bound(&min, &max) > limit() {
+                if bound(&min, &max) >= limit() {
                     continue;
                 }
                 if leaf(p) {

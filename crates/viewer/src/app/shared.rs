@@ -99,13 +99,20 @@ impl ProblemDoc {
     /// scene file is rewritten so that it still points to the same OBJ from
     /// the new place.
     pub fn save_to(&mut self, path: &Path) -> Result<String, String> {
-        if let Some(f) = self.problem.source.file.clone()
-            && f.is_relative()
-        {
-            let old = self.problem.source.base_dir.join(&f);
-            let new_dir = path.parent().unwrap_or(Path::new(""));
-            if new_dir != self.problem.source.base_dir {
-                self.problem.source.file = Some(std::path::absolute(&old).unwrap_or(old));
+        let new_dir = path.parent().unwrap_or(Path::new(""));
+        if new_dir != self.problem.source.base_dir {
+            let source = &mut self.problem.source;
+            let base = source.base_dir.clone();
+            let points = source.points.as_mut().map(|p| &mut p.file);
+            let maps = source
+                .file
+                .iter_mut()
+                .chain(source.files.iter_mut())
+                .chain(source.octomap.iter_mut())
+                .chain(points);
+            for f in maps.filter(|f| f.is_relative()) {
+                let old = base.join(&*f);
+                *f = std::path::absolute(&old).unwrap_or(old);
             }
         }
         match std::fs::write(path, self.problem.to_toml()) {
@@ -120,13 +127,29 @@ impl ProblemDoc {
         }
     }
 
-    /// Sets the scene's OBJ file and reloads the scene; on an error the old
-    /// file and scene stay.
+    /// Sets the scene's map file and reloads the scene: a point cloud
+    /// (`.pcd`, `.xyz`) as `points` (balls of the radius already set, else
+    /// 5 cm), an OctoMap (`.bt`) as `octomap`, a mesh as `file`; `None`
+    /// clears `file`. On an error the old source and scene stay.
     pub fn set_scene_file(&mut self, path: Option<&Path>) -> Result<(), String> {
-        let old = self.problem.source.file.clone();
-        self.problem.source.file = path.map(Path::to_path_buf);
+        let old = self.problem.source.clone();
+        let ext = path
+            .and_then(|p| p.extension())
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        let source = &mut self.problem.source;
+        match (path, ext.as_deref()) {
+            (Some(p), Some("pcd" | "xyz")) => {
+                let radius = source.points.as_ref().map_or(0.05, |s| s.radius);
+                source.points = Some(quadplan_core::problem::PointsSource {
+                    file: p.to_path_buf(),
+                    radius,
+                });
+            }
+            (Some(p), Some("bt")) => source.octomap = Some(p.to_path_buf()),
+            (p, _) => source.file = p.map(Path::to_path_buf),
+        }
         self.problem.rebuild_scene().inspect_err(|_| {
-            self.problem.source.file = old;
+            self.problem.source = old;
         })
     }
 }
