@@ -1007,6 +1007,9 @@ position = [0.0, 0.0, 2.0]
         // Bounds derived from a box that far: the error is at the box.
         let far = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n[scene]\nboxes = [\n  { min = [2.0, 0.0, 0.0], max = [3.0, 1.0, 1.0] },\n  { min = [2.0, 0.0, 0.0], max = [3.0, 1.0, 5e18] },\n]\n";
         let e = parse(far).unwrap_err().to_string();
-        assert!(e.contains("quad.toml:8:3: scene.bounds") && e.contains("(derived)"), "{e}");
+        assert!(
+            e.contains("quad.toml:8:3: scene.bounds") && e.contains("(derived)"),
+            "{e}"
+        );
     }
 }
