@@ -501,7 +501,7 @@ fn mcap_draws_a_mesh_as_a_triangle_list_and_carries_a_step_log() {
         .iter()
         .map(|o| match &o.shape {
             quadplan_core::ObstacleShape::Mesh { triangles, .. } => triangles.len(),
-            quadplan_core::ObstacleShape::Box(_) => 0,
+            _ => 0,
         })
         .sum();
     assert!(triangles > 0);

@@ -218,6 +218,7 @@ fn identity_pose() -> Value {
 
 fn scene_update(problem: &Problem, path: &[[f64; 3]]) -> Value {
     let mut cubes = Vec::new();
+    let mut spheres = Vec::new();
     let mut triangles = Vec::new();
     let grey = json!({"r": 0.6, "g": 0.6, "b": 0.65, "a": 0.8});
     for o in problem.scene.obstacles() {
@@ -243,20 +244,51 @@ fn scene_update(problem: &Problem, path: &[[f64; 3]]) -> Value {
                 triangles.push(json!({"pose": identity_pose(), "points": points, "color": grey,
                     "colors": [], "indices": []}));
             }
+            ObstacleShape::Balls {
+                centres, radius, ..
+            } => spheres.extend(centres.iter().map(|c| {
+                json!({"pose": {"position": v3(c[0], c[1], c[2]),
+                                "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
+                       "size": v3(2.0 * radius, 2.0 * radius, 2.0 * radius), "color": grey})
+            })),
+            ObstacleShape::Leaves { boxes, transform } => {
+                // Each leaf is axis-aligned in the map's frame: its centre
+                // moved by the transform, its cube turned with it.
+                let r = quadplan_core::math::Vec3::from(transform.rotation);
+                let turn = world_from_body(&r);
+                let shift = quadplan_core::math::Vec3::from(transform.translation);
+                for b in boxes {
+                    let c = quadplan_core::math::Vec3::new(
+                        (b.min[0] + b.max[0]) / 2.0,
+                        (b.min[1] + b.max[1]) / 2.0,
+                        (b.min[2] + b.max[2]) / 2.0,
+                    );
+                    let w = turn * c + shift;
+                    cubes.push(json!({
+                        "pose": {"position": v3(w.x, w.y, w.z), "orientation": quat(&r)},
+                        "size": v3(b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]),
+                        "color": grey,
+                    }));
+                }
+            }
         }
     }
     let line = json!({"type": 0, "pose": identity_pose(), "thickness": 0.02, "scale_invariant": false,
         "points": path.iter().map(|p| v3(p[0], p[1], p[2])).collect::<Vec<_>>(),
         "color": {"r": 1.0, "g": 0.55, "b": 0.0, "a": 1.0}, "colors": [], "indices": []});
-    let entity = |id: &str, cubes: Vec<Value>, lines: Vec<Value>, triangles: Vec<Value>| {
+    let entity = |id: &str,
+                  cubes: Vec<Value>,
+                  spheres: Vec<Value>,
+                  lines: Vec<Value>,
+                  triangles: Vec<Value>| {
         json!({"timestamp": stamp(0.0), "frame_id": "world", "id": id,
             "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": false, "metadata": [],
-            "arrows": [], "cubes": cubes, "spheres": [], "cylinders": [], "lines": lines,
+            "arrows": [], "cubes": cubes, "spheres": spheres, "cylinders": [], "lines": lines,
             "triangles": triangles, "texts": [], "models": []})
     };
     json!({"deletions": [], "entities": [
-        entity("obstacles", cubes, vec![], triangles),
-        entity("path", vec![], vec![line], vec![]),
+        entity("obstacles", cubes, spheres, vec![], triangles),
+        entity("path", vec![], vec![], vec![line], vec![]),
     ]})
 }
 
