@@ -3,7 +3,8 @@
 //! and OMPL benchmark logs (`ompl/PROBLEM.log`, see [`crate::bench_ompl`]).
 
 use crate::results::{RunResult, read_results, write_results};
-use crate::{bad, bench_ompl, ompl_log, plot};
+use crate::bad_input::bad;
+use crate::{bench_ompl, ompl_log, plot};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use quadplan_core::check::check_plan;

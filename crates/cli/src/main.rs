@@ -3,11 +3,14 @@
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use quadplan_core::check::check_plan;
-use quadplan_core::{Actuators, ParamValues, Plan, Registry, Segment, load_problem};
+use quadplan_core::{Actuators, Plan, Registry, Segment, load_problem};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use bad_input::{BadInput, bad, build_simulator};
+
+mod bad_input;
 mod bench;
 mod bench_ompl;
 mod convergence;
@@ -201,22 +204,6 @@ enum BenchCommand {
     },
 }
 
-/// An error that exits with code 2 (bad input) rather than 1.
-#[derive(Debug)]
-pub(crate) struct BadInput(pub(crate) String);
-
-impl std::fmt::Display for BadInput {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for BadInput {}
-
-pub(crate) fn bad(message: impl Into<String>) -> anyhow::Error {
-    BadInput(message.into()).into()
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
@@ -367,21 +354,6 @@ fn import_dynobench(file: &Path, model: Option<&Path>, out: Option<&Path>) -> Re
         None => print!("{}", converted.toml),
     }
     Ok(ExitCode::SUCCESS)
-}
-
-pub(crate) fn build_simulator(
-    registry: &Registry,
-    name: &str,
-) -> Result<Box<dyn quadplan_core::Simulator>> {
-    registry
-        .simulator(name, &ParamValues::default())
-        .map_err(|errors| {
-            bad(errors
-                .iter()
-                .map(|e| e.message.clone())
-                .collect::<Vec<_>>()
-                .join("\n"))
-        })
 }
 
 fn simulate(

@@ -7,7 +7,7 @@
 //! used their whole limit and the 50th, 90th and 99th percentiles and the
 //! largest lateness among them.
 
-use crate::bad;
+use crate::bad_input::bad;
 use anyhow::{Context, Result};
 use quadplan_core::{
     CancelToken, ParamValues, Planner, Problem, Registry, Simulator, load_problem,

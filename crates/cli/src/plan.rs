@@ -1,6 +1,6 @@
 //! `quadplan-cli plan`.
 
-use crate::{bad, build_simulator};
+use crate::bad_input::{bad, build_simulator};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use quadplan_core::{

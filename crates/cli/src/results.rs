@@ -3,7 +3,7 @@
 //! `bench merge`. The bench, its plots and its OMPL logs all read this
 //! table; it imports none of them.
 
-use crate::bad;
+use crate::bad_input::bad;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;

@@ -10,10 +10,7 @@ use crate::simulator::{SAMPLE_CHUNK, SimError, Simulator};
 use crate::state::State;
 use crate::termination::Termination;
 
-/// Time between the samples of [`check_plan`] (and the longest between
-/// those of [`sample_plan`]), s. Between them the certificate of
-/// [`motion`](crate::motion) proves the body clear.
-pub const CHECK_STEP_SECS: f64 = 0.005;
+pub use crate::motion::CHECK_STEP_SECS;
 /// Longest distance the centre moves between the samples of
 /// [`sample_plan`] (what planners' sampled motion checks and viewers use),
 /// m. [`check_plan`] needs no such rule: its certificate covers the time

@@ -35,7 +35,6 @@
 //! simulator's own tolerance (1e-9 relative by default), far below
 //! [`CONTACT_TOLERANCE`].
 
-use crate::check::CHECK_STEP_SECS;
 use crate::plan::{PlanSample, Segment};
 use crate::problem::Problem;
 use crate::quadrotor::Quadrotor;
@@ -43,6 +42,12 @@ use crate::simulator::{SimError, Simulator};
 use crate::state::State;
 use crate::termination::{Stop, Termination};
 use crate::validity::{CONTACT_TOLERANCE, ClearanceRule, ENDPOINT_RAMP_SLOPE, clearance};
+
+/// Time between the samples of [`check_plan`](crate::check::check_plan)
+/// (and the longest between those of
+/// [`sample_plan`](crate::check::sample_plan)), s. Between them the
+/// certificate of this module proves the body clear.
+pub const CHECK_STEP_SECS: f64 = 0.005;
 
 /// Shortest interval bisection makes, s; an interval this short that is
 /// still unproved is reported.

@@ -329,7 +329,7 @@ impl Problem {
                 s.rotation.y
             ));
         }
-        if self.quadrotor.validate().is_ok() && crate::validity::penetrates(self, s) {
+        if self.quadrotor.validate().is_ok() && self.scene.penetrates(&self.quadrotor, s) {
             errors.push(format!(
                 "{which} at [{}, {}, {}]: the body penetrates an obstacle (touching is allowed)",
                 p.x, p.y, p.z

@@ -19,6 +19,11 @@ use parry3d_f64::query;
 use parry3d_f64::shape::{Ball, Cuboid, Shape, SharedShape, TriMesh, TriMeshFlags};
 use serde::{Deserialize, Serialize};
 
+/// Penetration up to this depth counts as resting contact, not collision, m.
+/// It absorbs the plan tolerance: a landing within 1e-6 of a goal that
+/// touches a surface may sink that far into it.
+pub const CONTACT_TOLERANCE: f64 = 1e-5;
+
 /// An axis-aligned box, given by its min and max corners, m.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -333,6 +338,12 @@ impl Scene {
             .map(|i| i as usize)
             .collect::<Vec<_>>()
             .into_iter()
+    }
+
+    /// Whether the body at `state` penetrates an obstacle deeper than
+    /// [`CONTACT_TOLERANCE`] (the state validity rule at margin 0).
+    pub fn penetrates(&self, quad: &Quadrotor, state: &State) -> bool {
+        self.touches(quad, state, -CONTACT_TOLERANCE)
     }
 
     /// Whether the body at `state`, grown by `margin` metres, touches an

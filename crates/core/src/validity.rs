@@ -37,10 +37,7 @@ use crate::math::{Vec3, world_from_body, world_from_body_derivatives};
 use crate::problem::Problem;
 use crate::state::State;
 
-/// Penetration up to this depth counts as resting contact, not collision, m.
-/// It absorbs the plan tolerance: a landing within 1e-6 of a goal that
-/// touches a surface may sink that far into it.
-pub const CONTACT_TOLERANCE: f64 = 1e-5;
+pub use crate::scene::CONTACT_TOLERANCE;
 
 /// How fast the required clearance rises with distance from an endpoint,
 /// m per m.
@@ -119,9 +116,7 @@ impl ClearanceRule {
 /// [`CONTACT_TOLERANCE`]: the rule at margin 0, as `check` and problem
 /// validation apply it.
 pub fn penetrates(problem: &Problem, state: &State) -> bool {
-    problem
-        .scene
-        .touches(&problem.quadrotor, state, -CONTACT_TOLERANCE)
+    problem.scene.penetrates(&problem.quadrotor, state)
 }
 
 /// What [`clearance`] finds: the nearest obstacle or bounds face.

@@ -13,9 +13,6 @@ mod rounds;
 /// path grows it geometrically (by a quarter); beyond, by `added_segments`.
 const MAX_GROWTH_POOL: usize = 50_000;
 
-/// Least time the final check of a plan gets after the run's deadline, s.
-pub(crate) const FINISH_CHECK_SECS: f64 = 0.01;
-
 /// Most segments the pool is ever generated to (the first generation and
 /// every growth together): beyond it the run ends `NotFound` and says so.
 /// About 200 MB of pool and graph.
@@ -108,7 +105,8 @@ pub struct TimeBreakdown {
     pub graph: f64,
     /// Simulating with sensitivities in the local search.
     pub sensitivities: f64,
-    /// Clarabel QP solves.
+    /// QP solves in the local search (the structured solve, Clarabel
+    /// where it refuses).
     pub qp: f64,
     /// Everything.
     pub total: f64,

@@ -2,12 +2,14 @@
 //! certified for its metrics, and the answer when the start is already the
 //! goal.
 
-use crate::global_local::FINISH_CHECK_SECS;
 use quadplan_core::plan::PlanMetrics;
 use quadplan_core::{
     Actuators, EventSink, Plan, PlanOutcome, PlanStatus, Problem, Segment, Simulator, StepEvent,
     StepKind, Termination, Violations,
 };
+
+/// Least time the final check of a plan gets after the run's deadline, s.
+pub(crate) const FINISH_CHECK_SECS: f64 = 0.01;
 
 /// [`already_at_goal`] for the planners with an exact goal: the start lies
 /// within `tolerance` of the goal state.

@@ -14,7 +14,7 @@
 //! rejected one (`min_factor` when the error is not finite), and their
 //! initial step for the pair's order.
 
-use crate::rk45::{Control, IntegrationError, OdeSystem, Solution, Stats};
+use crate::ode::{Control, IntegrationError, OdeSystem, Solution, Stats};
 
 /// An embedded Runge–Kutta pair with FSAL (the last stage of a step is
 /// `F` at its end, the first stage of the next), stepped by [`integrate`].

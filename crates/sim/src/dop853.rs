@@ -25,7 +25,7 @@
 #![allow(clippy::excessive_precision)]
 
 use crate::adaptive::{self, RungeKuttaPair};
-use crate::rk45::{Control, IntegrationError, OdeSystem, Solution, Stats};
+use crate::ode::{Control, IntegrationError, OdeSystem, Solution, Stats};
 
 // Coefficients of Hairer's `dop853` (the nodes c_i are not needed: the
 // systems are autonomous). `Aij`: stage i (0-based) from stage j.

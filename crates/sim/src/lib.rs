@@ -2,6 +2,8 @@
 //!
 //! * [`model`]: the right-hand side and its analytic Jacobians, behind the
 //!   [`Dynamics`] trait.
+//! * [`ode`]: what the integrators share: the ODE systems, the step-size
+//!   control, solutions and errors.
 //! * [`adaptive`]: the stepping driver of the adaptive pairs (initial
 //!   step, step-size control, landing on the end time, errors), generic
 //!   over a [`RungeKuttaPair`](adaptive::RungeKuttaPair).
@@ -13,7 +15,8 @@
 //!   entries of the sensitivity matrix that can be nonzero.
 //! * [`Rk45Simulator`]: the [`Simulator`] of the registry (name `"rk45"`,
 //!   kept for problem files and scripts), configured by [`Rk45Settings`]:
-//!   the 8(5,3) pair by default, the 5(4) pair by its `dop853` flag.
+//!   the 8(5,3) pair by default (its `dop853` flag on), the 5(4) pair with
+//!   the flag off.
 //! * [`rk4`]: fixed-step classical Runge–Kutta, [`Rk4Simulator`] (name
 //!   `"rk4"`), with the sensitivities of the discrete map.
 //!
@@ -25,6 +28,7 @@
 pub mod adaptive;
 pub mod dop853;
 pub mod model;
+pub mod ode;
 pub mod packed;
 pub mod rk4;
 pub mod rk45;
@@ -32,7 +36,7 @@ pub mod settings;
 
 pub use model::{Dynamics, QuadrotorModel};
 pub use rk4::{Rk4Settings, Rk4Simulator};
-pub use rk45::Stats;
+pub use ode::{MAX_SAMPLES, Stats};
 pub use settings::{Method, Rk45Settings};
 
 use dop853::Dop853Step;
@@ -43,15 +47,12 @@ use quadplan_core::{
     ModuleInfo, ParamDescriptor, ParamError, ParamValues, PlanSample, Quadrotor, Segment,
     Sensitivities, SimError, Simulator, State,
 };
-use rk45::{DenseStep, IntegrationError, OdeSystem, Solution, StateSystem};
+use ode::{Control, IntegrationError, OdeSystem, Solution, StateSystem};
+use rk45::DenseStep;
 use std::sync::Arc;
 
 /// Registry name of [`Rk45Simulator`].
 pub const NAME: &str = "rk45";
-
-/// Most samples one call of [`Simulator::sample`] returns; a smaller step is
-/// refused as invalid input.
-pub const MAX_SAMPLES: usize = 10_000_000;
 
 /// The model integrated by an adaptive Dormand–Prince pair (8(5,3) by
 /// default, 5(4) by [`Rk45Settings::method`]), with the sensitivities from
@@ -157,7 +158,7 @@ fn run<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     y0: &[f64; N],
     t_end: f64,
-    control: &rk45::Control,
+    control: &Control,
     method: Method,
     sampler: Option<&mut Sampler>,
 ) -> Result<Solution<N>, SimError> {

@@ -33,7 +33,7 @@
 
 use crate::model::{ActuatorVec, QuadrotorModel, STATE_DIM, SensMatrix, StateVec};
 use crate::model::{Attitude, Dynamics};
-use crate::rk45::OdeSystem;
+use crate::ode::OdeSystem;
 use quadplan_core::Sensitivities;
 
 /// Length of the packed augmented state: the 12 states, then the 114
@@ -299,7 +299,8 @@ pub fn unpack(
 mod tests {
     use super::*;
     use crate::model::SENS_COLS;
-    use crate::rk45::{self, VariationalSystem};
+    use crate::ode::{self, VariationalSystem};
+    use crate::rk45;
     use quadplan_core::Quadrotor;
 
     fn model() -> QuadrotorModel {
@@ -382,7 +383,7 @@ mod tests {
                 dynamics: &m,
                 actuators: d,
             },
-            &rk45::augmented_start(&x0),
+            &ode::augmented_start(&x0),
             1.3,
             &control,
             |_| {},
@@ -399,7 +400,7 @@ mod tests {
             |_| {},
         )
         .unwrap();
-        let (xd, sd) = rk45::split_augmented(&dense.y);
+        let (xd, sd) = ode::split_augmented(&dense.y);
         let dx: StateVec = *packed.dy.first_chunk().unwrap();
         let (xp, sens) = unpack(&m, &packed.y, &x0, &dx);
         assert_eq!(xd, xp);

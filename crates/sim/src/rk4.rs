@@ -26,7 +26,7 @@
 //! of the end state by about 16 (`tests/rk4.rs` checks this).
 
 use crate::model::{self, QuadrotorModel, STATE_DIM};
-use crate::rk45::{self, OdeSystem, StateSystem, VariationalSystem};
+use crate::ode::{self, OdeSystem, StateSystem, VariationalSystem};
 use quadplan_core::registry::SimulatorFactory;
 use quadplan_core::simulator::check_segment;
 use quadplan_core::{
@@ -39,7 +39,7 @@ use std::sync::Arc;
 pub const NAME: &str = "rk4";
 
 /// Most steps one segment may take; a longer segment (or a smaller sample
-/// step, against [`crate::MAX_SAMPLES`]) is refused as invalid input.
+/// step, against [`crate::ode::MAX_SAMPLES`]) is refused as invalid input.
 pub const MAX_STEPS: f64 = 1e8;
 
 quadplan_core::settings_table! {
@@ -240,10 +240,10 @@ impl Simulator for Rk4Simulator {
             )));
         }
         let count = segment.duration / step_secs + 2.0;
-        if count > crate::MAX_SAMPLES as f64 {
+        if count > crate::ode::MAX_SAMPLES as f64 {
             return Err(SimError::InvalidInput(format!(
                 "sample step {step_secs} s gives more than {} samples over {} s",
-                crate::MAX_SAMPLES,
+                crate::ode::MAX_SAMPLES,
                 segment.duration
             )));
         }
@@ -303,12 +303,12 @@ impl Simulator for Rk4Simulator {
         };
         let (y, dy) = integrate(
             &sys,
-            &rk45::augmented_start(&segment.start.to_array()),
+            &ode::augmented_start(&segment.start.to_array()),
             segment.duration,
             self.settings.step_secs,
             |_| {},
         )?;
-        let (x, s) = rk45::split_augmented(&y);
+        let (x, s) = ode::split_augmented(&y);
         let sens = Sensitivities {
             wrt_start: std::array::from_fn(|i| std::array::from_fn(|j| s[i][j])),
             wrt_actuators: std::array::from_fn(|i| {

@@ -2,7 +2,7 @@
 
 use crate::model::STATE_DIM;
 use crate::packed::PACKED_DIM;
-use crate::rk45::Control;
+use crate::ode::Control;
 use quadplan_core::params::ParamTable;
 use quadplan_core::{ParamError, ParamValues};
 
