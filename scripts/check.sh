@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # What CI checks, in order: formatting, lints, every test (the README's test
 # command), the docs, the crates' packages and the third-party planner
-# example. Run from anywhere; stops at the first failure.
+# example. Run from anywhere; stops at the first failure. Every cargo
+# command is `--locked`: CI builds what Cargo.lock pins, never a newer
+# resolution, and each step runs once.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -17,18 +19,18 @@ echo "== cargo fmt --check"
 cargo fmt --all --check
 cargo fmt --check --manifest-path examples/third-party-planner/Cargo.toml
 echo "== cargo clippy"
-cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --locked --workspace --all-targets -- -D warnings
 echo "== cargo test"
-cargo test --workspace
+cargo test --locked --workspace
 echo "== cargo doc (warnings are errors)"
-RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
+RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps
 # Each crate packaged as for crates.io and built from its package. The
 # profile settings are the workspace's, so the build reuses its compiled
 # dependencies.
 echo "== cargo package"
-cargo package --workspace --exclude quadplan-tests --allow-dirty \
+cargo package --locked --workspace --exclude quadplan-tests --allow-dirty \
   --config 'profile.dev.debug="line-tables-only"' \
   --config 'profile.dev.package."*".opt-level=2'
 # docs/third-party-planner.md: a planner written outside the workspace.
 echo "== third-party planner example"
-cargo run --manifest-path examples/third-party-planner/Cargo.toml --target-dir target
+cargo run --locked --manifest-path examples/third-party-planner/Cargo.toml --target-dir target
