@@ -1,6 +1,13 @@
 #!/usr/bin/env bash
-# Plans every demo and dynobench problem with fixed seeds and prints one
-# line per run: problem, planner, seed, the first 16 hex digits of the
+# Golden plans. `scripts/plan-hashes.sh --update` rewrites the committed
+# tests/golden/plan-hashes.txt (every planner on every demo problem, two
+# seeds, runs cut by budgets not the clock; the runs are in
+# tests/golden_plans.rs, which compares them on every `cargo test`). A
+# commit that changes plans on purpose runs it and says why.
+#
+# `scripts/plan-hashes.sh PATH/TO/quadplan-cli` compares two builds more
+# widely, through the command line: it plans every demo and dynobench
+# problem with fixed seeds and prints one line per run: problem, planner, seed, the first 16 hex digits of the
 # SHA-256 of the plan file ("noplan" when none was written), and the
 # planner's last line. Two builds that plan the same bit for bit print the
 # same first four columns:
@@ -15,8 +22,12 @@
 # at max_nodes before its own time limit). Runs that still end on their time
 # limit say so in the last column; they are the exception to compare.
 set -euo pipefail
-cli=${1:?usage: scripts/plan-hashes.sh PATH/TO/quadplan-cli}
 root=$(cd "$(dirname "$0")/.." && pwd)
+if [[ "${1:-}" == "--update" ]]; then
+  cd "$root"
+  QUADPLAN_UPDATE_PLAN_HASHES=1 exec cargo test --locked -p quadplan-tests --test golden_plans
+fi
+cli=${1:?usage: scripts/plan-hashes.sh --update | PATH/TO/quadplan-cli}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 runs=(

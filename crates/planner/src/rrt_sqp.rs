@@ -9,12 +9,14 @@
 //! (the local search closed the rest on most seeds of `clear.toml` and
 //! `wall.toml` tried). When the local search fails, a new round grows a
 //! fresh tree (the next random stream of the seed) and tries again, until
-//! the time limit. The plan is deterministic for a seed when every RRT
-//! round reaches the goal region before its time limit.
+//! the time limit or `max_rounds`. The plan is deterministic for a seed
+//! when every RRT round reaches the goal region or `max_nodes` before its
+//! time limit, and the run ends solved or at `max_rounds`.
 //!
-//! At the time limit without a snapped plan, the run reports the best RRT
-//! plan: status `GoalRegion` when it lies in the goal region (but not at
-//! the exact goal), else `Approximate` (the time limit in its reason).
+//! At the time limit (or `max_rounds`) without a snapped plan, the run
+//! reports the best RRT plan: status `GoalRegion` when it lies in the goal
+//! region (but not at the exact goal), else `Approximate` (the limit in its
+//! reason).
 
 use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
 use crate::outcome::{finished_plan, start_within_tolerance};
@@ -44,6 +46,12 @@ quadplan_core::settings_table! {
         pub tolerance: f64 {
             default: 1e-6, range: [1e-12, 1.0],
             about: "Largest allowed gap at start, joints and goal after the local search (max over the 12 state variables).",
+        },
+        /// With `max_nodes`, a budget that ends a run the same way on any
+        /// machine (the golden plans use it).
+        pub max_rounds: usize {
+            default: 0, range: [0, 1_000_000_000],
+            about: "Rounds (an RRT and its local search) at most; 0: until the time limit.",
         },
         pub sqp_max_iterations: usize {
             default: 60, range: [1, 10_000],
@@ -116,6 +124,9 @@ impl<'a> Rounds<'a> {
             let now = Instant::now();
             if now >= self.deadline {
                 return (PlanStatus::TimeLimit, None);
+            }
+            if self.s.max_rounds > 0 && round >= self.s.max_rounds as u64 {
+                return (PlanStatus::IterationLimit, None);
             }
             let remaining = self.deadline.duration_since(now).as_secs_f64();
             let (r, rrt_plan) = self.rrt_round(round, remaining, events);
@@ -266,7 +277,8 @@ impl<'a> Rounds<'a> {
         let (status, plan, what) = match (solved, self.fallback) {
             (Some(p), _) => (status, Some(p), "snapped to the exact goal"),
             (None, Some((_, reached, p))) => {
-                let status = if reached && status == PlanStatus::TimeLimit {
+                let limit = matches!(status, PlanStatus::TimeLimit | PlanStatus::IterationLimit);
+                let status = if reached && limit {
                     PlanStatus::GoalRegion
                 } else {
                     status
