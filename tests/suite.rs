@@ -8,10 +8,13 @@ use quadplan_core::check::check_plan;
 use quadplan_core::{CancelToken, ParamValues, Problem, load_problem};
 use quadplan_tests::{demo_problems, dynobench_problems};
 
+/// global-local is deterministic for a run its time limit does not cut:
+/// these runs end solved (or on their rounds), and the limit only guards
+/// a loaded machine, so what they test does not depend on the clock.
 fn params(seed: u64) -> ParamValues {
     let mut v = ParamValues::default();
     v.set("seed", seed as f64);
-    v.set("time_limit", 30.0);
+    v.set("time_limit", 600.0);
     v
 }
 

@@ -462,10 +462,13 @@ fn bench_plots_the_convergence_of_the_median_run_of_each_problem() {
 #[cfg(unix)]
 #[test]
 fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
+    use std::io::BufRead as _;
     let out = tmp("interrupted.json");
     // A 0.1 mm goal region is not reached in seconds: the run is still
-    // going when interrupted.
-    let child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
+    // going when interrupted. Not `--quiet`: the run's first progress line
+    // says the handler is set and the tree has grown (a candidate exists),
+    // so the signal is sent then, whatever the machine's speed.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
         .args([
             "plan",
             &asset("wall.toml"),
@@ -473,24 +476,39 @@ fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
             "rrt",
             "--time-limit",
             "600",
-            "--quiet",
             "--param",
             "goal_radius=0.0001",
+            "--param",
+            "progress_every=100",
             "--out",
             out.to_str().unwrap(),
         ])
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(2));
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        let progress = line.contains("iterations, tree of");
+        seen.push(line);
+        if progress {
+            break;
+        }
+    }
+    assert!(
+        seen.last().is_some_and(|l| l.contains("iterations, tree of")),
+        "the run ended before its first progress line: {seen:?}"
+    );
     let pid = nix::unistd::Pid::from_raw(child.id() as i32);
     nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
+    let status = child.wait().unwrap();
+    let err = rest.join("\n");
+    assert_eq!(status.code(), Some(130), "{err}");
     assert!(
-        stderr(&o).contains("interrupted (Ctrl-C): writing the best candidate"),
-        "{}",
-        stderr(&o)
+        err.contains("interrupted (Ctrl-C): writing the best candidate"),
+        "{err}"
     );
     assert!(read(&out).contains("\"segments\""));
 }

@@ -17,6 +17,10 @@ use std::process::{Command, Output};
 /// every run. `.ci/run` sets it.
 const SCRIPT_VARIABLE: &str = "QUADPLAN_OMPL_STATISTICS";
 
+/// When `1`, a missing script fails the test instead of skipping it.
+/// `.ci/run` sets it, so CI cannot pass without running OMPL's script.
+const REQUIRE_VARIABLE: &str = "QUADPLAN_REQUIRE_OMPL_SCRIPT";
+
 fn asset(name: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../assets/problems")
@@ -176,6 +180,10 @@ fn python(args: &[&str]) -> Output {
 #[test]
 fn ompls_own_script_builds_the_planner_arena_database() {
     let Some(script) = ompl_script() else {
+        assert!(
+            std::env::var(REQUIRE_VARIABLE).as_deref() != Ok("1"),
+            "{REQUIRE_VARIABLE}=1 but OMPL's ompl_benchmark_statistics.py was not found: set {SCRIPT_VARIABLE}=PATH"
+        );
         // Straight to stderr: libtest captures only print!/eprint!.
         let _ = writeln!(
             std::io::stderr(),

@@ -121,15 +121,25 @@ fn sst_finds_and_improves_a_plan() {
 /// Iterations of the `sst` test run.
 const SST_ITERATIONS: f64 = 60_000.0;
 
+/// `rrt+sqp` with its rounds cut by budgets, not the clock: each round's
+/// tree ends at `max_nodes` (its `rrt_time_limit` and the run's time limit
+/// only guard a loaded machine), the run at `max_rounds`; so the same seed
+/// gives the same rounds on any machine.
+fn rrt_sqp_budget(seed: u64) -> ParamValues {
+    params(&[
+        ("seed", seed as f64),
+        ("time_limit", 600.0),
+        ("rrt_time_limit", 600.0),
+        ("max_nodes", 1000.0),
+        ("max_rounds", 4.0),
+    ])
+}
+
 #[test]
 fn rrt_sqp_snaps_to_the_exact_goal() {
     let problem = asset("clear.toml");
     for seed in 0..2 {
-        let (outcome, events) = solve(
-            &RrtSqp,
-            &problem,
-            &params(&[("seed", seed as f64), ("time_limit", 20.0)]),
-        );
+        let (outcome, events) = solve(&RrtSqp, &problem, &rrt_sqp_budget(seed));
         assert_eq!(outcome.status, PlanStatus::Solved, "seed {seed}");
         let plan = outcome.plan.unwrap();
         let check = check_plan(&problem, sim().as_ref(), &plan).unwrap();
@@ -144,26 +154,24 @@ fn rrt_sqp_snaps_to_the_exact_goal() {
     }
 }
 
-/// On `wall.toml` seed 2 the first round's local search stalled (on the
-/// development machine; the RRT's rounds are cut by time): a new round
-/// grows a fresh tree until one snaps. Every local search but the last
-/// fails, the last succeeds.
+/// On `wall.toml` seed 1 (trees of 1000 nodes, so the same on any
+/// machine) the first round's local search fails: a second round grows a
+/// fresh tree, and its local search snaps.
 #[test]
 fn rrt_sqp_tries_a_fresh_tree_when_the_local_search_fails() {
     let problem = asset("wall.toml");
-    let (outcome, events) = solve(
-        &RrtSqp,
-        &problem,
-        &params(&[("seed", 2.0), ("time_limit", 30.0)]),
-    );
+    let (outcome, events) = solve(&RrtSqp, &problem, &rrt_sqp_budget(1));
     assert_eq!(outcome.status, PlanStatus::Solved);
     let local: Vec<bool> = events
         .iter()
         .filter(|e| e.kind == StepKind::LocalSearch)
         .map(|e| e.within_tolerance)
         .collect();
-    assert_eq!(local.iter().filter(|ok| **ok).count(), 1, "{local:?}");
-    assert_eq!(local.last(), Some(&true), "{local:?}");
+    assert_eq!(local, [false, true], "one failed round, then one that snaps");
+    assert!(
+        events.iter().any(|e| e.description.starts_with("round 2: rrt")),
+        "the second round grew its own tree"
+    );
     let check = check_plan(&problem, sim().as_ref(), &outcome.plan.unwrap()).unwrap();
     assert!(check.passes(1e-6), "{:?}", check.violations);
 }
@@ -462,3 +470,4 @@ fn rrt_and_sst_stream_their_trees_as_exploration_lines() {
     let edges = assert_tree_lines(&events, &problem.start, "sst");
     assert!(edges > 10, "{edges} sst edges");
 }
+
