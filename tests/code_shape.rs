@@ -209,7 +209,9 @@ fn strip_comments_and_literals(text: &str) -> String {
             }
         } else if c == 'r'
             && (next == Some('"') || next == Some('#'))
-            && !b[..i].last().is_some_and(|p| p.is_alphanumeric() || *p == '_')
+            && !b[..i]
+                .last()
+                .is_some_and(|p| p.is_alphanumeric() || *p == '_')
         {
             // A raw string r"…" or r#"…"#.
             let mut j = i + 1;
@@ -293,7 +295,9 @@ fn tokens(code: &str) -> Vec<String> {
         } else if c.is_whitespace() {
             i += 1;
         } else if c.is_ascii_digit() {
-            while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '.') {
+            while i < chars.len()
+                && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '.')
+            {
                 i += 1;
             }
             out.push("0".to_string());
@@ -407,7 +411,11 @@ fn use_tree(t: &[String], i: &mut usize, prefix: &[String], out: &mut Vec<(Vec<S
             Some("self") if !path.is_empty() => {
                 *i += 1;
             }
-            Some(s) if s.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_') => {
+            Some(s)
+                if s.chars()
+                    .next()
+                    .is_some_and(|c| c.is_alphabetic() || c == '_') =>
+            {
                 path.push(s.to_string());
                 *i += 1;
             }
@@ -472,14 +480,21 @@ fn parse_module(text: &str) -> Module {
                 }
             }
             i = j;
-        } else if tok.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_')
+        } else if tok
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_alphabetic() || c == '_')
             && t.get(i + 1).is_some_and(|s| s == "::")
             && !(i >= 1 && (t[i - 1] == "::" || t[i - 1] == "$"))
         {
             let mut path = vec![t[i].clone()];
             let mut j = i + 1;
             while t.get(j).is_some_and(|s| s == "::")
-                && t.get(j + 1).is_some_and(|s| s.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_'))
+                && t.get(j + 1).is_some_and(|s| {
+                    s.chars()
+                        .next()
+                        .is_some_and(|c| c.is_alphabetic() || c == '_')
+                })
             {
                 path.push(t[j + 1].clone());
                 j += 2;
@@ -504,7 +519,10 @@ fn crate_modules(files: &BTreeMap<PathBuf, String>, root: &Path) -> BTreeMap<Vec
             .unwrap_or_else(|| panic!("module {} has no file {}", name.join("::"), file.display()));
         let m = parse_module(text);
         // Children of `a.rs` live in `a/`; of `lib.rs`, `main.rs`, `mod.rs` beside them.
-        let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+        let stem = file
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default();
         let dir = if name.is_empty() || stem == "mod" {
             file.parent().unwrap_or(Path::new("")).to_path_buf()
         } else {
@@ -513,7 +531,11 @@ fn crate_modules(files: &BTreeMap<PathBuf, String>, root: &Path) -> BTreeMap<Vec
         for child in &m.children {
             let flat = dir.join(format!("{child}.rs"));
             let nested = dir.join(child).join("mod.rs");
-            let path = if files.contains_key(&flat) { flat } else { nested };
+            let path = if files.contains_key(&flat) {
+                flat
+            } else {
+                nested
+            };
             let mut child_name = name.clone();
             child_name.push(child.clone());
             todo.push((child_name, path));
@@ -525,7 +547,12 @@ fn crate_modules(files: &BTreeMap<PathBuf, String>, root: &Path) -> BTreeMap<Vec
 
 /// The module that defines what `path`, named in module `from`, refers to;
 /// `None` for a path outside the crate.
-fn resolve(mods: &BTreeMap<Vec<String>, Module>, from: &[String], path: &[String], depth: usize) -> Option<Vec<String>> {
+fn resolve(
+    mods: &BTreeMap<Vec<String>, Module>,
+    from: &[String],
+    path: &[String],
+    depth: usize,
+) -> Option<Vec<String>> {
     let first = path.first()?;
     let (mut base, mut rest): (Vec<String>, &[String]) = match first.as_str() {
         "crate" => (Vec::new(), &path[1..]),
@@ -570,8 +597,15 @@ fn resolve(mods: &BTreeMap<Vec<String>, Module>, from: &[String], path: &[String
 }
 
 fn module_name(path: &[String]) -> String {
-    if path.is_empty() { "(crate root)".to_string() } else { path.join("::") }
+    if path.is_empty() {
+        "(crate root)".to_string()
+    } else {
+        path.join("::")
+    }
 }
+
+/// Module → the modules it depends on, each with the path that shows it.
+type Graph = BTreeMap<Vec<String>, BTreeMap<Vec<String>, String>>;
 
 /// The module graph: edge `from → to` with the first path that makes it
 /// (and the module whose code names it). A module's submodules are its
@@ -580,8 +614,8 @@ fn module_name(path: &[String]) -> String {
 /// siblings (`a::x → b` is `a → b`). The crate root is the exception: its
 /// own code is a node beside its children, so a module that names an item
 /// the root defines (not re-exports) while the root names it is a cycle.
-fn module_graph(mods: &BTreeMap<Vec<String>, Module>) -> BTreeMap<Vec<String>, BTreeMap<Vec<String>, String>> {
-    let mut graph: BTreeMap<Vec<String>, BTreeMap<Vec<String>, String>> = BTreeMap::new();
+fn module_graph(mods: &BTreeMap<Vec<String>, Module>) -> Graph {
+    let mut graph: Graph = BTreeMap::new();
     for (name, m) in mods {
         for path in &m.paths {
             let Some(to) = resolve(mods, name, path, 0) else {
@@ -590,7 +624,8 @@ fn module_graph(mods: &BTreeMap<Vec<String>, Module>) -> BTreeMap<Vec<String>, B
             let common = name.iter().zip(&to).take_while(|(a, b)| a == b).count();
             let lift = |m: &Vec<String>| m[..(common + 1).min(m.len())].to_vec();
             let (from_unit, to_unit) = (lift(name), lift(&to));
-            if from_unit == to_unit || (common > 0 && (name.len() == common || to.len() == common)) {
+            if from_unit == to_unit || (common > 0 && (name.len() == common || to.len() == common))
+            {
                 continue;
             }
             let evidence = if from_unit == *name {
@@ -598,7 +633,11 @@ fn module_graph(mods: &BTreeMap<Vec<String>, Module>) -> BTreeMap<Vec<String>, B
             } else {
                 format!("{} in {}", path.join("::"), module_name(name))
             };
-            graph.entry(from_unit).or_default().entry(to_unit).or_insert(evidence);
+            graph
+                .entry(from_unit)
+                .or_default()
+                .entry(to_unit)
+                .or_insert(evidence);
         }
     }
     graph
@@ -606,7 +645,7 @@ fn module_graph(mods: &BTreeMap<Vec<String>, Module>) -> BTreeMap<Vec<String>, B
 
 /// Every cycle of the graph, one per strongly connected component with more
 /// than one module, written `a -> b (path) -> a (path)`.
-fn cycles(graph: &BTreeMap<Vec<String>, BTreeMap<Vec<String>, String>>) -> Vec<String> {
+fn cycles(graph: &Graph) -> Vec<String> {
     let reach = |from: &Vec<String>| {
         let mut seen = BTreeSet::new();
         let mut stack = vec![from.clone()];
@@ -691,8 +730,17 @@ fn the_module_scanner_finds_a_cycle_and_resolves_reexports() {
     let mods = crate_modules(&files, Path::new("lib.rs"));
     let graph = module_graph(&mods);
     let edges = |m: &str| -> Vec<String> {
-        let key: Vec<String> = m.split("::").filter(|s| !s.is_empty()).map(String::from).collect();
-        graph.get(&key).into_iter().flat_map(|e| e.keys()).map(|k| module_name(k)).collect()
+        let key: Vec<String> = m
+            .split("::")
+            .filter(|s| !s.is_empty())
+            .map(String::from)
+            .collect();
+        graph
+            .get(&key)
+            .into_iter()
+            .flat_map(|e| e.keys())
+            .map(|k| module_name(k))
+            .collect()
     };
     // `crate::Thing` is b's, through the root's re-export; comments,
     // strings and the test module name nothing; b and its part b::inner

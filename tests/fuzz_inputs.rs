@@ -75,7 +75,10 @@ fn every_committed_regression_holds() {
     }
     // The committed files (tests/fuzz/regressions) are there to be read: none
     // found means the directory moved or the reader broke, not success.
-    assert!(count > 0, "no regression inputs found under tests/fuzz/regressions");
+    assert!(
+        count > 0,
+        "no regression inputs found under tests/fuzz/regressions"
+    );
     eprintln!("{count} regression inputs");
 }
 

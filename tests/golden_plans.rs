@@ -95,12 +95,9 @@ fn run(problem: &str, planner: &str, seed: u64, budget: &[(&str, f64)]) -> Strin
     if reason.contains("time limit") {
         return format!("{problem} {planner} {seed} {CUT} ({reason})");
     }
-    let hash = outcome
-        .plan
-        .as_ref()
-        .map_or("noplan".to_string(), |plan| {
-            format!("{:016x}", fnv1a(plan.to_json().as_bytes()))
-        });
+    let hash = outcome.plan.as_ref().map_or("noplan".to_string(), |plan| {
+        format!("{:016x}", fnv1a(plan.to_json().as_bytes()))
+    });
     format!("{problem} {planner} {seed} {hash} {:?}", outcome.status)
 }
 
@@ -151,7 +148,10 @@ fn every_planner_plans_the_demo_problems_as_the_committed_hashes_say() {
     let text = format!("{HEADER}{}\n", lines.join("\n"));
     if std::env::var(UPDATE).as_deref() == Ok("1") {
         let cut: Vec<&String> = lines.iter().filter(|l| l.contains(CUT)).collect();
-        assert!(cut.is_empty(), "runs cut by the clock, not written: {cut:?}");
+        assert!(
+            cut.is_empty(),
+            "runs cut by the clock, not written: {cut:?}"
+        );
         std::fs::write(golden_file(), &text).expect("writable tests/golden");
         eprintln!("wrote {} runs to {}", lines.len(), golden_file().display());
         return;
@@ -168,7 +168,12 @@ fn every_planner_plans_the_demo_problems_as_the_committed_hashes_say() {
         .collect();
     let differ: Vec<String> = lines
         .iter()
-        .zip(committed.iter().map(|s| s.to_string()).chain(std::iter::repeat(String::new())))
+        .zip(
+            committed
+                .iter()
+                .map(|s| s.to_string())
+                .chain(std::iter::repeat(String::new())),
+        )
         .filter(|(now, then)| now != &then)
         .map(|(now, then)| format!("now  {now}\nwas  {then}"))
         .collect();

@@ -2,8 +2,8 @@
 //! checked the way `check` does, into `results.csv`, `summary.md`, plots
 //! and OMPL benchmark logs (`ompl/PROBLEM.log`, see [`crate::bench_ompl`]).
 
-use crate::results::{RunResult, read_results, write_results};
 use crate::bad_input::bad;
+use crate::results::{RunResult, read_results, write_results};
 use crate::{bench_ompl, ompl_log, plot};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};

@@ -497,7 +497,8 @@ fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
         }
     }
     assert!(
-        seen.last().is_some_and(|l| l.contains("iterations, tree of")),
+        seen.last()
+            .is_some_and(|l| l.contains("iterations, tree of")),
         "the run ended before its first progress line: {seen:?}"
     );
     let pid = nix::unistd::Pid::from_raw(child.id() as i32);

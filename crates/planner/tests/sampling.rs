@@ -167,9 +167,15 @@ fn rrt_sqp_tries_a_fresh_tree_when_the_local_search_fails() {
         .filter(|e| e.kind == StepKind::LocalSearch)
         .map(|e| e.within_tolerance)
         .collect();
-    assert_eq!(local, [false, true], "one failed round, then one that snaps");
+    assert_eq!(
+        local,
+        [false, true],
+        "one failed round, then one that snaps"
+    );
     assert!(
-        events.iter().any(|e| e.description.starts_with("round 2: rrt")),
+        events
+            .iter()
+            .any(|e| e.description.starts_with("round 2: rrt")),
         "the second round grew its own tree"
     );
     let check = check_plan(&problem, sim().as_ref(), &outcome.plan.unwrap()).unwrap();
@@ -470,4 +476,3 @@ fn rrt_and_sst_stream_their_trees_as_exploration_lines() {
     let edges = assert_tree_lines(&events, &problem.start, "sst");
     assert!(edges > 10, "{edges} sst edges");
 }
-

@@ -154,6 +154,7 @@ fn rrt_sqp_parameters_round_trip() {
     fields.extend(fields![S;
         "rrt_time_limit" => |s, x| s.rrt_time_limit = x,
         "tolerance" => |s, x| s.tolerance = x,
+        "max_rounds" => |s, x| s.max_rounds = x as usize,
         "sqp_max_iterations" => |s, x| s.sqp_max_iterations = x as usize,
         "max_segment_duration" => |s, x| s.max_segment_duration = x,
         "local_clearance_margin" => |s, x| s.local_clearance_margin = x,

@@ -35,11 +35,12 @@ pub mod rk45;
 pub mod settings;
 
 pub use model::{Dynamics, QuadrotorModel};
-pub use rk4::{Rk4Settings, Rk4Simulator};
 pub use ode::{MAX_SAMPLES, Stats};
+pub use rk4::{Rk4Settings, Rk4Simulator};
 pub use settings::{Method, Rk45Settings};
 
 use dop853::Dop853Step;
+use ode::{Control, IntegrationError, OdeSystem, Solution, StateSystem};
 use packed::PackedVariationalSystem;
 use quadplan_core::registry::SimulatorFactory;
 use quadplan_core::simulator::check_segment;
@@ -47,7 +48,6 @@ use quadplan_core::{
     ModuleInfo, ParamDescriptor, ParamError, ParamValues, PlanSample, Quadrotor, Segment,
     Sensitivities, SimError, Simulator, State,
 };
-use ode::{Control, IntegrationError, OdeSystem, Solution, StateSystem};
 use rk45::DenseStep;
 use std::sync::Arc;
 

@@ -1,8 +1,8 @@
 //! Settings of the RK45 simulator, described to front ends as parameters.
 
 use crate::model::STATE_DIM;
-use crate::packed::PACKED_DIM;
 use crate::ode::Control;
+use crate::packed::PACKED_DIM;
 use quadplan_core::params::ParamTable;
 use quadplan_core::{ParamError, ParamValues};
 
