@@ -128,15 +128,20 @@ pub struct ViewStyle {
     /// Colour the trajectory by speed (blue slow to red fast) instead of
     /// one colour.
     pub speed_colours: bool,
+    /// Opacity of the obstacles, 0 to 1: below 1 they are drawn
+    /// translucent (the colour's alpha), so a plan inside a bugtrap or
+    /// behind a wall shows through them.
+    pub obstacle_opacity: f64,
 }
 
 impl Default for ViewStyle {
-    /// True size, no collision body, one colour.
+    /// True size, no collision body, one colour, opaque obstacles.
     fn default() -> Self {
         Self {
             quad_scale: 1.0,
             collision_body: false,
             speed_colours: false,
+            obstacle_opacity: 1.0,
         }
     }
 }
@@ -399,8 +404,10 @@ fn draw_problem(p: &Problem, style: &ViewStyle, canvas: &mut dyn Canvas) {
     for (axis, color) in axes {
         canvas.line(Vec3::new(0.0, 0.0, z), Vec3::new(0.0, 0.0, z) + axis, color);
     }
+    let mut obstacle = Color::OBSTACLE;
+    obstacle.0[3] = style.obstacle_opacity.clamp(0.0, 1.0) as f32;
     for o in p.scene.obstacles() {
-        canvas.triangles(&o.triangles(), Color::OBSTACLE);
+        canvas.triangles(&o.triangles(), obstacle);
     }
     let shown = scaled_for_display(&p.quadrotor, style.quad_scale);
     canvas.quadrotor(&shown, &p.start, Color::START);

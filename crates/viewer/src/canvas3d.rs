@@ -58,8 +58,13 @@ pub struct LayerGeometry {
     /// Vertices of the filled triangles (shared between the triangles of
     /// one mesh, so a large mesh costs the GPU a third of the vertices).
     pub triangles: Vec<TriVertex>,
-    /// Three indices into `triangles` per triangle.
+    /// Three indices into `triangles` per opaque triangle.
     pub indices: Vec<u32>,
+    /// Three indices into `triangles` per translucent triangle (a mesh
+    /// whose colour's alpha is below 1, e.g. obstacles at an opacity below
+    /// 1): drawn after everything opaque, blended, without writing depth,
+    /// so what lies behind them shows through.
+    pub translucent: Vec<u32>,
     /// Lines.
     pub lines: Vec<LineInstance>,
     /// 2D series.
@@ -152,7 +157,10 @@ impl LayerCache {
 
     /// Triangles in all layers.
     pub fn triangle_count(&self) -> usize {
-        self.layers.iter().map(|l| l.indices.len() / 3).sum()
+        self.layers
+            .iter()
+            .map(|l| (l.indices.len() + l.translucent.len()) / 3)
+            .sum()
     }
 
     fn clear(&mut self, i: usize) {
@@ -225,7 +233,12 @@ impl Canvas for GeometryCanvas<'_> {
         if let Some(t) = self.target() {
             // Share vertices between the triangles of this mesh.
             let mut index_of: HashMap<[u32; 3], u32> = HashMap::with_capacity(triangles.len());
-            t.indices.reserve(triangles.len() * 3);
+            let indices = if color[3] < 255 {
+                &mut t.translucent
+            } else {
+                &mut t.indices
+            };
+            indices.reserve(triangles.len() * 3);
             for tri in triangles {
                 for p in tri {
                     let pos = [p[0] as f32, p[1] as f32, p[2] as f32];
@@ -234,7 +247,7 @@ impl Canvas for GeometryCanvas<'_> {
                         t.triangles.push(TriVertex { pos, color });
                         next
                     });
-                    t.indices.push(i);
+                    indices.push(i);
                 }
             }
         }

@@ -4,8 +4,9 @@
 //!
 //! Every axis gets labelled ticks on a 1–2–5 grid at least
 //! [`MIN_TICK_SPACING`] points apart (egui_plot's default power-of-ten
-//! grid left a short plot with only its `0` labelled), and legends sit in a
-//! row above each plot, off the data.
+//! grid left a short plot with only its `0` labelled), labelled by
+//! [`tick_label`] so no two ticks read the same, and legends sit in a row
+//! above each plot, off the data.
 
 use crate::canvas3d::{LayerCache, Series};
 use eframe::egui;
@@ -72,6 +73,27 @@ pub fn marks(input: GridInput, integer: bool) -> Vec<GridMark> {
     out
 }
 
+/// The label of a linear axis's tick: its value with the fewest decimals
+/// that write it exactly (to a millionth of the mark's step), so distinct
+/// ticks never share a label. egui_plot's default gives every tick the
+/// decimals of its step rounded (one for a step of 0.05), which labelled
+/// 0.05, 0.10 and 0.15 "0.1", "0.1", "0.1" on the Convergence tab's
+/// minimum-clearance axis.
+pub fn tick_label(mark: GridMark) -> String {
+    let v = mark.value;
+    if !v.is_finite() {
+        return String::new();
+    }
+    let tolerance = 1e-6 * mark.step_size.abs();
+    let decimals = (0..=15)
+        .find(|&d| {
+            let p = 10f64.powi(d);
+            ((v * p).round() / p - v).abs() <= tolerance
+        })
+        .unwrap_or(15);
+    format!("{v:.*}", decimals as usize)
+}
+
 fn legend_row(ui: &mut egui::Ui, names: &[(&str, egui::Color32)]) {
     ui.horizontal_wrapped(|ui| {
         for (name, color) in names {
@@ -125,6 +147,8 @@ pub fn plots_ui(ui: &mut egui::Ui, cache: &LayerCache) -> Option<f64> {
                 .link_cursor(link, [true, false])
                 .x_grid_spacer(|i| marks(i, false))
                 .y_grid_spacer(|i| marks(i, false))
+                .x_axis_formatter(|m, _| tick_label(m))
+                .y_axis_formatter(|m, _| tick_label(m))
                 .y_axis_min_width(36.0)
                 .x_axis_label("t (s)")
                 .show(ui, |plot_ui| {
@@ -251,6 +275,8 @@ pub fn convergence_ui(ui: &mut egui::Ui, rounds: &[ConvergenceRound]) {
             .link_axis(link, [true, false])
             .x_grid_spacer(|i| marks(i, true))
             .y_grid_spacer(move |i| marks(i, log))
+            .x_axis_formatter(|m, _| tick_label(m))
+            .y_axis_formatter(|m, _| tick_label(m))
             .y_axis_min_width(40.0)
             .x_axis_label("SQP iteration");
         if log {
@@ -323,6 +349,39 @@ mod tests {
             true,
         );
         assert!(log.iter().all(|g| g.value.fract() == 0.0) && log.len() == 8);
+    }
+
+    /// The labels of the marks of `bounds` drawn at `points_per_unit`.
+    fn labels(bounds: (f64, f64), points_per_unit: f64) -> Vec<String> {
+        let input = GridInput {
+            bounds,
+            base_step_size: 8.0 / points_per_unit,
+        };
+        marks(input, false).into_iter().map(tick_label).collect()
+    }
+
+    #[test]
+    fn ticks_of_a_fine_grid_get_enough_decimals_to_differ() {
+        // The Convergence tab's minimum-clearance axis: a 0.05 step, which
+        // egui_plot's default wrote with one decimal ("0.1" three times).
+        let clearance = labels((0.03, 0.21), 700.0);
+        assert_eq!(clearance, ["0.05", "0.1", "0.15", "0.2"]);
+        assert_eq!(labels((-0.1, 6.1), 1.0 / 0.062), ["0", "2", "4", "6"]);
+        // Every scale from 1e-7 to 1e7, with offsets: no label repeats.
+        for exp in -7..=7 {
+            for (offset, ppu) in [(0.0, 1.0), (0.37, 3.0), (-12.3, 0.4), (1e3, 11.0)] {
+                let scale = 10f64.powi(exp);
+                let lo = (offset - 1.0) * scale;
+                let ls = labels((lo, lo + 10.0 * scale), ppu * 32.0 / scale);
+                let mut unique = ls.clone();
+                unique.sort();
+                unique.dedup();
+                assert!(
+                    ls.len() >= 2 && unique.len() == ls.len(),
+                    "{exp} {offset}: {ls:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -49,24 +49,27 @@ struct Uniforms {
     viewport: [f32; 4],
 }
 
+#[derive(Default)]
 struct GpuLayer {
     version: u64,
     triangles: Option<wgpu::Buffer>,
+    /// The opaque triangles' indices, then the translucent ones'.
     indices: Option<wgpu::Buffer>,
     index_count: u32,
+    translucent_count: u32,
     lines: Option<wgpu::Buffer>,
     line_count: u32,
 }
 
 impl GpuLayer {
-    fn empty() -> Self {
-        Self {
-            version: 0,
-            triangles: None,
-            indices: None,
-            index_count: 0,
-            lines: None,
-            line_count: 0,
+    /// Draws the triangles of this layer's indices `range`.
+    fn draw_triangles(&self, pass: &mut wgpu::RenderPass<'_>, range: std::ops::Range<u32>) {
+        if let (Some(vertices), Some(indices)) = (&self.triangles, &self.indices)
+            && !range.is_empty()
+        {
+            pass.set_vertex_buffer(0, vertices.slice(..));
+            pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(range, 0, 0..1);
         }
     }
 }
@@ -81,6 +84,7 @@ struct Target {
 /// Everything the 3D view keeps on the GPU.
 pub struct SceneGpu {
     tri_pipeline: wgpu::RenderPipeline,
+    translucent_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
     thin_pipeline: wgpu::RenderPipeline,
     blit_pipeline: wgpu::RenderPipeline,
@@ -118,6 +122,7 @@ impl SceneGpu {
         });
         Self {
             tri_pipeline: scene.triangles,
+            translucent_pipeline: scene.translucent,
             line_pipeline: scene.lines,
             thin_pipeline: scene.thin,
             blit_pipeline,
@@ -125,8 +130,8 @@ impl SceneGpu {
             sampler,
             uniforms,
             uniform_group,
-            layers: (0..3).map(|_| GpuLayer::empty()).collect(),
-            extra: GpuLayer::empty(),
+            layers: (0..3).map(|_| GpuLayer::default()).collect(),
+            extra: GpuLayer::default(),
             target: None,
             resolved: None,
         }
@@ -210,6 +215,8 @@ impl SceneGpu {
         }
         layer.version = version;
         layer.index_count = geometry.indices.len() as u32;
+        layer.translucent_count = geometry.translucent.len() as u32;
+        let indices = [&geometry.indices[..], &geometry.translucent[..]].concat();
         layer.line_count = geometry.lines.len() as u32;
         upload_into(
             device,
@@ -223,7 +230,7 @@ impl SceneGpu {
             device,
             queue,
             &mut layer.indices,
-            bytemuck::cast_slice(&geometry.indices),
+            bytemuck::cast_slice(&indices),
             wgpu::BufferUsages::INDEX,
             "quadplan triangle indices",
         );
@@ -277,6 +284,7 @@ fn uniform_resources(
 /// triangles, wide lines as instanced quads, thin lines as line primitives.
 struct ScenePipelines {
     triangles: wgpu::RenderPipeline,
+    translucent: wgpu::RenderPipeline,
     lines: wgpu::RenderPipeline,
     thin: wgpu::RenderPipeline,
 }
@@ -305,7 +313,16 @@ impl ScenePipelines {
             ],
         };
         let pipeline = |label, vs, fs, buffer: wgpu::VertexBufferLayout<'_>, topology| {
-            scene_pipeline(device, &layout, &module, label, (vs, fs), buffer, topology)
+            scene_pipeline(
+                device,
+                &layout,
+                &module,
+                label,
+                (vs, fs),
+                buffer,
+                topology,
+                None,
+            )
         };
         Self {
             triangles: pipeline(
@@ -314,6 +331,16 @@ impl ScenePipelines {
                 "fs_tri",
                 tri_vertices.clone(),
                 wgpu::PrimitiveTopology::TriangleList,
+            ),
+            translucent: scene_pipeline(
+                device,
+                &layout,
+                &module,
+                "quadplan translucent triangles",
+                ("vs_tri", "fs_tri"),
+                tri_vertices.clone(),
+                wgpu::PrimitiveTopology::TriangleList,
+                Some(wgpu::BlendState::ALPHA_BLENDING),
             ),
             lines: pipeline(
                 "quadplan lines",
@@ -333,8 +360,9 @@ impl ScenePipelines {
     }
 }
 
-/// One pipeline into the off-screen target: [`COLOR_FORMAT`] without
-/// blending, depth written and compared less-or-equal, [`MSAA_SAMPLES`].
+/// One pipeline into the off-screen target: [`COLOR_FORMAT`], depth
+/// compared less-or-equal, [`MSAA_SAMPLES`]; without `blend`, depth
+/// written; with it (translucent triangles), blended and depth not written.
 fn scene_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
@@ -343,6 +371,7 @@ fn scene_pipeline(
     (vs, fs): (&str, &str),
     buffer: wgpu::VertexBufferLayout<'_>,
     topology: wgpu::PrimitiveTopology,
+    blend: Option<wgpu::BlendState>,
 ) -> wgpu::RenderPipeline {
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(label),
@@ -359,7 +388,7 @@ fn scene_pipeline(
         },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
+            depth_write_enabled: Some(blend.is_none()),
             depth_compare: Some(wgpu::CompareFunction::LessEqual),
             stencil: wgpu::StencilState::default(),
             bias: wgpu::DepthBiasState::default(),
@@ -375,7 +404,7 @@ fn scene_pipeline(
             compilation_options: wgpu::PipelineCompilationOptions::default(),
             targets: &[Some(wgpu::ColorTargetState {
                 format: COLOR_FORMAT,
-                blend: None,
+                blend,
                 write_mask: wgpu::ColorWrites::ALL,
             })],
         }),
@@ -624,13 +653,7 @@ impl CallbackTrait for SceneCallback {
         pass.set_bind_group(0, &gpu.uniform_group, &[]);
         pass.set_pipeline(&gpu.tri_pipeline);
         for layer in &gpu.layers {
-            if let (Some(vertices), Some(indices), n @ 1..) =
-                (&layer.triangles, &layer.indices, layer.index_count)
-            {
-                pass.set_vertex_buffer(0, vertices.slice(..));
-                pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..n, 0, 0..1);
-            }
+            layer.draw_triangles(&mut pass, 0..layer.index_count);
         }
         if let (Some(vertices), n @ 1..) = (&gpu.extra.triangles, gpu.extra.index_count) {
             pass.set_pipeline(&gpu.thin_pipeline);
@@ -643,6 +666,14 @@ impl CallbackTrait for SceneCallback {
                 pass.set_vertex_buffer(0, buf.slice(..));
                 pass.draw(0..6, 0..n);
             }
+        }
+        // Last, over everything opaque: the translucent triangles.
+        pass.set_pipeline(&gpu.translucent_pipeline);
+        for l in &gpu.layers {
+            l.draw_triangles(
+                &mut pass,
+                l.index_count..l.index_count + l.translucent_count,
+            );
         }
         Vec::new()
     }

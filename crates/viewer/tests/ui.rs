@@ -768,3 +768,49 @@ fn a_large_plan_samples_off_the_ui_thread() {
     assert!(!h.state().is_sampling());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Obstacles drawn translucent: from some side the wall hides part of the
+/// plan (the camera orbits round the scene in steps, the plan playing);
+/// there, at opacity 0.2, the plan shows through the wall (on lavapipe,
+/// 422 magenta pixels became 597-608 from two sides) and the wall itself
+/// is seen less (a quarter fewer grey-blue pixels). The slider is in the
+/// 3D view's display row; opacity 1 is the default.
+#[test]
+fn translucent_obstacles_show_the_plan_behind_them() {
+    let Some(mut h) = gpu_harness() else { return };
+    plan(&mut h);
+    play_last_plan(&mut h);
+    h.get_by_role_and_label(Role::Slider, "Obstacle opacity");
+    assert_eq!(h.state().style().obstacle_opacity, 1.0, "opaque by default");
+    let grey_blue =
+        |r: i32, g: i32, b: i32| b > r + 5 && b < r + 60 && r > 60 && (g - r).abs() < 40;
+    let mut seen = Vec::new();
+    for _ in 0..8 {
+        // Pause so the quadrotor stays where it is between the two frames.
+        let mut counts = [(0, 0); 2];
+        for (k, opacity) in [1.0, 0.2].into_iter().enumerate() {
+            let mut style = *h.state().style();
+            style.obstacle_opacity = opacity;
+            h.state_mut().set_style(style);
+            h.run_steps(2);
+            let f = render(&mut h);
+            counts[k] = (
+                count_pixels(&f, view_rect(), is_magenta),
+                count_pixels(&f, view_rect(), grey_blue),
+            );
+        }
+        seen.push(counts);
+        let c = view_rect().center();
+        h.drag_at(c);
+        h.step();
+        h.hover_at(c + egui::vec2(90.0, 0.0));
+        h.step();
+        h.drop_at(c + egui::vec2(90.0, 0.0));
+        h.run_steps(2);
+    }
+    assert!(
+        seen.iter()
+            .any(|[(m1, w1), (m2, w2)]| *m2 > m1 + 100 && *w2 < w1 * 9 / 10),
+        "from some side the plan shows through a translucent wall: [(magenta, wall) at 1, at 0.2] {seen:?}"
+    );
+}

@@ -194,7 +194,7 @@ impl ViewPanel {
     }
 
     /// The 3D view's display choices: exploration, quadcopter scale,
-    /// collision body, speed colours.
+    /// collision body, speed colours, obstacle opacity.
     fn display_ui(&mut self, ui: &mut egui::Ui, shared: &Shared) {
         let mut style = self.style;
         ui.horizontal(|ui| {
@@ -215,6 +215,10 @@ impl ViewPanel {
                 .labelled_by(label.id);
             ui.checkbox(&mut style.collision_body, "Collision body");
             ui.checkbox(&mut style.speed_colours, "Colour by speed");
+            let label = ui.label("Obstacle opacity");
+            ui.add(egui::Slider::new(&mut style.obstacle_opacity, 0.1..=1.0).fixed_decimals(1))
+                .labelled_by(label.id)
+                .on_hover_text("Opacity of the obstacles: below 1 they are translucent and a plan inside or behind them shows");
         });
         ui.label(
             egui::RichText::new(self.display_notes(shared))

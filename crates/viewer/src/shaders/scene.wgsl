@@ -42,7 +42,9 @@ fn fs_tri(in: TriOut) -> @location(0) vec4<f32> {
     let to_eye = normalize(u.eye.xyz - in.world);
     let sun = normalize(vec3<f32>(0.35, -0.5, 0.8));
     let light = 0.30 + 0.50 * abs(dot(n, sun)) + 0.25 * abs(dot(n, to_eye));
-    return vec4<f32>(min(in.color.rgb * light, vec3<f32>(1.0)), 1.0);
+    // The vertex alpha: 1 for opaque triangles (their pipeline does not
+    // blend), below 1 for translucent ones.
+    return vec4<f32>(min(in.color.rgb * light, vec3<f32>(1.0)), in.color.a);
 }
 
 // ---- lines: one instance per line, six vertices per quad ----
