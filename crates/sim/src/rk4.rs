@@ -7,7 +7,7 @@
 //!   duration that is a multiple of the step, up to rounding of `1e-9`
 //!   steps, takes whole steps only).
 //! * **Sensitivities** integrate the same variational equations as
-//!   [`rk45`] ([`VariationalSystem`]) with the same RK4 steps.
+//!   [`rk45`](crate::rk45) ([`VariationalSystem`]) with the same RK4 steps.
 //!   RK4 on the augmented system computes its state stages exactly as RK4
 //!   on the state alone, and its sensitivity stages are the chain rule
 //!   applied to those stages, so `∂Φ/∂x0` and `∂Φ/∂d` are the **exact
