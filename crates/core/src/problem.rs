@@ -429,7 +429,7 @@ impl Problem {
         if self.limits.validate().is_empty() {
             errors.extend(self.limits.state_errors(which, s));
         }
-        if self.quadrotor.validate().is_ok() && crate::validity::penetrates(self, s) {
+        if self.quadrotor.validate().is_ok() && self.scene.penetrates(&self.quadrotor, s) {
             errors.push(format!(
                 "{which} at [{}, {}, {}]: the body penetrates an obstacle (touching is allowed)",
                 p.x, p.y, p.z
