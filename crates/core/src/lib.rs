@@ -37,6 +37,7 @@ pub mod motion;
 pub mod params;
 pub mod plan;
 pub mod planner;
+pub mod primitive_set;
 pub mod problem;
 pub mod quadrotor;
 pub mod registry;

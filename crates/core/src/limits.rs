@@ -115,12 +115,13 @@ impl Limited {
         Limited::Tilt,
     ];
 
-    /// The quantity's name, as messages and `check` print it.
+    /// The quantity's name, as messages, `check` and the app print it
+    /// (ASCII only, so whatever font the app has draws it).
     pub fn name(self) -> &'static str {
         match self {
-            Limited::VelocityX => "velocity |ẋ|",
-            Limited::VelocityY => "velocity |ẏ|",
-            Limited::VelocityZ => "velocity |ż|",
+            Limited::VelocityX => "world velocity |vx|",
+            Limited::VelocityY => "world velocity |vy|",
+            Limited::VelocityZ => "world velocity |vz|",
             Limited::Speed => "speed",
             Limited::RollRate => "roll rate |p|",
             Limited::PitchRate => "pitch rate |q|",

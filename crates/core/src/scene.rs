@@ -9,10 +9,10 @@
 //! with their real geometry (no bounding box of a whole mesh). All
 //! obstacles sit in one bounding-volume hierarchy; meshes carry their own
 //! hierarchy inside, and so do clouds and leaves
-//! ([`crate::maps::set::PrimitiveSet`]).
+//! ([`crate::primitive_set::PrimitiveSet`]).
 
-use crate::maps::set::PrimitiveSet;
 use crate::math::{Vec3, from_parry, to_parry};
+use crate::primitive_set::PrimitiveSet;
 use crate::quadrotor::{CollisionShape, Quadrotor};
 use crate::state::State;
 use parry3d_f64::bounding_volume::Aabb;
@@ -23,6 +23,11 @@ use parry3d_f64::query;
 use parry3d_f64::shape::{Ball, Cuboid, Shape, SharedShape, TriMesh, TriMeshFlags};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
+
+/// Largest coordinate the bounds, a map's points and a transform may have,
+/// m (1000 km): far beyond any flight, small enough that volumes, pool
+/// sizes and distances stay finite.
+pub const MAX_COORDINATE: f64 = 1e6;
 
 /// A rigid transform from a map file's frame to the problem's: first the
 /// rotation (roll about x, pitch about y, yaw about z, rad, applied as the
@@ -47,13 +52,13 @@ impl Transform {
     /// What is wrong with it, if anything.
     pub fn error(&self) -> Option<String> {
         (self.translation.iter().chain(&self.rotation).any(|v| !v.is_finite())
-            || self.translation.iter().any(|v| v.abs() > crate::problem::MAX_COORDINATE))
+            || self.translation.iter().any(|v| v.abs() > MAX_COORDINATE))
         .then(|| {
             format!(
                 "scene.transform {:?} / {:?} must hold finite numbers, the translation within ±{:e} m",
                 self.translation,
                 self.rotation,
-                crate::problem::MAX_COORDINATE
+                MAX_COORDINATE
             )
         })
     }
@@ -248,11 +253,11 @@ impl Obstacle {
         if vertices
             .iter()
             .flatten()
-            .any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE)
+            .any(|v| !v.is_finite() || v.abs() > MAX_COORDINATE)
         {
             return Err(format!(
                 "{name}: a vertex is not finite or lies beyond ±{:e} m",
-                crate::problem::MAX_COORDINATE
+                MAX_COORDINATE
             ));
         }
         if let Some(t) = triangles
@@ -301,10 +306,10 @@ impl Obstacle {
         skipped: usize,
     ) -> Result<Self, String> {
         let name = name.into();
-        if !(radius > 0.0 && radius <= crate::problem::MAX_COORDINATE) {
+        if !(radius > 0.0 && radius <= MAX_COORDINATE) {
             return Err(format!(
                 "{name}: the radius {radius} must be a length above 0 and at most {:e}, m",
-                crate::problem::MAX_COORDINATE
+                MAX_COORDINATE
             ));
         }
         if centres.is_empty() {
@@ -312,13 +317,13 @@ impl Obstacle {
                 "{name}: the cloud has no finite points ({skipped} skipped as NaN or infinite)"
             ));
         }
-        if let Some(p) = centres.iter().find(|p| {
-            p.iter()
-                .any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE)
-        }) {
+        if let Some(p) = centres
+            .iter()
+            .find(|p| p.iter().any(|v| !v.is_finite() || v.abs() > MAX_COORDINATE))
+        {
             return Err(format!(
                 "{name}: the point {p:?} is not finite or lies beyond ±{:e} m",
-                crate::problem::MAX_COORDINATE
+                MAX_COORDINATE
             ));
         }
         let set = PrimitiveSet::balls(centres.clone(), radius);
@@ -354,7 +359,7 @@ impl Obstacle {
             if b.min
                 .iter()
                 .chain(&b.max)
-                .any(|v| !v.is_finite() || v.abs() > crate::problem::MAX_COORDINATE)
+                .any(|v| !v.is_finite() || v.abs() > MAX_COORDINATE)
                 || (0..3).any(|i| b.max[i] <= b.min[i])
             {
                 return Err(format!(

@@ -491,9 +491,9 @@ impl View for PlotView {
 /// The panel a limited quantity is plotted in, and its series' name.
 fn limit_panel(q: Limited) -> (&'static str, &'static str) {
     match q {
-        Limited::VelocityX => ("world velocity (m/s)", "ẋ"),
-        Limited::VelocityY => ("world velocity (m/s)", "ẏ"),
-        Limited::VelocityZ => ("world velocity (m/s)", "ż"),
+        Limited::VelocityX => ("world velocity (m/s)", "vx"),
+        Limited::VelocityY => ("world velocity (m/s)", "vy"),
+        Limited::VelocityZ => ("world velocity (m/s)", "vz"),
         Limited::Speed => ("speed (m/s)", "speed"),
         Limited::RollRate => ("body rate (rad/s)", "p"),
         Limited::PitchRate => ("body rate (rad/s)", "q"),
@@ -541,7 +541,7 @@ fn draw_limits(input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
         let mut line = |v: f64, label: String| canvas.series(panel, &label, &[[t0, v], [t1, v]]);
         line(limit, format!("{name} limit"));
         if signed {
-            line(-limit, format!("−{name} limit"));
+            line(-limit, format!("-{name} limit"));
         }
     }
 }
@@ -595,7 +595,7 @@ mod tests {
             Some(vec![[0.0, 2.0], [2.0, 2.0]])
         );
         assert_eq!(
-            find("body rate (rad/s)", "−p limit"),
+            find("body rate (rad/s)", "-p limit"),
             Some(vec![[0.0, -3.0], [2.0, -3.0]])
         );
         assert_eq!(
@@ -604,7 +604,7 @@ mod tests {
         );
         let tilt = find("tilt (rad)", "tilt").expect("the tilt is plotted");
         assert!((tilt[1][1] - 0.3).abs() < 1e-12);
-        assert!(find("world velocity (m/s)", "ẋ").is_none(), "not limited");
+        assert!(find("world velocity (m/s)", "vx").is_none(), "not limited");
     }
 
     #[test]

@@ -236,7 +236,7 @@ fn limit_rows(ui: &mut egui::Ui, l: &mut Limits) -> bool {
         "velocity",
         &mut l.velocity,
         4.0,
-        ["|ẋ|", "|ẏ|", "|ż|"],
+        ["vx", "vy", "vz"],
         "m/s",
         "Each world-frame velocity component",
     );

@@ -10,7 +10,7 @@ pub mod flight;
 pub mod mcap;
 pub mod px4;
 
-use crate::{bad, build_simulator};
+use crate::bad_input::{bad, build_simulator};
 use anyhow::{Context, Result};
 use quadplan_core::{Plan, Registry, load_problem};
 use std::path::{Path, PathBuf};

@@ -7,10 +7,10 @@
 //! (the fuzz targets in `tests/fuzz.rs` check that).
 
 pub mod gltf;
+pub mod obj;
 pub mod octomap;
 pub mod pcd;
 pub mod ply;
-pub mod set;
 pub mod stl;
 pub mod xyz;
 
@@ -22,7 +22,7 @@ use std::path::Path;
 /// STL or PLY file.
 pub fn mesh_obstacles(path: &Path, transform: &Transform) -> Result<Vec<Obstacle>, String> {
     if extension(path) == "obj" {
-        let list = crate::problem::load_obj(path)?;
+        let list = obj::load_obj(path)?;
         if transform.is_identity() {
             return Ok(list);
         }
@@ -130,7 +130,7 @@ pub(crate) fn extension(path: &Path) -> String {
 }
 
 /// Reads a mesh file by its extension: `.stl`, `.ply` (with faces),
-/// `.gltf` or `.glb`. (OBJ files go through [`crate::problem::load_obj`].)
+/// `.gltf` or `.glb`. (OBJ files go through [`obj::load_obj`].)
 pub fn load_mesh(path: &Path) -> Result<Vec<MeshData>, String> {
     let ext = extension(path);
     let bytes = read(path, "mesh")?;
