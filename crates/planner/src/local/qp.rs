@@ -191,6 +191,30 @@ fn end_jacobians(sens: &[SegmentSensitivities]) -> Vec<kkt::SegmentJacobian> {
         .collect()
 }
 
+/// A gradient `g` in the first `g.len()` state variables of a sample at
+/// fraction `frac` of its segment, in the segment's variables: directly at
+/// its start, through the sample's sensitivities `se` elsewhere (zero where
+/// it has none).
+fn in_segment_variables(
+    g: &[f64],
+    frac: f64,
+    se: Option<&quadplan_core::Sensitivities>,
+) -> [f64; NV] {
+    if frac == 0.0 {
+        let mut out = [0.0; NV];
+        out[..g.len()].copy_from_slice(g);
+        out
+    } else if let Some(se) = se {
+        std::array::from_fn(|col| {
+            (0..g.len())
+                .map(|r| g[r] * sensitivity_entry(se, r, col))
+                .sum()
+        })
+    } else {
+        [0.0; NV]
+    }
+}
+
 /// The sample rows: the clearance rows `gᵀSΔ + σ ≥ required − d`, g the
 /// distance's gradient in position and attitude, S the state's
 /// sensitivities, and after each the limit rows `mᵀSΔ + σ ≥ −m`, `m` a
@@ -217,35 +241,15 @@ fn sample_rows(
             let (req, req_grad) = rule.required_with_gradient(&x.pos_in_world);
             let g: [f64; 6] =
                 std::array::from_fn(|r| nrm[r] - if r < 3 { req_grad[r] } else { 0.0 });
-            let grad: [f64; NV] = if frac == 0.0 {
-                let mut out = [0.0; NV];
-                out[..6].copy_from_slice(&g);
-                out
-            } else if let Some(se) = &sens[i].1[j] {
-                std::array::from_fn(|col| {
-                    (0..6).map(|r| g[r] * sensitivity_entry(se, r, col)).sum()
-                })
-            } else {
-                [0.0; NV]
-            };
-            rows.push((i, grad, d.min(cap) - req));
+            let se = sens[i].1[j].as_ref();
+            rows.push((i, in_segment_variables(&g, frac, se), d.min(cap) - req));
             for (q, l) in rule.limits.active() {
                 let (m, g) = q.row(&x, row_limit(l, i == 0 && j == 0));
-                let grad: [f64; NV] = if m >= LIMIT_ACTIVATION * l {
+                if m >= LIMIT_ACTIVATION * l {
                     rows.push((i, [0.0; NV], LIMIT_ACTIVATION * l));
-                    continue;
-                } else if frac == 0.0 {
-                    let mut out = [0.0; NV];
-                    out[..12].copy_from_slice(&g);
-                    out
-                } else if let Some(se) = &sens[i].1[j] {
-                    std::array::from_fn(|col| {
-                        (0..12).map(|r| g[r] * sensitivity_entry(se, r, col)).sum()
-                    })
                 } else {
-                    [0.0; NV]
-                };
-                rows.push((i, grad, m));
+                    rows.push((i, in_segment_variables(&g, frac, se), m));
+                }
             }
         }
     }
