@@ -3,7 +3,9 @@
 //! a binary PCD cloud of about a million points (balls of 1 cm); loads the
 //! problem, plans it with global-local, checks the plan, and prints the
 //! figures. Peak memory: run it under `/usr/bin/time -v` (see
-//! `scripts/bench_maps.sh` and docs/evaluation.md).
+//! `scripts/bench_maps.sh` and docs/evaluation.md). With
+//! `QUADPLAN_MAP_BENCH_KEEP=DIR` the cloud and its problem are written to
+//! `DIR` and kept.
 //!
 //! ```text
 //! cargo run --release -p quadplan-tests --bin quadplan-map-bench -- [SPACING_M] [SEED]
@@ -50,7 +52,12 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let step: f64 = args.first().and_then(|a| a.parse().ok()).unwrap_or(0.01);
     let seed: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(0.0);
-    let dir = std::env::temp_dir().join(format!("quadplan-map-bench-{}", std::process::id()));
+    // QUADPLAN_MAP_BENCH_KEEP=DIR writes the cloud and its problem there
+    // and keeps them (scripts/bench_map_frames.sh opens them in the app).
+    let keep = std::env::var_os("QUADPLAN_MAP_BENCH_KEEP").map(std::path::PathBuf::from);
+    let dir = keep.clone().unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("quadplan-map-bench-{}", std::process::id()))
+    });
     std::fs::create_dir_all(&dir).expect("a temporary directory");
     let points = surfaces(step);
     let pcd = dir.join("wall_surfaces.pcd");
@@ -123,7 +130,9 @@ fn main() {
         std::fs::metadata(&pcd).map(|m| m.len()).unwrap_or(0) as f64 / 1e6,
         outcome.status
     );
-    std::fs::remove_dir_all(&dir).ok();
+    if keep.is_none() {
+        std::fs::remove_dir_all(&dir).ok();
+    }
     if !outcome.status.is_solved() || verdict != "passes check at 1e-6" {
         std::process::exit(1);
     }

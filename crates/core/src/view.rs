@@ -12,6 +12,7 @@ use crate::params::ParamDescriptor;
 use crate::plan::{Plan, PlanSample};
 use crate::problem::Problem;
 use crate::quadrotor::Quadrotor;
+use crate::scene::{Obstacle, ObstacleShape, box_triangles, octahedron};
 use crate::state::{STATE_NAMES, State};
 
 /// An RGBA colour, components in `0..=1`.
@@ -71,6 +72,16 @@ pub trait Canvas {
             for k in 0..3 {
                 self.line(Vec3::from(t[k]), Vec3::from(t[(k + 1) % 3]), color);
             }
+        }
+    }
+
+    /// Points in world coordinates, `colors[i]` for `points[i]` (default:
+    /// a line of zero length per point, which a canvas of thick lines
+    /// shows as a dot). A 3D canvas may draw each as one pixel.
+    fn points(&mut self, points: &[[f64; 3]], colors: &[Color]) {
+        for (p, c) in points.iter().zip(colors) {
+            let p = Vec3::from(*p);
+            self.line(p, p, *c);
         }
     }
 
@@ -184,6 +195,89 @@ pub fn speed_color(speed: f64, max: f64) -> Color {
     let f = x - i as f32;
     let c: [f32; 3] = std::array::from_fn(|k| stops[i][k] * (1.0 - f) + stops[i + 1][k] * f);
     Color([c[0], c[1], c[2], 1.0])
+}
+
+/// The colour of height `z` on the scale from `low` (blue) to `high`
+/// (red), through cyan, green and yellow: how point clouds and OctoMap
+/// leaves are shaded, as RViz's axis colouring and octovis do.
+pub fn height_color(z: f64, low: f64, high: f64) -> Color {
+    speed_color(z - low, high - low)
+}
+
+/// Clouds of more balls than this are drawn as points (one per ball,
+/// coloured by height) instead of solid balls: a million balls would be
+/// eight million triangles, seconds a frame on a software renderer.
+pub const SOLID_BALLS_AT_MOST: usize = 20_000;
+
+/// Number of height bands a cloud's balls or a map's leaves are shaded in
+/// (each band one colour, so one mesh per band).
+const HEIGHT_BANDS: usize = 32;
+
+/// One obstacle in `color` (its alpha the obstacles' opacity): a box or a
+/// mesh in that colour; a cloud's balls and an OctoMap's leaves coloured
+/// by height over the obstacle's own height range, a large cloud as points
+/// ([`SOLID_BALLS_AT_MOST`]).
+fn draw_obstacle(o: &Obstacle, color: Color, canvas: &mut dyn Canvas) {
+    let b = o.bounds();
+    let (low, high) = (b.min[2], b.max[2]);
+    match &o.shape {
+        ObstacleShape::Balls { centres, .. } if centres.len() > SOLID_BALLS_AT_MOST => {
+            let colors: Vec<Color> = centres
+                .iter()
+                .map(|c| height_color(c[2], low, high))
+                .collect();
+            canvas.points(centres, &colors);
+        }
+        ObstacleShape::Balls {
+            centres, radius, ..
+        } => draw_banded(
+            centres.iter().map(|c| (c[2], octahedron(c, *radius))),
+            (low, high),
+            color.0[3],
+            canvas,
+        ),
+        ObstacleShape::Leaves { boxes, transform } => draw_banded(
+            boxes.iter().map(|b| {
+                let centre = transform.apply(std::array::from_fn(|k| 0.5 * (b.min[k] + b.max[k])));
+                let tris = box_triangles(b)
+                    .into_iter()
+                    .map(|t| t.map(|p| transform.apply(p)))
+                    .collect();
+                (centre[2], tris)
+            }),
+            (low, high),
+            color.0[3],
+            canvas,
+        ),
+        ObstacleShape::Box(_) | ObstacleShape::Mesh { .. } => {
+            canvas.triangles(&o.triangles(), color);
+        }
+    }
+}
+
+/// Parts (each a height and its triangles) drawn in [`HEIGHT_BANDS`]
+/// colours by height between `low` and `high`, at opacity `alpha`.
+fn draw_banded(
+    parts: impl Iterator<Item = (f64, Vec<[[f64; 3]; 3]>)>,
+    (low, high): (f64, f64),
+    alpha: f32,
+    canvas: &mut dyn Canvas,
+) {
+    let span = (high - low).max(f64::MIN_POSITIVE);
+    let mut bands: Vec<Vec<[[f64; 3]; 3]>> = vec![Vec::new(); HEIGHT_BANDS];
+    for (z, tris) in parts {
+        let k = (((z - low) / span) * HEIGHT_BANDS as f64).floor();
+        bands[(k.max(0.0) as usize).min(HEIGHT_BANDS - 1)].extend(tris);
+    }
+    for (k, tris) in bands.iter().enumerate() {
+        if tris.is_empty() {
+            continue;
+        }
+        let mid = low + span * (k as f64 + 0.5) / HEIGHT_BANDS as f64;
+        let mut c = height_color(mid, low, high);
+        c.0[3] = alpha;
+        canvas.triangles(tris, c);
+    }
 }
 
 /// `quad` with its drawn dimensions multiplied by `scale` (for display).
@@ -408,7 +502,7 @@ fn draw_problem(p: &Problem, style: &ViewStyle, canvas: &mut dyn Canvas) {
     let mut obstacle = Color::OBSTACLE;
     obstacle.0[3] = style.obstacle_opacity.clamp(0.0, 1.0) as f32;
     for o in p.scene.obstacles() {
-        canvas.triangles(&o.triangles(), obstacle);
+        draw_obstacle(o, obstacle, canvas);
     }
     let shown = scaled_for_display(&p.quadrotor, style.quad_scale);
     canvas.quadrotor(&shown, &p.start, Color::START);
@@ -549,6 +643,7 @@ fn draw_limits(input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::Bounds;
 
     /// A canvas that keeps the series it is given.
     #[derive(Default)]
@@ -605,6 +700,104 @@ mod tests {
         let tilt = find("tilt (rad)", "tilt").expect("the tilt is plotted");
         assert!((tilt[1][1] - 0.3).abs() < 1e-12);
         assert!(find("world velocity (m/s)", "vx").is_none(), "not limited");
+    }
+
+    /// A canvas that keeps the triangles' and the points' colours.
+    #[derive(Default)]
+    struct Shades {
+        /// (lowest vertex z, colour) per `triangles` call.
+        meshes: Vec<(f64, Color)>,
+        /// (z, colour) per point.
+        points: Vec<(f64, Color)>,
+    }
+
+    impl Canvas for Shades {
+        fn line(&mut self, _: Vec3, _: Vec3, _: Color) {}
+        fn triangles(&mut self, triangles: &[[[f64; 3]; 3]], color: Color) {
+            let z = triangles
+                .iter()
+                .flatten()
+                .map(|p| p[2])
+                .fold(f64::INFINITY, f64::min);
+            self.meshes.push((z, color));
+        }
+        fn points(&mut self, points: &[[f64; 3]], colors: &[Color]) {
+            assert_eq!(points.len(), colors.len());
+            self.points
+                .extend(points.iter().zip(colors).map(|(p, c)| (p[2], *c)));
+        }
+    }
+
+    fn blue_low_red_high(shades: &[(f64, Color)]) {
+        let low = shades.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap().1;
+        let high = shades.iter().max_by(|a, b| a.0.total_cmp(&b.0)).unwrap().1;
+        assert!(
+            low.0[2] > 0.9 && low.0[0] < 0.3,
+            "the lowest is blue: {low:?}"
+        );
+        assert!(
+            high.0[0] > 0.9 && high.0[2] < 0.2,
+            "the highest is red: {high:?}"
+        );
+    }
+
+    #[test]
+    fn clouds_and_leaves_are_coloured_by_height_and_large_clouds_drawn_as_points() {
+        let column = |n: usize| -> Vec<[f64; 3]> {
+            (0..n)
+                .map(|i| [(i % 7) as f64 * 0.1, 0.0, 3.0 * i as f64 / n as f64])
+                .collect()
+        };
+        let mut small = Shades::default();
+        let cloud = Obstacle::new_balls("small", column(500), 0.05, 0).unwrap();
+        draw_obstacle(&cloud, Color::OBSTACLE, &mut small);
+        assert!(small.points.is_empty(), "a small cloud is drawn solid");
+        assert!(small.meshes.len() > 10, "in bands: {}", small.meshes.len());
+        blue_low_red_high(&small.meshes);
+
+        let mut large = Shades::default();
+        let n = SOLID_BALLS_AT_MOST + 1;
+        let cloud = Obstacle::new_balls("large", column(n), 0.01, 0).unwrap();
+        draw_obstacle(&cloud, Color::OBSTACLE, &mut large);
+        assert!(large.meshes.is_empty(), "a large cloud is not drawn solid");
+        assert_eq!(large.points.len(), n, "one point per ball");
+        blue_low_red_high(&large.points);
+
+        let boxes: Vec<Bounds> = (0..8)
+            .map(|k| Bounds {
+                min: [0.0, 0.0, f64::from(k)],
+                max: [1.0, 1.0, f64::from(k + 1)],
+            })
+            .collect();
+        let lifted = crate::scene::Transform {
+            translation: [0.0, 0.0, 10.0],
+            ..Default::default()
+        };
+        let leaves = Obstacle::new_leaves("map.bt", boxes, lifted).unwrap();
+        let mut shades = Shades::default();
+        draw_obstacle(&leaves, Color::OBSTACLE, &mut shades);
+        assert_eq!(shades.meshes.len(), 8, "one band per leaf here");
+        assert!(
+            shades.meshes.iter().all(|(z, _)| *z >= 10.0),
+            "leaves drawn where the transform puts them"
+        );
+        blue_low_red_high(&shades.meshes);
+
+        let mut opaque = Shades::default();
+        let boxed = Obstacle::new_box(
+            "boxes[0]",
+            Bounds {
+                min: [0.0; 3],
+                max: [1.0; 3],
+            },
+        )
+        .unwrap();
+        draw_obstacle(&boxed, Color::OBSTACLE, &mut opaque);
+        assert_eq!(
+            opaque.meshes,
+            vec![(0.0, Color::OBSTACLE)],
+            "a box keeps its colour"
+        );
     }
 
     #[test]

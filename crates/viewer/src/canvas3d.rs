@@ -67,6 +67,8 @@ pub struct LayerGeometry {
     pub translucent: Vec<u32>,
     /// Lines.
     pub lines: Vec<LineInstance>,
+    /// Points, one pixel each (a large point cloud), with their colours.
+    pub points: Vec<TriVertex>,
     /// 2D series.
     pub series: Vec<Series>,
     /// The playback cursor, s.
@@ -76,7 +78,7 @@ pub struct LayerGeometry {
 impl LayerGeometry {
     /// Whether the layer emitted anything for a 3D canvas.
     pub fn has_3d(&self) -> bool {
-        !self.triangles.is_empty() || !self.lines.is_empty()
+        !self.triangles.is_empty() || !self.lines.is_empty() || !self.points.is_empty()
     }
 }
 
@@ -161,6 +163,11 @@ impl LayerCache {
             .iter()
             .map(|l| (l.indices.len() + l.translucent.len()) / 3)
             .sum()
+    }
+
+    /// Points in all layers.
+    pub fn point_count(&self) -> usize {
+        self.layers.iter().map(|l| l.points.len()).sum()
     }
 
     fn clear(&mut self, i: usize) {
@@ -250,6 +257,17 @@ impl Canvas for GeometryCanvas<'_> {
                     indices.push(i);
                 }
             }
+        }
+    }
+
+    fn points(&mut self, points: &[[f64; 3]], colors: &[Color]) {
+        if let Some(t) = self.target() {
+            t.points.reserve(points.len());
+            t.points
+                .extend(points.iter().zip(colors).map(|(p, c)| TriVertex {
+                    pos: [p[0] as f32, p[1] as f32, p[2] as f32],
+                    color: rgba8(*c),
+                }));
         }
     }
 

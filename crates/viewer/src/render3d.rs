@@ -59,6 +59,8 @@ struct GpuLayer {
     translucent_count: u32,
     lines: Option<wgpu::Buffer>,
     line_count: u32,
+    points: Option<wgpu::Buffer>,
+    point_count: u32,
 }
 
 impl GpuLayer {
@@ -87,6 +89,7 @@ pub struct SceneGpu {
     translucent_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
     thin_pipeline: wgpu::RenderPipeline,
+    point_pipeline: wgpu::RenderPipeline,
     blit_pipeline: wgpu::RenderPipeline,
     blit_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -125,6 +128,7 @@ impl SceneGpu {
             translucent_pipeline: scene.translucent,
             line_pipeline: scene.lines,
             thin_pipeline: scene.thin,
+            point_pipeline: scene.points,
             blit_pipeline,
             blit_layout,
             sampler,
@@ -218,6 +222,7 @@ impl SceneGpu {
         layer.translucent_count = geometry.translucent.len() as u32;
         let indices = [&geometry.indices[..], &geometry.translucent[..]].concat();
         layer.line_count = geometry.lines.len() as u32;
+        layer.point_count = geometry.points.len() as u32;
         upload_into(
             device,
             queue,
@@ -241,6 +246,14 @@ impl SceneGpu {
             bytemuck::cast_slice(&geometry.lines),
             wgpu::BufferUsages::VERTEX,
             "quadplan lines",
+        );
+        upload_into(
+            device,
+            queue,
+            &mut layer.points,
+            bytemuck::cast_slice(&geometry.points),
+            wgpu::BufferUsages::VERTEX,
+            "quadplan points",
         );
     }
 }
@@ -280,13 +293,16 @@ fn uniform_resources(
     (layout, uniforms, group)
 }
 
-/// The three pipelines that draw into the off-screen MSAA target: indexed
-/// triangles, wide lines as instanced quads, thin lines as line primitives.
+/// The pipelines that draw into the off-screen MSAA target: indexed
+/// triangles (opaque and translucent), wide lines as instanced quads, thin
+/// lines as line primitives, points as point primitives (one pixel: a
+/// million of them cost a software rasteriser little).
 struct ScenePipelines {
     triangles: wgpu::RenderPipeline,
     translucent: wgpu::RenderPipeline,
     lines: wgpu::RenderPipeline,
     thin: wgpu::RenderPipeline,
+    points: wgpu::RenderPipeline,
 }
 
 impl ScenePipelines {
@@ -353,8 +369,15 @@ impl ScenePipelines {
                 "quadplan thin lines",
                 "vs_thin",
                 "fs_line",
-                tri_vertices,
+                tri_vertices.clone(),
                 wgpu::PrimitiveTopology::LineList,
+            ),
+            points: pipeline(
+                "quadplan points",
+                "vs_thin",
+                "fs_line",
+                tri_vertices,
+                wgpu::PrimitiveTopology::PointList,
             ),
         }
     }
@@ -654,6 +677,13 @@ impl CallbackTrait for SceneCallback {
         pass.set_pipeline(&gpu.tri_pipeline);
         for layer in &gpu.layers {
             layer.draw_triangles(&mut pass, 0..layer.index_count);
+        }
+        pass.set_pipeline(&gpu.point_pipeline);
+        for layer in &gpu.layers {
+            if let (Some(buf), n @ 1..) = (&layer.points, layer.point_count) {
+                pass.set_vertex_buffer(0, buf.slice(..));
+                pass.draw(0..n, 0..1);
+            }
         }
         if let (Some(vertices), n @ 1..) = (&gpu.extra.triangles, gpu.extra.index_count) {
             pass.set_pipeline(&gpu.thin_pipeline);

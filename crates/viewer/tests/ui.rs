@@ -814,3 +814,50 @@ fn translucent_obstacles_show_the_plan_behind_them() {
         "from some side the plan shows through a translucent wall: [(magenta, wall) at 1, at 0.2] {seen:?}"
     );
 }
+
+/// Where `QUADPLAN_DOCS_IMAGES=1` has the map tests write their frames
+/// (the screenshots of docs/maps.md).
+const DOCS_IMAGES: &str = "QUADPLAN_DOCS_IMAGES";
+
+#[test]
+fn point_clouds_and_octomaps_are_drawn_coloured_by_height() {
+    let Some(mut h) = gpu_harness() else { return };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    // Height colours once shaded: yellow (upper), cyan (lower).
+    let yellow = |r: i32, g: i32, b: i32| r > 120 && g > 100 && b * 3 < r;
+    let cyan = |r: i32, g: i32, b: i32| g > 100 && b > 100 && r * 3 < g;
+    for name in ["scanned_room", "pillars_octomap"] {
+        h.state_mut()
+            .load_problem_file(&root.join(format!("assets/problems/{name}.toml")));
+        h.run_steps(3);
+        assert!(
+            h.state()
+                .problem()
+                .scene
+                .obstacles()
+                .iter()
+                .any(|o| matches!(
+                    o.shape,
+                    quadplan_core::ObstacleShape::Balls { .. }
+                        | quadplan_core::ObstacleShape::Leaves { .. }
+                )),
+            "{name} opened"
+        );
+        let image = h.render().expect("render");
+        if std::env::var(DOCS_IMAGES).as_deref() == Ok("1") {
+            image
+                .save(root.join(format!("docs/{name}.png")))
+                .expect("docs/ is writable");
+        }
+        let (w, ht) = image.dimensions();
+        let frame = Frame(w, ht, image.into_raw());
+        let (upper, lower) = (
+            count_pixels(&frame, view_rect(), yellow),
+            count_pixels(&frame, view_rect(), cyan),
+        );
+        assert!(
+            upper > 300 && lower > 300,
+            "{name}: the map is drawn in height colours: {upper} yellow and {lower} cyan pixels"
+        );
+    }
+}

@@ -31,13 +31,19 @@ impl FrameBench {
     }
 
     /// The measurement, in one line.
-    pub fn report(&self, triangles: usize, lines: usize, size: egui::Vec2) -> String {
+    pub fn report(
+        &self,
+        triangles: usize,
+        points: usize,
+        lines: usize,
+        size: egui::Vec2,
+    ) -> String {
         let mut t = self.times_secs.clone();
         t.sort_by(f64::total_cmp);
         let mean = t.iter().sum::<f64>() / t.len().max(1) as f64;
         let median = t.get(t.len() / 2).copied().unwrap_or(0.0);
         format!(
-            "frames {}, {triangles} triangles, {lines} exploration lines, {:.0}x{:.0} points: mean {:.1} ms, median {:.1} ms, max {:.1} ms",
+            "frames {}, {triangles} triangles, {points} points, {lines} exploration lines, {:.0}x{:.0} points: mean {:.1} ms, median {:.1} ms, max {:.1} ms",
             t.len(),
             size.x,
             size.y,

@@ -76,6 +76,7 @@ impl FilesPanel {
             }
             FileRequest::SavePlan => Some("plan.json".to_string()),
             FileRequest::ExportCsv => Some("plan.csv".to_string()),
+            FileRequest::ExportPlan(f) => Some(format!("plan-{}.{}", f.name(), f.extension())),
             _ => None,
         };
         self.dialog = Some(Dialog::open(request, dir, name));
@@ -150,6 +151,20 @@ impl FilesPanel {
             {
                 actions.push(Action::Dialog(FileRequest::SavePlan));
             }
+            ui.add_enabled_ui(shared.shown.plan.is_some(), |ui| {
+                ui.menu_button("Save plan as…", |ui| {
+                    for f in quadplan_export::Format::ALL {
+                        if ui.button(f.label()).clicked() {
+                            actions.push(Action::Dialog(FileRequest::ExportPlan(f)));
+                            ui.close();
+                        }
+                    }
+                })
+                .response
+                .on_hover_text(
+                    "The shown plan for a drone's tools, from its re-simulated flight (docs/flying.md)",
+                );
+            });
         });
         if let Some((m, is_error)) = &shared.message {
             let color = if *is_error {
@@ -185,14 +200,9 @@ impl FilesPanel {
             }
         });
         ui.label(
-            egui::RichText::new(format!(
-                "{} obstacles, {} triangles, {} inline boxes",
-                doc.problem.scene.obstacles().len(),
-                doc.problem.scene.triangle_count(),
-                doc.problem.source.boxes.len()
-            ))
-            .weak()
-            .small(),
+            egui::RichText::new(scene_summary(&doc.problem.scene))
+                .weak()
+                .small(),
         );
     }
 
@@ -243,5 +253,89 @@ impl FilesPanel {
                 actions.push(Action::AnswerConfirm(a));
             }
         }
+    }
+}
+
+/// What a scene holds, e.g. "2 obstacles: 1 box, 6,512 cloud points".
+pub fn scene_summary(scene: &quadplan_core::scene::Scene) -> String {
+    use quadplan_core::ObstacleShape;
+    let mut counts = [0usize; 4];
+    for o in scene.obstacles() {
+        match &o.shape {
+            ObstacleShape::Box(_) => counts[0] += 1,
+            ObstacleShape::Mesh { triangles, .. } => counts[1] += triangles.len(),
+            ObstacleShape::Balls { centres, .. } => counts[2] += centres.len(),
+            ObstacleShape::Leaves { boxes, .. } => counts[3] += boxes.len(),
+        }
+    }
+    let names = [
+        ("box", "boxes"),
+        ("mesh triangle", "mesh triangles"),
+        ("cloud point", "cloud points"),
+        ("map leaf", "map leaves"),
+    ];
+    let parts: Vec<String> = counts
+        .iter()
+        .zip(names)
+        .filter(|(n, _)| **n > 0)
+        .map(|(n, (one, many))| format!("{} {}", grouped(*n), if *n == 1 { one } else { many }))
+        .collect();
+    let n = scene.obstacles().len();
+    let obstacles = if n == 1 { "obstacle" } else { "obstacles" };
+    if parts.is_empty() {
+        format!("{n} {obstacles}")
+    } else {
+        format!("{n} {obstacles}: {}", parts.join(", "))
+    }
+}
+
+/// `n` with commas between groups of three digits.
+fn grouped(n: usize) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scene_summary_counts_what_each_map_holds() {
+        assert_eq!(grouped(7), "7");
+        assert_eq!(grouped(1_064_424), "1,064,424");
+        let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/problems");
+        let room = quadplan_core::load_problem(&assets.join("scanned_room.toml")).unwrap();
+        let points: usize = room
+            .scene
+            .obstacles()
+            .iter()
+            .map(|o| match &o.shape {
+                quadplan_core::ObstacleShape::Balls { centres, .. } => centres.len(),
+                _ => 0,
+            })
+            .sum();
+        assert!(points > 1000, "{points}");
+        let summary = scene_summary(&room.scene);
+        assert!(
+            summary.contains(&format!("{} cloud points", grouped(points))),
+            "{summary}"
+        );
+        let pillars = quadplan_core::load_problem(&assets.join("pillars_octomap.toml")).unwrap();
+        assert!(
+            scene_summary(&pillars.scene).contains("map leaves"),
+            "{}",
+            scene_summary(&pillars.scene)
+        );
+        assert_eq!(
+            scene_summary(&quadplan_core::scene::Scene::default()),
+            "0 obstacles"
+        );
     }
 }

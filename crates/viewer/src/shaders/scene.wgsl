@@ -107,7 +107,8 @@ fn fs_line(in: LineOut) -> @location(0) vec4<f32> {
 
 // ---- thin lines: one-pixel line primitives, two vertices per line (the
 // exploration's many short lines: far cheaper than quads on a CPU
-// rasteriser) ----
+// rasteriser); also points, one vertex per one-pixel point (a large point
+// cloud) ----
 
 @vertex
 fn vs_thin(@location(0) pos: vec3<f32>, @location(1) color: u32) -> LineOut {
