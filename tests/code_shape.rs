@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 /// Longest function (signature to closing brace) in
-/// `crates/{core,sim,planner,cli}/src`.
+/// `crates/{core,sim,planner,export,cli}/src`.
 const MAX_FN_LINES: usize = 120;
 
 /// Longest file in `crates/viewer/src`.
@@ -124,7 +124,7 @@ fn the_scanner_measures_a_function_from_its_signature_to_its_closing_brace() {
 #[test]
 fn no_function_in_the_library_and_cli_crates_is_longer_than_the_limit() {
     let mut long = Vec::new();
-    for krate in ["core", "sim", "planner", "cli"] {
+    for krate in ["core", "sim", "planner", "export", "cli"] {
         let mut files = Vec::new();
         rust_files(&repo().join("crates").join(krate).join("src"), &mut files);
         for file in files {
@@ -762,6 +762,7 @@ fn no_crate_has_a_module_cycle() {
         ("sim", "lib.rs"),
         ("planner", "lib.rs"),
         ("builtin", "lib.rs"),
+        ("export", "lib.rs"),
         ("viewer", "lib.rs"),
         ("viewer", "main.rs"),
         ("cli", "main.rs"),

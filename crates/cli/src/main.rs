@@ -16,7 +16,6 @@ mod bench_ompl;
 mod convergence;
 mod export;
 mod exports;
-mod import;
 mod ompl_log;
 mod overshoot;
 mod plan;
@@ -334,12 +333,13 @@ fn bench_runs(registry: &Registry, b: BenchArgs) -> Result<ExitCode> {
 }
 
 fn import_dynobench(file: &Path, model: Option<&Path>, out: Option<&Path>) -> Result<ExitCode> {
+    use quadplan_export::dynobench::import::{self, Quad3dModel};
     let read = |p: &Path| {
         std::fs::read_to_string(p).map_err(|e| bad(format!("{}: cannot read: {e}", p.display())))
     };
     let model = match model {
-        Some(m) => import::Quad3dModel::from_yaml(&read(m)?, m).map_err(|e| bad(e.join("\n")))?,
-        None => import::Quad3dModel::default(),
+        Some(m) => Quad3dModel::from_yaml(&read(m)?, m).map_err(|e| bad(e.join("\n")))?,
+        None => Quad3dModel::default(),
     };
     let converted = import::convert(&read(file)?, file, &model).map_err(|e| bad(e.join("\n")))?;
     for note in &converted.notes {

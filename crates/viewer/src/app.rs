@@ -14,6 +14,7 @@
 
 mod action;
 mod bench;
+mod export_plan;
 mod files_panel;
 mod inspect;
 mod modules_panel;
@@ -476,6 +477,7 @@ impl QuadplanApp {
             FileRequest::OpenPlan => self.open_plan_file(path),
             FileRequest::SavePlan => self.save_plan_to(path),
             FileRequest::ExportCsv => self.tables.export_to(path),
+            FileRequest::ExportPlan(f) => self.export_plan_to(f, path),
         }
     }
 
@@ -618,6 +620,7 @@ impl QuadplanApp {
         if bench.frame() {
             let report = bench.report(
                 self.view.cache.triangle_count(),
+                self.view.cache.point_count(),
                 self.view.cache.extra_lines.len(),
                 ctx.content_rect().size(),
             );

@@ -20,12 +20,18 @@ pub enum FileRequest {
     SavePlan,
     /// Export a plan table (CSV).
     ExportCsv,
+    /// Save the shown plan for another tool (Crazyflie, PX4, MCAP,
+    /// dynobench).
+    ExportPlan(quadplan_export::Format),
 }
 
 impl FileRequest {
     /// Whether the dialog picks a file to write.
     pub fn saves(self) -> bool {
-        matches!(self, Self::SaveProblemAs | Self::SavePlan | Self::ExportCsv)
+        matches!(
+            self,
+            Self::SaveProblemAs | Self::SavePlan | Self::ExportCsv | Self::ExportPlan(_)
+        )
     }
 
     /// The dialog's title.
@@ -37,6 +43,7 @@ impl FileRequest {
             Self::OpenPlan => "Open plan",
             Self::SavePlan => "Save plan",
             Self::ExportCsv => "Export plan table",
+            Self::ExportPlan(_) => "Save plan as",
         }
     }
 
@@ -49,7 +56,17 @@ impl FileRequest {
             ),
             Self::OpenPlan | Self::SavePlan => ("Plan (JSON)", &["json"]),
             Self::ExportCsv => ("CSV", &["csv"]),
+            Self::ExportPlan(f) => (f.label(), extension(f)),
         }
+    }
+}
+
+/// `f`'s extension as a dialog filter's list.
+fn extension(f: quadplan_export::Format) -> &'static [&'static str] {
+    match f.extension() {
+        "csv" => &["csv"],
+        "mcap" => &["mcap"],
+        _ => &["yaml"],
     }
 }
 

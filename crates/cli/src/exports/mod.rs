@@ -1,18 +1,12 @@
 //! `quadplan-cli export FORMAT PLAN.json PROBLEM.toml --out FILE`: a plan
-//! for other tools, each format from the re-simulated flight
-//! ([`flight`]): Crazyflie polynomial trajectories ([`crazyflie`]), PX4
-//! setpoints ([`px4`]), MCAP for Foxglove ([`mcap`]) and dynobench results
-//! ([`dynobench`]). The world frame is ENU (x east, y north, z up, REP 103).
-
-pub mod crazyflie;
-pub mod dynobench;
-pub mod flight;
-pub mod mcap;
-pub mod px4;
+//! for other tools, written by the `quadplan-export` crate (Crazyflie,
+//! PX4, MCAP, dynobench): this module reads the files and the options and
+//! prints what the exporter reports.
 
 use crate::bad_input::{bad, build_simulator};
 use anyhow::{Context, Result};
 use quadplan_core::{Plan, Registry, load_problem};
+use quadplan_export::{Options, dynobench};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -27,6 +21,17 @@ pub enum Format {
     Mcap,
     /// dynobench's result YAML, for problems imported from dynobench.
     Dynobench,
+}
+
+impl From<Format> for quadplan_export::Format {
+    fn from(f: Format) -> Self {
+        match f {
+            Format::Crazyflie => Self::Crazyflie,
+            Format::Px4 => Self::Px4,
+            Format::Mcap => Self::Mcap,
+            Format::Dynobench => Self::Dynobench,
+        }
+    }
 }
 
 /// The arguments of `export`.
@@ -99,95 +104,24 @@ pub fn run(registry: &Registry, a: &ExportArgs) -> Result<ExitCode> {
         )));
     }
     let sim = build_simulator(registry, &a.simulator)?;
-    let sim = sim.as_ref();
-    let failed = |e: anyhow::Error| bad(format!("{}: {e:#}", a.plan.display()));
-    let bytes: Vec<u8> = match a.format {
-        Format::Crazyflie => {
-            let fit = crazyflie::fit(&problem, sim, &plan).map_err(failed)?;
-            println!(
-                "crazyflie: {} pieces; worst deviation over {} samples at {} Hz: {:.4} m in position (at {:.2} s), {:.4} rad in yaw (limits {} m, {} rad)",
-                fit.pieces.len(),
-                fit.samples,
-                crazyflie::RATE_HZ,
-                fit.position.0,
-                fit.position.1,
-                fit.yaw,
-                crazyflie::POSITION_TOL,
-                crazyflie::YAW_TOL
-            );
-            crazyflie::csv(&fit).into_bytes()
-        }
-        Format::Px4 => {
-            let (text, rows) = px4::export(&problem, sim, &plan).map_err(failed)?;
-            println!("px4: {rows} setpoints at {} Hz in local NED", px4::RATE_HZ);
-            text.into_bytes()
-        }
-        Format::Mcap => {
-            let steps = match &a.log {
-                Some(p) => step_log(p)?,
-                None => Vec::new(),
-            };
-            let (bytes, n) = mcap::export(&problem, sim, &plan, &steps).map_err(failed)?;
-            println!("mcap: {n} messages");
-            bytes
-        }
-        Format::Dynobench => {
-            let model = match &a.model {
-                Some(m) => {
-                    dynobench::Model::from_yaml(&read(m)?, m).map_err(|e| bad(e.join("\n")))?
-                }
-                None => dynobench::Model::default(),
-            };
-            dynobench::check_problem(&problem, &model, &a.problem.display().to_string())
-                .map_err(bad)?;
-            let (text, r) = dynobench::export(&problem, sim, &plan, &model).map_err(failed)?;
-            print_report(&r, &model);
-            text.into_bytes()
-        }
-    };
-    std::fs::write(&a.out, bytes).with_context(|| format!("writing {}", a.out.display()))?;
-    Ok(ExitCode::SUCCESS)
-}
-
-fn print_report(r: &dynobench::Report, model: &dynobench::Model) {
-    println!(
-        "dynobench: {} states, {} actions every {} s",
-        r.states,
-        r.states - 1,
-        model.dt
-    );
-    println!(
-        "largest one-step residual  {:e} (step {}; traj_tol {:e})",
-        r.max_residual.0,
-        r.max_residual.1,
-        dynobench::TRAJ_TOL
-    );
-    println!(
-        "goal distance              {:e} (goal_tol {:e})",
-        r.goal_distance,
-        dynobench::GOAL_TOL
-    );
-    println!("start distance             {:e}", r.start_distance);
-    println!(
-        "state bounds exceeded by   {:e} (max_vel {}, max_angular_vel {})",
-        r.x_bound_distance, model.max_vel, model.max_angular_vel
-    );
-    println!(
-        "action bounds exceeded by  {:e} ([0, {}])",
-        r.u_bound_distance, model.quad.max_f
-    );
-    if r.max_residual.0 > 0.5 * dynobench::TRAJ_TOL {
-        println!(
-            "note: the residual is near traj_tol; a faster plan than dynobench's Euler step resolves at {} s",
-            model.dt
-        );
+    let mut options = Options::default();
+    if let Some(m) = &a.model {
+        options.model = dynobench::Model::from_yaml(&read(m)?, m).map_err(|e| bad(e.join("\n")))?;
     }
-    println!(
-        "verdict                    {} at check_trajectory's default thresholds (collisions: see `check`)",
-        if r.accepted() {
-            "accepted"
-        } else {
-            "NOT accepted"
-        }
-    );
+    if let Some(p) = &a.log {
+        options.steps = step_log(p)?;
+    }
+    let format = a.format.into();
+    if format == quadplan_export::Format::Dynobench {
+        // Checked here too, to name the problem file in the message.
+        dynobench::check_problem(&problem, &options.model, &a.problem.display().to_string())
+            .map_err(bad)?;
+    }
+    let out = quadplan_export::export(format, &problem, sim.as_ref(), &plan, &options)
+        .map_err(|e| bad(format!("{}: {e:#}", a.plan.display())))?;
+    for line in &out.report {
+        println!("{line}");
+    }
+    std::fs::write(&a.out, &out.bytes).with_context(|| format!("writing {}", a.out.display()))?;
+    Ok(ExitCode::SUCCESS)
 }

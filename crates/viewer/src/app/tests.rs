@@ -139,3 +139,52 @@ fn choosing_a_scene_file_loads_its_meshes_and_a_missing_one_changes_nothing() {
     assert_eq!(a.problem().source.file.as_deref(), Some(obj.as_path()));
     assert_eq!(a.shared.doc.rev, rev);
 }
+
+#[test]
+fn save_plan_as_writes_what_quadplan_cli_export_writes_and_refuses_with_the_reason() {
+    let dir = std::env::temp_dir().join(format!("quadplan-viewer-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut a = app();
+    let hover = a.shared.doc.problem.quadrotor.hover_actuator();
+    let plan = Plan::from_segments(vec![quadplan_core::Segment {
+        start: a.shared.doc.problem.start,
+        actuators: quadplan_core::Actuators::uniform(hover),
+        duration: 1.0,
+    }]);
+    a.show_plan("test".into(), plan.clone(), None, OnArrival::Keep);
+    assert!(a.wait_for_samples(std::time::Duration::from_secs(30)));
+
+    let px4 = dir.join("flight.csv");
+    a.file_chosen(FileRequest::ExportPlan(quadplan_export::Format::Px4), &px4);
+    let (m, err) = a.message().unwrap();
+    assert!(!err && m.contains("px4: 51 setpoints at 50 Hz"), "{m}");
+    let sim = quadplan_builtin::builtin_registry()
+        .simulator("rk45", &Default::default())
+        .unwrap();
+    let expected = quadplan_export::export(
+        quadplan_export::Format::Px4,
+        a.problem(),
+        sim.as_ref(),
+        &plan,
+        &Default::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        std::fs::read(&px4).unwrap(),
+        expected.bytes,
+        "as the CLI writes it"
+    );
+
+    let yaml = dir.join("result.yaml");
+    a.file_chosen(
+        FileRequest::ExportPlan(quadplan_export::Format::Dynobench),
+        &yaml,
+    );
+    let (m, err) = a.message().unwrap();
+    assert!(
+        err && m.contains("not a problem imported from dynobench"),
+        "{m}"
+    );
+    assert!(!yaml.exists(), "nothing written");
+    std::fs::remove_dir_all(&dir).ok();
+}

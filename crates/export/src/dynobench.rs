@@ -2,7 +2,7 @@
 //! (quimortiz/dynobench) reads, for a problem written by `quadplan-cli
 //! import dynobench`.
 //!
-//! It inverts the importer's mapping (see `crate::import`): dynobench's X
+//! It inverts the importer's mapping (see [`import`]): dynobench's X
 //! quadrotor is our + turned 45° about body z, so its attitude is ours
 //! turned back (`R_theirs = R_ours · Rz(π/4)ᵀ`), its body rates are ours
 //! turned forward, and its motors 1, 2, 3, 4 are our rotors 2, 3, 4, 1.
@@ -21,8 +21,10 @@
 //! and the bounds, against `check_trajectory`'s default thresholds.
 
 use super::flight::{self, Tail};
-use crate::import::Quad3dModel;
+pub mod import;
+
 use anyhow::{Result, anyhow};
+use import::Quad3dModel;
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 use quadplan_core::math::world_from_body;
 use quadplan_core::{Actuators, Plan, Problem, Simulator, State};
@@ -286,6 +288,52 @@ impl Report {
     }
 }
 
+/// What `r` says, as `quadplan-cli export dynobench` prints it: the
+/// counts, each of `check_trajectory`'s measures beside its threshold, and
+/// the verdict at its default thresholds.
+pub fn report_lines(r: &Report, model: &Model) -> Vec<String> {
+    let mut lines = vec![
+        format!(
+            "dynobench: {} states, {} actions every {} s",
+            r.states,
+            r.states - 1,
+            model.dt
+        ),
+        format!(
+            "largest one-step residual  {:e} (step {}; traj_tol {:e})",
+            r.max_residual.0, r.max_residual.1, TRAJ_TOL
+        ),
+        format!(
+            "goal distance              {:e} (goal_tol {:e})",
+            r.goal_distance, GOAL_TOL
+        ),
+        format!("start distance             {:e}", r.start_distance),
+        format!(
+            "state bounds exceeded by   {:e} (max_vel {}, max_angular_vel {})",
+            r.x_bound_distance, model.max_vel, model.max_angular_vel
+        ),
+        format!(
+            "action bounds exceeded by  {:e} ([0, {}])",
+            r.u_bound_distance, model.quad.max_f
+        ),
+    ];
+    if r.max_residual.0 > 0.5 * TRAJ_TOL {
+        lines.push(format!(
+            "note: the residual is near traj_tol; a faster plan than dynobench's Euler step resolves at {} s",
+            model.dt
+        ));
+    }
+    lines.push(format!(
+        "verdict                    {} at check_trajectory's default thresholds (collisions: see `check`)",
+        if r.accepted() {
+            "accepted"
+        } else {
+            "NOT accepted"
+        }
+    ));
+    lines
+}
+
 /// The time-average of the plan's actuators over `[a, b]`, hover after
 /// the plan's end.
 fn average_actuators(plan: &Plan, hover: f64, a: f64, b: f64) -> [f64; 4] {
@@ -421,7 +469,7 @@ mod tests {
             ang_vel_in_body: Vec3::new(0.7, 0.1, -0.3),
         };
         let x = their_state(&s);
-        let back = crate::import::convert_state(&x).unwrap();
+        let back = super::import::convert_state(&x).unwrap();
         for (a, b) in back.iter().zip(s.to_array()) {
             assert!((a - b).abs() < 1e-12, "{back:?} vs {:?}", s.to_array());
         }
