@@ -827,24 +827,24 @@ fn check_params(input: &[u8]) -> Result<String, String> {
 }
 
 /// Builds the module's settings from accepted values, as a run does first:
-/// a planner's settings (and the sampling planners' cross-checks), a
-/// simulator, which then simulates a short segment.
+/// a planner's settings (the generated `from_params` must accept what
+/// validated; the planner's own check, across parameters too, may still
+/// refuse), a simulator, which then simulates a short segment.
 fn use_params(module: &str, values: &ParamValues) -> Result<(), String> {
     use quadplan_planner::{GlobalLocalSettings, RrtSqpSettings, SamplingSettings, SstSettings};
     let registry = quadplan_builtin::builtin_registry();
+    fn accepted<T>(read: Result<T, Vec<quadplan_core::ParamError>>) -> Result<(), String> {
+        read.map(drop)
+            .map_err(|e| format!("validated values, but from_params refused: {e:?}"))
+    }
+    if let Some(planner) = registry.planner(module) {
+        let _ = planner.check_params(values);
+    }
     match module {
-        "global-local" => {
-            let _ = GlobalLocalSettings::from_params(values);
-        }
-        "rrt" => {
-            let _ = SamplingSettings::from_params(values).cross_check();
-        }
-        "sst" => {
-            let _ = SstSettings::from_params(values);
-        }
-        "rrt+sqp" => {
-            let _ = RrtSqpSettings::from_params(values);
-        }
+        "global-local" => accepted(GlobalLocalSettings::from_params(values))?,
+        "rrt" => accepted(SamplingSettings::from_params(values))?,
+        "sst" => accepted(SstSettings::from_params(values))?,
+        "rrt+sqp" => accepted(RrtSqpSettings::from_params(values))?,
         sim if registry.simulator_info(sim).is_some() => {
             let sim = registry
                 .simulator(sim, values)

@@ -15,7 +15,7 @@
 //! (that is `QUADPLAN_UPDATE_PLAN_HASHES=1 cargo test --locked -p
 //! quadplan-tests --test golden_plans`).
 
-use quadplan_core::{CancelToken, ParamValues, PlanOutcome, load_problem};
+use quadplan_core::{CancelToken, ParamValues, PlanOutcome, Termination, load_problem};
 use quadplan_tests::demo_problems;
 use std::path::PathBuf;
 
@@ -76,7 +76,6 @@ fn run(problem: &str, planner: &str, seed: u64, budget: &[(&str, f64)]) -> Strin
         .expect("rk45");
     let mut params = ParamValues::default();
     params.set("seed", seed as f64);
-    params.set("time_limit", TIME_LIMIT_SECS);
     for (k, v) in budget {
         params.set(k, *v);
     }
@@ -87,7 +86,7 @@ fn run(problem: &str, planner: &str, seed: u64, budget: &[(&str, f64)]) -> Strin
             &p,
             sim.as_ref(),
             &params,
-            &CancelToken::new(),
+            &Termination::with_time_limit(CancelToken::new(), TIME_LIMIT_SECS),
             &mut Vec::new(),
         )
         .unwrap_or_else(|e| panic!("{problem} {planner} {seed}: {e}"));

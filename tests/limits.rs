@@ -7,7 +7,7 @@ use quadplan_core::math::Vec3;
 use quadplan_core::motion::Unproved;
 use quadplan_core::{
     Actuators, CancelToken, Limited, Limits, ParamValues, Plan, Problem, Quadrotor, Segment, State,
-    load_problem,
+    Termination, load_problem,
 };
 use quadplan_sim::Rk45Simulator;
 use std::path::Path;
@@ -175,8 +175,9 @@ fn limited_wall() -> Problem {
     p
 }
 
-/// Runs `planner` on `problem` and returns its plan, checked.
-fn plan_of(planner: &str, problem: &Problem, params: &[(&str, f64)]) -> Option<Plan> {
+/// Runs `planner` on `problem` with `params` within `secs` and returns
+/// its plan, checked.
+fn plan_of(planner: &str, problem: &Problem, params: &[(&str, f64)], secs: f64) -> Option<Plan> {
     let registry = quadplan_builtin::builtin_registry();
     let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
     let mut values = ParamValues::default();
@@ -190,7 +191,7 @@ fn plan_of(planner: &str, problem: &Problem, params: &[(&str, f64)]) -> Option<P
             problem,
             sim.as_ref(),
             &values,
-            &CancelToken::new(),
+            &Termination::with_time_limit(CancelToken::new(), secs),
             &mut Vec::new(),
         )
         .unwrap_or_else(|e| panic!("{planner}: {e}"))
@@ -214,7 +215,7 @@ fn holds_every_limit(problem: &Problem, plan: &Plan, who: &str) {
 fn the_sampling_planners_never_return_a_plan_that_breaks_a_limit() {
     let p = limited_wall();
     for planner in ["rrt", "sst"] {
-        let plan = plan_of(planner, &p, &[("seed", 1.0), ("time_limit", 1.0)]);
+        let plan = plan_of(planner, &p, &[("seed", 1.0)], 1.0);
         let plan = plan.unwrap_or_else(|| panic!("{planner} returns its best branch"));
         assert!(!plan.segments.is_empty(), "{planner}");
         holds_every_limit(&p, &plan, planner);
@@ -224,7 +225,7 @@ fn the_sampling_planners_never_return_a_plan_that_breaks_a_limit() {
 #[test]
 fn rrt_sqp_holds_every_limit_through_its_local_search() {
     let p = limited_wall();
-    let plan = plan_of("rrt+sqp", &p, &[("seed", 1.0), ("time_limit", 10.0)]);
+    let plan = plan_of("rrt+sqp", &p, &[("seed", 1.0)], 10.0);
     let plan = plan.expect("a plan");
     holds_every_limit(&p, &plan, "rrt+sqp");
 }
@@ -232,7 +233,7 @@ fn rrt_sqp_holds_every_limit_through_its_local_search() {
 #[test]
 fn global_local_solves_the_wall_under_limits_and_check_certifies_every_one() {
     let p = limited_wall();
-    let plan = plan_of("global-local", &p, &[("seed", 1.0), ("time_limit", 30.0)]).expect("a plan");
+    let plan = plan_of("global-local", &p, &[("seed", 1.0)], 30.0).expect("a plan");
     let c = check_plan(&p, &Rk45Simulator::default(), &plan).unwrap();
     assert!(
         c.passes(1e-6),

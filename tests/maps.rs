@@ -10,7 +10,9 @@ use parry3d_f64::query;
 use parry3d_f64::shape::{Ball, Cuboid, Shape, Triangle};
 use quadplan_core::maps;
 use quadplan_core::scene::body_shape;
-use quadplan_core::{CancelToken, ObstacleShape, ParamValues, Plan, Problem, load_problem};
+use quadplan_core::{
+    CancelToken, ObstacleShape, ParamValues, Plan, Problem, Termination, load_problem,
+};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -132,13 +134,12 @@ fn plan(problem: &Problem) -> Plan {
     let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
     let mut params = ParamValues::default();
     params.set("seed", 0.0);
-    params.set("time_limit", 30.0);
     let outcome = planner
         .solve(
             problem,
             sim.as_ref(),
             &params,
-            &CancelToken::new(),
+            &Termination::with_time_limit(CancelToken::new(), 30.0),
             &mut Vec::new(),
         )
         .unwrap();

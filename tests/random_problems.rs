@@ -10,7 +10,7 @@ use proptest::test_runner::{Config, RngSeed};
 use quadplan_core::math::Vec3;
 use quadplan_core::{
     Bounds, CancelToken, CollisionShape, ParamValues, Plan, PlanStatus, Planner, Problem,
-    Quadrotor, Simulator, State,
+    Quadrotor, Simulator, State, Termination,
 };
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::{Duration, Instant};
@@ -191,7 +191,6 @@ fn run(planner: &dyn Planner, problem: &Problem, sim: &dyn Simulator, seed: u64,
         TIME_LIMIT
     };
     for (name, v) in [
-        ("time_limit", limit),
         ("seed", seed as f64),
         ("threads", 1.0),
         ("tolerance", TOLERANCE),
@@ -203,7 +202,8 @@ fn run(planner: &dyn Planner, problem: &Problem, sim: &dyn Simulator, seed: u64,
     let name = planner.name();
     let t0 = Instant::now();
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        planner.solve(problem, sim, &params, &CancelToken::new(), &mut Vec::new())
+        let stop = Termination::with_time_limit(CancelToken::new(), limit);
+        planner.solve(problem, sim, &params, &stop, &mut Vec::new())
     }))
     .unwrap_or_else(|_| panic!("{name} panicked on\n{}", problem.to_toml()));
     let took = t0.elapsed();

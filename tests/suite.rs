@@ -5,18 +5,21 @@
 //! likewise the six dynobench quadrotor problems.
 
 use quadplan_core::check::check_plan;
-use quadplan_core::{CancelToken, ParamValues, Problem, load_problem};
+use quadplan_core::{CancelToken, ParamValues, Problem, Termination, load_problem};
 use quadplan_tests::{demo_problems, dynobench_problems};
 
 /// global-local is deterministic for a run its time limit does not cut:
-/// these runs end solved (or on their rounds), and the limit only guards
-/// a loaded machine, so what they test does not depend on the clock.
+/// these runs end solved (or on their rounds), and the limit
+/// ([`GUARD_SECS`]) only guards a loaded machine, so what they test does
+/// not depend on the clock.
 fn params(seed: u64) -> ParamValues {
     let mut v = ParamValues::default();
     v.set("seed", seed as f64);
-    v.set("time_limit", 600.0);
     v
 }
+
+/// The time limit of every run here, s.
+const GUARD_SECS: f64 = 600.0;
 
 #[test]
 fn the_suite_has_at_least_six_problems_each_saying_what_it_tests() {
@@ -61,7 +64,7 @@ fn solve_and_check(problem: &Problem, name: &str, seed: u64) {
             problem,
             sim.as_ref(),
             &params(seed),
-            &CancelToken::new(),
+            &Termination::with_time_limit(CancelToken::new(), GUARD_SECS),
             &mut Vec::new(),
         )
         .unwrap_or_else(|e| panic!("{name} seed {seed}: {e}"));

@@ -12,7 +12,7 @@
 //! ```
 
 use quadplan_core::check::check_plan;
-use quadplan_core::{CancelToken, ObstacleShape, ParamValues, load_problem};
+use quadplan_core::{CancelToken, ObstacleShape, ParamValues, Termination, load_problem};
 use std::io::Write;
 use std::time::Instant;
 
@@ -102,14 +102,13 @@ fn main() {
     let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
     let mut params = ParamValues::default();
     params.set("seed", seed);
-    params.set("time_limit", 30.0);
     let t = Instant::now();
     let outcome = planner
         .solve(
             &problem,
             sim.as_ref(),
             &params,
-            &CancelToken::new(),
+            &Termination::with_time_limit(CancelToken::new(), 30.0),
             &mut Vec::new(),
         )
         .expect("the planner runs");

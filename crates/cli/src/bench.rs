@@ -11,9 +11,9 @@ use quadplan_core::check::check_plan;
 use quadplan_core::plan::PlanSample;
 use quadplan_core::simulator::Sensitivities;
 use quadplan_core::{
-    CancelToken, ParamDescriptor, ParamValues, Plan, PlanOutcome, PlanStatus, Planner,
-    PlannerError, Problem, Quadrotor, Registry, Segment, SimError, Simulator, State, StepEvent,
-    StepKind, load_problem,
+    CancelToken, ParamValues, Plan, PlanOutcome, PlanStatus, Planner, PlannerError, Problem,
+    Quadrotor, Registry, Segment, SimError, Simulator, State, StepEvent, StepKind, Termination,
+    load_problem,
 };
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -140,8 +140,10 @@ pub fn run(registry: &Registry, o: &BenchOptions) -> Result<ExitCode> {
 }
 
 /// The problems (named by file stem) and their OMPL setup blocks, after
-/// checking the problems, planners, `--param`s, simulators and time limit:
-/// every error at once.
+/// checking the problems, planners, simulators and time limit, and each
+/// planner's parameter values as its runs will have them (the `--param`s,
+/// seed, tolerance and threads, checked by the planner as `plan` checks
+/// them): every error at once, before any run.
 type Problems = (Vec<(String, Problem)>, BTreeMap<String, String>);
 
 /// Loads the problems and checks every option; see [`Problems`].
@@ -166,9 +168,15 @@ fn validate(registry: &Registry, o: &BenchOptions) -> Result<Problems> {
         match registry.planner(name) {
             None => errors.push(format!("--planners: unknown planner {name:?}")),
             Some(p) => {
-                if let Err(list) = crate::plan::parse_params(&o.params, &p.parameters()) {
-                    errors.extend(list.into_iter().map(|e| format!("{name}: {e}")));
-                }
+                let list = match crate::plan::parse_params(&o.params, p.as_ref()) {
+                    Err(list) => list,
+                    // The last seed: the largest value a run sets.
+                    Ok(_) => {
+                        let values = planner_values(p.as_ref(), o, o.seeds.saturating_sub(1));
+                        crate::plan::param_errors(p.as_ref(), &values)
+                    }
+                };
+                errors.extend(list.into_iter().map(|e| format!("{name}: {e}")));
             }
         }
     }
@@ -177,12 +185,7 @@ fn validate(registry: &Registry, o: &BenchOptions) -> Result<Problems> {
             errors.push(format!("--simulators: unknown simulator {name:?}"));
         }
     }
-    if !(o.time_limit.is_finite() && o.time_limit > 0.0) {
-        errors.push(format!(
-            "--time-limit {}: must be a positive number",
-            o.time_limit
-        ));
-    }
+    errors.extend(crate::plan::time_limit_error(o.time_limit));
     if !errors.is_empty() {
         return Err(bad(errors.join("\n")));
     }
@@ -234,14 +237,16 @@ fn progress_bar(o: &BenchOptions, len: usize) -> ProgressBar {
     bar
 }
 
-/// The parameter values of a run: `--param`s, then the seed, time limit,
-/// tolerance and threads for a planner that has them.
-fn planner_values(descriptors: &[ParamDescriptor], o: &BenchOptions, seed: u64) -> ParamValues {
-    let mut values = crate::plan::parse_params(&o.params, descriptors).expect("validated");
+/// The parameter values of a run: `--param`s (parsed; an unparsable one
+/// is left out, and [`validate`] refused it before any run), then the
+/// seed, tolerance and threads for a planner that has them. The time limit
+/// is not a parameter: each run's [`Termination`] holds it.
+fn planner_values(planner: &dyn Planner, o: &BenchOptions, seed: u64) -> ParamValues {
+    let mut values = crate::plan::parse_params(&o.params, planner).unwrap_or_default();
+    let descriptors = planner.parameters();
     let has = |n: &str| descriptors.iter().any(|d| d.name == n);
     for (k, v) in [
         ("seed", seed as f64),
-        ("time_limit", o.time_limit),
         ("tolerance", o.tolerance),
         ("threads", o.threads as f64),
     ] {
@@ -281,7 +286,7 @@ fn common_properties(
             continue;
         };
         let descriptors = planner.parameters();
-        let values = planner_values(&descriptors, o, 0);
+        let values = planner_values(planner.as_ref(), o, 0);
         for simulator in &o.simulators {
             let mut common: Vec<(String, String)> = descriptors
                 .iter()
@@ -329,7 +334,7 @@ fn run_one(
             .expect("validated"),
         calls: calls.clone(),
     };
-    let values = planner_values(&planner.parameters(), o, job.seed);
+    let values = planner_values(planner.as_ref(), o, job.seed);
     let mut row = RunResult {
         planner: job.planner.clone(),
         simulator: job.simulator.clone(),
@@ -387,9 +392,10 @@ fn run_one(
 /// panic that ended it.
 type Solved = std::thread::Result<(Result<PlanOutcome, PlannerError>, Vec<StepEvent>)>;
 
-/// Runs the planner on its own thread (a panic is caught, not spread):
-/// waits 1.5 × the time limit + 5 s, then cancels and waits 5 s more
-/// before calling it hung (the `Err`).
+/// Runs the planner on its own thread (a panic is caught, not spread),
+/// handed the time limit and a cancel token as its [`Termination`]: waits
+/// 1.5 × the time limit + 5 s, then cancels and waits 5 s more before
+/// calling it hung (the `Err`).
 fn solve_in_thread(
     job: &Job,
     planner: Arc<dyn Planner>,
@@ -407,7 +413,8 @@ fn solve_in_thread(
             .spawn(move || {
                 let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                     let mut events: Vec<StepEvent> = Vec::new();
-                    let out = planner.solve(&problem, &sim, &values, &cancel, &mut events);
+                    let stop = Termination::with_time_limit(cancel, time_limit);
+                    let out = planner.solve(&problem, &sim, &values, &stop, &mut events);
                     (out, events)
                 }));
                 let _ = tx.send(result);
@@ -469,6 +476,12 @@ fn fill_check(
             && c.limit_samples == 0
             && c.certificate.certified()
             && v.start.max(v.max_joint()) <= tolerance;
+        // A goal-region planner's plan is never within the exact goal's
+        // tolerance: its time to a solution is its time to this plan, the
+        // first that reached its region.
+        if row.success && status == PlanStatus::GoalRegion && row.solved_secs.is_none() {
+            row.solved_secs = row.first_plan_secs;
+        }
     }
 }
 

@@ -10,7 +10,7 @@
 use crate::bad_input::bad;
 use anyhow::{Context, Result};
 use quadplan_core::{
-    CancelToken, ParamValues, Planner, Problem, Registry, Simulator, load_problem,
+    CancelToken, ParamValues, Planner, Problem, Registry, Simulator, Termination, load_problem,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -164,7 +164,6 @@ fn lateness(
     for (problem_name, problem) in problems {
         for seed in 0..o.seeds {
             let mut values = ParamValues::default();
-            values.set("time_limit", limit);
             if has("seed") {
                 values.set("seed", seed as f64);
             }
@@ -172,7 +171,8 @@ fn lateness(
                 values.set("threads", o.threads as f64);
             }
             let t = Instant::now();
-            let outcome = planner.solve(problem, sim, &values, &CancelToken::new(), &mut |_| {});
+            let stop = Termination::with_time_limit(CancelToken::new(), limit);
+            let outcome = planner.solve(problem, sim, &values, &stop, &mut |_| {});
             let wall = t.elapsed().as_secs_f64();
             runs += 1;
             match outcome {

@@ -4,8 +4,8 @@ use crate::bad_input::{bad, build_simulator};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use quadplan_core::{
-    CancelToken, ParamDescriptor, ParamValues, PlanOutcome, PlanStatus, Registry, StepEvent,
-    load_problem,
+    CancelToken, DEFAULT_TIME_LIMIT_SECS, ParamValues, PlanOutcome, PlanStatus, Planner,
+    PlannerError, Registry, StepEvent, Termination, load_problem,
 };
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -24,7 +24,7 @@ pub struct PlanOptions {
     /// Seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Wall-clock limit, s.
+    /// Wall-clock limit of the run, s (default 10).
     #[arg(long = "time-limit")]
     pub time_limit: Option<f64>,
     /// Largest allowed gap (max norm over the 12 state variables).
@@ -47,18 +47,35 @@ pub struct PlanOptions {
     pub quiet: bool,
 }
 
-/// Parses `NAME=VALUE` pairs against `descriptors`; every error at once.
-pub fn parse_params(
-    pairs: &[String],
-    descriptors: &[quadplan_core::ParamDescriptor],
-) -> Result<ParamValues, Vec<String>> {
-    ParamValues::parse_assignments(pairs, descriptors).map_err(|errors| {
+/// Parameters that were renamed: (old name, new name). A `--param` with
+/// the old name, for a planner that has the new one, says so.
+const RENAMED: [(&str, &str); 1] = [("max_iterations", "max_rounds")];
+
+/// Parses `NAME=VALUE` pairs against `planner`'s parameters; every error
+/// at once. The run's time is not a parameter: `--param time_limit=…`
+/// says to use `--time-limit`.
+pub fn parse_params(pairs: &[String], planner: &dyn Planner) -> Result<ParamValues, Vec<String>> {
+    let descriptors = planner.parameters();
+    let has = |n: &str| descriptors.iter().any(|d| d.name == n);
+    ParamValues::parse_assignments(pairs, &descriptors).map_err(|errors| {
         errors
             .into_iter()
             .map(|e| {
-                let unknown = !descriptors.iter().any(|d| d.name == e.name)
-                    && e.message.starts_with("unknown parameter");
-                if unknown {
+                let unknown = !has(&e.name) && e.message.starts_with("unknown parameter");
+                let renamed = RENAMED
+                    .iter()
+                    .find(|(old, new)| e.name == *old && has(new) && !has(old));
+                if unknown && e.name == "time_limit" {
+                    format!(
+                        "--param time_limit: time_limit is not a parameter of {}; use --time-limit",
+                        planner.name()
+                    )
+                } else if let (true, Some((old, new))) = (unknown, renamed) {
+                    format!(
+                        "--param {old}: {} has no parameter {old:?}; it was renamed {new:?}",
+                        planner.name()
+                    )
+                } else if unknown {
                     format!("--param: {} (see `quadplan-cli list`)", e.message)
                 } else {
                     format!("--param {}", e.message)
@@ -66,6 +83,24 @@ pub fn parse_params(
             })
             .collect()
     })
+}
+
+/// Every error of `values` for `planner`, one line each, as
+/// [`Planner::check_params`] finds them: each value against its range,
+/// and the checks across parameters (`min_duration ≤ max_duration`).
+/// `plan` and `bench` both ask it before they run.
+pub fn param_errors(planner: &dyn Planner, values: &ParamValues) -> Vec<String> {
+    match planner.check_params(values) {
+        Ok(()) => Vec::new(),
+        Err(PlannerError::Params(list)) => list.into_iter().map(|e| e.message).collect(),
+        Err(e) => vec![e.to_string()],
+    }
+}
+
+/// The error of a time limit that is not a positive number of seconds.
+pub fn time_limit_error(secs: f64) -> Option<String> {
+    (!(secs.is_finite() && secs > 0.0))
+        .then(|| format!("--time-limit {secs}: must be a positive number of seconds"))
 }
 
 /// `plan`: checks the options, runs the planner with the step log and
@@ -82,7 +117,8 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         ))
     })?;
     let sim = build_simulator(registry, &o.simulator)?;
-    let values = planner_values(&planner.parameters(), o)?;
+    let values = planner_values(planner.as_ref(), o)?;
+    let time_limit = o.time_limit.unwrap_or(DEFAULT_TIME_LIMIT_SECS);
     let mut log = match &o.log {
         Some(path) => Some(std::io::BufWriter::new(
             std::fs::File::create(path)
@@ -104,12 +140,15 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         }
     };
     // Ctrl-C stops the run; the planner returns its best candidate, which
-    // is written as usual. (A handler can be set once per process.)
+    // is written as usual. (A handler can be set once per process.) The
+    // time limit and Ctrl-C are the run's termination, which the planner
+    // is handed.
     let cancel = CancelToken::new();
     let on_interrupt = cancel.clone();
     let _ = ctrlc::set_handler(move || on_interrupt.cancel());
+    let stop = Termination::with_time_limit(cancel.clone(), time_limit);
     let outcome = planner
-        .solve(&problem, sim.as_ref(), &values, &cancel, &mut sink)
+        .solve(&problem, sim.as_ref(), &values, &stop, &mut sink)
         .map_err(|e| bad(format!("{}: {e}", problem_path.display())))?;
     bar.finish_and_clear();
     if let Some(err) = log_error {
@@ -143,16 +182,17 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
     })
 }
 
-/// The planner's parameter values: the `--param`s, then `--seed`,
-/// `--time-limit`, `--threads` (an error for a planner without them) and
-/// the tolerance (where the planner has one), validated; every error at
-/// once.
-fn planner_values(descriptors: &[ParamDescriptor], o: &PlanOptions) -> Result<ParamValues> {
+/// The planner's parameter values: the `--param`s, then `--seed` and
+/// `--threads` (an error for a planner without them) and the tolerance
+/// (where the planner has one), checked by the planner
+/// ([`param_errors`]), and `--time-limit` checked; every error at once.
+fn planner_values(planner: &dyn Planner, o: &PlanOptions) -> Result<ParamValues> {
     let mut errors = Vec::new();
-    let mut values = parse_params(&o.params, descriptors).unwrap_or_else(|e| {
+    let mut values = parse_params(&o.params, planner).unwrap_or_else(|e| {
         errors.extend(e);
         ParamValues::default()
     });
+    let descriptors = planner.parameters();
     let has = |n: &str| descriptors.iter().any(|d| d.name == n);
     let mut flag = |name: &str, flag: &str, v: Option<f64>| {
         if let Some(v) = v {
@@ -167,16 +207,14 @@ fn planner_values(descriptors: &[ParamDescriptor], o: &PlanOptions) -> Result<Pa
         }
     };
     flag("seed", "--seed", o.seed.map(|s| s as f64));
-    flag("time_limit", "--time-limit", o.time_limit);
     flag("threads", "--threads", o.threads.map(|t| t as f64));
     // Planners with a goal region instead of a tolerance (rrt, sst) ignore
     // it; the plan's gaps are still reported against it.
     if has("tolerance") {
         values.set("tolerance", o.tolerance);
     }
-    if let Err(list) = values.validate(descriptors) {
-        errors.extend(list.into_iter().map(|e| e.message));
-    }
+    errors.extend(o.time_limit.and_then(time_limit_error));
+    errors.extend(param_errors(planner, &values));
     if !errors.is_empty() {
         return Err(bad(errors.join("\n")));
     }

@@ -198,6 +198,99 @@ fn unknown_and_out_of_range_parameters_are_all_listed_with_exit_2() {
     );
 }
 
+/// The run's time is the caller's, not a planner parameter: `--param
+/// time_limit=…` says to use `--time-limit`, for every planner; and
+/// global-local's renamed `max_iterations` says what it is now.
+#[test]
+fn a_time_limit_param_points_to_the_time_limit_option() {
+    for planner in ["global-local", "rrt", "sst", "rrt+sqp"] {
+        let o = cli(&[
+            "plan",
+            &asset("wall.toml"),
+            "--quiet",
+            "--planner",
+            planner,
+            "--param",
+            "time_limit=5",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{planner}");
+        let e = stderr(&o);
+        let want = format!(
+            "--param time_limit: time_limit is not a parameter of {planner}; use --time-limit"
+        );
+        assert!(e.contains(&want), "{planner}: {e}");
+    }
+    let o = cli(&[
+        "plan",
+        &asset("wall.toml"),
+        "--quiet",
+        "--param",
+        "max_iterations=3",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("it was renamed \"max_rounds\""), "{e}");
+    let o = cli(&["plan", &asset("wall.toml"), "--quiet", "--time-limit", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--time-limit 0: must be a positive number"));
+}
+
+/// `bench` checks every planner's parameters as its runs will have them
+/// before the first run, with the error `plan` gives (exit 2): a value out
+/// of range set by an option (`--threads`), and a check across parameters
+/// (`min_duration ≤ max_duration`); nothing is run or written.
+#[test]
+fn bench_refuses_a_bad_parameter_before_any_run_as_plan_does() {
+    let cases: [(&str, &[&str], &str); 2] = [
+        (
+            "global-local",
+            &["--threads", "300"],
+            "threads = 300 is outside its range [0, 256]",
+        ),
+        (
+            "rrt",
+            &["--param", "min_duration=2", "--param", "max_duration=1"],
+            "min_duration = 2 is above max_duration = 1",
+        ),
+    ];
+    let wall_path = asset("wall.toml");
+    let wall = wall_path.as_str();
+    for (planner, args, message) in cases {
+        let dir = tmp(&format!("bench-refused-{planner}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = dir.to_str().unwrap();
+        let mut bench = vec![
+            "bench",
+            wall,
+            "--planners",
+            planner,
+            "--seeds",
+            "1",
+            "--quiet",
+            "--out",
+            out,
+        ];
+        bench.extend_from_slice(args);
+        let o = cli(&bench);
+        assert_eq!(o.status.code(), Some(2), "{planner}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains(&format!("{planner}: {message}")),
+            "{planner}: {e}"
+        );
+        assert!(
+            !dir.exists(),
+            "{planner}: the bench ran and wrote {}",
+            dir.display()
+        );
+        let mut plan = vec!["plan", wall, "--quiet", "--planner", planner];
+        plan.extend_from_slice(args);
+        let o = cli(&plan);
+        assert_eq!(o.status.code(), Some(2), "{planner}");
+        assert!(stderr(&o).contains(message), "{planner}: {}", stderr(&o));
+    }
+}
+
 #[test]
 fn list_shows_every_module_with_parameters() {
     let o = cli(&["list"]);
@@ -455,6 +548,35 @@ fn bench_plots_the_convergence_of_the_median_run_of_each_problem() {
         assert!(svg.contains("largest gap") && svg.contains("SQP iteration"));
         assert!(svg.contains("median wall time of 3 runs"), "{problem}");
     }
+}
+
+/// A goal-region planner's success has a time: its first plan that
+/// reached the region (its plans are never within the exact goal's
+/// tolerance), in the CSV and in the summary's median.
+#[test]
+fn bench_times_a_goal_region_success_by_its_first_plan_in_the_region() {
+    let dir = tmp("bench-goal-region");
+    let o = cli(&[
+        "bench",
+        &asset("room.toml"),
+        "--planners",
+        "rrt",
+        "--seeds",
+        "1",
+        "--time-limit",
+        "60",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let csv = read(&dir.join("results.csv"));
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!((row[4], row[5]), ("GoalRegion", "true"), "{csv}");
+    assert!(!row[7].is_empty() && row[8] == row[7], "solved at its first plan: {csv}");
+    let summary = read(&dir.join("summary.md"));
+    let line = summary.lines().find(|l| l.contains("| rrt |")).unwrap();
+    assert!(line.contains("| 100% | ") && !line.contains("–"), "{line}");
 }
 
 /// Ctrl-C (SIGINT) stops `plan`: it writes the best candidate it has, says

@@ -54,15 +54,13 @@ pub use limits::{Limited, Limits};
 pub use motion::{Certificate, MotionValidator};
 pub use params::{ParamDescriptor, ParamError, ParamKind, ParamValues};
 pub use plan::{Plan, PlanSample, Segment};
-pub use planner::{
-    CancelToken, Capabilities, EventSink, PlanOutcome, PlanStatus, Planner, PlannerError,
-};
+pub use planner::{Capabilities, EventSink, PlanOutcome, PlanStatus, Planner, PlannerError};
 pub use problem::{LoadError, Problem, load_problem};
 pub use quadrotor::{Actuators, CollisionShape, Quadrotor};
 pub use registry::{ModuleInfo, Registry};
 pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene, Transform};
 pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;
-pub use termination::{Stop, Termination};
+pub use termination::{CancelToken, DEFAULT_TIME_LIMIT_SECS, Stop, Termination};
 pub use validity::ClearanceRule;
 pub use view::{Canvas, Color, Layer, View, ViewInput, ViewStyle};

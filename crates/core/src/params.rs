@@ -457,9 +457,13 @@ impl<T: ParamTable + Default> Nested<T> {
 ///   name the field's identifier (`stringify!`), each kind the field
 ///   type's ([`ParamValue`]: `f64` real; `u32`, `u64`, `usize` integer;
 ///   `bool` a flag);
-/// * `from_params(&ParamValues) -> Self`, each field read under the same
-///   name, missing values taking their defaults (write `omit from_params;`
-///   after the struct to write a checked one by hand beside it);
+/// * `from_params(&ParamValues) -> Result<Self, Vec<ParamError>>`: every
+///   value checked against its descriptor first ([`ParamValues::validate`]:
+///   a value outside its declared range is an error naming the parameter,
+///   the value and the range; an unknown name gets the nearest valid one),
+///   every error at once; then each field read under its name, missing
+///   values taking their defaults (write `omit from_params;` after the
+///   struct to write one by hand beside it);
 /// * `to_params(&self) -> ParamValues` and `described(&self)` (the
 ///   descriptors with these settings as defaults, for display);
 /// * [`ParamTable`], so that the struct can be nested in another table.
@@ -497,9 +501,9 @@ impl<T: ParamTable + Default> Nested<T> {
 ///             default: 0, range: [0, u64::from(u32::MAX)],
 ///             about: "Seed of the random stream.",
 ///         },
-///         pub time_limit: f64 {
+///         pub horizon: f64 {
 ///             default: 10.0, range: [0.001, 1e6], unit: "s",
-///             about: "Wall-clock limit of the run.",
+///             about: "How far ahead to plan.",
 ///         },
 ///         pub step_secs: f64 {
 ///             name: step, default: 0.01, range: [1e-5, 0.5], unit: "s",
@@ -527,23 +531,28 @@ impl<T: ParamTable + Default> Nested<T> {
 ///
 /// let d = DemoSettings::parameters();
 /// let names: Vec<&str> = d.iter().map(|d| d.name.as_str()).collect();
-/// assert_eq!(names, ["seed", "time_limit", "step", "fast"]);
+/// assert_eq!(names, ["seed", "horizon", "step", "fast"]);
 /// assert_eq!((d[1].unit.as_str(), d[1].default, d[1].max), ("s", 10.0, 1e6));
 /// assert_eq!((d[3].kind, d[3].min, d[3].max), (ParamKind::Bool, 0.0, 1.0));
 ///
 /// let mut v = ParamValues::default();
 /// v.set("seed", 7.0).set("step", 0.02).set("fast", 0.0);
-/// let s = DemoSettings::from_params(&v);
+/// let s = DemoSettings::from_params(&v).unwrap();
 /// assert_eq!((s.seed, s.step_secs, s.pair), (7, 0.02, Pair::Exact));
-/// assert_eq!(s.time_limit, DemoSettings::default().time_limit);
-/// assert_eq!(DemoSettings::from_params(&s.to_params()), s);
+/// assert_eq!(s.horizon, DemoSettings::default().horizon);
+/// assert_eq!(DemoSettings::from_params(&s.to_params()).unwrap(), s);
+///
+/// v.set("step", 2.0).set("sede", 1.0);
+/// let errors = DemoSettings::from_params(&v).unwrap_err();
+/// assert_eq!(errors[0].message, "unknown parameter \"sede\"; did you mean \"seed\"?");
+/// assert_eq!(errors[1].message, "step = 2 is outside its range [0.00001, 0.5]");
 ///
 /// let o = OuterSettings::parameters();
 /// assert_eq!(o[0].name, "inner_seed");
 /// assert_eq!(o.last().unwrap().name, "verbose");
 /// let mut v = ParamValues::default();
 /// v.set("inner_seed", 3.0).set("verbose", 1.0);
-/// let s = OuterSettings::from_params(&v);
+/// let s = OuterSettings::from_params(&v).unwrap();
 /// assert_eq!((s.inner.seed, s.verbose), (3, true));
 /// ```
 ///
@@ -690,10 +699,17 @@ macro_rules! settings_table {
     (@from_params $name:ident) => {
         #[allow(dead_code)] // As above: the interface of every table.
         impl $name {
-            /// Settings from (validated) parameter values; missing ones take
-            /// their defaults.
-            pub fn from_params(values: &$crate::params::ParamValues) -> Self {
-                <Self as $crate::params::ParamTable>::read_params(values, "")
+            /// Settings from parameter values, each checked against its
+            /// descriptor first (range, kind, known name): every error at
+            /// once, each naming the parameter, its value and its range.
+            /// Missing values take their defaults.
+            pub fn from_params(
+                values: &$crate::params::ParamValues,
+            ) -> ::core::result::Result<Self, ::std::vec::Vec<$crate::params::ParamError>> {
+                values.validate(&Self::parameters())?;
+                ::core::result::Result::Ok(
+                    <Self as $crate::params::ParamTable>::read_params(values, ""),
+                )
             }
         }
     };
@@ -724,7 +740,7 @@ mod tests {
     fn descriptors() -> Vec<ParamDescriptor> {
         vec![
             ParamDescriptor::real("tolerance", "Gap tolerance.", "", 1e-6, 1e-12, 1.0),
-            ParamDescriptor::integer("max_iterations", "Rounds.", 30, 1, 10_000),
+            ParamDescriptor::integer("max_rounds", "Rounds.", 30, 1, 10_000),
             ParamDescriptor::flag("verbose", "Talk.", false),
         ]
     }
@@ -733,7 +749,7 @@ mod tests {
     fn every_error_is_returned_not_just_the_first() {
         let mut v = ParamValues::default();
         v.set("tolerance", 5.0)
-            .set("max_iterations", 2.5)
+            .set("max_rounds", 2.5)
             .set("tolerence", 1.0);
         let errors = v.validate(&descriptors()).unwrap_err();
         assert_eq!(errors.len(), 3, "{errors:?}");
@@ -751,13 +767,12 @@ mod tests {
         let v = ParamValues::parse_assignments(&["tolerance=1e-3", " verbose = on"], &d).unwrap();
         assert_eq!(v.get(&d, "tolerance"), 1e-3);
         assert_eq!(v.get(&d, "verbose"), 1.0);
-        let e = ParamValues::parse_assignments(&["tolerence=1", "max_iterations=x", "nothing"], &d)
+        let e = ParamValues::parse_assignments(&["tolerence=1", "max_rounds=x", "nothing"], &d)
             .unwrap_err();
         assert_eq!(e.len(), 3, "{e:?}");
         assert!(e[0].message.contains("did you mean \"tolerance\""), "{e:?}");
         assert!(
-            e[1].message
-                .contains("max_iterations = \"x\" is not a number"),
+            e[1].message.contains("max_rounds = \"x\" is not a number"),
             "{e:?}"
         );
         assert!(
@@ -770,7 +785,7 @@ mod tests {
     fn defaults_fill_missing_values() {
         let d = descriptors();
         let v = ParamValues::default();
-        assert_eq!(v.get(&d, "max_iterations"), 30.0);
+        assert_eq!(v.get(&d, "max_rounds"), 30.0);
         assert!(ParamValues::defaults(&d).validate(&d).is_ok());
     }
 
@@ -835,7 +850,34 @@ mod tests {
         assert_eq!(<Outer as ParamTable>::read_params(&s.to_params(), ""), s);
         assert_eq!(
             Inner::from_params(&ParamValues::default()),
-            Inner::default()
+            Ok(Inner::default())
+        );
+    }
+
+    #[test]
+    fn generated_from_params_rejects_a_value_outside_its_range_naming_it() {
+        let mut v = ParamValues::default();
+        v.set("count", 10.0);
+        let errors = Inner::from_params(&v).unwrap_err();
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert_eq!(errors[0].name, "count");
+        assert_eq!(errors[0].message, "count = 10 is outside its range [1, 9]");
+        v.set("count", 0.0).set("on", 2.0).set("cuont", 1.0);
+        let errors = Inner::from_params(&v).unwrap_err();
+        let names: Vec<&str> = errors.iter().map(|e| e.name.as_str()).collect();
+        assert_eq!(names, ["count", "cuont", "on"], "every error at once");
+        assert!(
+            errors[1].message.contains("did you mean \"count\""),
+            "{errors:?}"
+        );
+        v.set("count", 9.0).set("on", 0.0);
+        v.0.remove("cuont");
+        assert_eq!(
+            Inner::from_params(&v),
+            Ok(Inner {
+                count: 9,
+                on: false
+            })
         );
     }
 

@@ -1,13 +1,18 @@
-//! The [`Planner`] trait, its status, cancellation and the event sink.
+//! The [`Planner`] trait, its status, its errors and the event sink.
+//!
+//! The caller owns a run's termination, as OMPL's callers pass a
+//! termination condition to `solve`: [`Planner::solve`] takes a
+//! [`Termination`] (the time limit and the cancel token together) that the
+//! CLI, the app or the bench builds, and no planner starts a clock of its
+//! own.
 
 use crate::event::StepEvent;
 use crate::params::{ParamDescriptor, ParamError, ParamValues};
 use crate::plan::Plan;
 use crate::problem::Problem;
 use crate::simulator::Simulator;
+use crate::termination::{Stop, Termination};
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How a planner run ended. The same words mean the same thing for every
 /// planner (OMPL's exact and approximate solutions):
@@ -122,22 +127,13 @@ pub enum PlannerError {
     Problem(Vec<String>),
 }
 
-/// Cancels a planner run from another thread. Cheap to clone.
-#[derive(Clone, Debug, Default)]
-pub struct CancelToken(Arc<AtomicBool>);
-
-impl CancelToken {
-    /// A token not yet cancelled.
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// Asks the run to stop; it returns its best candidate promptly.
-    pub fn cancel(&self) {
-        self.0.store(true, Ordering::Relaxed);
-    }
-    /// Whether [`Self::cancel`] was called.
-    pub fn is_cancelled(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
+impl Stop {
+    /// The status of a run this stopped before it had a plan.
+    pub fn status(self) -> PlanStatus {
+        match self {
+            Stop::Cancelled => PlanStatus::Cancelled,
+            Stop::TimeLimit => PlanStatus::TimeLimit,
+        }
     }
 }
 
@@ -169,15 +165,26 @@ pub trait Planner: Send + Sync {
     fn parameters(&self) -> Vec<ParamDescriptor>;
     /// What it can do.
     fn capabilities(&self) -> Capabilities;
-    /// Plans. Validates `params` and `problem` first and returns every error
-    /// at once; then streams events to `events` until done, out of time or
-    /// cancelled.
+    /// Checks `params` as [`Self::solve`] does before it plans: each value
+    /// against its descriptor (unknown names with the nearest valid one)
+    /// and any check across parameters; every error at once. Front ends
+    /// ask it before they start (the bench before its first run). The
+    /// default checks against [`Self::parameters`] only.
+    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
+        params
+            .validate(&self.parameters())
+            .map_err(PlannerError::Params)
+    }
+    /// Plans. Validates `params` (as [`Self::check_params`]) and `problem`
+    /// first and returns every error at once; then streams events to
+    /// `events` until done or `stop` fires (the caller's time limit or
+    /// cancel), returning its best candidate then.
     fn solve(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
         params: &ParamValues,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError>;
 }

@@ -5,12 +5,23 @@
 //! graph, each SQP iteration and its line search, the QP solver, the
 //! sampling planners' trees, `check`) asks [`Termination::should_stop`]
 //! often enough that a run returns within tens of milliseconds of its
-//! limit. The overshoot is measured by `quadplan-cli bench-termination`.
+//! limit. The overshoot is measured by `quadplan-cli bench overshoot`.
+//!
+//! The caller of [`Planner::solve`](crate::Planner::solve) builds it (the
+//! CLI from `--time-limit` and Ctrl-C, the app from its time limit and
+//! Stop, the bench from its time limit): a planner's time is not one of
+//! its parameters.
 
-use crate::planner::CancelToken;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// Why a [`Termination`] fired.
+/// The time limit of a run when its caller names none (`quadplan-cli
+/// plan` without `--time-limit`, the app's default), s.
+pub const DEFAULT_TIME_LIMIT_SECS: f64 = 10.0;
+
+/// Why a [`Termination`] fired (its status as a run's is
+/// [`Stop::status`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stop {
     /// [`CancelToken::cancel`] was called (the app's Stop, Ctrl-C).
@@ -19,13 +30,22 @@ pub enum Stop {
     TimeLimit,
 }
 
-impl Stop {
-    /// The status of a run this stopped before it had a plan.
-    pub fn status(self) -> crate::planner::PlanStatus {
-        match self {
-            Stop::Cancelled => crate::planner::PlanStatus::Cancelled,
-            Stop::TimeLimit => crate::planner::PlanStatus::TimeLimit,
-        }
+/// Cancels a planner run from another thread. Cheap to clone.
+#[derive(Clone, Debug, Default)]
+pub struct CancelToken(Arc<AtomicBool>);
+
+impl CancelToken {
+    /// A token not yet cancelled.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Asks the run to stop; it returns its best candidate promptly.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+    /// Whether [`Self::cancel`] was called.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
     }
 }
 

@@ -14,17 +14,18 @@
 //! `cargo bench -p quadplan-planner --bench local_iteration -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use quadplan_core::{Actuators, CancelToken, Problem, Segment, State};
+use quadplan_core::{Actuators, Problem, Segment, State, Termination};
 use quadplan_planner::local::{LocalSettings, LocalStatus, local_search};
 use quadplan_sim::Rk45Simulator;
 use std::hint::black_box;
 use std::path::Path;
-use std::time::{Duration, Instant};
 
 /// Distance between the candidate's segment starts, m.
 const SPACING: f64 = 0.12;
 /// Duration of each segment, s.
 const DURATION: f64 = 0.1;
+/// Clearance the local search keeps, m (the planners' default).
+const MARGIN: f64 = 0.05;
 
 /// An open scene with a floor, start and goal `segments · SPACING` apart.
 fn problem(segments: usize) -> Problem {
@@ -63,17 +64,19 @@ fn candidate(problem: &Problem, segments: usize) -> Vec<Segment> {
 
 fn bench(c: &mut Criterion) {
     let sim = Rk45Simulator::default();
-    let cancel = CancelToken::new();
+    let stop = Termination::never();
     let mut group = c.benchmark_group("local-search iteration");
     group.sample_size(10);
     for segments in [20, 40, 80, 160] {
         let problem = problem(segments);
         let guess = candidate(&problem, segments);
-        let mut settings = LocalSettings::new(Instant::now() + Duration::from_secs(1 << 30));
-        settings.max_iterations = 1;
-        settings.max_segments = 4 * segments;
+        let settings = LocalSettings {
+            max_iterations: 1,
+            max_segments: 4 * segments,
+            ..LocalSettings::default()
+        };
         // The measured call does what it should: one iteration, no split.
-        let r = local_search(&problem, &sim, guess.clone(), &settings, &cancel);
+        let r = local_search(&problem, &sim, guess.clone(), &settings, MARGIN, &stop);
         assert_eq!(r.iterations, 1, "{segments} segments");
         assert_eq!(r.status, LocalStatus::IterationLimit, "{segments} segments");
         assert_eq!(
@@ -89,7 +92,8 @@ fn bench(c: &mut Criterion) {
                     &sim,
                     guess.clone(),
                     &settings,
-                    &cancel,
+                    MARGIN,
+                    &stop,
                 ))
             });
         });

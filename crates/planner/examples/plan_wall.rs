@@ -7,7 +7,10 @@
 //! ```
 
 use quadplan_core::check::check_plan;
-use quadplan_core::{CancelToken, ParamValues, Planner, StepEvent, load_problem};
+use quadplan_core::{
+    CancelToken, DEFAULT_TIME_LIMIT_SECS, ParamValues, Planner, StepEvent, Termination,
+    load_problem,
+};
 use quadplan_planner::GlobalLocal;
 use quadplan_sim::Rk45Simulator;
 use std::path::PathBuf;
@@ -37,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &problem,
         &simulator,
         &params,
-        &CancelToken::new(),
+        &Termination::with_time_limit(CancelToken::new(), DEFAULT_TIME_LIMIT_SECS),
         &mut print,
     )?;
     let plan = outcome.plan.ok_or("no plan")?;

@@ -2,9 +2,12 @@
 //! random short segments, the cheapest path through their graph as the
 //! candidate, and local search (SQP) that closes the candidate's gaps.
 
+use crate::checked;
+use crate::local::LocalSettings;
+use crate::outcome::{start, start_within_tolerance};
 use quadplan_core::{
-    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, PlanOutcome, Planner,
-    PlannerError, Problem, Simulator,
+    Capabilities, EventSink, ParamDescriptor, ParamValues, PlanOutcome, Planner, PlannerError,
+    Problem, Simulator, Termination,
 };
 
 mod rounds;
@@ -26,17 +29,9 @@ quadplan_core::settings_table! {
             default: 0, range: [0, u64::from(u32::MAX)],
             about: "Seed of the random streams; the same seed gives the same plan.",
         },
-        pub time_limit: f64 {
-            default: 10.0, range: [0.001, 1e6], unit: "s",
-            about: "Wall-clock limit of the whole run.",
-        },
         pub threads: usize {
             default: 0, range: [0, 256],
             about: "Worker threads; 0 = one per core. The plan does not depend on it.",
-        },
-        pub tolerance: f64 {
-            default: 1e-6, range: [1e-12, 1.0],
-            about: "Largest allowed gap at start, joints and goal (max over the 12 state variables).",
         },
         /// The earlier tool used 3 s.
         pub segment_duration: f64 {
@@ -51,17 +46,16 @@ quadplan_core::settings_table! {
             default: 0.01, range: [0.0, 0.5],
             about: "Relative variation around hover of the generated actuator patterns.",
         },
-        pub max_iterations: usize {
+        /// A round without a clear path only grows the pool and is not
+        /// counted.
+        pub max_rounds: usize {
             default: 30, range: [1, 100_000],
             about: "Rounds of local search (each on a new cheapest candidate) at most.",
         },
+        /// Cut by the caller's time limit.
         pub local_time_limit: f64 {
             default: 300.0, range: [0.001, 1e6], unit: "s",
-            about: "Time limit of one local search.",
-        },
-        pub sqp_max_iterations: usize {
-            default: 60, range: [1, 10_000],
-            about: "SQP iterations of one local search at most.",
+            about: "Time limit of one local search (within the run's).",
         },
         pub neighbours: usize {
             default: 10, range: [1, 200],
@@ -71,12 +65,9 @@ quadplan_core::settings_table! {
             default: 1.5, range: [0.01, 100.0], unit: "m/s",
             about: "Speed assumed when sizing the first guess of segments that bridge a gap.",
         },
-        pub max_segment_duration: f64 {
-            default: 0.4, range: [0.01, 10.0], unit: "s",
-            about: "Segments longer than this are split in the local search.",
-        },
         /// It ramps down near the start and goal (see
-        /// [`quadplan_core::validity`]).
+        /// [`quadplan_core::validity`]); the global search's segments and
+        /// straight gaps keep it too.
         pub clearance_margin: f64 {
             default: 0.05, range: [0.0, 1.0], unit: "m",
             about: "Clearance the local search keeps from obstacles and the bounds.",
@@ -85,10 +76,9 @@ quadplan_core::settings_table! {
             default: 50, range: [0, 1_000_000],
             about: "Segments added to the pool after a failed local search.",
         },
-        pub duration_weight: f64 {
-            default: 1.0, range: [0.0, 1e3],
-            about: "Weight of the time objective ½Σt² in the local search.",
-        },
+        /// The local search (its tolerance is the run's: a plan within it
+        /// is `Solved`).
+        pub local: LocalSettings { nested },
     }
 }
 
@@ -113,19 +103,29 @@ pub struct TimeBreakdown {
 }
 
 impl GlobalLocal {
-    /// Runs with settings and returns where the time went too (for benches).
+    /// The settings of `params`, every error at once (each parameter's
+    /// range, then the local search's `sqp_min_duration ≤
+    /// sqp_max_duration`).
+    pub fn settings(params: &ParamValues) -> Result<GlobalLocalSettings, PlannerError> {
+        checked::settings(params, |s: &GlobalLocalSettings| s.local.cross_check())
+    }
+
+    /// Runs with settings until solved, out of rounds or `stop` fires, and
+    /// returns where the time went too (for benches).
     pub fn solve_with_breakdown(
         &self,
         problem: &Problem,
         sim: &dyn Simulator,
         s: &GlobalLocalSettings,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<(PlanOutcome, TimeBreakdown), PlannerError> {
-        let errors = problem.validate();
-        if !errors.is_empty() {
-            return Err(PlannerError::Problem(errors));
-        }
+        let at_goal =
+            || start_within_tolerance(problem, sim, self.name(), s.seed, s.local.tolerance);
+        let started = match start(problem, sim, events, at_goal)? {
+            Ok(started) => started,
+            Err(done) => return Ok((done, TimeBreakdown::default())),
+        };
         let threads = if s.threads == 0 {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         } else {
@@ -143,7 +143,8 @@ impl GlobalLocal {
             problem,
             sim,
             s,
-            cancel,
+            started,
+            stop,
             events,
             &workers,
         ))
@@ -172,19 +173,20 @@ impl Planner for GlobalLocal {
         }
     }
 
+    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
+        Self::settings(params).map(drop)
+    }
+
     fn solve(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
         params: &ParamValues,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        params
-            .validate(&self.parameters())
-            .map_err(PlannerError::Params)?;
-        let s = GlobalLocalSettings::from_params(params);
-        self.solve_with_breakdown(problem, simulator, &s, cancel, events)
+        let s = Self::settings(params)?;
+        self.solve_with_breakdown(problem, simulator, &s, stop, events)
             .map(|(o, _)| o)
     }
 }

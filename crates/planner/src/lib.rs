@@ -11,6 +11,7 @@
 
 #![warn(missing_docs)]
 
+mod checked;
 pub mod global;
 pub mod global_local;
 pub mod kdtree;

@@ -46,9 +46,9 @@
 //! `max |∂Φ/∂x0|` exceeds [`LocalSettings::max_sensitivity`], up to
 //! [`LocalSettings::max_segments`] segments.
 
+use crate::checked::{CrossCheck, at_most};
 use quadplan_core::event::Violations;
-use quadplan_core::{CancelToken, Plan, Problem, Segment, Simulator};
-use std::time::Instant;
+use quadplan_core::{Plan, Problem, Segment, Simulator, Termination};
 
 mod eval;
 mod kkt;
@@ -58,62 +58,78 @@ mod split;
 
 pub use search::local_search_observed;
 
-/// Settings of the local search.
-#[derive(Clone, Debug)]
-pub struct LocalSettings {
-    /// Largest allowed gap, max norm over the 12 state variables (default: `1e-6`).
-    pub tolerance: f64,
-    /// SQP iterations at most (default: `60`).
-    pub max_iterations: usize,
-    /// Stop at this instant.
-    pub deadline: Instant,
-    /// Clearance kept from obstacles and the bounds at sample points, m
-    /// (default: `0.05`); it ramps down near the start and goal by the
-    /// [clearance rule](quadplan_core::validity).
-    pub clearance_margin: f64,
-    /// Samples with clearance below this get a linearised constraint, m (default: `1.0`).
-    pub activation_distance: f64,
-    /// Sample points per segment for clearance (default: `6`).
-    pub samples_per_segment: usize,
-    /// Shortest segment duration, s (default: `0.01`).
-    pub min_duration: f64,
-    /// Longest segment duration in the QP, s (default: `1.0`).
-    pub max_duration: f64,
-    /// Largest |roll| and |pitch| of segment starts, rad (default: `1.2`);
-    /// widened to the start's and goal's own tilt where they exceed it.
-    pub max_tilt: f64,
-    /// Weight `w` of `½ Σ t²` (default: `1.0`).
-    pub duration_weight: f64,
-    /// Below this largest gap, the time term is dropped (default: `1e-3`).
-    pub polish_below: f64,
-    /// Split segments longer than this, s (default: `0.4`).
-    pub max_segment_duration: f64,
-    /// Split segments whose `max |∂Φ/∂x0|` exceeds this (default: `50`).
-    pub max_sensitivity: f64,
-    /// Never split beyond this many segments (default: `80`).
-    pub max_segments: usize,
+quadplan_core::settings_table! {
+    /// Settings of the local search, one field per parameter: a table
+    /// nested (without a prefix) in the settings of both planners that run
+    /// it, [`GlobalLocalSettings`](crate::GlobalLocalSettings) and
+    /// [`RrtSqpSettings`](crate::RrtSqpSettings), so each parameter has the
+    /// same name, default and range in both. The clearance margin is the
+    /// planner's (an argument of [`local_search`]), and so is the time: the
+    /// search stops when the caller's [`Termination`] fires.
+    #[derive(Clone, Debug, PartialEq)]
+    pub struct LocalSettings {
+        pub tolerance: f64 {
+            default: 1e-6, range: [1e-12, 1.0],
+            about: "Largest allowed gap at start, joints and goal (max over the 12 state variables).",
+        },
+        pub max_iterations: usize {
+            name: sqp_max_iterations, default: 60, range: [1, 10_000],
+            about: "SQP iterations of one local search at most.",
+        },
+        pub max_segment_duration: f64 {
+            default: 0.4, range: [0.01, 10.0], unit: "s",
+            about: "Segments longer than this are split in the local search.",
+        },
+        pub duration_weight: f64 {
+            default: 1.0, range: [0.0, 1e3],
+            about: "Weight of the time objective ½Σt² in the local search.",
+        },
+        pub polish_below: f64 {
+            default: 1e-3, range: [0.0, 1.0],
+            about: "Below this largest gap the local search drops the time term (Gauss–Newton steps).",
+        },
+        pub max_sensitivity: f64 {
+            default: 50.0, range: [1.0, 1e12],
+            about: "Segments whose largest sensitivity max |∂Φ/∂x0| exceeds this are split in the local search.",
+        },
+        pub max_segments: usize {
+            default: 80, range: [1, 100_000],
+            about: "The local search splits no further than this many segments.",
+        },
+        pub min_duration: f64 {
+            name: sqp_min_duration, default: 0.01, range: [1e-4, 10.0], unit: "s",
+            about: "Shortest segment duration in the local search (a segment is split only when longer than twice this).",
+        },
+        pub max_duration: f64 {
+            name: sqp_max_duration, default: 1.0, range: [1e-3, 100.0], unit: "s",
+            about: "Longest segment duration in the local search's steps.",
+        },
+        /// Widened to the start's and goal's own tilt where they exceed it.
+        pub max_tilt: f64 {
+            name: sqp_max_tilt, default: 1.2, range: [0.01, 1.5], unit: "rad",
+            about: "Largest |roll| and |pitch| of the segment starts in the local search.",
+        },
+        pub activation_distance: f64 {
+            default: 1.0, range: [0.0, 100.0], unit: "m",
+            about: "Clearance samples nearer an obstacle than this get a linearised constraint in the local search.",
+        },
+        pub samples_per_segment: usize {
+            default: 6, range: [1, 48],
+            about: "Clearance samples per segment of the local search at first (doubled, up to 48, when the certified check fails).",
+        },
+    }
 }
 
 impl LocalSettings {
-    /// Defaults, stopping at `deadline`. The actuator bounds are the
-    /// problem's (`max_actuator`), not a setting.
-    pub fn new(deadline: Instant) -> Self {
-        Self {
-            tolerance: 1e-6,
-            max_iterations: 60,
-            deadline,
-            clearance_margin: 0.05,
-            activation_distance: 1.0,
-            samples_per_segment: 6,
-            min_duration: 0.01,
-            max_duration: 1.0,
-            max_tilt: 1.2,
-            duration_weight: 1.0,
-            polish_below: 1e-3,
-            max_segment_duration: 0.4,
-            max_sensitivity: 50.0,
-            max_segments: 80,
-        }
+    /// Checks that go beyond each parameter's range
+    /// (`sqp_min_duration ≤ sqp_max_duration`), every failed one.
+    pub(crate) fn cross_check(&self) -> Vec<CrossCheck> {
+        at_most(
+            ("sqp_min_duration", self.min_duration),
+            ("sqp_max_duration", self.max_duration),
+        )
+        .into_iter()
+        .collect()
     }
 }
 
@@ -247,15 +263,27 @@ pub fn sqp_iteration_event(
 }
 
 /// Runs the local search from `segments` (a chain from near the start to
-/// near the goal).
+/// near the goal), keeping `clearance_margin` from obstacles and the bounds
+/// (ramped down near the start and goal by the
+/// [clearance rule](quadplan_core::validity)), until it converges, a limit
+/// of `s` is reached or `stop` fires.
 pub fn local_search(
     problem: &Problem,
     sim: &dyn Simulator,
     segments: Vec<Segment>,
     s: &LocalSettings,
-    cancel: &CancelToken,
+    clearance_margin: f64,
+    stop: &Termination,
 ) -> LocalResult {
-    local_search_observed(problem, sim, segments, s, cancel, &mut |_| {})
+    local_search_observed(
+        problem,
+        sim,
+        segments,
+        s,
+        clearance_margin,
+        stop,
+        &mut |_| {},
+    )
 }
 
 #[cfg(test)]

@@ -1,15 +1,120 @@
-//! How every planner of this crate ends: the finished plan, checked and
-//! certified for its metrics, and the answer when the start is already the
-//! goal.
+//! How every planner of this crate begins and ends: [`start`] (the problem
+//! checked, the hover value found, the answer when the start is already
+//! the goal) and [`finish`] (the statuses' rule applied and the one
+//! `Finished` event, with the run's time), the finished plan checked and
+//! certified for its metrics ([`finished_plan`]).
 
 use quadplan_core::plan::PlanMetrics;
 use quadplan_core::{
-    Actuators, EventSink, Plan, PlanOutcome, PlanStatus, Problem, Segment, Simulator, StepEvent,
-    StepKind, Termination, Violations,
+    Actuators, EventSink, Plan, PlanOutcome, PlanStatus, PlannerError, Problem, Segment, Simulator,
+    StepEvent, StepKind, Termination, Violations,
 };
+use std::time::Instant;
 
 /// Least time the final check of a plan gets after the run's deadline, s.
 pub(crate) const FINISH_CHECK_SECS: f64 = 0.01;
+
+/// A run that [`start`] let go on: its clock (every event's elapsed time
+/// counts from it) and the hover actuator value.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Started {
+    /// When the run began.
+    pub t_start: Instant,
+    /// The hover actuator value, found by bisection with the simulator.
+    pub hover: f64,
+}
+
+/// How a run ends, before [`finish`] applies the statuses' rule.
+#[derive(Clone, Debug)]
+pub(crate) struct Ending {
+    /// The status the run ended with (a limit, `Solved`, ...).
+    pub status: PlanStatus,
+    /// Its best plan, if any.
+    pub plan: Option<Plan>,
+    /// Why the run found no exact plan, where the planner says more than
+    /// `summary`; `None`: an unsolved run's reason is its status and
+    /// summary.
+    pub reason: Option<String>,
+    /// The `Finished` event's description after "finished: STATUS" (its
+    /// own leading separator included, e.g. `" in 1.2 s after ..."`).
+    pub summary: String,
+    /// Where the run's time went, s, by name.
+    pub timings: Vec<(&'static str, f64)>,
+}
+
+/// How every planner's run begins: the problem is checked (its errors are
+/// the planner's error), the clock starts, the hover actuator is found by
+/// bisection with the simulator, and `at_goal` answers when the start
+/// already counts as the goal. `Ok(Ok(started))`: the run goes on;
+/// `Ok(Err(outcome))`: it has ended through [`finish`] (`NotFound` without
+/// a hover value, or `at_goal`'s answer).
+pub(crate) fn start(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    events: &mut dyn EventSink,
+    at_goal: impl FnOnce() -> Option<Ending>,
+) -> Result<Result<Started, PlanOutcome>, PlannerError> {
+    let errors = problem.validate();
+    if !errors.is_empty() {
+        return Err(PlannerError::Problem(errors));
+    }
+    let t_start = Instant::now();
+    let hover = match quadplan_core::hover_actuator_by_bisection(sim, &problem.quadrotor) {
+        Ok(h) => h,
+        Err(e) => {
+            let ending = Ending {
+                status: PlanStatus::NotFound,
+                plan: None,
+                reason: Some(format!("no hover actuator value: {e}")),
+                summary: format!("; no hover actuator value: {e}"),
+                timings: Vec::new(),
+            };
+            return Ok(Err(finish(events, t_start, ending)));
+        }
+    };
+    Ok(match at_goal() {
+        Some(ending) => Err(finish(events, t_start, ending)),
+        None => Ok(Started { t_start, hover }),
+    })
+}
+
+/// How every planner's run ends: the outcome of `ending`, its status by
+/// [`PlanOutcome::normalised`]'s rule, and the one `Finished` event that
+/// says so (both statuses where they differ: "finished: Approximate
+/// (TimeLimit) in ..."), with the time since `t_start` and the timings.
+pub(crate) fn finish(events: &mut dyn EventSink, t_start: Instant, ending: Ending) -> PlanOutcome {
+    let Ending {
+        status,
+        plan,
+        reason,
+        summary,
+        timings,
+    } = ending;
+    let reason = reason.or_else(|| (!status.is_solved()).then(|| format!("{status:?}{summary}")));
+    let outcome = PlanOutcome {
+        status,
+        plan,
+        reason,
+    }
+    .normalised();
+    let shown = if outcome.status == status {
+        format!("{status:?}")
+    } else {
+        format!("{:?} ({status:?})", outcome.status)
+    };
+    let mut e = StepEvent::note(
+        StepKind::Finished,
+        t_start.elapsed().as_secs_f64(),
+        format!("finished: {shown}{summary}"),
+    );
+    e.violations = outcome.plan.as_ref().and_then(metrics_violations);
+    e.plan_duration_secs = outcome.plan.as_ref().map(Plan::duration_secs);
+    e.within_tolerance = outcome.status.is_solved();
+    e.plan = outcome.plan.clone();
+    e.timings = timings.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    events.event(e);
+    outcome
+}
 
 /// [`already_at_goal`] for the planners with an exact goal: the start lies
 /// within `tolerance` of the goal state.
@@ -19,8 +124,7 @@ pub(crate) fn start_within_tolerance(
     planner: &str,
     seed: u64,
     tolerance: f64,
-    events: &mut dyn EventSink,
-) -> Option<PlanOutcome> {
+) -> Option<Ending> {
     let at_goal = problem.start.max_abs_diff(&problem.goal) <= tolerance;
     let why = format!("within the tolerance {tolerance:.1e} of the goal");
     already_at_goal(
@@ -31,15 +135,14 @@ pub(crate) fn start_within_tolerance(
         at_goal,
         &why,
         PlanStatus::Solved,
-        events,
     )
 }
 
 /// The answer when the start already counts as the goal (`at_goal`, for
 /// the reason `why`): a plan of one zero-length segment at hover from the
 /// start (it ends where it starts, so its goal error is the start's),
-/// solved at once; `None` otherwise. Every planner of this crate asks this
-/// first.
+/// ending the run at once with `status`; `None` otherwise. Every planner
+/// of this crate asks this first (through [`start`]).
 pub(crate) fn already_at_goal(
     problem: &Problem,
     sim: &dyn Simulator,
@@ -48,8 +151,7 @@ pub(crate) fn already_at_goal(
     at_goal: bool,
     why: &str,
     status: PlanStatus,
-    events: &mut dyn EventSink,
-) -> Option<PlanOutcome> {
+) -> Option<Ending> {
     if !at_goal {
         return None;
     }
@@ -68,27 +170,15 @@ pub(crate) fn already_at_goal(
         exact,
         &Termination::never(),
     );
-    events.event(StepEvent {
-        kind: StepKind::Finished,
-        elapsed_secs: 0.0,
-        description: format!(
-            "finished: {status:?} at once: the start is {why} (goal error {:.3e}); the plan is one segment of 0 s",
-            problem.start.max_abs_diff(&problem.goal)
-        ),
-        iterations: None,
-        violations: metrics_violations(&plan),
-        plan_duration_secs: Some(0.0),
-        within_tolerance: exact,
-        plan: Some(plan.clone()),
-        min_clearance_m: None,
-        trust_radius: None,
-        exploration: None,
-        timings: Default::default(),
-    });
-    Some(PlanOutcome {
+    Some(Ending {
         status,
         plan: Some(plan),
         reason: (!exact).then(|| format!("the start is {why}, not at the goal state")),
+        summary: format!(
+            " at once: the start is {why} (goal error {:.3e}); the plan is one segment of 0 s",
+            problem.start.max_abs_diff(&problem.goal)
+        ),
+        timings: Vec::new(),
     })
 }
 

@@ -43,18 +43,16 @@
 //!
 //! **Determinism.** The run is single-threaded and every random number comes
 //! from one stream seeded by `seed`: the same seed gives the same tree and
-//! plan, unless the time limit cuts the run short.
+//! plan, unless the caller's time limit cuts the run short.
 
-use crate::outcome::finished_plan;
+use crate::checked;
+use crate::outcome::{Ending, finish, finished_plan, start};
 pub use crate::tree::{GoalRegion, SamplingSettings};
-use crate::tree::{
-    Space, attaching, finish, grow_rrt, prepare, start_in_goal_region, validate_params,
-};
+use crate::tree::{Space, attaching, grow_rrt, start_in_goal_region};
 use quadplan_core::{
-    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome, Planner,
+    Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome, Planner,
     PlannerError, Problem, Simulator, Termination,
 };
-use std::time::Instant;
 
 /// How far a plan's end is from the goal, by the goal region's measures.
 pub(crate) fn miss(problem: &Problem, plan: &Plan) -> String {
@@ -79,32 +77,36 @@ pub(crate) fn miss(problem: &Problem, plan: &Plan) -> String {
 pub struct Rrt;
 
 impl Rrt {
-    /// Runs with settings.
+    /// The settings of `params`, every error at once (each parameter's
+    /// range, then `min_duration ≤ max_duration`).
+    pub fn settings(params: &ParamValues) -> Result<SamplingSettings, PlannerError> {
+        checked::settings(params, SamplingSettings::cross_check)
+    }
+
+    /// Runs with settings until a node reaches the goal region, the tree
+    /// is full or `stop` fires.
     pub fn solve_with(
         &self,
         problem: &Problem,
         sim: &dyn Simulator,
         s: &SamplingSettings,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        let t_start = Instant::now();
-        let at_goal =
-            |ev: &mut dyn EventSink| start_in_goal_region(problem, sim, self.name(), s, ev);
-        let hover = match prepare(problem, sim, t_start, events, at_goal)? {
-            Ok(h) => h,
+        let at_goal = || start_in_goal_region(problem, sim, self.name(), s);
+        let started = match start(problem, sim, events, at_goal)? {
+            Ok(started) => started,
             Err(done) => return Ok(done),
         };
-        let space = Space::new(problem, sim, s, hover);
-        let stop = Termination::with_time_limit(cancel.clone(), s.time_limit);
-        let r = grow_rrt(&space, 0, &stop, t_start, events);
+        let t_start = started.t_start;
+        let space = Space::new(problem, sim, s, started.hover);
+        let r = grow_rrt(&space, 0, stop, t_start, events);
         let total = t_start.elapsed().as_secs_f64();
         let plan = (!r.segments.is_empty())
             // A region plan is not within tolerance of the goal state.
-            .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, false, &stop));
-        let description = format!(
-            "finished: {:?} in {total:.3} s after {} iterations, tree of {} nodes{}",
-            r.status,
+            .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, false, stop));
+        let summary = format!(
+            " in {total:.3} s after {} iterations, tree of {} nodes{}",
             r.iterations,
             r.nodes,
             plan.as_ref().map_or(String::new(), |p| format!(
@@ -122,14 +124,14 @@ impl Rrt {
                 }
             )),
         );
-        Ok(finish(
-            &mut attaching(events, r.tail),
-            t_start,
-            r.status,
+        let ending = Ending {
+            status: r.status,
             plan,
-            description,
-            &[("nearest", r.nearest_secs), ("total", total)],
-        ))
+            reason: None,
+            summary,
+            timings: vec![("nearest", r.nearest_secs), ("total", total)],
+        };
+        Ok(finish(&mut attaching(events, r.tail), t_start, ending))
     }
 }
 
@@ -155,17 +157,20 @@ impl Planner for Rrt {
         }
     }
 
+    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
+        Self::settings(params).map(drop)
+    }
+
     fn solve(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
         params: &ParamValues,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        validate_params(params, &self.parameters())?;
-        let s = SamplingSettings::from_params(params);
-        self.solve_with(problem, simulator, &s, cancel, events)
+        let s = Self::settings(params)?;
+        self.solve_with(problem, simulator, &s, stop, events)
     }
 }
 

@@ -4,12 +4,12 @@
 //! `tolerance`, default 1e-6).
 //!
 //! The RRT runs for at most [`RrtSqpSettings::rrt_time_limit`] (and half
-//! the time limit). When it reaches the goal region, its plan is the
-//! candidate; when it does not, the path to its node nearest the goal is
-//! (the local search closed the rest on most seeds of `clear.toml` and
-//! `wall.toml` tried). When the local search fails, a new round grows a
-//! fresh tree (the next random stream of the seed) and tries again, until
-//! the time limit or `max_rounds`. The plan is deterministic for a seed
+//! the time left before the caller's deadline). When it reaches the goal
+//! region, its plan is the candidate; when it does not, the path to its
+//! node nearest the goal is (the local search closed the rest on most
+//! seeds of `clear.toml` and `wall.toml` tried). When the local search
+//! fails, a new round grows a fresh tree (the next random stream of the
+//! seed) and tries again, until the caller's time limit or `max_rounds`. The plan is deterministic for a seed
 //! when every RRT round reaches the goal region or `max_nodes` before its
 //! time limit, and the run ends solved or at `max_rounds`.
 //!
@@ -18,14 +18,14 @@
 //! region (but not at the exact goal), else `Approximate` (the limit in its
 //! reason).
 
+use crate::checked;
 use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
-use crate::outcome::{finished_plan, start_within_tolerance};
-use crate::tree::{SamplingSettings, validate_params};
-use crate::tree::{Space, TreeResult, deadline_after, finish, grow_rrt, prepare};
+use crate::outcome::{Ending, finish, finished_plan, start, start_within_tolerance};
+use crate::tree::SamplingSettings;
+use crate::tree::{Space, TreeResult, grow_rrt};
 use quadplan_core::{
-    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome,
-    PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, StepEvent, StepKind,
-    Termination,
+    Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome, PlanStatus, Planner,
+    PlannerError, Problem, Segment, Simulator, StepEvent, StepKind, Termination,
 };
 use std::time::Instant;
 
@@ -43,32 +43,20 @@ quadplan_core::settings_table! {
             default: 0.5, range: [0.001, 1e6], unit: "s",
             about: "Longest one round's RRT may run before its plan (or the path to its node nearest the goal) goes to the local search; at most half the time left.",
         },
-        pub tolerance: f64 {
-            default: 1e-6, range: [1e-12, 1.0],
-            about: "Largest allowed gap at start, joints and goal after the local search (max over the 12 state variables).",
-        },
         /// With `max_nodes`, a budget that ends a run the same way on any
         /// machine (the golden plans use it).
         pub max_rounds: usize {
             default: 0, range: [0, 1_000_000_000],
             about: "Rounds (an RRT and its local search) at most; 0: until the time limit.",
         },
-        pub sqp_max_iterations: usize {
-            default: 60, range: [1, 10_000],
-            about: "SQP iterations of the local search at most.",
-        },
-        pub max_segment_duration: f64 {
-            default: 0.4, range: [0.01, 10.0], unit: "s",
-            about: "Segments longer than this are split in the local search.",
-        },
+        /// The RRT's `clearance_margin` is its own.
         pub local_clearance_margin: f64 {
             default: 0.05, range: [0.0, 1.0], unit: "m",
             about: "Clearance the local search keeps from obstacles and the bounds.",
         },
-        pub duration_weight: f64 {
-            default: 1.0, range: [0.0, 1e3],
-            about: "Weight of the time objective ½Σt² in the local search.",
-        },
+        /// The local search (the same parameters as `global-local`'s; its
+        /// tolerance is the run's: a plan within it is `Solved`).
+        pub local: LocalSettings { nested },
     }
 }
 
@@ -94,11 +82,9 @@ struct Rounds<'a> {
     space: Space<'a>,
     s: &'a RrtSqpSettings,
     planner: &'a str,
-    cancel: &'a CancelToken,
     t_start: Instant,
-    deadline: Instant,
-    /// The run's termination (its deadline), for the finished plans' checks.
-    stop: Termination,
+    /// The caller's time limit and cancellation.
+    stop: &'a Termination,
     rrt_secs: f64,
     local_secs: f64,
     /// The fallback: the RRT plan nearest the goal so far (its goal error),
@@ -118,17 +104,13 @@ impl<'a> Rounds<'a> {
         loop {
             let round = next;
             next += 1;
-            if self.cancel.is_cancelled() {
-                return (PlanStatus::Cancelled, None);
-            }
-            let now = Instant::now();
-            if now >= self.deadline {
-                return (PlanStatus::TimeLimit, None);
+            if let Some(why) = self.stop.stop() {
+                return (why.status(), None);
             }
             if self.s.max_rounds > 0 && round >= self.s.max_rounds as u64 {
                 return (PlanStatus::IterationLimit, None);
             }
-            let remaining = self.deadline.duration_since(now).as_secs_f64();
+            let remaining = self.stop.remaining_secs().unwrap_or(f64::INFINITY);
             let (r, rrt_plan) = self.rrt_round(round, remaining, events);
             if r.status == PlanStatus::Cancelled {
                 return (PlanStatus::Cancelled, None);
@@ -151,8 +133,9 @@ impl<'a> Rounds<'a> {
     }
 
     /// Round `round`'s RRT, in at most `rrt_time_limit` and half of the
-    /// `remaining` time: its result and finished plan (none when the tree
-    /// is the root alone), reported by a `Progress` event.
+    /// `remaining` time (infinite without a deadline): its result and
+    /// finished plan (none when the tree is the root alone), reported by a
+    /// `Progress` event.
     fn rrt_round(
         &mut self,
         round: u64,
@@ -161,10 +144,7 @@ impl<'a> Rounds<'a> {
     ) -> (TreeResult, Option<Plan>) {
         let (s, space) = (self.s, &self.space);
         let t_rrt = Instant::now();
-        let rrt_stop = Termination::with_time_limit(
-            self.cancel.clone(),
-            s.rrt_time_limit.min(0.5 * remaining),
-        );
+        let rrt_stop = self.stop.within(s.rrt_time_limit.min(0.5 * remaining));
         let r = grow_rrt(space, round, &rrt_stop, self.t_start, events);
         self.rrt_secs += t_rrt.elapsed().as_secs_f64();
         let rrt_plan = (!r.segments.is_empty()).then(|| {
@@ -177,7 +157,7 @@ impl<'a> Rounds<'a> {
                 self.planner,
                 s.rrt.seed,
                 false,
-                &self.stop,
+                self.stop,
             )
         });
         let mut e = StepEvent::note(
@@ -208,34 +188,23 @@ impl<'a> Rounds<'a> {
         (r, rrt_plan)
     }
 
-    /// The local search's settings, from the run's.
-    fn local_settings(&self) -> LocalSettings {
-        let s = self.s;
-        let mut ls = LocalSettings::new(self.deadline);
-        ls.tolerance = s.tolerance;
-        ls.max_iterations = s.sqp_max_iterations;
-        ls.clearance_margin = s.local_clearance_margin;
-        ls.duration_weight = s.duration_weight;
-        ls.max_segment_duration = s.max_segment_duration;
-        ls
-    }
-
     /// Round `round`'s local search from `segments`, its iterations and
     /// its end reported as events.
     fn snap(&mut self, round: u64, segments: Vec<Segment>, events: &mut dyn EventSink) -> Snap {
         let (problem, sim) = (self.space.problem, self.space.sim);
         let t_local = Instant::now();
-        let ls = self.local_settings();
-        let (tolerance, t_start) = (self.s.tolerance, self.t_start);
-        let local = local_search_observed(problem, sim, segments, &ls, self.cancel, &mut |it| {
-            let elapsed = t_start.elapsed().as_secs_f64();
-            events.event(sqp_iteration_event(
-                it,
-                elapsed,
-                round as usize + 1,
-                tolerance,
-            ));
-        });
+        let (ls, margin) = (&self.s.local, self.s.local_clearance_margin);
+        let (tolerance, t_start) = (ls.tolerance, self.t_start);
+        let local =
+            local_search_observed(problem, sim, segments, ls, margin, self.stop, &mut |it| {
+                let elapsed = t_start.elapsed().as_secs_f64();
+                events.event(sqp_iteration_event(
+                    it,
+                    elapsed,
+                    round as usize + 1,
+                    tolerance,
+                ));
+            });
         self.local_secs += t_local.elapsed().as_secs_f64();
         let ok = local.status == LocalStatus::Converged;
         let e = local.event(self.elapsed(), round as usize + 1);
@@ -249,7 +218,7 @@ impl<'a> Rounds<'a> {
                 self.planner,
                 seed,
                 true,
-                &self.stop,
+                self.stop,
             );
             Snap::Solved(plan)
         } else if local.status == LocalStatus::Cancelled {
@@ -260,8 +229,8 @@ impl<'a> Rounds<'a> {
     }
 
     /// The end: the snapped plan, else the fallback (status `GoalRegion`
-    /// when it is in the goal region and the time limit ended the run),
-    /// through [`finish`].
+    /// when it is in the goal region and a limit ended the run), through
+    /// the shared [`finish`].
     fn end(
         self,
         status: PlanStatus,
@@ -292,42 +261,55 @@ impl<'a> Rounds<'a> {
             }
             (None, None) => (status, None, "no plan"),
         };
-        let d = format!(
-            "finished: {status:?} in {:.3} s (rrt {rrt_secs:.3} s, local search {local_secs:.3} s); {what}",
+        let summary = format!(
+            " in {:.3} s (rrt {rrt_secs:.3} s, local search {local_secs:.3} s); {what}",
             self.t_start.elapsed().as_secs_f64()
         );
-        finish(events, self.t_start, status, plan, d, &timings)
+        let ending = Ending {
+            status,
+            plan,
+            reason: None,
+            summary,
+            timings: timings.to_vec(),
+        };
+        finish(events, self.t_start, ending)
     }
 }
 
 impl RrtSqp {
-    /// Runs with settings: the setup, the rounds, the end.
+    /// The settings of `params`, every error at once (each parameter's
+    /// range, then the RRT's `min_duration ≤ max_duration` and the local
+    /// search's `sqp_min_duration ≤ sqp_max_duration`).
+    pub fn settings(params: &ParamValues) -> Result<RrtSqpSettings, PlannerError> {
+        checked::settings(params, |s: &RrtSqpSettings| {
+            let mut failed = s.rrt.cross_check();
+            failed.extend(s.local.cross_check());
+            failed
+        })
+    }
+
+    /// Runs with settings until a plan is snapped, out of rounds or `stop`
+    /// fires: the setup, the rounds, the end.
     pub fn solve_with(
         &self,
         problem: &Problem,
         sim: &dyn Simulator,
         s: &RrtSqpSettings,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        let t_start = Instant::now();
-        let (seed, tolerance) = (s.rrt.seed, s.tolerance);
-        let at_goal = |ev: &mut dyn EventSink| {
-            start_within_tolerance(problem, sim, self.name(), seed, tolerance, ev)
-        };
-        let hover = match prepare(problem, sim, t_start, events, at_goal)? {
-            Ok(h) => h,
+        let (seed, tolerance) = (s.rrt.seed, s.local.tolerance);
+        let at_goal = || start_within_tolerance(problem, sim, self.name(), seed, tolerance);
+        let started = match start(problem, sim, events, at_goal)? {
+            Ok(started) => started,
             Err(done) => return Ok(done),
         };
-        let deadline = deadline_after(t_start, s.rrt.time_limit);
         let mut rounds = Rounds {
-            space: Space::new(problem, sim, &s.rrt, hover),
+            space: Space::new(problem, sim, &s.rrt, started.hover),
             s,
             planner: self.name(),
-            cancel,
-            t_start,
-            deadline,
-            stop: Termination::new(cancel.clone()).until(Some(deadline)),
+            t_start: started.t_start,
+            stop,
             rrt_secs: 0.0,
             local_secs: 0.0,
             fallback: None,
@@ -359,16 +341,19 @@ impl Planner for RrtSqp {
         }
     }
 
+    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
+        Self::settings(params).map(drop)
+    }
+
     fn solve(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
         params: &ParamValues,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        validate_params(params, &self.parameters())?;
-        let s = RrtSqpSettings::from_params(params);
-        self.solve_with(problem, simulator, &s, cancel, events)
+        let s = Self::settings(params)?;
+        self.solve_with(problem, simulator, &s, stop, events)
     }
 }

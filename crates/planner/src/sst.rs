@@ -31,17 +31,15 @@
 //! same seed gives the same plan when `max_iterations`, not the time limit,
 //! ends the run.
 
+use crate::checked;
 use crate::kdtree::{KdTree, Layout};
-use crate::outcome::finished_plan;
+use crate::outcome::{Ending, finish, finished_plan, start};
 use crate::rng::Rng;
-use crate::tree::{
-    Node, Space, attaching, finish, path_to, prepare, start_in_goal_region, tree_lines,
-};
-use crate::tree::{SamplingSettings, validate_params};
+use crate::tree::SamplingSettings;
+use crate::tree::{Node, Space, attaching, path_to, start_in_goal_region, tree_lines};
 use quadplan_core::{
-    CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome,
-    PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, StepEvent, StepKind,
-    Termination,
+    Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome, PlanStatus, Planner,
+    PlannerError, Problem, Segment, Simulator, StepEvent, StepKind, Termination,
 };
 use std::time::Instant;
 
@@ -66,7 +64,7 @@ quadplan_core::settings_table! {
         },
         pub max_iterations: usize {
             default: 0, range: [0, 1_000_000_000],
-            about: "Iterations at most; 0 for no limit (the time limit ends the run).",
+            about: "Iterations at most; 0 for no limit (the caller's time limit ends the run).",
         },
     }
 }
@@ -351,8 +349,8 @@ impl<'a> SstRun<'a> {
         // Not within tolerance of the goal state: at best in its region.
         let plan = (!segments.is_empty())
             .then(|| finished_plan(problem, sim, segments, planner, seed, false, stop));
-        let description = format!(
-            "finished: {status:?} in {total:.3} s after {} iterations; {} nodes made, {} in the tree, {} witnesses; {} better plans{}",
+        let summary = format!(
+            " in {total:.3} s after {} iterations; {} nodes made, {} in the tree, {} witnesses; {} better plans{}",
             self.iterations,
             self.f.nodes.len(),
             self.f.in_tree(),
@@ -365,39 +363,48 @@ impl<'a> SstRun<'a> {
                 p.metrics.goal_gap.unwrap_or(f64::NAN)
             )),
         );
+        let ending = Ending {
+            status,
+            plan,
+            reason: None,
+            summary,
+            timings: vec![("total", total)],
+        };
         finish(
             &mut attaching(events, tree_lines(&self.f.nodes, self.sent)),
             self.t_start,
-            status,
-            plan,
-            description,
-            &[("total", total)],
+            ending,
         )
     }
 }
 
 impl Sst {
-    /// Runs with settings: the setup, the extension loop, the end.
+    /// The settings of `params`, every error at once (each parameter's
+    /// range, then the sampling settings' `min_duration ≤ max_duration`).
+    pub fn settings(params: &ParamValues) -> Result<SstSettings, PlannerError> {
+        checked::settings(params, |s: &SstSettings| s.sampling.cross_check())
+    }
+
+    /// Runs with settings until `stop` fires or a limit is reached: the
+    /// setup, the extension loop, the end.
     pub fn solve_with(
         &self,
         problem: &Problem,
         sim: &dyn Simulator,
         s: &SstSettings,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        let t_start = Instant::now();
         let ss = &s.sampling;
-        let at_goal =
-            |ev: &mut dyn EventSink| start_in_goal_region(problem, sim, self.name(), ss, ev);
-        let hover = match prepare(problem, sim, t_start, events, at_goal)? {
-            Ok(h) => h,
+        let at_goal = || start_in_goal_region(problem, sim, self.name(), ss);
+        let started = match start(problem, sim, events, at_goal)? {
+            Ok(started) => started,
             Err(done) => return Ok(done),
         };
-        let stop = Termination::with_time_limit(cancel.clone(), ss.time_limit);
-        let mut run = SstRun::new(Space::new(problem, sim, ss, hover), s, t_start);
-        let status = run.grow(&stop, events);
-        Ok(run.end(status, self.name(), &stop, events))
+        let space = Space::new(problem, sim, ss, started.hover);
+        let mut run = SstRun::new(space, s, started.t_start);
+        let status = run.grow(stop, events);
+        Ok(run.end(status, self.name(), stop, events))
     }
 }
 
@@ -423,16 +430,19 @@ impl Planner for Sst {
         }
     }
 
+    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
+        Self::settings(params).map(drop)
+    }
+
     fn solve(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
         params: &ParamValues,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        validate_params(params, &self.parameters())?;
-        let s = SstSettings::from_params(params);
-        self.solve_with(problem, simulator, &s, cancel, events)
+        let s = Self::settings(params)?;
+        self.solve_with(problem, simulator, &s, stop, events)
     }
 }

@@ -3,12 +3,14 @@
 
 use quadplan_core::check::check_plan;
 use quadplan_core::math::Vec3;
-use quadplan_core::{CancelToken, PlanStatus, Planner, Problem, State, StepEvent, StepKind};
+use quadplan_core::{
+    CancelToken, ParamValues, PlanStatus, Planner, Problem, State, StepEvent, StepKind, Termination,
+};
 use quadplan_planner::GlobalLocal;
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{asset, builtin_registry, params, sealed, sim};
+use common::{asset, builtin_registry, sealed, sim, within};
 
 fn plan_with(
     planner: &dyn Planner,
@@ -20,8 +22,8 @@ fn plan_with(
         .solve(
             problem,
             sim().as_ref(),
-            &params(&[("time_limit", time_limit)]),
-            &CancelToken::new(),
+            &ParamValues::default(),
+            &within(time_limit),
             &mut events,
         )
         .unwrap_or_else(|e| panic!("{}: {e}", planner.name()));
@@ -123,5 +125,46 @@ fn an_enclosed_goal_is_not_found_within_the_time_limit_with_a_reason_by_every_pl
             planner.name(),
             last.description
         );
+    }
+}
+
+/// The caller owns the run's time. A deadline already passed when `solve`
+/// is called stops every planner at its first check, before it has a plan,
+/// on a problem each of them plans otherwise (deterministic: the deadline
+/// has passed however fast the machine is); the status and the reason say
+/// it was the time limit, and the run still ends with its `Finished` event.
+#[test]
+fn a_deadline_the_caller_has_passed_stops_every_planner_before_a_plan() {
+    let problem = asset("clear.toml");
+    for planner in builtin_registry().planners() {
+        let name = planner.name();
+        let stop = Termination::with_time_limit(CancelToken::new(), 0.0);
+        let mut events = Vec::new();
+        let t = Instant::now();
+        let outcome = planner
+            .solve(
+                &problem,
+                sim().as_ref(),
+                &ParamValues::default(),
+                &stop,
+                &mut events,
+            )
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        // Generous for a shared machine: the planners' own limits (10 s
+        // and more) are not what stopped them.
+        assert!(t.elapsed() < Duration::from_secs(5), "{name}");
+        assert!(outcome.plan.is_none(), "{name}: {:?}", outcome.status);
+        let reason = outcome.reason.unwrap_or_default();
+        match outcome.status {
+            PlanStatus::TimeLimit => assert!(reason.starts_with("TimeLimit"), "{name}: {reason}"),
+            // global-local says it found no path before the time limit.
+            PlanStatus::NotFound => {
+                assert!(reason.contains("before the time limit"), "{name}: {reason}")
+            }
+            other => panic!("{name}: {other:?} ({reason})"),
+        }
+        let last = events.last().unwrap();
+        assert_eq!(last.kind, StepKind::Finished, "{name}");
+        assert!(!last.within_tolerance, "{name}");
     }
 }

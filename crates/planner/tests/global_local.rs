@@ -2,12 +2,14 @@
 
 use quadplan_core::check::check_plan;
 use quadplan_core::math::Vec3;
-use quadplan_core::{CancelToken, ParamValues, Planner, PlannerError, State, StepEvent, StepKind};
+use quadplan_core::{
+    CancelToken, ParamValues, Planner, PlannerError, State, StepEvent, StepKind, Termination,
+};
 use quadplan_planner::GlobalLocal;
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{asset, params, sealed, sim};
+use common::{asset, limit, params, sealed, sim, within};
 
 #[test]
 fn same_seed_gives_the_same_plan_bit_for_bit_on_one_and_two_threads() {
@@ -21,8 +23,8 @@ fn same_seed_gives_the_same_plan_bit_for_bit_on_one_and_two_threads() {
             .solve(
                 &problem,
                 sim().as_ref(),
-                &params(&[("seed", 5.0), ("threads", threads), ("time_limit", 600.0)]),
-                &CancelToken::new(),
+                &params(&[("seed", 5.0), ("threads", threads)]),
+                &within(600.0),
                 &mut events,
             )
             .unwrap();
@@ -47,7 +49,7 @@ fn every_step_streams_an_event_with_violations_and_the_end_carries_the_plan() {
             &problem,
             sim().as_ref(),
             &ParamValues::default(),
-            &CancelToken::new(),
+            &limit(),
             &mut events,
         )
         .unwrap();
@@ -84,7 +86,7 @@ fn the_final_plan_joins_all_twelve_variables_and_stays_clear() {
             &problem,
             sim().as_ref(),
             &ParamValues::default(),
-            &CancelToken::new(),
+            &limit(),
             &mut Vec::new(),
         )
         .unwrap();
@@ -102,8 +104,8 @@ fn sealed_goal_ends_not_found_at_the_time_limit_without_panic() {
         .solve(
             &problem,
             sim().as_ref(),
-            &params(&[("time_limit", 1.0)]),
-            &CancelToken::new(),
+            &ParamValues::default(),
+            &within(1.0),
             &mut Vec::new(),
         )
         .unwrap();
@@ -126,8 +128,8 @@ fn cancel_returns_promptly_with_cancelled_status() {
         let out = GlobalLocal.solve(
             &problem,
             sim().as_ref(),
-            &params(&[("time_limit", 600.0)]),
-            &c2,
+            &ParamValues::default(),
+            &Termination::with_time_limit(c2, 600.0),
             &mut Vec::new(),
         );
         (out, Instant::now())
@@ -150,7 +152,7 @@ fn start_inside_an_obstacle_is_refused_with_a_clear_error() {
             &problem,
             sim().as_ref(),
             &ParamValues::default(),
-            &CancelToken::new(),
+            &limit(),
             &mut Vec::new(),
         )
         .unwrap_err();
@@ -172,7 +174,7 @@ fn bad_parameters_are_all_reported_before_running() {
             &problem,
             sim().as_ref(),
             &params(&[("tolerance", -1.0), ("neighbors", 3.0), ("threads", 1.5)]),
-            &CancelToken::new(),
+            &limit(),
             &mut Vec::new(),
         )
         .unwrap_err();
@@ -196,7 +198,7 @@ fn each_sqp_iteration_is_a_step_before_its_local_search_and_the_pool_is_drawn() 
             &problem,
             sim().as_ref(),
             &ParamValues::default(),
-            &CancelToken::new(),
+            &limit(),
             &mut events,
         )
         .unwrap();

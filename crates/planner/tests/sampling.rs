@@ -7,22 +7,24 @@ use quadplan_core::check::check_plan;
 use quadplan_core::math::Vec3;
 use quadplan_core::{
     CancelToken, ParamValues, PlanOutcome, PlanStatus, Planner, PlannerError, Problem, State,
-    StepEvent, StepKind,
+    StepEvent, StepKind, Termination,
 };
 use quadplan_planner::{GoalRegion, Rrt, RrtSqp, SamplingSettings, Sst};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{asset, params, sealed, sim};
+use common::{asset, limit, params, sealed, sim, within};
 
+/// Runs `planner` with parameters `p` within `secs` of the clock.
 fn solve(
     planner: &dyn Planner,
     problem: &Problem,
     p: &ParamValues,
+    secs: f64,
 ) -> (PlanOutcome, Vec<StepEvent>) {
     let mut events = Vec::new();
     let outcome = planner
-        .solve(problem, sim().as_ref(), p, &CancelToken::new(), &mut events)
+        .solve(problem, sim().as_ref(), p, &within(secs), &mut events)
         .unwrap();
     (outcome, events)
 }
@@ -70,14 +72,10 @@ fn rrt_reaches_the_goal_region_on_wall_and_clear() {
     let clear = asset("clear.toml");
     let runs = [(&wall, 1.0, 0.5), (&wall, 3.0, 0.5), (&clear, 0.0, 1.0)];
     for (problem, seed, radius) in runs {
-        let p = params(&[
-            ("seed", seed),
-            // The runs are deterministic: the limit only guards a loaded
-            // machine (seed 1 on the wall needs some 250k iterations).
-            ("time_limit", 600.0),
-            ("goal_radius", radius),
-        ]);
-        let (outcome, events) = solve(&Rrt, problem, &p);
+        let p = params(&[("seed", seed), ("goal_radius", radius)]);
+        // The runs are deterministic: the limit only guards a loaded
+        // machine (seed 1 on the wall needs some 250k iterations).
+        let (outcome, events) = solve(&Rrt, problem, &p, 600.0);
         let what = format!("{} seed {seed}", problem.name);
         let region = GoalRegion {
             radius,
@@ -100,12 +98,8 @@ fn rrt_reaches_the_goal_region_on_wall_and_clear() {
 #[test]
 fn sst_finds_and_improves_a_plan() {
     let problem = asset("wall.toml");
-    let p = params(&[
-        ("seed", 3.0),
-        ("time_limit", 60.0),
-        ("max_iterations", SST_ITERATIONS),
-    ]);
-    let (outcome, events) = solve(&Sst, &problem, &p);
+    let p = params(&[("seed", 3.0), ("max_iterations", SST_ITERATIONS)]);
+    let (outcome, events) = solve(&Sst, &problem, &p, 60.0);
     assert_region_plan(&problem, &outcome, SamplingSettings::default().goal, "sst");
     let better: Vec<f64> = events
         .iter()
@@ -118,18 +112,20 @@ fn sst_finds_and_improves_a_plan() {
     assert!((plan.duration_secs() - better.last().unwrap()).abs() < 1e-9);
 }
 
+/// The time limit of runs that their budgets end long before.
+const GUARD_SECS: f64 = 600.0;
+
 /// Iterations of the `sst` test run.
 const SST_ITERATIONS: f64 = 60_000.0;
 
 /// `rrt+sqp` with its rounds cut by budgets, not the clock: each round's
-/// tree ends at `max_nodes` (its `rrt_time_limit` and the run's time limit
-/// only guard a loaded machine), the run at `max_rounds`; so the same seed
-/// gives the same rounds on any machine.
+/// tree ends at `max_nodes` (its `rrt_time_limit` and the run's time limit,
+/// [`GUARD_SECS`], only guard a loaded machine), the run at `max_rounds`;
+/// so the same seed gives the same rounds on any machine.
 fn rrt_sqp_budget(seed: u64) -> ParamValues {
     params(&[
         ("seed", seed as f64),
-        ("time_limit", 600.0),
-        ("rrt_time_limit", 600.0),
+        ("rrt_time_limit", GUARD_SECS),
         ("max_nodes", 1000.0),
         ("max_rounds", 4.0),
     ])
@@ -139,7 +135,7 @@ fn rrt_sqp_budget(seed: u64) -> ParamValues {
 fn rrt_sqp_snaps_to_the_exact_goal() {
     let problem = asset("clear.toml");
     for seed in 0..2 {
-        let (outcome, events) = solve(&RrtSqp, &problem, &rrt_sqp_budget(seed));
+        let (outcome, events) = solve(&RrtSqp, &problem, &rrt_sqp_budget(seed), GUARD_SECS);
         assert_eq!(outcome.status, PlanStatus::Solved, "seed {seed}");
         let plan = outcome.plan.unwrap();
         let check = check_plan(&problem, sim().as_ref(), &plan).unwrap();
@@ -160,7 +156,7 @@ fn rrt_sqp_snaps_to_the_exact_goal() {
 #[test]
 fn rrt_sqp_tries_a_fresh_tree_when_the_local_search_fails() {
     let problem = asset("wall.toml");
-    let (outcome, events) = solve(&RrtSqp, &problem, &rrt_sqp_budget(1));
+    let (outcome, events) = solve(&RrtSqp, &problem, &rrt_sqp_budget(1), GUARD_SECS);
     assert_eq!(outcome.status, PlanStatus::Solved);
     let local: Vec<bool> = events
         .iter()
@@ -186,21 +182,13 @@ fn rrt_sqp_tries_a_fresh_tree_when_the_local_search_fails() {
 fn same_seed_gives_the_same_plan_bit_for_bit() {
     let problem = asset("wall.toml");
     let run = |planner: &dyn Planner, p: &ParamValues| {
-        solve(planner, &problem, p).0.plan.unwrap().to_json()
+        solve(planner, &problem, p, 60.0).0.plan.unwrap().to_json()
     };
-    let p = params(&[("seed", 3.0), ("time_limit", 60.0)]);
+    let p = params(&[("seed", 3.0)]);
     assert_eq!(run(&Rrt, &p), run(&Rrt, &p));
-    let p = params(&[
-        ("seed", 7.0),
-        ("time_limit", 60.0),
-        ("max_iterations", 3000.0),
-    ]);
+    let p = params(&[("seed", 7.0), ("max_iterations", 3000.0)]);
     assert_eq!(run(&Sst, &p), run(&Sst, &p));
-    let other = params(&[
-        ("seed", 4.0),
-        ("time_limit", 60.0),
-        ("max_iterations", 3000.0),
-    ]);
+    let other = params(&[("seed", 4.0), ("max_iterations", 3000.0)]);
     assert_ne!(run(&Sst, &p), run(&Sst, &other));
 }
 
@@ -220,8 +208,8 @@ fn cancel_returns_promptly_with_cancelled_status() {
             let out = p2.solve(
                 &problem,
                 sim().as_ref(),
-                &params(&[("time_limit", 600.0)]),
-                &c2,
+                &ParamValues::default(),
+                &Termination::with_time_limit(c2, GUARD_SECS),
                 &mut Vec::new(),
             );
             (out, Instant::now())
@@ -260,7 +248,7 @@ fn cancel_returns_promptly_with_cancelled_status() {
 fn sealed_goal_ends_at_the_time_limit_with_the_nearest_node() {
     let problem = sealed();
     let start = Instant::now();
-    let (outcome, events) = solve(&Rrt, &problem, &params(&[("time_limit", 0.5)]));
+    let (outcome, events) = solve(&Rrt, &problem, &ParamValues::default(), 0.5);
     assert_eq!(outcome.status, PlanStatus::Approximate);
     let reason = outcome.reason.as_deref().unwrap();
     assert!(reason.starts_with("stopped by the time limit"), "{reason}");
@@ -283,13 +271,7 @@ fn bad_parameters_are_all_reported_before_running() {
     ]);
     for planner in [&Rrt as &dyn Planner, &Sst, &RrtSqp] {
         let err = planner
-            .solve(
-                &problem,
-                sim().as_ref(),
-                &bad,
-                &CancelToken::new(),
-                &mut Vec::new(),
-            )
+            .solve(&problem, sim().as_ref(), &bad, &limit(), &mut Vec::new())
             .unwrap_err();
         let PlannerError::Params(list) = err else {
             panic!("{err:?}")
@@ -310,7 +292,7 @@ fn bad_parameters_are_all_reported_before_running() {
         &problem,
         sim().as_ref(),
         &params(&[("witness_radius", f64::NAN)]),
-        &CancelToken::new(),
+        &limit(),
         &mut Vec::new(),
     );
     assert!(matches!(err, Err(PlannerError::Params(l)) if l.len() == 1));
@@ -325,7 +307,7 @@ fn start_touching_an_obstacle_is_refused() {
             &problem,
             sim().as_ref(),
             &ParamValues::default(),
-            &CancelToken::new(),
+            &limit(),
             &mut Vec::new(),
         );
         assert!(
@@ -360,15 +342,9 @@ fn rrt_plan_with_rk4_joins_within_rk4_accuracy_under_rk45() {
     let problem = asset("wall.toml");
     let r = common::builtin_registry();
     let rk4 = r.simulator("rk4", &ParamValues::default()).unwrap();
-    let p = params(&[("seed", 3.0), ("time_limit", 30.0)]);
+    let p = params(&[("seed", 3.0)]);
     let outcome = Rrt
-        .solve(
-            &problem,
-            rk4.as_ref(),
-            &p,
-            &CancelToken::new(),
-            &mut Vec::new(),
-        )
+        .solve(&problem, rk4.as_ref(), &p, &within(30.0), &mut Vec::new())
         .unwrap();
     assert_eq!(outcome.status, PlanStatus::GoalRegion);
     let plan = outcome.plan.unwrap();
@@ -382,14 +358,15 @@ fn rrt_plan_with_rk4_joins_within_rk4_accuracy_under_rk45() {
 /// Timings on the earlier tool's tasks; run with `--ignored --nocapture`
 /// (in release for meaningful figures). Environment: `SEEDS` (default 5),
 /// `PLANNERS` (comma-separated, default the three sampling planners),
-/// `PROBLEMS` (default `clear.toml,wall.toml`), `PARAMS`
-/// (`name=value,...`, default `time_limit=20`).
+/// `PROBLEMS` (default `clear.toml,wall.toml`), `TIME_LIMIT` (s, default
+/// 20), `PARAMS` (`name=value,...`).
 #[test]
 #[ignore]
 fn measure_solve_times() {
     let env = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
     let seeds: u64 = env("SEEDS", "5").parse().unwrap();
-    let mut p = params(&[("time_limit", 20.0)]);
+    let secs: f64 = env("TIME_LIMIT", "20").parse().unwrap();
+    let mut p = ParamValues::default();
     for kv in env("PARAMS", "").split(',').filter(|s| !s.is_empty()) {
         let (k, v) = kv.split_once('=').unwrap();
         p.set(k, v.parse().unwrap());
@@ -404,7 +381,7 @@ fn measure_solve_times() {
                 let mut p = p.clone();
                 p.set("seed", seed as f64);
                 let t = Instant::now();
-                let (outcome, events) = solve(planner.as_ref(), &problem, &p);
+                let (outcome, events) = solve(planner.as_ref(), &problem, &p, secs);
                 let secs = t.elapsed().as_secs_f64();
                 if outcome.status.is_solved() {
                     solved += 1;
@@ -455,7 +432,8 @@ fn rrt_and_sst_stream_their_trees_as_exploration_lines() {
     let (_, events) = solve(
         &Rrt,
         &problem,
-        &params(&[("seed", 1.0), ("time_limit", 30.0), ("goal_radius", 0.5)]),
+        &params(&[("seed", 1.0), ("goal_radius", 0.5)]),
+        30.0,
     );
     let edges = assert_tree_lines(&events, &problem.start, "rrt");
     let nodes = format!("tree of {} nodes", edges + 1);
@@ -467,11 +445,8 @@ fn rrt_and_sst_stream_their_trees_as_exploration_lines() {
     let (_, events) = solve(
         &Sst,
         &problem,
-        &params(&[
-            ("seed", 3.0),
-            ("time_limit", 30.0),
-            ("max_iterations", 3000.0),
-        ]),
+        &params(&[("seed", 3.0), ("max_iterations", 3000.0)]),
+        30.0,
     );
     let edges = assert_tree_lines(&events, &problem.start, "sst");
     assert!(edges > 10, "{edges} sst edges");

@@ -8,6 +8,7 @@
 //! missing or extra descriptor, a prefix or a rename lost.
 
 use quadplan_core::{ParamDescriptor, ParamKind, ParamValues};
+use quadplan_planner::local::LocalSettings;
 use quadplan_planner::{GlobalLocalSettings, RrtSqpSettings, SamplingSettings, SstSettings};
 use quadplan_sim::{Method, Rk4Settings, Rk45Settings};
 use std::fmt::Debug;
@@ -92,7 +93,6 @@ fn sampling_fields<T: 'static>(
 ) -> Vec<(&'static str, Setter<T>)> {
     let own = fields![SamplingSettings;
         "seed" => |s, x| s.seed = x as u64,
-        "time_limit" => |s, x| s.time_limit = x,
         "goal_radius" => |s, x| s.goal.radius = x,
         "goal_velocity_tolerance" => |s, x| s.goal.velocity_tolerance = x,
         "goal_attitude_tolerance" => |s, x| s.goal.attitude_tolerance = x,
@@ -124,12 +124,56 @@ fn sampling_fields<T: 'static>(
         .collect()
 }
 
+/// The local search's parameters, set inside `T` through `of`.
+fn local_fields<T: 'static>(
+    of: fn(&mut T) -> &mut LocalSettings,
+) -> Vec<(&'static str, Setter<T>)> {
+    let own = fields![LocalSettings;
+        "tolerance" => |s, x| s.tolerance = x,
+        "sqp_max_iterations" => |s, x| s.max_iterations = x as usize,
+        "max_segment_duration" => |s, x| s.max_segment_duration = x,
+        "duration_weight" => |s, x| s.duration_weight = x,
+        "polish_below" => |s, x| s.polish_below = x,
+        "max_sensitivity" => |s, x| s.max_sensitivity = x,
+        "max_segments" => |s, x| s.max_segments = x as usize,
+        "sqp_min_duration" => |s, x| s.min_duration = x,
+        "sqp_max_duration" => |s, x| s.max_duration = x,
+        "sqp_max_tilt" => |s, x| s.max_tilt = x,
+        "activation_distance" => |s, x| s.activation_distance = x,
+        "samples_per_segment" => |s, x| s.samples_per_segment = x as usize,
+    ];
+    own.into_iter()
+        .map(|(name, set)| {
+            let inner: Setter<T> = Box::new(move |t: &mut T, x: f64| set(of(t), x));
+            (name, inner)
+        })
+        .collect()
+}
+
+/// The generated `from_params` of a table whose values are valid.
+fn read<T>(
+    from_params: fn(&ParamValues) -> Result<T, Vec<quadplan_core::ParamError>>,
+) -> impl Fn(&ParamValues) -> T {
+    move |v| from_params(v).expect("valid values")
+}
+
+#[test]
+fn local_parameters_round_trip() {
+    type S = LocalSettings;
+    check::<S>(
+        S::parameters(),
+        read(S::from_params),
+        S::to_params,
+        local_fields(|s| s),
+    );
+}
+
 #[test]
 fn sampling_parameters_round_trip() {
     type S = SamplingSettings;
     check::<S>(
         S::parameters(),
-        S::from_params,
+        read(S::from_params),
         S::to_params,
         sampling_fields(|s| s),
     );
@@ -144,7 +188,7 @@ fn sst_parameters_round_trip() {
         "witness_radius" => |s, x| s.witness_radius = x,
         "max_iterations" => |s, x| s.max_iterations = x as usize,
     ]);
-    check::<S>(S::parameters(), S::from_params, S::to_params, fields);
+    check::<S>(S::parameters(), read(S::from_params), S::to_params, fields);
 }
 
 #[test]
@@ -153,38 +197,31 @@ fn rrt_sqp_parameters_round_trip() {
     let mut fields = sampling_fields::<S>(|s| &mut s.rrt);
     fields.extend(fields![S;
         "rrt_time_limit" => |s, x| s.rrt_time_limit = x,
-        "tolerance" => |s, x| s.tolerance = x,
         "max_rounds" => |s, x| s.max_rounds = x as usize,
-        "sqp_max_iterations" => |s, x| s.sqp_max_iterations = x as usize,
-        "max_segment_duration" => |s, x| s.max_segment_duration = x,
         "local_clearance_margin" => |s, x| s.local_clearance_margin = x,
-        "duration_weight" => |s, x| s.duration_weight = x,
     ]);
-    check::<S>(S::parameters(), S::from_params, S::to_params, fields);
+    fields.extend(local_fields::<S>(|s| &mut s.local));
+    check::<S>(S::parameters(), read(S::from_params), S::to_params, fields);
 }
 
 #[test]
 fn global_local_parameters_round_trip() {
     type S = GlobalLocalSettings;
-    let fields = fields![S;
+    let mut fields = fields![S;
         "seed" => |s, x| s.seed = x as u64,
-        "time_limit" => |s, x| s.time_limit = x,
         "threads" => |s, x| s.threads = x as usize,
-        "tolerance" => |s, x| s.tolerance = x,
         "segment_duration" => |s, x| s.segment_duration = x,
         "segments_per_cubic_metre" => |s, x| s.segments_per_cubic_metre = x,
         "actuator_variation" => |s, x| s.actuator_variation = x,
-        "max_iterations" => |s, x| s.max_iterations = x as usize,
+        "max_rounds" => |s, x| s.max_rounds = x as usize,
         "local_time_limit" => |s, x| s.local_time_limit = x,
-        "sqp_max_iterations" => |s, x| s.sqp_max_iterations = x as usize,
         "neighbours" => |s, x| s.neighbours = x as usize,
         "nominal_speed" => |s, x| s.nominal_speed = x,
-        "max_segment_duration" => |s, x| s.max_segment_duration = x,
         "clearance_margin" => |s, x| s.clearance_margin = x,
         "added_segments" => |s, x| s.added_segments = x as usize,
-        "duration_weight" => |s, x| s.duration_weight = x,
     ];
-    check::<S>(S::parameters(), S::from_params, S::to_params, fields);
+    fields.extend(local_fields::<S>(|s| &mut s.local));
+    check::<S>(S::parameters(), read(S::from_params), S::to_params, fields);
 }
 
 #[test]
@@ -204,14 +241,12 @@ fn rk45_parameters_round_trip() {
         "sensitivity_error_control" => |s, x| s.sensitivity_error_control = x == 1.0,
         "dop853" => |s, x| s.method = if x == 1.0 { Method::Dop853 } else { Method::Dopri5 },
     ];
-    let read = |v: &ParamValues| S::from_params(v).expect("valid values");
-    check::<S>(S::parameters(), read, S::to_params, fields);
+    check::<S>(S::parameters(), read(S::from_params), S::to_params, fields);
 }
 
 #[test]
 fn rk4_parameters_round_trip() {
     type S = Rk4Settings;
     let fields = fields![S; "step" => |s, x| s.step_secs = x];
-    let read = |v: &ParamValues| S::from_params(v).expect("valid values");
-    check::<S>(S::parameters(), read, S::to_params, fields);
+    check::<S>(S::parameters(), read(S::from_params), S::to_params, fields);
 }

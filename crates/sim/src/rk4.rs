@@ -53,19 +53,9 @@ quadplan_core::settings_table! {
             about: "Integration step; the last step of a segment is shortened to end exactly at its duration.",
         },
     }
-    omit from_params;
 }
 
 impl Rk4Settings {
-    /// Settings from parameter values (missing names take their defaults);
-    /// every invalid value is reported at once.
-    pub fn from_params(values: &ParamValues) -> Result<Self, Vec<ParamError>> {
-        values.validate(&Self::parameters())?;
-        Ok(<Self as quadplan_core::params::ParamTable>::read_params(
-            values, "",
-        ))
-    }
-
     /// Checks every field against its parameter's range.
     pub fn validate(&self) -> Result<(), Vec<ParamError>> {
         self.to_params().validate(&Self::parameters())

@@ -3,8 +3,7 @@
 use crate::model::STATE_DIM;
 use crate::ode::Control;
 use crate::packed::PACKED_DIM;
-use quadplan_core::params::ParamTable;
-use quadplan_core::{ParamError, ParamValues};
+use quadplan_core::ParamError;
 
 quadplan_core::settings_table! {
     /// Settings of [`Rk45Simulator`](crate::Rk45Simulator). Each field is one
@@ -85,7 +84,6 @@ quadplan_core::settings_table! {
             about: "Whether to integrate with the Dormand–Prince 8(5,3) pair (on) or the 5(4) pair (off).",
         },
     }
-    omit from_params;
 }
 
 /// The embedded Runge–Kutta pair of [`Rk45Settings::method`].
@@ -102,13 +100,6 @@ pub enum Method {
 }
 
 impl Rk45Settings {
-    /// Settings from parameter values (missing names take their defaults);
-    /// every invalid value is reported at once.
-    pub fn from_params(values: &ParamValues) -> Result<Self, Vec<ParamError>> {
-        values.validate(&Self::parameters())?;
-        Ok(Self::read_params(values, ""))
-    }
-
     /// Checks every field against its parameter's range.
     pub fn validate(&self) -> Result<(), Vec<ParamError>> {
         self.to_params().validate(&Self::parameters())
@@ -145,6 +136,7 @@ impl Rk45Settings {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use quadplan_core::ParamValues;
 
     #[test]
     fn defaults_are_valid_and_round_trip_through_params() {

@@ -427,7 +427,9 @@ impl QuadplanApp {
         let sim = self.modules.simulator(&self.shared.registry)?;
         let ctx = ctx.clone();
         let problem = self.shared.doc.problem.clone();
-        let run = PlannerRun::spawn(planner, sim, problem, params, move || ctx.request_repaint())
+        let time_limit = self.shared.run.time_limit_secs;
+        let wake = move || ctx.request_repaint();
+        let run = PlannerRun::spawn(planner, sim, problem, params, time_limit, wake)
             .map_err(|e| vec![format!("cannot start the planner thread: {e}")])?;
         self.shared.run.worker = Some(run);
         self.clear_steps();
@@ -533,7 +535,7 @@ impl QuadplanApp {
         ui.separator();
         self.route(&ctx, &mut a);
         let blockers = self.start_blockers();
-        run_panel::ui(ui, &self.shared.run, &blockers, &mut a);
+        run_panel::ui(ui, &mut self.shared.run, &blockers, &mut a);
         ui.separator();
         self.route(&ctx, &mut a);
 

@@ -161,7 +161,7 @@ mod tests {
     fn editor() -> ParamEditor {
         ParamEditor::new(vec![
             ParamDescriptor::real("tolerance", "Gap tolerance.", "", 1e-6, 1e-12, 1.0),
-            ParamDescriptor::integer("max_iterations", "Rounds.", 30, 1, 10_000),
+            ParamDescriptor::integer("max_rounds", "Rounds.", 30, 1, 10_000),
             ParamDescriptor::flag("verbose", "Talk.", false),
         ])
     }
@@ -172,14 +172,14 @@ mod tests {
         assert_eq!(e.texts, ["1e-6", "30", "false"].map(String::from));
         let v = e.values().unwrap();
         assert_eq!(v.0["tolerance"], 1e-6);
-        assert_eq!(v.0["max_iterations"], 30.0);
+        assert_eq!(v.0["max_rounds"], 30.0);
     }
 
     #[test]
     fn every_bad_field_has_its_own_error() {
         let mut e = editor();
         e.set_text("tolerance", "abc");
-        e.set_text("max_iterations", "2.5");
+        e.set_text("max_rounds", "2.5");
         let errors = e.field_errors();
         assert!(errors[0].as_ref().unwrap().contains("not a number"));
         assert!(errors[1].as_ref().unwrap().contains("whole number"));

@@ -4,6 +4,7 @@
 
 use quadplan_core::{
     CancelToken, ParamValues, PlanOutcome, Planner, PlannerError, Problem, Simulator, StepEvent,
+    Termination,
 };
 use std::sync::Arc;
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
@@ -33,13 +34,15 @@ pub struct PlannerRun {
 
 impl PlannerRun {
     /// Starts `planner` on `problem` on a thread named
-    /// [`PLANNER_THREAD_NAME`]. `wake` is called after each message (the
-    /// app passes `egui::Context::request_repaint`).
+    /// [`PLANNER_THREAD_NAME`], handed `time_limit_secs` and this run's
+    /// cancel token as its [`Termination`]. `wake` is called after each
+    /// message (the app passes `egui::Context::request_repaint`).
     pub fn spawn(
         planner: Arc<dyn Planner>,
         simulator: Box<dyn Simulator>,
         problem: Problem,
         params: ParamValues,
+        time_limit_secs: f64,
         wake: impl Fn() + Send + 'static,
     ) -> std::io::Result<Self> {
         let (tx, rx) = channel();
@@ -53,8 +56,9 @@ impl PlannerRun {
                     let _ = events_tx.send(WorkerMessage::Event(Box::new(e)));
                     wake();
                 };
+                let stop = Termination::with_time_limit(token, time_limit_secs);
                 let result = planner
-                    .solve(&problem, simulator.as_ref(), &params, &token, &mut sink)
+                    .solve(&problem, simulator.as_ref(), &params, &stop, &mut sink)
                     .map(Box::new)
                     .map_err(|e: PlannerError| e.to_string());
                 let _ = tx.send(WorkerMessage::Finished(result));
@@ -151,20 +155,54 @@ mod tests {
             _: &Problem,
             _: &dyn Simulator,
             _: &ParamValues,
-            cancel: &CancelToken,
+            stop: &Termination,
             events: &mut dyn EventSink,
         ) -> Result<PlanOutcome, PlannerError> {
             let name = std::thread::current().name().unwrap_or("").to_string();
             events.event(StepEvent::note(StepKind::Progress, 0.0, name));
-            while !cancel.is_cancelled() {
+            while !stop.should_stop() {
                 std::thread::sleep(Duration::from_millis(2));
             }
             Ok(PlanOutcome {
-                status: PlanStatus::Cancelled,
+                status: stop.stop().map_or(PlanStatus::NotFound, |why| why.status()),
                 plan: None,
                 reason: None,
             })
         }
+    }
+
+    /// Polls `run` until it finishes (at most 10 s) and returns its result.
+    fn finished(run: &mut PlannerRun) -> Result<Box<PlanOutcome>, String> {
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(10) {
+            for m in run.poll() {
+                if let WorkerMessage::Finished(r) = m {
+                    return r;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        panic!("not finished in 10 s");
+    }
+
+    #[test]
+    fn the_run_is_handed_its_time_limit() {
+        let registry = quadplan_builtin::builtin_registry();
+        let sim = registry
+            .simulator("rk45", &ParamValues::default())
+            .expect("rk45");
+        let mut run = PlannerRun::spawn(
+            Arc::new(Waiter),
+            sim,
+            crate::demo::demo_problem(),
+            ParamValues::default(),
+            0.05,
+            || {},
+        )
+        .unwrap();
+        let outcome = finished(&mut run).unwrap();
+        assert_eq!(outcome.status, PlanStatus::TimeLimit);
+        assert!(!run.is_cancelling());
     }
 
     #[test]
@@ -178,6 +216,7 @@ mod tests {
             sim,
             crate::demo::demo_problem(),
             ParamValues::default(),
+            1e6,
             || {},
         )
         .unwrap();

@@ -96,11 +96,7 @@ fn degenerate_problems_get_answers_in_the_app() {
         p.source.boxes = boxes;
         p.rebuild_scene().unwrap();
     });
-    assert!(
-        h.state_mut()
-            .planner_params_mut()
-            .set_text("time_limit", "0.5")
-    );
+    h.state_mut().set_time_limit_secs(0.5);
     run_to_end(&mut h);
     let status = h.state().run_status().unwrap().to_string();
     assert!(

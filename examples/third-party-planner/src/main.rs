@@ -6,7 +6,7 @@ use quadplan_core::check::check_plan;
 use quadplan_core::{
     Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
     PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
-    StepKind, Violations,
+    StepKind, Termination, Violations,
 };
 use std::path::Path;
 use std::sync::Arc;
@@ -19,8 +19,9 @@ struct BangBangVertical;
 
 quadplan_core::settings_table! {
     /// Its parameters, declared once: the struct, the descriptors the app
-    /// and the CLI show, and the reading from validated values all come
-    /// from this table, so a parameter's name is its field's.
+    /// and the CLI show, and the reading from values checked against their
+    /// ranges all come from this table, so a parameter's name is its
+    /// field's.
     struct BangBangSettings {
         push: f64 {
             default: 0.1, range: [0.001, 0.9],
@@ -88,19 +89,16 @@ impl Planner for BangBangVertical {
         problem: &Problem,
         simulator: &dyn Simulator,
         params: &ParamValues,
-        cancel: &CancelToken,
+        stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        let descriptors = self.parameters();
-        params
-            .validate(&descriptors)
-            .map_err(PlannerError::Params)?;
+        let BangBangSettings { push, tolerance } =
+            BangBangSettings::from_params(params).map_err(PlannerError::Params)?;
         let refusals = Self::refusals(problem);
         if !refusals.is_empty() {
             return Err(PlannerError::Problem(refusals));
         }
         let clock = Instant::now();
-        let BangBangSettings { push, tolerance } = BangBangSettings::from_params(params);
         let quad = &problem.quadrotor;
         let hover = quad.hover_actuator();
         let climb = problem.goal.pos_in_world.z - problem.start.pos_in_world.z;
@@ -109,11 +107,12 @@ impl Planner for BangBangVertical {
         // length t cover push·g·t².
         let half = (climb.abs() / (push * quad.gravity)).sqrt();
 
-        if cancel.is_cancelled() {
+        // The caller's time limit and cancel, together.
+        if let Some(why) = stop.stop() {
             return Ok(PlanOutcome {
-                status: PlanStatus::Cancelled,
+                status: why.status(),
                 plan: None,
-                reason: Some("cancelled before planning".into()),
+                reason: Some(format!("stopped before planning ({why:?})")),
             });
         }
         let first = Segment {
@@ -207,7 +206,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &problem,
         simulator.as_ref(),
         &ParamValues::default(),
-        &CancelToken::new(),
+        // The caller owns termination: a time limit (and a cancel token
+        // another thread may fire).
+        &Termination::with_time_limit(CancelToken::new(), 10.0),
         &mut events,
     )?;
     let plan = outcome.plan.ok_or("no plan")?;
@@ -234,12 +235,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &sideways,
         simulator.as_ref(),
         &ParamValues::default(),
-        &CancelToken::new(),
+        &Termination::never(),
         &mut events,
     ) {
         Err(PlannerError::Problem(reasons)) => {
             println!("refused: {}", reasons.join("; "));
             assert_eq!(reasons.len(), 2);
+        }
+        other => return Err(format!("expected a refusal, got {other:?}").into()),
+    }
+
+    // So is a parameter outside its declared range, by name.
+    let mut too_hard = ParamValues::default();
+    too_hard.set("push", 2.0);
+    match planner.solve(
+        &problem,
+        simulator.as_ref(),
+        &too_hard,
+        &Termination::never(),
+        &mut events,
+    ) {
+        Err(PlannerError::Params(errors)) => {
+            println!("refused: {}", errors[0]);
+            assert_eq!(
+                errors[0].message,
+                "push = 2 is outside its range [0.001, 0.9]"
+            );
         }
         other => return Err(format!("expected a refusal, got {other:?}").into()),
     }

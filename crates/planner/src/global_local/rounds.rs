@@ -7,15 +7,15 @@ use crate::global::{Graph, PathStep, PoolSegment, generate};
 use crate::local::{
     LocalResult, LocalSettings, LocalStatus, SqpIterate, local_search_observed, sqp_iteration_event,
 };
-use crate::outcome::{finished_plan, metrics_violations, start_within_tolerance};
+use crate::outcome::{Ending, Started, finish, finished_plan};
 use quadplan_core::check::{sample_plan, violations};
 use quadplan_core::validity::ClearanceRule;
 use quadplan_core::{
-    Actuators, CancelToken, EventSink, Plan, PlanOutcome, PlanStatus, Problem, Segment, Simulator,
-    State, StepEvent, StepKind, Termination,
+    Actuators, EventSink, Plan, PlanOutcome, PlanStatus, Problem, Segment, Simulator, State,
+    StepEvent, StepKind, Termination,
 };
 use quadplan_core::{Exploration, ExplorationLayer};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// How a round ends.
 enum Round {
@@ -25,53 +25,30 @@ enum Round {
     End(PlanStatus),
 }
 
-/// A run of `planner` (SPEC's algorithm): the hover value, the answer
-/// when the start is already the goal, then the rounds of [`Run`].
+/// A run of `planner` (SPEC's algorithm) that [`start`](crate::outcome::start)
+/// let go on (the problem is valid, hover found, the start not at the
+/// goal): the rounds of [`Run`], until solved, out of rounds or `stop`
+/// fires.
 pub(super) fn run(
     planner: &str,
     problem: &Problem,
     sim: &dyn Simulator,
     s: &GlobalLocalSettings,
-    cancel: &CancelToken,
+    started: Started,
+    stop: &Termination,
     events: &mut dyn EventSink,
     threads: &rayon::ThreadPool,
 ) -> (PlanOutcome, TimeBreakdown) {
-    let t_start = Instant::now();
-    let stop = Termination::with_time_limit(cancel.clone(), s.time_limit);
-    let hover = match quadplan_core::hover_actuator_by_bisection(sim, &problem.quadrotor) {
-        Ok(h) => h,
-        Err(e) => {
-            events.event(StepEvent::note(
-                StepKind::Finished,
-                t_start.elapsed().as_secs_f64(),
-                format!("finished: NotFound; no hover actuator value: {e}"),
-            ));
-            let outcome = PlanOutcome {
-                status: PlanStatus::NotFound,
-                plan: None,
-                reason: Some(format!("no hover actuator value: {e}")),
-            };
-            return (outcome, TimeBreakdown::default());
-        }
-    };
-    if let Some(done) = start_within_tolerance(problem, sim, planner, s.seed, s.tolerance, events) {
-        return (done, TimeBreakdown::default());
-    }
-    let deadline = stop
-        .deadline()
-        .unwrap_or(t_start + Duration::from_secs(1 << 40));
     Run {
         planner,
         problem,
         sim,
         s,
-        cancel,
         events,
         threads,
-        t_start,
-        stop,
-        deadline,
-        hover,
+        t_start: started.t_start,
+        stop: stop.clone(),
+        hover: started.hover,
         times: TimeBreakdown::default(),
         rule: ClearanceRule::new(problem, s.clearance_margin),
         pool: Vec::new(),
@@ -91,15 +68,12 @@ struct Run<'a> {
     problem: &'a Problem,
     sim: &'a dyn Simulator,
     s: &'a GlobalLocalSettings,
-    cancel: &'a CancelToken,
     events: &'a mut dyn EventSink,
     threads: &'a rayon::ThreadPool,
     /// The run's start, for the events' elapsed time.
     t_start: Instant,
-    /// The run's time limit and cancellation.
+    /// The caller's time limit and cancellation.
     stop: Termination,
-    /// The run's deadline (far in the future without a time limit).
-    deadline: Instant,
     /// The hover actuator value, found by bisection with the simulator.
     hover: f64,
     times: TimeBreakdown,
@@ -188,7 +162,7 @@ impl Run<'_> {
     /// than the first generation).
     fn rounds(&mut self) -> PlanStatus {
         let mut status = PlanStatus::IterationLimit;
-        while self.round < self.s.max_iterations {
+        while self.round < self.s.max_rounds {
             if let Some(why) = self.stop.stop() {
                 return why.status();
             }
@@ -239,8 +213,13 @@ impl Run<'_> {
         }
         match r.status {
             LocalStatus::Cancelled => return Round::End(PlanStatus::Cancelled),
-            LocalStatus::TimeLimit if Instant::now() >= self.deadline => {
-                return Round::End(PlanStatus::TimeLimit);
+            // The run's time, not only this search's, is up.
+            LocalStatus::TimeLimit if self.stop.should_stop() => {
+                let why = self
+                    .stop
+                    .stop()
+                    .map_or(PlanStatus::TimeLimit, |w| w.status());
+                return Round::End(why);
             }
             _ => {}
         }
@@ -340,7 +319,7 @@ impl Run<'_> {
             iterations: None,
             within_tolerance: guess_viol
                 .as_ref()
-                .is_some_and(|v| v.max() <= self.s.tolerance),
+                .is_some_and(|v| v.max() <= self.s.local.tolerance),
             violations: guess_viol,
             plan_duration_secs: Some(guess_plan.duration_secs()),
             plan: Some(guess_plan),
@@ -353,26 +332,19 @@ impl Run<'_> {
     }
 
     /// The local search from `guess`, its iterations streamed as events,
-    /// within `local_time_limit` and the run's deadline; then its
+    /// within `local_time_limit` and the run's time; then its
     /// `local_search` event.
     fn local_search(&mut self, guess: Vec<Segment>) -> LocalResult {
         let s = self.s;
-        let mut ls = LocalSettings::new(
-            self.deadline
-                .min(Instant::now() + Duration::from_secs_f64(s.local_time_limit)),
-        );
-        ls.tolerance = s.tolerance;
-        ls.max_iterations = s.sqp_max_iterations;
-        ls.clearance_margin = s.clearance_margin;
-        ls.duration_weight = s.duration_weight;
-        ls.max_segment_duration = s.max_segment_duration;
-        let (t_start, round, tolerance) = (self.t_start, self.round + 1, s.tolerance);
+        let stop = self.stop.within(s.local_time_limit);
+        let (t_start, round, tolerance) = (self.t_start, self.round + 1, s.local.tolerance);
         let r = observed_local_search(
             self.problem,
             self.sim,
             guess,
-            &ls,
-            self.cancel,
+            &s.local,
+            s.clearance_margin,
+            &stop,
             self.threads,
             self.events,
             move |it| sqp_iteration_event(it, t_start.elapsed().as_secs_f64(), round, tolerance),
@@ -424,10 +396,10 @@ impl Run<'_> {
             (status, Some(why))
         } else if self.best.is_none() && status == PlanStatus::TimeLimit {
             let why = format!(
-                "no clear path from start to goal after growing the pool to {} segments ({} clear) in the {} s time limit",
+                "no clear path from start to goal after growing the pool to {} segments ({} clear) before the time limit ({:.3} s)",
                 self.generated,
                 self.pool.len(),
-                self.s.time_limit
+                self.elapsed()
             );
             (PlanStatus::NotFound, Some(why))
         } else {
@@ -435,9 +407,10 @@ impl Run<'_> {
         }
     }
 
-    /// The end: the best candidate checked as the plan, the statuses' rule
-    /// applied (a candidate stopped by a limit is approximate, the limit
-    /// in its reason), and the `finished` event that says so.
+    /// The end: the best candidate checked as the plan, and the shared
+    /// [`finish`] (the statuses' rule: a candidate stopped by a limit is
+    /// approximate, the limit in its reason; the `finished` event with
+    /// where the time went).
     fn finish(mut self, status: PlanStatus) -> (PlanOutcome, TimeBreakdown) {
         self.times.total = self.elapsed();
         let (status, reason) = self.ending(status);
@@ -452,42 +425,30 @@ impl Run<'_> {
                 &self.stop,
             )
         });
-        let outcome = PlanOutcome {
+        let times = self.times;
+        let summary = format!(
+            "{} in {:.3} s (generation {:.3} s, graph {:.3} s, sensitivities {:.3} s, QP {:.3} s)",
+            reason.as_ref().map_or(String::new(), |r| format!(": {r},")),
+            times.total,
+            times.generation,
+            times.graph,
+            times.sensitivities,
+            times.qp
+        );
+        let ending = Ending {
             status,
             plan,
             reason,
-        }
-        .normalised();
-        let times = self.times;
-        let (status, plan, reason) = (outcome.status, &outcome.plan, &outcome.reason);
-        self.events.event(StepEvent {
-            kind: StepKind::Finished,
-            elapsed_secs: self.elapsed(),
-            description: format!(
-                "finished: {status:?}{} in {:.3} s (generation {:.3} s, graph {:.3} s, sensitivities {:.3} s, QP {:.3} s)",
-                reason.as_ref().map_or(String::new(), |r| format!(": {r},")),
-                times.total, times.generation, times.graph, times.sensitivities, times.qp
-            ),
-            iterations: None,
-            violations: plan.as_ref().and_then(metrics_violations),
-            plan_duration_secs: plan.as_ref().map(Plan::duration_secs),
-            within_tolerance: status.is_solved(),
-            plan: plan.clone(),
-            min_clearance_m: None,
-            trust_radius: None,
-            exploration: None,
-            timings: [
+            summary,
+            timings: vec![
                 ("generation", times.generation),
                 ("graph", times.graph),
                 ("sensitivities", times.sensitivities),
                 ("qp", times.qp),
                 ("total", times.total),
-            ]
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v))
-            .collect(),
-        });
-        (outcome, times)
+            ],
+        };
+        (finish(self.events, self.t_start, ending), times)
     }
 }
 
@@ -499,7 +460,7 @@ fn connector(a: &State, b: &State, hover: f64, s: &GlobalLocalSettings) -> Vec<S
         return Vec::new();
     }
     let total = (dist / s.nominal_speed).max(0.2);
-    let n = (total / s.max_segment_duration).ceil().max(1.0) as usize;
+    let n = (total / s.local.max_segment_duration).ceil().max(1.0) as usize;
     let (xa, xb) = (a.to_array(), b.to_array());
     (0..n)
         .map(|k| {
@@ -567,7 +528,8 @@ fn observed_local_search(
     sim: &dyn Simulator,
     guess: Vec<Segment>,
     ls: &LocalSettings,
-    cancel: &CancelToken,
+    clearance_margin: f64,
+    stop: &Termination,
     threads: &rayon::ThreadPool,
     events: &mut dyn EventSink,
     event: impl Fn(&SqpIterate<'_>) -> StepEvent + Send,
@@ -576,7 +538,7 @@ fn observed_local_search(
     std::thread::scope(|scope| {
         let search = scope.spawn(move || {
             threads.install(move || {
-                local_search_observed(problem, sim, guess, ls, cancel, &mut |it| {
+                local_search_observed(problem, sim, guess, ls, clearance_margin, stop, &mut |it| {
                     // The receiver lives until the search ends.
                     let _ = tx.send(event(it));
                 })

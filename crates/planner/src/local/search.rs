@@ -11,8 +11,7 @@ use quadplan_core::check::check_plan_with;
 use quadplan_core::event::Violations;
 use quadplan_core::validity::CONTACT_TOLERANCE;
 use quadplan_core::{
-    Actuators, CancelToken, ClearanceRule, Plan, Problem, Segment, Simulator, State, Stop,
-    Termination,
+    Actuators, ClearanceRule, Plan, Problem, Segment, Simulator, State, Stop, Termination,
 };
 use std::time::Instant;
 
@@ -138,11 +137,12 @@ pub fn local_search_observed(
     sim: &dyn Simulator,
     segments: Vec<Segment>,
     s: &LocalSettings,
-    cancel: &CancelToken,
+    clearance_margin: f64,
+    stop: &Termination,
     observe: &mut dyn FnMut(&SqpIterate<'_>),
 ) -> LocalResult {
     let m = s.samples_per_segment.max(1);
-    let cap = s.activation_distance.max(s.clearance_margin * 2.0);
+    let cap = s.activation_distance.max(clearance_margin * 2.0);
     let mut segs = segments;
     if segs.is_empty() {
         let exit = Exit {
@@ -155,13 +155,13 @@ pub fn local_search_observed(
     let Some(evals) = evaluate_all(problem, sim, &segs, m, cap) else {
         return result(problem, segs, &[], Exit::simulation_failed(), 0, 0.0, 0.0);
     };
-    let stop = Termination::new(cancel.clone()).until(Some(s.deadline));
+    let stop = stop.clone();
     let quad = problem.quadrotor;
     Search {
         problem,
         sim,
         s,
-        rule: ClearanceRule::new(problem, s.clearance_margin),
+        rule: ClearanceRule::new(problem, clearance_margin),
         qp: QpSolver::new(stop.clone()),
         stop,
         cap,

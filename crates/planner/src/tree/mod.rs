@@ -2,8 +2,9 @@
 //! [`sst`](crate::sst) and [`rrt+sqp`](crate::rrt_sqp): the state space
 //! ([`Space`]: distance, sampler, validated propagation), the tree's
 //! [`Node`]s and the path from the root, the RRT loop ([`grow_rrt`]), and
-//! how a run begins ([`prepare`]) and ends ([`finish`], the one `Finished`
-//! event; the plan itself is [`finished_plan`](crate::outcome::finished_plan)).
+//! what a sampling run adds to the shared beginning and end
+//! ([`start`](crate::outcome::start), [`finish`](crate::outcome::finish)):
+//! the start already in the goal region, the tree's last lines.
 //!
 //! **Invariant.** Node 0 is the root at the problem's start; every other
 //! node's state is the last sample of its segment's simulation from its
@@ -14,8 +15,7 @@ mod end;
 mod settings;
 mod space;
 
-pub(crate) use end::{attaching, deadline_after, finish, prepare, start_in_goal_region};
-pub(crate) use settings::validate_params;
+pub(crate) use end::{attaching, start_in_goal_region};
 pub use settings::{GoalRegion, SamplingSettings};
 pub(crate) use space::Space;
 

@@ -1,8 +1,9 @@
 //! The settings every sampling planner shares ([`SamplingSettings`], with
-//! its [`GoalRegion`]), declared once, and their validation beyond each
+//! its [`GoalRegion`]), declared once, and their check beyond each
 //! parameter's range.
 
-use quadplan_core::{ParamDescriptor, ParamValues, PlannerError, State};
+use crate::checked::{CrossCheck, at_most};
+use quadplan_core::State;
 
 quadplan_core::settings_table! {
     /// The goal region: a ball of positions, a ball of body velocities and a
@@ -42,10 +43,6 @@ quadplan_core::settings_table! {
         pub seed: u64 {
             default: 0, range: [0, u64::from(u32::MAX)],
             about: "Seed of the random stream; the same seed gives the same tree and plan.",
-        },
-        pub time_limit: f64 {
-            default: 10.0, range: [0.001, 1e6], unit: "s",
-            about: "Wall-clock limit of the run.",
         },
         /// The goal region (parameters `goal_radius`, `goal_velocity_tolerance`,
         /// `goal_attitude_tolerance`).
@@ -153,39 +150,15 @@ impl SamplingSettings {
         }
     }
 
-    /// Checks that go beyond each parameter's range (e.g. `min_duration ≤
-    /// max_duration`), every error at once.
-    pub fn cross_check(&self) -> Vec<quadplan_core::ParamError> {
-        let mut errors = Vec::new();
-        if self.min_duration > self.max_duration {
-            errors.push(quadplan_core::ParamError {
-                name: "min_duration".into(),
-                message: format!(
-                    "min_duration = {} is above max_duration = {}",
-                    self.min_duration, self.max_duration
-                ),
-            });
-        }
-        errors
-    }
-}
-
-/// Validates `params` against `descriptors` and the cross-checks of the
-/// sampling settings, returning every error at once.
-pub(crate) fn validate_params(
-    params: &ParamValues,
-    descriptors: &[ParamDescriptor],
-) -> Result<(), PlannerError> {
-    let mut errors = params.validate(descriptors).err().unwrap_or_default();
-    let cross = SamplingSettings::from_params(params).cross_check();
-    // A cross-check on a value that is already wrong would repeat it.
-    let wrong = ["min_duration", "max_duration"];
-    if !errors.iter().any(|e| wrong.contains(&e.name.as_str())) {
-        errors.extend(cross);
-    }
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(PlannerError::Params(errors))
+    /// Checks that go beyond each parameter's range (`min_duration ≤
+    /// max_duration`), every failed one (the table is nested without a
+    /// prefix wherever it is nested, so the names are its own).
+    pub(crate) fn cross_check(&self) -> Vec<CrossCheck> {
+        at_most(
+            ("min_duration", self.min_duration),
+            ("max_duration", self.max_duration),
+        )
+        .into_iter()
+        .collect()
     }
 }

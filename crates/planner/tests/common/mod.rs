@@ -1,7 +1,10 @@
 //! Helpers shared by the planner integration tests.
 
 use quadplan_core::math::Vec3;
-use quadplan_core::{Bounds, ParamValues, Problem, Quadrotor, State, load_problem};
+use quadplan_core::{
+    Bounds, CancelToken, DEFAULT_TIME_LIMIT_SECS, ParamValues, Problem, Quadrotor, State,
+    Termination, load_problem,
+};
 use std::path::PathBuf;
 
 /// A demo problem from `assets/problems/`.
@@ -13,12 +16,26 @@ pub fn asset(name: &str) -> Problem {
 }
 
 /// Parameter values from name–value pairs.
+#[allow(dead_code)]
 pub fn params(pairs: &[(&str, f64)]) -> ParamValues {
     let mut v = ParamValues::default();
     for (k, x) in pairs {
         v.set(k, *x);
     }
     v
+}
+
+/// A run's termination: `secs` from now (or a cancel nobody sends).
+#[allow(dead_code)]
+pub fn within(secs: f64) -> Termination {
+    Termination::with_time_limit(CancelToken::new(), secs)
+}
+
+/// The termination of a run given no time limit by its caller: the CLI's
+/// and the app's default.
+#[allow(dead_code)]
+pub fn limit() -> Termination {
+    within(DEFAULT_TIME_LIMIT_SECS)
 }
 
 /// This crate's planners and `quadplan-sim`'s simulators, registered as

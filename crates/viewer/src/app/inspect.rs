@@ -65,6 +65,17 @@ impl QuadplanApp {
         self.files.confirm.as_ref()
     }
 
+    /// The time limit the next run is handed, s.
+    pub fn time_limit_secs(&self) -> f64 {
+        self.shared.run.time_limit_secs
+    }
+
+    /// Sets the time limit the next run is handed, s (as the run row's
+    /// field does).
+    pub fn set_time_limit_secs(&mut self, secs: f64) {
+        self.shared.run.time_limit_secs = secs;
+    }
+
     /// The parameter editor of the selected planner.
     pub fn planner_params_mut(&mut self) -> &mut ParamEditor {
         self.modules.planner_params_mut()

@@ -1,6 +1,7 @@
 //! The run row: Start (refused, with every reason, while the problem or a
-//! parameter is invalid), Stop, and how the run goes or went. It keeps no
-//! state of its own: the run is shared ([`super::shared::RunState`]).
+//! parameter is invalid), Stop, the time limit the next run is handed, and
+//! how the run goes or went. It keeps no state of its own: the run is
+//! shared ([`super::shared::RunState`]).
 
 use super::Action;
 use super::shared::RunState;
@@ -11,11 +12,23 @@ use eframe::egui;
 pub const START: &str = "Start";
 /// Label of the Stop button.
 pub const STOP: &str = "Stop";
+/// Label of the time limit.
+pub const TIME_LIMIT: &str = "time limit";
 
 /// Draws the row; `blockers` are the reasons Start is refused now.
-pub fn ui(ui: &mut egui::Ui, run: &RunState, blockers: &[String], actions: &mut Vec<Action>) {
+pub fn ui(ui: &mut egui::Ui, run: &mut RunState, blockers: &[String], actions: &mut Vec<Action>) {
     ui.horizontal(|ui| {
         let running = run.worker.is_some();
+        let label = ui.label(TIME_LIMIT);
+        ui.add_enabled(
+            !running,
+            egui::DragValue::new(&mut run.time_limit_secs)
+                .range(0.001..=1e6)
+                .speed(0.1)
+                .suffix(" s"),
+        )
+        .labelled_by(label.id)
+        .on_hover_text("Wall-clock limit of the next run; Stop ends it sooner.");
         let start = ui.add_enabled(!running && blockers.is_empty(), egui::Button::new(START));
         let start = if blockers.is_empty() {
             start

@@ -166,6 +166,9 @@ pub(crate) struct RunState {
     pub epoch: u64,
     /// How the last run ended, if one did.
     pub status: Option<String>,
+    /// The time limit the next run is handed (with Stop, its
+    /// [`Termination`](quadplan_core::Termination)), s.
+    pub time_limit_secs: f64,
 }
 
 /// What one poll of the worker brought.
@@ -186,6 +189,7 @@ impl RunState {
             steps: Vec::new(),
             epoch: 0,
             status: None,
+            time_limit_secs: quadplan_core::DEFAULT_TIME_LIMIT_SECS,
         }
     }
 
