@@ -15,12 +15,69 @@
 use quadplan_tests::fuzz::{self, Rng, Target, Verdict};
 use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Largest corpus (seeds and inputs that gave a new outcome).
 const MAX_CORPUS: usize = 4096;
+
+/// An input still running after this long is a failure (a hang).
+const HANG_SECS: u64 = 10;
+
+/// A process this large (resident) is a failure of the input running
+/// then: a small input that makes a reader allocate without bound.
+const MEMORY_LIMIT_BYTES: u64 = 4 << 30;
+
+/// The resident size of this process (Linux's `/proc/self/statm`; 0
+/// elsewhere).
+fn resident_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1)?.parse::<u64>().ok())
+        .map_or(0, |pages| pages * 4096)
+}
+
+/// Watches the input being run (`current`, with the count of inputs run
+/// so far in `done`): when one runs longer than [`HANG_SECS`] or the
+/// process grows past [`MEMORY_LIMIT_BYTES`], writes it to `dir` as a
+/// failure, says so, and ends the process with exit code 1 (the input's
+/// thread cannot be stopped).
+fn watchdog(current: Arc<Mutex<Vec<u8>>>, done: Arc<AtomicU64>, dir: PathBuf) {
+    std::thread::spawn(move || {
+        let mut last = (done.load(Ordering::Relaxed), Instant::now());
+        loop {
+            std::thread::sleep(Duration::from_millis(200));
+            let n = done.load(Ordering::Relaxed);
+            if n != last.0 {
+                last = (n, Instant::now());
+            }
+            let rss = resident_bytes();
+            let failure = if last.1.elapsed() > Duration::from_secs(HANG_SECS) {
+                format!("hang: no result in {HANG_SECS} s")
+            } else if rss > MEMORY_LIMIT_BYTES {
+                format!("memory: the process grew to {} MiB", rss >> 20)
+            } else {
+                continue;
+            };
+            let input = current.lock().map(|c| c.clone()).unwrap_or_default();
+            let path = dir.join(format!("{:016x}.bin", fnv(&input)));
+            save(&path, &input);
+            eprintln!("FAILURE {}: {failure}", path.display());
+            std::process::exit(1);
+        }
+    });
+}
+
+fn save(path: &Path, input: &[u8]) {
+    if let Some(dir) = path.parent()
+        && let Err(e) = std::fs::create_dir_all(dir).and_then(|()| std::fs::write(path, input))
+    {
+        eprintln!("{}: cannot write: {e}", path.display());
+    }
+}
 
 fn usage() -> ExitCode {
     eprintln!(
@@ -87,13 +144,21 @@ fn main() -> ExitCode {
     let mut executions: u64 = 0;
     let mut failures: BTreeMap<String, PathBuf> = BTreeMap::new();
     let mut next_report = Duration::from_secs(60);
+    let current = Arc::new(Mutex::new(Vec::new()));
+    let done = Arc::new(AtomicU64::new(0));
+    watchdog(current.clone(), done.clone(), dir.clone());
     while started.elapsed() < limit {
         for _ in 0..64 {
             let base = &corpus[rng.below(corpus.len())];
             let rounds = 1 + rng.below(8);
             let input = fuzz::mutate(&mut rng, base, rounds, &seeds, &dictionary);
             executions += 1;
-            let failure = match fuzz::run_caught(target, &input) {
+            if let Ok(mut c) = current.lock() {
+                c.clone_from(&input);
+            }
+            let verdict = fuzz::run_caught(target, &input);
+            done.store(executions, Ordering::Relaxed);
+            let failure = match verdict {
                 Verdict::Fine(s) => {
                     if corpus.len() < MAX_CORPUS && signatures.insert(s) {
                         corpus.push(input);
@@ -116,11 +181,7 @@ fn main() -> ExitCode {
                 continue;
             }
             let path = dir.join(format!("{:016x}.bin", fnv(&input)));
-            if let Err(e) =
-                std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(&path, &input))
-            {
-                eprintln!("{}: cannot write: {e}", path.display());
-            }
+            save(&path, &input);
             eprintln!("FAILURE {}: {failure}", path.display());
             failures.insert(key, path);
         }

@@ -573,7 +573,10 @@ fn bench_times_a_goal_region_success_by_its_first_plan_in_the_region() {
     let csv = read(&dir.join("results.csv"));
     let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
     assert_eq!((row[4], row[5]), ("GoalRegion", "true"), "{csv}");
-    assert!(!row[7].is_empty() && row[8] == row[7], "solved at its first plan: {csv}");
+    assert!(
+        !row[7].is_empty() && row[8] == row[7],
+        "solved at its first plan: {csv}"
+    );
     let summary = read(&dir.join("summary.md"));
     let line = summary.lines().find(|l| l.contains("| rrt |")).unwrap();
     assert!(line.contains("| 100% | ") && !line.contains("–"), "{line}");
