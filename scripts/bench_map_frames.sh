@@ -18,8 +18,9 @@ spacing=${2:-0.01}
 profile=${PROFILE:-release}
 target=${CARGO_TARGET_DIR:-target}
 dir=$(pwd)/$target/map-frames
-cargo build --profile "$profile" -p quadplan-tests --bin quadplan-map-bench
-cargo build --profile "$profile" -p quadplan-viewer --bin quadplan
+# --workspace: the features every test build resolves, so a `test` build
+# reuses the test run's artifacts.
+cargo build --profile "$profile" --workspace --bin quadplan-map-bench --bin quadplan
 case $profile in dev | test) out=debug ;; *) out=$profile ;; esac
 mkdir -p "$dir"
 QUADPLAN_MAP_BENCH_KEEP=$dir "$target/$out/quadplan-map-bench" "$spacing" 0

@@ -102,6 +102,15 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, String> {
                     .ok()
                     .filter(|&c| c <= MAX_COUNT)
                     .ok_or_else(|| err(number, format!("bad element count `{count}`")))?;
+                if let Some(first) = elements.iter().find(|e| e.name == *name) {
+                    return Err(err(
+                        number,
+                        format!(
+                            "element `{name}` is declared twice (first at line {})",
+                            first.line
+                        ),
+                    ));
+                }
                 elements.push(Element {
                     name: name.to_string(),
                     count,
@@ -145,6 +154,20 @@ fn parse_header(bytes: &[u8], path: &Path) -> Result<Header, String> {
         ));
     };
     let format = format.ok_or_else(|| err(1, "the header has no `format` line".into()))?;
+    // An item of an element with no properties takes no bytes: its count
+    // says nothing the data can check, and a reader would loop over it.
+    if let Some(e) = elements
+        .iter()
+        .find(|e| e.count > 0 && e.properties.is_empty())
+    {
+        return Err(err(
+            e.line,
+            format!(
+                "element `{}` has {} items but no properties",
+                e.name, e.count
+            ),
+        ));
+    }
     Ok(Header {
         format,
         elements,
@@ -434,5 +457,32 @@ mod tests {
         }
         let p = parse(&bin, Path::new("c.ply")).unwrap();
         assert_eq!((p.vertices.clone(), p.skipped), (vec![[1.0, 2.0, 3.0]], 1));
+    }
+
+    /// Found by the fuzzer: a second `vertex` element of 2³² − 1 items and
+    /// no properties took no bytes per item, so the reader pushed four
+    /// billion points (20 GB in minutes). Both are refused at the header.
+    #[test]
+    fn an_element_declared_twice_or_without_properties_is_refused() {
+        let twice = QUAD.replace(
+            "element face 1\n",
+            "element vertex 4294967295\nelement face 1\n",
+        );
+        let e = parse(twice.as_bytes(), Path::new("q.ply")).unwrap_err();
+        assert_eq!(
+            e,
+            "q.ply:9: element `vertex` is declared twice (first at line 4)"
+        );
+        let empty = QUAD.replace(
+            "element face 1\n",
+            "element extra 1000000\nelement face 1\n",
+        );
+        let e = parse(empty.as_bytes(), Path::new("q.ply")).unwrap_err();
+        assert_eq!(
+            e,
+            "q.ply:9: element `extra` has 1000000 items but no properties"
+        );
+        let none = QUAD.replace("element face 1\n", "element extra 0\nelement face 1\n");
+        assert!(parse(none.as_bytes(), Path::new("q.ply")).is_ok());
     }
 }
