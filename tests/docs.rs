@@ -45,3 +45,67 @@ fn the_third_party_planner_doc_shows_the_example_crate_exactly() {
     // Its own workspace: built as a crate outside quadplan's.
     assert!(manifest.lines().any(|l| l.trim() == "[workspace]"));
 }
+
+/// Every table of figures in docs/evaluation.md is one that
+/// `scripts/evaluate.sh` makes: it lies between the script's markers for
+/// one of the tables the script knows, and its block opens with the stamp
+/// of a full run (commit and date), not a quick look's nor a placeholder's.
+/// The two tables that describe the set-up (the benches, the problems)
+/// hold no figures and stand outside.
+#[test]
+fn every_table_in_the_evaluation_is_made_and_stamped_by_evaluate_sh() {
+    let doc = repo("docs/evaluation.md");
+    let script = repo("scripts/evaluate.sh");
+    let known = script
+        .lines()
+        .find_map(|l| l.strip_prefix("tables=("))
+        .and_then(|l| l.strip_suffix(')'))
+        .expect("evaluate.sh lists its tables as tables=(...)");
+    let known: Vec<&str> = known.split_whitespace().collect();
+    let lines: Vec<&str> = doc.lines().collect();
+    let mut block: Option<(&str, usize)> = None;
+    let mut seen = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        if let Some(rest) = line.strip_prefix("<!-- evaluate.sh: ") {
+            let name = rest.trim_end_matches(" -->");
+            assert!(
+                known.contains(&name),
+                "line {}: unknown table {name}",
+                i + 1
+            );
+            block = Some((name, i));
+            let stamp = lines[i + 1..]
+                .iter()
+                .find(|l| !l.trim().is_empty())
+                .unwrap();
+            assert!(
+                stamp.starts_with("*Made by scripts/evaluate.sh at commit "),
+                "table {name} (line {}) is not stamped by a full run: {stamp}",
+                i + 1
+            );
+            seen.push(name);
+            continue;
+        }
+        if line.starts_with("<!-- /evaluate.sh: ") {
+            block = None;
+            continue;
+        }
+        let is_table =
+            line.starts_with('|') && lines.get(i + 1).is_some_and(|n| n.starts_with("|---"));
+        let describes_set_up = line.starts_with("| table | bench |")
+            || line.starts_with("| problem | what it tests |");
+        if is_table && !describes_set_up {
+            assert!(
+                block.is_some(),
+                "line {}: a table outside evaluate.sh's markers: {line}",
+                i + 1
+            );
+        }
+    }
+    for name in &known {
+        assert!(
+            seen.contains(name),
+            "evaluate.sh's table {name} is not in the doc"
+        );
+    }
+}
