@@ -1,5 +1,5 @@
 //! `quadplan-cli bench overshoot`: how late planner runs return after their
-//! time limit (the [`Termination`](quadplan_core::Termination) promise).
+//! time limit (the [`Termination`] promise).
 //!
 //! Every planner × problem × limit × seed runs once, one at a time; the
 //! lateness of a run is its wall time less its limit (0 when it returned
