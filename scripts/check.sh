@@ -15,22 +15,27 @@ if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
   export XDG_RUNTIME_DIR
 fi
 
-echo "== cargo fmt --check"
+# Each step's heading carries the UTC time it starts at, so a log gives the
+# time of every step.
+step() { echo "== $1 ($(date -u +%H:%M:%S) UTC)"; }
+
+step "cargo fmt --check"
 cargo fmt --all --check
 cargo fmt --check --manifest-path examples/third-party-planner/Cargo.toml
-echo "== cargo clippy"
+step "cargo clippy"
 cargo clippy --locked --workspace --all-targets -- -D warnings
-echo "== cargo test"
+step "cargo test"
 cargo test --locked --workspace
-echo "== cargo doc (warnings are errors)"
+step "cargo doc (warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps
 # Each crate packaged as for crates.io and built from its package. The
 # profile settings are the workspace's, so the build reuses its compiled
 # dependencies.
-echo "== cargo package"
+step "cargo package"
 cargo package --locked --workspace --exclude quadplan-tests --allow-dirty \
   --config 'profile.dev.debug="line-tables-only"' \
   --config 'profile.dev.package."*".opt-level=2'
 # docs/third-party-planner.md: a planner written outside the workspace.
-echo "== third-party planner example"
+step "third-party planner example"
 cargo run --locked --manifest-path examples/third-party-planner/Cargo.toml --target-dir target
+step "done"
