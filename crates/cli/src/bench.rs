@@ -352,6 +352,7 @@ fn run_one(
         simulations: 0,
         peak_memory_mib: None,
         timings: String::new(),
+        sqp_iterations: Vec::new(),
     };
     let started = Instant::now();
     let received = solve_in_thread(job, planner, problem.clone(), sim, values, o.time_limit);
@@ -441,6 +442,11 @@ fn fill_events(row: &mut RunResult, events: &[StepEvent]) {
         .iter()
         .find(|e| e.within_tolerance && !is_iterate(e))
         .map(|e| e.elapsed_secs);
+    row.sqp_iterations = events
+        .iter()
+        .filter(|e| e.kind == StepKind::LocalSearch)
+        .filter_map(|e| e.iterations)
+        .collect();
     if let Some(last) = events.iter().rev().find(|e| !e.timings.is_empty()) {
         row.timings = last
             .timings
@@ -618,9 +624,9 @@ fn write_reports(dir: &Path, results: &[RunResult], tolerance: f64) -> Result<()
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "| planner | simulator | problem | runs | success | median time | p90 time | worst time | median plan duration | median goal error | median largest gap | median simulations |"
+        "| planner | simulator | problem | runs | success | median time | p90 time | worst time | median plan duration | median goal error | median largest gap | median simulations | median SQP iterations per local search |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for ((planner, simulator, problem), rows) in groups(results) {
         let ok: Vec<&&RunResult> = rows.iter().filter(|r| r.success).collect();
         let times = sorted(ok.iter().filter_map(|r| r.solved_secs).collect());
@@ -628,9 +634,14 @@ fn write_reports(dir: &Path, results: &[RunResult], tolerance: f64) -> Result<()
         let goals = sorted(rows.iter().filter_map(|r| r.goal_error).collect());
         let gaps = sorted(rows.iter().filter_map(|r| r.max_gap).collect());
         let sims = sorted(rows.iter().map(|r| r.simulations as f64).collect());
+        let iterations = sorted(
+            rows.iter()
+                .flat_map(|r| r.sqp_iterations.iter().map(|&n| n as f64))
+                .collect(),
+        );
         let _ = writeln!(
             md,
-            "| {planner} | {simulator} | {problem} | {} | {:.0}% | {} | {} | {} | {} | {} | {} | {} |",
+            "| {planner} | {simulator} | {problem} | {} | {:.0}% | {} | {} | {} | {} | {} | {} | {} | {} |",
             rows.len(),
             100.0 * ok.len() as f64 / rows.len() as f64,
             fmt(quantile(&times, 0.5), " s"),
@@ -640,11 +651,12 @@ fn write_reports(dir: &Path, results: &[RunResult], tolerance: f64) -> Result<()
             fmt_e(quantile(&goals, 0.5)),
             fmt_e(quantile(&gaps, 0.5)),
             quantile(&sims, 0.5).map_or("–".into(), |x| format!("{x:.0}")),
+            quantile(&iterations, 0.5).map_or("–".into(), |x| format!("{x:.0}")),
         );
     }
     let _ = writeln!(
         md,
-        "\nSuccess: the planner reported its goal reached (planners with an exact goal: every gap, the goal's included, within {tolerance:e}; planners with a goal region: the region reached, and the goal error column says how close), and re-simulation of every segment with the adaptive rk45 simulator found the start and every joint within {tolerance:e} and no sample touching an obstacle, leaving the bounds or beyond a limit of the problem's `[limits]`, the continuous-time certificate proving the same between the samples. Times are to the first such plan, over successful runs; the goal error and largest gap are max norms over the 12 state variables."
+        "\nSuccess: the planner reported its goal reached (planners with an exact goal: every gap, the goal's included, within {tolerance:e}; planners with a goal region: the region reached, and the goal error column says how close), and re-simulation of every segment with the adaptive rk45 simulator found the start and every joint within {tolerance:e} and no sample touching an obstacle, leaving the bounds or beyond a limit of the problem's `[limits]`, the continuous-time certificate proving the same between the samples. Times are to the first such plan, over successful runs; the goal error and largest gap are max norms over the 12 state variables; the SQP iterations are over every local search of every run (planners without one: –)."
     );
     // Where the time goes, for planners that report it.
     let mut breakdown: BTreeMap<String, BTreeMap<String, Vec<f64>>> = BTreeMap::new();

@@ -262,6 +262,7 @@ mod tests {
             simulations: 1234,
             peak_memory_mib: Some(50.0),
             timings: String::new(),
+            sqp_iterations: Vec::new(),
         }
     }
 

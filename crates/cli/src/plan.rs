@@ -105,7 +105,9 @@ pub fn time_limit_error(secs: f64) -> Option<String> {
 
 /// `plan`: checks the options, runs the planner with the step log and
 /// progress, writes the plan and says what it is; the exit code tells an
-/// exact plan from an approximate one, none, or an interrupted run.
+/// exact plan from an approximate one, none, or an interrupted run (an
+/// improving run interrupted after its first exact plan writes its best and
+/// exits 0: it is solved).
 pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<ExitCode> {
     let problem = load_problem(problem_path).map_err(|e| bad(e.to_string()))?;
     let planner = registry.planner(&o.planner).ok_or_else(|| {
@@ -159,7 +161,15 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
     }
     let solved = outcome.status.is_solved();
     let interrupted = cancel.is_cancelled();
-    if interrupted {
+    if interrupted && solved {
+        eprintln!(
+            "interrupted (Ctrl-C): {}",
+            match &o.out {
+                Some(path) => format!("writing the best exact plan to {}", path.display()),
+                None => "printing the best exact plan".to_string(),
+            }
+        );
+    } else if interrupted {
         eprintln!(
             "interrupted (Ctrl-C): {}",
             match (&outcome.plan, &o.out) {
@@ -171,10 +181,10 @@ pub fn run(registry: &Registry, problem_path: &Path, o: &PlanOptions) -> Result<
         );
     }
     write_outcome(&outcome, o)?;
-    Ok(if interrupted {
-        ExitCode::from(EXIT_INTERRUPTED)
-    } else if solved {
+    Ok(if solved {
         ExitCode::SUCCESS
+    } else if interrupted {
+        ExitCode::from(EXIT_INTERRUPTED)
     } else if outcome.plan.is_some() {
         ExitCode::from(EXIT_APPROXIMATE)
     } else {

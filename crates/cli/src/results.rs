@@ -39,19 +39,21 @@ pub struct RunResult {
     pub peak_memory_mib: Option<f64>,
     /// Where the time went, as `name=secs;...` where the planner reports it.
     pub timings: String,
+    /// SQP iterations of each local search of the run, in order.
+    pub sqp_iterations: Vec<usize>,
 }
 
 /// Writes `DIR/results.csv`, one row per run.
 pub fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
     let path = dir.join("results.csv");
     let mut csv = String::from(
-        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings\n",
+        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings,sqp_iterations\n",
     );
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
     for r in results {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.planner,
             r.simulator,
             r.problem,
@@ -67,13 +69,19 @@ pub fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
             r.touching_samples.map_or(String::new(), |x| x.to_string()),
             r.simulations,
             opt(r.peak_memory_mib),
-            r.timings
+            r.timings,
+            r.sqp_iterations
+                .iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(";")
         );
     }
     std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))
 }
 
-/// Reads a `results.csv` written by [`write_results`].
+/// Reads a `results.csv` written by [`write_results`] (or by a bench from
+/// before the `sqp_iterations` column, which reads as none).
 pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(format!("{}: cannot read: {e}", path.display())))?;
@@ -87,7 +95,7 @@ pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
                 i + 1
             ))
         };
-        if f.len() != 16 {
+        if f.len() != 16 && f.len() != 17 {
             return Err(err());
         }
         let of = |s: &str| {
@@ -118,6 +126,13 @@ pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
             simulations: f[13].parse().map_err(|_| err())?,
             peak_memory_mib: of(f[14]).map_err(|_| err())?,
             timings: f[15].into(),
+            sqp_iterations: match f.get(16) {
+                None | Some(&"") => Vec::new(),
+                Some(list) => list
+                    .split(';')
+                    .map(|n| n.parse().map_err(|_| err()))
+                    .collect::<Result<_>>()?,
+            },
         });
     }
     Ok(out)

@@ -639,6 +639,57 @@ fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
     assert!(read(&out).contains("\"segments\""));
 }
 
+/// Ctrl-C while global-local improves its plan: the run is solved, so
+/// `plan` writes the best exact plan, says so, and exits 0.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_while_improving_writes_the_best_exact_plan_and_exits_0() {
+    use std::io::BufRead as _;
+    let out = tmp("improving-interrupted.json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
+        .args([
+            "plan",
+            &asset("wall.toml"),
+            "--time-limit",
+            "600",
+            "--param",
+            "improve=true",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The first `improved` step: an exact plan exists and the run goes on
+    // shortening it (600 s, no threshold) when the signal comes.
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        let improved = line.contains("improved: flight");
+        seen.push(line);
+        if improved {
+            break;
+        }
+    }
+    assert!(
+        seen.last().is_some_and(|l| l.contains("improved: flight")),
+        "the run ended before its first improvement: {seen:?}"
+    );
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
+    let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
+    let status = child.wait().unwrap();
+    let err = rest.join("\n");
+    assert_eq!(status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("interrupted (Ctrl-C): writing the best exact plan"),
+        "{err}"
+    );
+    let o = cli(&["check", out.to_str().unwrap(), &asset("wall.toml")]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
 /// Issue 9's case: samples alone pass it; the certificate does not, and
 /// `check` names the intervals where the arm sweeps through the pole.
 #[test]

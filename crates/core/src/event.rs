@@ -24,6 +24,10 @@ pub enum StepKind {
     AddSegments,
     /// A sampling planner's progress (tree growth, a better plan).
     Progress,
+    /// An optimizing run found a plan shorter than its best so far (exact
+    /// and certified, like the first): the event carries it and its
+    /// duration.
+    Improved,
     /// The planner finished; the event carries its status.
     Finished,
 }

@@ -68,7 +68,8 @@ pub struct Capabilities {
     pub exact_goal: bool,
     /// May return an approximate plan when no exact one was found.
     pub approximate_solutions: bool,
-    /// Keeps improving its plan until the time limit.
+    /// Keeps improving its plan until the time limit (always, or when a
+    /// parameter asks, as global-local's `improve`).
     pub optimizing: bool,
     /// Uses several threads.
     pub multithreaded: bool,

@@ -76,6 +76,18 @@ quadplan_core::settings_table! {
             default: 50, range: [0, 1_000_000],
             about: "Segments added to the pool after a failed local search.",
         },
+        /// Each improvement is an exact, certified plan, reported as an
+        /// `improved` step; the run ends `Solved` with the shortest when
+        /// the time limit or `cost_threshold` is reached or it is stopped.
+        /// Rounds after the first plan do not count against `max_rounds`.
+        pub improve: bool {
+            default: false,
+            about: "After the first exact plan, keep shortening the flight until the time limit, the cost threshold or Stop.",
+        },
+        pub cost_threshold: f64 {
+            default: 0.0, range: [0.0, 1e6], unit: "s",
+            about: "With improve: stop once the flight is this short or shorter (0: no threshold).",
+        },
         /// The local search (its tolerance is the run's: a plan within it
         /// is `Solved`).
         pub local: LocalSettings { nested },
@@ -168,7 +180,7 @@ impl Planner for GlobalLocal {
         Capabilities {
             exact_goal: true,
             approximate_solutions: true,
-            optimizing: false,
+            optimizing: true,
             multithreaded: true,
         }
     }

@@ -51,12 +51,13 @@ use quadplan_core::event::Violations;
 use quadplan_core::{Plan, Problem, Segment, Simulator, Termination};
 
 mod eval;
+mod hessian;
 mod kkt;
 mod qp;
 mod search;
 mod split;
 
-pub use search::local_search_observed;
+pub use search::{REFINE_TIME_ITERATIONS, SearchFrom, local_search_observed};
 
 quadplan_core::settings_table! {
     /// Settings of the local search, one field per parameter: a table
@@ -81,11 +82,11 @@ quadplan_core::settings_table! {
             about: "Segments longer than this are split in the local search.",
         },
         pub duration_weight: f64 {
-            default: 1.0, range: [0.0, 1e3],
+            default: 20.0, range: [0.0, 1e3],
             about: "Weight of the time objective ½Σt² in the local search.",
         },
         pub polish_below: f64 {
-            default: 1e-3, range: [0.0, 1.0],
+            default: 0.05, range: [0.0, 1.0],
             about: "Below this largest gap the local search drops the time term (Gauss–Newton steps).",
         },
         pub max_sensitivity: f64 {
@@ -112,6 +113,10 @@ quadplan_core::settings_table! {
         pub activation_distance: f64 {
             default: 1.0, range: [0.0, 100.0], unit: "m",
             about: "Clearance samples nearer an obstacle than this get a linearised constraint in the local search.",
+        },
+        pub quasi_newton: bool {
+            default: false,
+            about: "The local search's QP Hessian learns the dynamics' curvature (partitioned damped BFGS): shorter flights, more iterations. Improvement (global-local's improve) always uses it.",
         },
         pub samples_per_segment: usize {
             default: 6, range: [1, 48],
@@ -282,6 +287,7 @@ pub fn local_search(
         s,
         clearance_margin,
         stop,
+        SearchFrom::Candidate,
         &mut |_| {},
     )
 }

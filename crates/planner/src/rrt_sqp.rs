@@ -19,7 +19,9 @@
 //! reason).
 
 use crate::checked;
-use crate::local::{LocalSettings, LocalStatus, local_search_observed, sqp_iteration_event};
+use crate::local::{
+    LocalSettings, LocalStatus, SearchFrom, local_search_observed, sqp_iteration_event,
+};
 use crate::outcome::{Ending, finish, finished_plan, start, start_within_tolerance};
 use crate::tree::SamplingSettings;
 use crate::tree::{Space, TreeResult, grow_rrt};
@@ -195,8 +197,15 @@ impl<'a> Rounds<'a> {
         let t_local = Instant::now();
         let (ls, margin) = (&self.s.local, self.s.local_clearance_margin);
         let (tolerance, t_start) = (ls.tolerance, self.t_start);
-        let local =
-            local_search_observed(problem, sim, segments, ls, margin, self.stop, &mut |it| {
+        let local = local_search_observed(
+            problem,
+            sim,
+            segments,
+            ls,
+            margin,
+            self.stop,
+            SearchFrom::Candidate,
+            &mut |it| {
                 let elapsed = t_start.elapsed().as_secs_f64();
                 events.event(sqp_iteration_event(
                     it,
@@ -204,7 +213,8 @@ impl<'a> Rounds<'a> {
                     round as usize + 1,
                     tolerance,
                 ));
-            });
+            },
+        );
         self.local_secs += t_local.elapsed().as_secs_f64();
         let ok = local.status == LocalStatus::Converged;
         let e = local.event(self.elapsed(), round as usize + 1);

@@ -5,7 +5,8 @@
 use super::{GlobalLocalSettings, MAX_GROWTH_POOL, MAX_POOL_SEGMENTS, TimeBreakdown};
 use crate::global::{Graph, PathStep, PoolSegment, generate};
 use crate::local::{
-    LocalResult, LocalSettings, LocalStatus, SqpIterate, local_search_observed, sqp_iteration_event,
+    LocalResult, LocalSettings, LocalStatus, SearchFrom, SqpIterate, local_search_observed,
+    sqp_iteration_event,
 };
 use crate::outcome::{Ending, Started, finish, finished_plan};
 use quadplan_core::check::{sample_plan, violations};
@@ -16,6 +17,8 @@ use quadplan_core::{
 };
 use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::Instant;
+
+mod improve;
 
 /// How a round ends.
 enum Round {
@@ -99,10 +102,16 @@ impl Run<'_> {
         self.t_start.elapsed().as_secs_f64()
     }
 
-    /// The run: the first pool, the rounds, the end.
+    /// The run: the first pool, the rounds, the end (`Solved` whatever
+    /// ended an improving run: its best is exact).
     fn plan(mut self) -> (PlanOutcome, TimeBreakdown) {
         self.first_generation();
         let status = self.rounds();
+        let status = if self.improving() {
+            PlanStatus::Solved
+        } else {
+            status
+        };
         self.finish(status)
     }
 
@@ -156,13 +165,14 @@ impl Run<'_> {
         self.events.event(e);
     }
 
-    /// Rounds of local search until one converges or a limit ends the run;
-    /// rounds that find no clear path only grow the pool and do not count
-    /// (a narrow passage, such as a window, may need many more segments
-    /// than the first generation).
+    /// Rounds of local search until one converges (when improving: until
+    /// the cost threshold) or a limit ends the run; rounds that find no
+    /// clear path only grow the pool and do not count (a narrow passage,
+    /// such as a window, may need many more segments than the first
+    /// generation), nor do an improving run's rounds after its first plan.
     fn rounds(&mut self) -> PlanStatus {
         let mut status = PlanStatus::IterationLimit;
-        while self.round < self.s.max_rounds {
+        while self.round < self.s.max_rounds || self.improving() {
             if let Some(why) = self.stop.stop() {
                 return why.status();
             }
@@ -198,18 +208,24 @@ impl Run<'_> {
         };
         let guess = candidate(self.problem, &graph, &self.pool, &path, self.hover, self.s);
         self.candidate_event(&graph, &path, cost, removed, &guess);
-        let r = self.local_search(guess);
+        let s = self.s;
+        let r = self.local_search(guess, &s.local, SearchFrom::Candidate);
         let ok = r.status == LocalStatus::Converged;
         let score = if r.min_clearance >= -quadplan_core::validity::CONTACT_TOLERANCE {
             r.violations.max()
         } else {
             f64::INFINITY
         };
-        if self.best.as_ref().is_none_or(|(b, _)| score < *b) || ok {
-            self.best = Some((if ok { -1.0 } else { score }, r.segments));
-        }
-        if ok {
+        if ok && s.improve {
+            self.offer_and_refine(r.segments);
+            if self.improvement_done() {
+                return Round::End(PlanStatus::Solved);
+            }
+        } else if ok {
+            self.best = Some((-1.0, r.segments));
             return Round::End(PlanStatus::Solved);
+        } else if self.best.as_ref().is_none_or(|(b, _)| score < *b) {
+            self.best = Some((score, r.segments));
         }
         match r.status {
             LocalStatus::Cancelled => return Round::End(PlanStatus::Cancelled),
@@ -331,20 +347,26 @@ impl Run<'_> {
         self.events.event(e);
     }
 
-    /// The local search from `guess`, its iterations streamed as events,
-    /// within `local_time_limit` and the run's time; then its
-    /// `local_search` event.
-    fn local_search(&mut self, guess: Vec<Segment>) -> LocalResult {
+    /// The local search with settings `ls` from `guess` (a candidate or an
+    /// exact plan to shorten), its iterations streamed as events, within
+    /// `local_time_limit` and the run's time; then its `local_search` event.
+    fn local_search(
+        &mut self,
+        guess: Vec<Segment>,
+        ls: &LocalSettings,
+        from: SearchFrom,
+    ) -> LocalResult {
         let s = self.s;
         let stop = self.stop.within(s.local_time_limit);
-        let (t_start, round, tolerance) = (self.t_start, self.round + 1, s.local.tolerance);
+        let (t_start, round, tolerance) = (self.t_start, self.round + 1, ls.tolerance);
         let r = observed_local_search(
             self.problem,
             self.sim,
             guess,
-            &s.local,
+            ls,
             s.clearance_margin,
             &stop,
+            from,
             self.threads,
             self.events,
             move |it| sqp_iteration_event(it, t_start.elapsed().as_secs_f64(), round, tolerance),
@@ -452,14 +474,25 @@ impl Run<'_> {
     }
 }
 
+/// Roll or pitch a first guess turns at, rad/s: sizes the connectors
+/// between states of different tilt (a recovery from upside down needs
+/// seconds, not the fraction its short distance suggests).
+const NOMINAL_TILT_RATE: f64 = 1.0;
+
 /// Straight connecting segments from `a` to `b`: start states interpolated,
-/// actuators at hover.
+/// actuators at hover; as long as the distance at `nominal_speed` or the
+/// roll and pitch change at [`NOMINAL_TILT_RATE`] needs, at least 0.2 s.
 fn connector(a: &State, b: &State, hover: f64, s: &GlobalLocalSettings) -> Vec<Segment> {
     let dist = (b.pos_in_world - a.pos_in_world).norm();
     if dist < 1e-9 && a.max_abs_diff(b) < 1e-9 {
         return Vec::new();
     }
-    let total = (dist / s.nominal_speed).max(0.2);
+    let tilt = (b.rotation.x - a.rotation.x)
+        .abs()
+        .max((b.rotation.y - a.rotation.y).abs());
+    let total = (dist / s.nominal_speed)
+        .max(tilt / NOMINAL_TILT_RATE)
+        .max(0.2);
     let n = (total / s.local.max_segment_duration).ceil().max(1.0) as usize;
     let (xa, xb) = (a.to_array(), b.to_array());
     (0..n)
@@ -530,6 +563,7 @@ fn observed_local_search(
     ls: &LocalSettings,
     clearance_margin: f64,
     stop: &Termination,
+    from: SearchFrom,
     threads: &rayon::ThreadPool,
     events: &mut dyn EventSink,
     event: impl Fn(&SqpIterate<'_>) -> StepEvent + Send,
@@ -538,10 +572,20 @@ fn observed_local_search(
     std::thread::scope(|scope| {
         let search = scope.spawn(move || {
             threads.install(move || {
-                local_search_observed(problem, sim, guess, ls, clearance_margin, stop, &mut |it| {
+                let observe = &mut |it: &SqpIterate<'_>| {
                     // The receiver lives until the search ends.
                     let _ = tx.send(event(it));
-                })
+                };
+                local_search_observed(
+                    problem,
+                    sim,
+                    guess,
+                    ls,
+                    clearance_margin,
+                    stop,
+                    from,
+                    observe,
+                )
             })
         });
         for e in rx {

@@ -4,7 +4,8 @@
 //! `z_i = (x0, d, t)` enter only two blocks of 12 gap equations: the gap
 //! before the segment (through `x0`, with `±I`) and the gap after it
 //! (through `A_i = ∂Φ_i/∂z_i`). A clearance row or a bound of segment `i`
-//! involves `z_i` alone. With a diagonal Hessian `H` and some of these rows
+//! involves `z_i` alone. With a block-diagonal Hessian `H` (one symmetric
+//! 17 × 17 block per segment, [`super::hessian`]) and some of these rows
 //! held as equalities `RΔ = −b` (the gaps and a working set of
 //! inequalities),
 //!
@@ -22,6 +23,8 @@
 //! returns a step only when it satisfies the whole QP's optimality
 //! conditions (feasible, multipliers of the right sign and below the
 //! elastic penalty), so a step it returns is the QP's solution.
+
+use super::hessian::{Block, mul};
 
 /// Variables per segment.
 pub(super) const NV: usize = 17;
@@ -233,7 +236,7 @@ struct Factor {
 }
 
 impl Factor {
-    fn new(rows: &Rows<'_>, hinv: &[f64]) -> Option<Self> {
+    fn new(rows: &Rows<'_>, hinv: &[Block]) -> Option<Self> {
         let k = rows.segments();
         let mut diag = Vec::with_capacity(k + 1);
         let mut sub = Vec::with_capacity(k + 1);
@@ -242,18 +245,21 @@ impl Factor {
             let n = rows.block_len(r);
             let mut d = Mat::zeros(n, n);
             if r < k {
+                // Through x0_r (sign ±1, squared away): H_r⁻¹'s x0 block.
                 for q in 0..NE {
-                    *d.at_mut(q, q) += hinv[NV * r + q];
+                    for p in 0..=q {
+                        *d.at_mut(q, p) += hinv[r][q][p];
+                    }
                 }
             }
             if r >= 1 {
-                let hi = &hinv[NV * (r - 1)..NV * r];
+                let hi = &hinv[r - 1];
                 let prev_len = rows.block_len(r - 1);
                 let mut e = Mat::zeros(n, prev_len);
                 let s = x0_sign(r - 1);
                 for a in 0..n {
                     let pa = rows.p_row(r, a);
-                    let ar: [f64; NV] = std::array::from_fn(|v| pa[v] * hi[v]);
+                    let ar = mul(hi, pa);
                     for b in 0..=a {
                         *d.at_mut(a, b) += ar
                             .iter()
@@ -314,6 +320,14 @@ impl Factor {
     }
 }
 
+/// `H⁻¹ v` segment by segment.
+fn blocks_mul(hinv: &[Block], v: &[f64]) -> Vec<f64> {
+    hinv.iter()
+        .zip(v.chunks(NV))
+        .flat_map(|(b, z)| mul(b, z))
+        .collect()
+}
+
 /// A solved equality-constrained QP.
 struct Eqp {
     delta: Vec<f64>,
@@ -324,7 +338,7 @@ struct Eqp {
 /// Solves `min ½ΔᵀHΔ + gᵀΔ s.t. RΔ = −b` for the gaps and the working
 /// rows; `None` when the system is too ill-conditioned to solve to the
 /// gaps' accuracy.
-fn solve_eqp(rows: &Rows<'_>, hinv: &[f64], g: &[f64], c: &[[f64; NE]]) -> Option<Eqp> {
+fn solve_eqp(rows: &Rows<'_>, hinv: &[Block], g: &[f64], c: &[[f64; NE]]) -> Option<Eqp> {
     let k = rows.segments();
     let factor = Factor::new(rows, hinv)?;
     let b: Vec<Vec<f64>> = (0..=k)
@@ -336,7 +350,7 @@ fn solve_eqp(rows: &Rows<'_>, hinv: &[f64], g: &[f64], c: &[[f64; NE]]) -> Optio
             v
         })
         .collect();
-    let u: Vec<f64> = g.iter().zip(hinv).map(|(a, h)| a * h).collect();
+    let u = blocks_mul(hinv, g);
     let mut lambda: Vec<Vec<f64>> = rows
         .apply(&u)
         .iter()
@@ -345,12 +359,13 @@ fn solve_eqp(rows: &Rows<'_>, hinv: &[f64], g: &[f64], c: &[[f64; NE]]) -> Optio
         .collect();
     factor.solve(&mut lambda);
     let step = |lambda: &[Vec<f64>]| -> Vec<f64> {
-        rows.apply_t(lambda)
+        let rhs: Vec<f64> = rows
+            .apply_t(lambda)
             .iter()
             .zip(g)
-            .zip(hinv)
-            .map(|((rl, gv), hv)| -(gv + rl) * hv)
-            .collect()
+            .map(|(rl, gv)| -(gv + rl))
+            .collect();
+        blocks_mul(hinv, &rhs)
     };
     let mut delta = step(&lambda);
     let scale = b.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -402,6 +417,18 @@ pub(super) enum Refused {
     NeedsSlack,
 }
 
+/// What [`solve_qp`] found.
+#[derive(Clone, Debug)]
+pub(super) struct Solution {
+    /// The step.
+    pub delta: Vec<f64>,
+    /// Its working set (indices into the inequalities).
+    pub working: Vec<usize>,
+    /// The multipliers of the gap rows, start then the gap after each
+    /// segment (Lagrangian `½ΔᵀHΔ + gᵀΔ + λᵀ(JΔ + c)`).
+    pub gap_multipliers: Vec<[f64; NE]>,
+}
+
 /// Slack allowed on an inequality and on a multiplier's sign.
 const SLACK: f64 = 1e-10;
 
@@ -412,15 +439,16 @@ const SLACK: f64 = 1e-10;
 /// s.t. JΔ + e = −c,  a_jᵀΔ + b_j + σ_j ≥ 0,  σ ≥ 0
 /// ```
 ///
-/// (`H = diag(h)`, every entry positive; `c` the gaps, start, joints and
-/// goal, `k + 1` blocks for `k` segments; `ρ_j` each inequality's
-/// `max_multiplier`) at a solution without slack (`e = 0`, `σ = 0`). It
-/// starts from the working set `warm` (indices into `ineq`) and returns
-/// the step with its working set, or why it could not (its loop did not
+/// (`hinv` the inverse of `H`'s blocks, one symmetric positive definite
+/// 17 × 17 block per segment; `c` the gaps, start, joints and goal, `k + 1`
+/// blocks for `k` segments; `ρ_j` each inequality's `max_multiplier`) at a
+/// solution without slack (`e = 0`, `σ = 0`). It starts from the working
+/// set `warm` (indices into `ineq`) and returns the step with its working
+/// set and the gaps' multipliers, or why it could not (its loop did not
 /// settle in `max_rounds`, the equations are dependent, or the solution
 /// needs slack): then the caller solves the QP in general.
 pub(super) fn solve_qp(
-    h: &[f64],
+    hinv: &[Block],
     g: &[f64],
     jac: &[SegmentJacobian],
     c: &[[f64; NE]],
@@ -428,13 +456,12 @@ pub(super) fn solve_qp(
     rho: f64,
     warm: &[usize],
     max_rounds: usize,
-) -> Result<(Vec<f64>, Vec<usize>), Refused> {
+) -> Result<Solution, Refused> {
     let k = jac.len();
-    if k == 0 || h.len() != NV * k || g.len() != NV * k || c.len() != k + 1 {
+    if k == 0 || hinv.len() != k || g.len() != NV * k || c.len() != k + 1 {
         return Err(Refused::Singular);
     }
-    let hinv: Vec<f64> = h.iter().map(|v| 1.0 / v).collect();
-    if hinv.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+    if hinv.iter().flatten().flatten().any(|v| !v.is_finite()) {
         return Err(Refused::Singular);
     }
     let mut in_set = vec![false; ineq.len()];
@@ -462,7 +489,7 @@ pub(super) fn solve_qp(
             working: working.clone(),
             ineq,
         };
-        let eqp = solve_eqp(&rows, &hinv, g, c).ok_or(Refused::Singular)?;
+        let eqp = solve_eqp(&rows, hinv, g, c).ok_or(Refused::Singular)?;
         let dropped = drop_wrongly_signed(&eqp, &mut working, &mut in_set);
         let (added, violated) = add_most_violated(ineq, &eqp, &mut working, &mut in_set, value);
         if !(dropped || added) {
@@ -552,7 +579,7 @@ fn without_slack(
     working: Vec<Vec<usize>>,
     ineq: &[Inequality],
     rho: f64,
-) -> Result<(Vec<f64>, Vec<usize>), Refused> {
+) -> Result<Solution, Refused> {
     let gaps_ok = eqp
         .lambda
         .iter()
@@ -565,11 +592,21 @@ fn without_slack(
     if !(gaps_ok && rows_ok) {
         return Err(Refused::NeedsSlack);
     }
-    Ok((eqp.delta, working.into_iter().flatten().collect()))
+    let gap_multipliers = eqp
+        .lambda
+        .iter()
+        .map(|l| std::array::from_fn(|q| l[q]))
+        .collect();
+    Ok(Solution {
+        delta: eqp.delta,
+        working: working.into_iter().flatten().collect(),
+        gap_multipliers,
+    })
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::hessian::{diagonal_inverses, inverse};
     use super::*;
 
     /// A small deterministic generator.
@@ -581,15 +618,31 @@ mod tests {
     }
 
     struct Qp {
-        h: Vec<f64>,
+        /// The Hessian's blocks (dense: a diagonal plus a rank-one term, as
+        /// a BFGS update makes them) and their inverses.
+        h: Vec<Block>,
+        hinv: Vec<Block>,
         g: Vec<f64>,
         jac: Vec<SegmentJacobian>,
         c: Vec<[f64; NE]>,
     }
 
     fn problem(k: usize, seed: &mut u64) -> Qp {
+        let h: Vec<Block> = (0..k)
+            .map(|_| {
+                let u: [f64; NV] = std::array::from_fn(|_| lcg(seed));
+                let d: [f64; NV] = std::array::from_fn(|_| 0.6 + lcg(seed));
+                std::array::from_fn(|a| {
+                    std::array::from_fn(|b| u[a] * u[b] + if a == b { d[a] } else { 0.0 })
+                })
+            })
+            .collect();
         Qp {
-            h: (0..NV * k).map(|_| 0.6 + lcg(seed)).collect(),
+            hinv: h
+                .iter()
+                .map(|b| inverse(b).expect("positive definite"))
+                .collect(),
+            h,
             g: (0..NV * k).map(|_| lcg(seed)).collect(),
             jac: (0..k)
                 .map(|_| {
@@ -613,10 +666,11 @@ mod tests {
     }
 
     fn objective(qp: &Qp, d: &[f64]) -> f64 {
+        let hd = blocks_mul(&qp.h, d);
         d.iter()
-            .zip(&qp.h)
+            .zip(&hd)
             .zip(&qp.g)
-            .map(|((x, hv), gv)| 0.5 * hv * x * x + gv * x)
+            .map(|((x, hx), gv)| 0.5 * x * hx + gv * x)
             .sum()
     }
 
@@ -628,8 +682,7 @@ mod tests {
         for k in [3, 5, 30] {
             let qp = problem(k, &mut seed);
             let rows = gap_rows(&qp.jac);
-            let hinv: Vec<f64> = qp.h.iter().map(|v| 1.0 / v).collect();
-            let s = solve_eqp(&rows, &hinv, &qp.g, &qp.c).expect("well conditioned");
+            let s = solve_eqp(&rows, &qp.hinv, &qp.g, &qp.c).expect("well conditioned");
             for (jr, cr) in rows.apply(&s.delta).iter().zip(&qp.c) {
                 for q in 0..NE {
                     assert!(
@@ -640,8 +693,9 @@ mod tests {
                 }
             }
             let rl = rows.apply_t(&s.lambda);
+            let hd = blocks_mul(&qp.h, &s.delta);
             for v in 0..NV * k {
-                let r = qp.h[v] * s.delta[v] + qp.g[v] + rl[v];
+                let r = hd[v] + qp.g[v] + rl[v];
                 assert!(r.abs() < 1e-9, "k = {k}, variable {v}: stationarity {r}");
             }
         }
@@ -655,8 +709,7 @@ mod tests {
         let k = 4;
         let qp = problem(k, &mut seed);
         let rows = gap_rows(&qp.jac);
-        let hinv: Vec<f64> = qp.h.iter().map(|v| 1.0 / v).collect();
-        let s = solve_eqp(&rows, &hinv, &qp.g, &qp.c).expect("well conditioned");
+        let s = solve_eqp(&rows, &qp.hinv, &qp.g, &qp.c).expect("well conditioned");
         let ones = vec![1.0; NV * k];
         let zeros = vec![0.0; NV * k];
         for _ in 0..20 {
@@ -668,7 +721,8 @@ mod tests {
                 .iter()
                 .map(|b| std::array::from_fn(|q| -b[q]))
                 .collect();
-            let p = solve_eqp(&rows, &ones, &zeros, &minus_jr).expect("solvable");
+            let p =
+                solve_eqp(&rows, &diagonal_inverses(&ones), &zeros, &minus_jr).expect("solvable");
             let n: Vec<f64> = r.iter().zip(&p.delta).map(|(a, b)| a - b).collect();
             for b in rows.apply(&n) {
                 assert!(b.iter().all(|v| v.abs() < 1e-9));
@@ -690,7 +744,7 @@ mod tests {
             qp.jac[3][r] = row;
         }
         assert_eq!(
-            solve_qp(&qp.h, &qp.g, &qp.jac, &qp.c, &[], 100.0, &[], 10).err(),
+            solve_qp(&qp.hinv, &qp.g, &qp.jac, &qp.c, &[], 100.0, &[], 10).err(),
             Some(Refused::Singular)
         );
     }
@@ -698,8 +752,7 @@ mod tests {
     /// Inequalities that the equality step breaks: each segment's duration
     /// kept above its step and a row mixing its variables.
     fn binding(qp: &Qp, k: usize, seed: &mut u64) -> Vec<Inequality> {
-        let hinv: Vec<f64> = qp.h.iter().map(|v| 1.0 / v).collect();
-        let free = solve_eqp(&gap_rows(&qp.jac), &hinv, &qp.g, &qp.c).expect("solvable");
+        let free = solve_eqp(&gap_rows(&qp.jac), &qp.hinv, &qp.g, &qp.c).expect("solvable");
         let mut out = Vec::new();
         for i in 0..k {
             let mut row = [0.0; NV];
@@ -728,8 +781,8 @@ mod tests {
         for k in [4, 6, 12] {
             let qp = problem(k, &mut seed);
             let ineq = binding(&qp, k, &mut seed);
-            let (delta, working) =
-                solve_qp(&qp.h, &qp.g, &qp.jac, &qp.c, &ineq, 1e9, &[], 50).expect("settles");
+            let Solution { delta, working, .. } =
+                solve_qp(&qp.hinv, &qp.g, &qp.jac, &qp.c, &ineq, 1e9, &[], 50).expect("settles");
             assert!(!working.is_empty(), "k = {k}: the free step breaks a row");
             // Feasible for the gaps and every inequality.
             for (jr, cr) in gap_rows(&qp.jac).apply(&delta).iter().zip(&qp.c) {
@@ -749,12 +802,12 @@ mod tests {
                 );
             }
             // From its own working set it settles at once on the same step.
-            let again = solve_qp(&qp.h, &qp.g, &qp.jac, &qp.c, &ineq, 1e9, &working, 1)
+            let again = solve_qp(&qp.hinv, &qp.g, &qp.jac, &qp.c, &ineq, 1e9, &working, 1)
                 .expect("settles from its own working set in one round");
             assert!(
                 delta
                     .iter()
-                    .zip(&again.0)
+                    .zip(&again.delta)
                     .all(|(a, b)| (a - b).abs() < 1e-9)
             );
         }
@@ -766,8 +819,17 @@ mod tests {
         use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
         let k = qp.jac.len();
         let n = NV * k;
-        let p =
-            CscMatrix::new_from_triplets(n, n, (0..n).collect(), (0..n).collect(), qp.h.clone());
+        let (mut pr, mut pc, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, b) in qp.h.iter().enumerate() {
+            for c in 0..NV {
+                for r in 0..=c {
+                    pr.push(NV * i + r);
+                    pc.push(NV * i + c);
+                    pv.push(b[r][c]);
+                }
+            }
+        }
+        let p = CscMatrix::new_from_triplets(n, n, pr, pc, pv);
         let (mut ri, mut ci, mut vi, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut row = 0;
         for (r, block) in gap_rows(&qp.jac).apply(&vec![0.0; n]).iter().enumerate() {
@@ -820,9 +882,9 @@ mod tests {
         let mut seed = 9;
         let qp = problem(4, &mut seed);
         let ineq = binding(&qp, 4, &mut seed);
-        assert!(solve_qp(&qp.h, &qp.g, &qp.jac, &qp.c, &ineq, 1e9, &[], 50).is_ok());
+        assert!(solve_qp(&qp.hinv, &qp.g, &qp.jac, &qp.c, &ineq, 1e9, &[], 50).is_ok());
         assert_eq!(
-            solve_qp(&qp.h, &qp.g, &qp.jac, &qp.c, &ineq, 1e-6, &[], 50).err(),
+            solve_qp(&qp.hinv, &qp.g, &qp.jac, &qp.c, &ineq, 1e-6, &[], 50).err(),
             Some(Refused::NeedsSlack)
         );
     }

@@ -3,6 +3,7 @@
 //! on its structure first, on Clarabel where that cannot).
 
 use super::eval::{Eval, LIMIT_ACTIVATION, SegmentSensitivities, row_limit};
+use super::hessian::Hessian;
 use super::kkt::{self, NV};
 use quadplan_core::{ClearanceRule, Problem, Segment, Termination};
 
@@ -110,8 +111,8 @@ pub(super) struct StepLimits {
 pub(super) struct Qp<'a> {
     /// Where everything sits.
     pub(super) layout: QpLayout,
-    /// Diagonal of `H` over Δz: the trust-region scales and the time term.
-    hess: Vec<f64>,
+    /// `H` over Δz: one block per segment.
+    hess: &'a Hessian,
     /// `g` over Δz: the time term's gradient.
     lin: Vec<f64>,
     /// Each segment's Jacobian of its end state in its variables.
@@ -129,8 +130,8 @@ pub(super) struct Qp<'a> {
 }
 
 /// The QP at the iterate `segs` (simulated as `evals`, with gaps `gaps`
-/// and sensitivities `sens`), with time weight `w`, penalty `rho`, the
-/// clearance capped at `cap` and the step bounded by `limits`.
+/// and sensitivities `sens`), with Hessian `hess`, time weight `w`, penalty
+/// `rho`, the clearance capped at `cap` and the step bounded by `limits`.
 pub(super) fn build_qp<'a>(
     problem: &Problem,
     rule: &ClearanceRule,
@@ -138,17 +139,17 @@ pub(super) fn build_qp<'a>(
     evals: &[Eval],
     sens: &[SegmentSensitivities],
     gaps: &'a [[f64; 12]],
+    hess: &'a Hessian,
     layout: QpLayout,
     w: f64,
     rho: f64,
     cap: f64,
     limits: &StepLimits,
 ) -> Qp<'a> {
-    let (hess, lin) = objective(segs, w, limits.hover);
     Qp {
         layout,
         hess,
-        lin,
+        lin: time_gradient(segs, w),
         jac: end_jacobians(sens),
         gaps,
         clear_rows: sample_rows(rule, evals, sens, layout, cap),
@@ -157,20 +158,13 @@ pub(super) fn build_qp<'a>(
     }
 }
 
-/// A diagonal Hessian (the trust-region scales and the time term) and the
-/// time term's gradient, over Δz.
-fn objective(segs: &[Segment], w: f64, hover: f64) -> (Vec<f64>, Vec<f64>) {
-    let nz = NV * segs.len();
-    let mut hess = vec![0.0; nz];
-    let mut lin = vec![0.0; nz];
-    for i in 0..segs.len() {
-        for v in 0..NV {
-            let extra = if v == 16 { w } else { 0.0 };
-            hess[NV * i + v] = 1.0 / tr_scale(v, hover).powi(2) + extra;
-        }
-        lin[NV * i + 16] = w * segs[i].duration;
+/// The time term's gradient over Δz.
+fn time_gradient(segs: &[Segment], w: f64) -> Vec<f64> {
+    let mut lin = vec![0.0; NV * segs.len()];
+    for (i, g) in segs.iter().enumerate() {
+        lin[NV * i + 16] = w * g.duration;
     }
-    (hess, lin)
+    lin
 }
 
 /// A sensitivity's row `r` in the segment variables' order.
@@ -183,7 +177,7 @@ fn sensitivity_entry(se: &quadplan_core::Sensitivities, r: usize, col: usize) ->
 }
 
 /// Each segment's Jacobian of its end state in its variables.
-fn end_jacobians(sens: &[SegmentSensitivities]) -> Vec<kkt::SegmentJacobian> {
+pub(super) fn end_jacobians(sens: &[SegmentSensitivities]) -> Vec<kkt::SegmentJacobian> {
     sens.iter()
         .map(|(se, _)| {
             std::array::from_fn(|v| std::array::from_fn(|col| sensitivity_entry(se, v, col)))
@@ -267,7 +261,14 @@ fn step_boxes(problem: &Problem, segs: &[Segment], limits: &StepLimits) -> Vec<(
     for g in segs {
         let x = g.start.to_array();
         for v in 0..NV {
-            let r = limits.trust * tr_scale(v, limits.hover);
+            // A duration moves by at most its own length per unit of trust
+            // (and `tr_scale`'s 0.5 s): a candidate's short segments are
+            // not collapsed in one step.
+            let r = if v == 16 {
+                limits.trust * tr_scale(v, limits.hover).min(g.duration)
+            } else {
+                limits.trust * tr_scale(v, limits.hover)
+            };
             let (cur_v, lo, hi) = match v {
                 0..=2 => (x[v], bounds.min[v], bounds.max[v]),
                 3 | 4 => (x[v], -limits.tilt[v - 3], limits.tilt[v - 3]),
@@ -314,15 +315,20 @@ impl Qp<'_> {
         ineq
     }
 
-    /// The objective of the general form: `P` (diagonal) and `q` over all
-    /// variables.
+    /// The objective of the general form: `P` (its upper triangle: block
+    /// diagonal, every entry of each block's, so the pattern is the same
+    /// from one iteration to the next) and `q` over all variables.
     fn clarabel_objective(&self) -> (CscMatrix<f64>, Vec<f64>) {
         let l = self.layout;
         let (nz, n) = (l.steps(), l.variables());
         let mut p = Triplets::new();
         let mut q = vec![0.0; n];
-        for (col, hv) in self.hess.iter().enumerate() {
-            p.push(col, col, *hv);
+        for (i, b) in self.hess.blocks().iter().enumerate() {
+            for c in 0..NV {
+                for r in 0..=c {
+                    p.push(NV * i + r, NV * i + c, b[r][c]);
+                }
+            }
         }
         q[..nz].copy_from_slice(&self.lin);
         for qv in q.iter_mut().skip(nz).take(2 * l.gap_rows()) {
@@ -426,6 +432,14 @@ impl Triplets {
     }
 }
 
+/// A QP's solution: the step and the gap rows' multipliers (start, then the
+/// gap after each segment), in the convention of the Lagrangian
+/// `½ΔᵀHΔ + gᵀΔ + λᵀ(JΔ + c)`.
+pub(super) struct QpStep {
+    pub(super) delta: Vec<f64>,
+    pub(super) gap_multipliers: Vec<[f64; 12]>,
+}
+
 /// Clarabel could not be set up for a QP (its data is malformed): the
 /// search cannot go on.
 pub(super) struct SetupFailed;
@@ -458,11 +472,11 @@ impl QpSolver {
         self.clarabel = None;
     }
 
-    /// The step Δz of `qp`, or `None` when neither solver found one. The
-    /// structured step is taken only when it solves the whole elastic QP
-    /// with zero slack (every multiplier of the right sign and below its
-    /// penalty); else Clarabel solves the QP.
-    pub(super) fn solve(&mut self, qp: &Qp<'_>) -> Result<Option<Vec<f64>>, SetupFailed> {
+    /// The step Δz of `qp` with the gap rows' multipliers, or `None` when
+    /// neither solver found one. The structured step is taken only when it
+    /// solves the whole elastic QP with zero slack (every multiplier of the
+    /// right sign and below its penalty); else Clarabel solves the QP.
+    pub(super) fn solve(&mut self, qp: &Qp<'_>) -> Result<Option<QpStep>, SetupFailed> {
         if let Some(delta) = self.structured(qp) {
             return Ok(Some(delta));
         }
@@ -472,14 +486,15 @@ impl QpSolver {
     /// The QP solved on its block-banded structure by an active-set loop
     /// over the clearance rows and the bounds, warm-started from the last
     /// iteration's active rows.
-    fn structured(&mut self, qp: &Qp<'_>) -> Option<Vec<f64>> {
+    fn structured(&mut self, qp: &Qp<'_>) -> Option<QpStep> {
         let key = qp.layout;
         if self.active_key != Some(key) {
             self.active.clear();
         }
         let ineq = qp.inequalities();
-        let (delta, working) = kkt::solve_qp(
-            &qp.hess,
+        let hinv = qp.hess.inverses()?;
+        let sol = kkt::solve_qp(
+            &hinv,
             &qp.lin,
             &qp.jac,
             qp.gaps,
@@ -489,14 +504,17 @@ impl QpSolver {
             30,
         )
         .ok()?;
-        self.active = working;
+        self.active = sol.working;
         self.active_key = Some(key);
-        Some(delta)
+        Some(QpStep {
+            delta: sol.delta,
+            gap_multipliers: sol.gap_multipliers,
+        })
     }
 
     /// The QP in its general form on Clarabel, reusing the solver while the
     /// pattern is the same.
-    fn clarabel(&mut self, qp: &Qp<'_>) -> Result<Option<Vec<f64>>, SetupFailed> {
+    fn clarabel(&mut self, qp: &Qp<'_>) -> Result<Option<QpStep>, SetupFailed> {
         let (pm, q) = qp.clarabel_objective();
         let (am, b, cones) = qp.clarabel_constraints();
         let key = qp.layout;
@@ -522,9 +540,18 @@ impl QpSolver {
         let (_, solver) = self.clarabel.as_mut().expect("set above");
         solver.solve();
         let st = solver.solution.status;
+        // Clarabel's duals z of `A x + s = b` enter its Lagrangian as
+        // `zᵀ(A x − b)`; for the gap rows `A x − b = JΔ + e + c`, the
+        // structured solver's convention.
+        let z = &solver.solution.z;
         Ok(
-            matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
-                .then(|| solver.solution.x[..qp.layout.steps()].to_vec()),
+            matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved).then(|| QpStep {
+                delta: solver.solution.x[..qp.layout.steps()].to_vec(),
+                gap_multipliers: z[..qp.layout.gap_rows()]
+                    .chunks(12)
+                    .map(|c| std::array::from_fn(|q| c[q]))
+                    .collect(),
+            }),
         )
     }
 }

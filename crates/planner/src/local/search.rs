@@ -4,7 +4,9 @@
 use super::eval::{
     Eval, Merit, SegmentSensitivities, all_sensitivities, evaluate_all, gaps, merit, violations_of,
 };
-use super::qp::{QpLayout, QpSolver, StepLimits, build_qp};
+use super::hessian::Hessian;
+use super::kkt::SegmentJacobian;
+use super::qp::{QpLayout, QpSolver, QpStep, StepLimits, build_qp, end_jacobians};
 use super::split::split_long;
 use super::{LocalResult, LocalSettings, LocalStatus, SqpIterate, tilt_limits};
 use quadplan_core::check::check_plan_with;
@@ -54,6 +56,16 @@ impl Exit {
             evaluated: false,
         }
     }
+}
+
+/// A segment's 17 variables: its start state, actuators and duration.
+fn variables(g: &Segment) -> [f64; NV] {
+    let x = g.start.to_array();
+    std::array::from_fn(|v| match v {
+        0..=11 => x[v],
+        12..=15 => g.actuators.0[v - 12],
+        _ => g.duration,
+    })
 }
 
 /// The local search's status when its termination fired.
@@ -127,11 +139,44 @@ struct Search<'a> {
     sensitivity_secs: f64,
     qp_secs: f64,
     qp: QpSolver,
+    /// The QP's Hessian, a quasi-Newton model of the Lagrangian's.
+    hessian: Hessian,
+    /// The last accepted step, for the Hessian's update at the next
+    /// iterate (none after a split: the chain changed).
+    last_step: Option<LastStep>,
+    /// Iterations that keep the time term whatever the gaps, and before
+    /// which the search does not end converged.
+    time_iterations: usize,
 }
 
-/// [`local_search`](super::local_search), calling `observe` once per SQP
-/// iteration with the iterate (the first call with the candidate as given,
-/// the last with the final iterate).
+/// An accepted step, as the Hessian's update needs it.
+struct LastStep {
+    /// Each segment's step, as taken (after the clamping).
+    steps: Vec<[f64; NV]>,
+    /// The segments' end Jacobians before it.
+    jacobians: Vec<SegmentJacobian>,
+    /// The QP's gap multipliers.
+    gap_multipliers: Vec<[f64; 12]>,
+}
+
+/// What a local search starts from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SearchFrom {
+    /// A candidate with gaps, to be joined into a plan.
+    Candidate,
+    /// An exact plan, to be shortened: its first
+    /// [`REFINE_TIME_ITERATIONS`] iterations keep the time term whatever
+    /// the gaps, and the search does not end at the plan it starts from.
+    ExactPlan,
+}
+
+/// Iterations a search from an exact plan keeps the time term (and its
+/// quasi-Newton model learns) before the gaps decide, as for a candidate.
+pub const REFINE_TIME_ITERATIONS: usize = 5;
+
+/// [`local_search`](super::local_search) from `from`, calling `observe`
+/// once per SQP iteration with the iterate (the first call with the
+/// candidate as given, the last with the final iterate).
 pub fn local_search_observed(
     problem: &Problem,
     sim: &dyn Simulator,
@@ -139,6 +184,7 @@ pub fn local_search_observed(
     s: &LocalSettings,
     clearance_margin: f64,
     stop: &Termination,
+    from: SearchFrom,
     observe: &mut dyn FnMut(&SqpIterate<'_>),
 ) -> LocalResult {
     let m = s.samples_per_segment.max(1);
@@ -157,6 +203,7 @@ pub fn local_search_observed(
     };
     let stop = stop.clone();
     let quad = problem.quadrotor;
+    let hessian = Hessian::initial(segs.len(), s.duration_weight, quad.hover_actuator());
     Search {
         problem,
         sim,
@@ -175,16 +222,26 @@ pub fn local_search_observed(
         iterations: 0,
         sensitivity_secs: 0.0,
         qp_secs: 0.0,
+        hessian,
+        last_step: None,
+        time_iterations: match from {
+            SearchFrom::Candidate => 0,
+            SearchFrom::ExactPlan => REFINE_TIME_ITERATIONS,
+        },
     }
     .iterate(observe)
 }
 
 impl Search<'_> {
-    /// The time term's weight at largest gap `theta`: dropped below
-    /// `polish_below`, so the last steps are Gauss–Newton steps.
+    /// The time term's weight at largest gap `theta`: `duration_weight`,
+    /// divided by `θ²` while the largest gap `θ` is above 1 (far from
+    /// joined, as a candidate from an upside-down start is, the time term
+    /// would shorten the flight the manoeuvre needs before the gaps close);
+    /// dropped below `polish_below` (after the first `time_iterations`), so
+    /// the last steps are Gauss–Newton steps.
     fn weight(&self, theta: f64) -> f64 {
-        if theta > self.s.polish_below {
-            self.s.duration_weight
+        if theta > self.s.polish_below || self.iterations < self.time_iterations {
+            self.s.duration_weight / theta.max(1.0).powi(2)
         } else {
             0.0
         }
@@ -243,9 +300,10 @@ impl Search<'_> {
     /// clearance sampling is refined (up to [`MAX_SAMPLES`]) and the
     /// iterate looked at again.
     fn verify(&mut self, cur: &Merit) -> Result<Verdict, Exit> {
-        if !(cur.theta <= self.s.tolerance
-            && cur.min_clearance >= -CONTACT_TOLERANCE
-            && !cur.beyond_limit)
+        if self.iterations < self.time_iterations
+            || !(cur.theta <= self.s.tolerance
+                && cur.min_clearance >= -CONTACT_TOLERANCE
+                && !cur.beyond_limit)
         {
             return Ok(Verdict::NotYet);
         }
@@ -282,8 +340,8 @@ impl Search<'_> {
         if self.iterations >= self.s.max_iterations {
             return Err(at(LocalStatus::IterationLimit));
         }
-        self.iterations += 1;
         let w = self.weight(cur.theta);
+        self.iterations += 1;
 
         // Sensitivities: of each segment's end, and of active samples.
         let t0 = Instant::now();
@@ -294,15 +352,27 @@ impl Search<'_> {
             // The sensitivities took the rest of the time.
             return Err(at(stopped_status(why)));
         }
+        let jacobians = end_jacobians(&sens);
+        if let Some(last) = self.last_step.take()
+            && self.s.quasi_newton
+        {
+            self.hessian.update(
+                &last.steps,
+                &last.jacobians,
+                &jacobians,
+                &last.gap_multipliers,
+                w,
+            );
+        }
 
         let t1 = Instant::now();
         let solved = self.solve_qp(c, &sens, w);
         self.qp_secs += t1.elapsed().as_secs_f64();
-        let Some(delta) = solved.map_err(|_| at(LocalStatus::Stalled))? else {
+        let Some(step) = solved.map_err(|_| at(LocalStatus::Stalled))? else {
             return self.shrink_trust(cur);
         };
-        match self.line_search(&delta, w, cur.value) {
-            Some((alpha, trial, evals)) => self.accept(alpha, trial, evals, &sens),
+        match self.line_search(&step.delta, w, cur.value) {
+            Some((alpha, trial, evals)) => self.accept(alpha, trial, evals, &sens, step, jacobians),
             None => self.shrink_trust(cur),
         }
     }
@@ -313,7 +383,7 @@ impl Search<'_> {
         c: &[[f64; 12]],
         sens: &[SegmentSensitivities],
         w: f64,
-    ) -> Result<Option<Vec<f64>>, super::qp::SetupFailed> {
+    ) -> Result<Option<QpStep>, super::qp::SetupFailed> {
         let layout = QpLayout {
             segments: self.segs.len(),
             samples: self.samples,
@@ -333,6 +403,7 @@ impl Search<'_> {
             &self.evals,
             sens,
             c,
+            &self.hessian,
             layout,
             w,
             RHO,
@@ -366,12 +437,22 @@ impl Search<'_> {
     /// Backtracking on the merit from `merit_now`: the first of
     /// [`LINE_SEARCH_TRIALS`] halving steps that lowers it, with its
     /// evaluations; `None` when none does or the stop fires.
+    ///
+    /// During the time iterations of a search from an exact plan, a step
+    /// is also taken when it shortens the flight and keeps every gap
+    /// within `polish_below`, clear of obstacles and within the limits (a
+    /// funnel): from an exact plan the exact penalty's kink rejects every
+    /// step that shortens the flight but opens the gaps to second order
+    /// (the Maratos effect), and the Gauss–Newton steps that follow close
+    /// gaps of that size quadratically.
     fn line_search(
         &self,
         delta: &[f64],
         w: f64,
         merit_now: f64,
     ) -> Option<(f64, Vec<Segment>, Vec<Eval>)> {
+        let funnel = (self.iterations <= self.time_iterations).then_some(self.s.polish_below);
+        let flight: f64 = self.segs.iter().map(|g| g.duration).sum();
         let mut alpha = 1.0;
         for _ in 0..LINE_SEARCH_TRIALS {
             if self.stop.should_stop() {
@@ -381,7 +462,13 @@ impl Search<'_> {
             if let Some(te) = evaluate_all(self.problem, self.sim, &trial, self.samples, self.cap) {
                 let tc = gaps(self.problem, &trial, &te);
                 let tm = merit(&trial, &tc, &te, &self.rule, w, RHO);
-                if tm.value < merit_now {
+                let in_funnel = funnel.is_some_and(|f| {
+                    tm.theta <= f
+                        && tm.min_clearance >= -CONTACT_TOLERANCE
+                        && !tm.beyond_limit
+                        && trial.iter().map(|g| g.duration).sum::<f64>() < flight
+                });
+                if tm.value < merit_now || in_funnel {
                     return Some((alpha, trial, te));
                 }
             }
@@ -391,26 +478,45 @@ impl Search<'_> {
     }
 
     /// Takes the step found at `alpha`: the trust region grows after a full
-    /// step and shrinks after a short one; then the splitting rule, with
-    /// the old sensitivities as its indicator.
+    /// step and shrinks after a short one; the step is kept for the
+    /// Hessian's update; then the splitting rule, with the old
+    /// sensitivities as its indicator (a split starts the Hessian afresh).
     fn accept(
         &mut self,
         alpha: f64,
         trial: Vec<Segment>,
         evals: Vec<Eval>,
         sens: &[SegmentSensitivities],
+        step: QpStep,
+        jacobians: Vec<SegmentJacobian>,
     ) -> Result<(), Exit> {
         if alpha == 1.0 {
             self.trust = (self.trust * 2.0).min(4.0);
         } else if alpha < 0.25 {
             self.trust *= 0.5;
         }
+        let steps = self
+            .segs
+            .iter()
+            .zip(&trial)
+            .map(|(a, b)| {
+                let (za, zb) = (variables(a), variables(b));
+                std::array::from_fn(|v| zb[v] - za[v])
+            })
+            .collect();
+        self.last_step = Some(LastStep {
+            steps,
+            jacobians,
+            gap_multipliers: step.gap_multipliers,
+        });
         self.segs = trial;
         self.evals = evals;
         if self.segs.len() == sens.len()
             && split_long(self.problem, self.sim, &mut self.segs, Some(sens), self.s)
         {
             self.qp.forget_clarabel();
+            self.last_step = None;
+            self.hessian = Hessian::initial(self.segs.len(), self.s.duration_weight, self.hover);
             self.evals = evaluate_all(self.problem, self.sim, &self.segs, self.samples, self.cap)
                 .ok_or_else(Exit::simulation_failed)?;
         }

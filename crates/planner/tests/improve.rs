@@ -1,0 +1,79 @@
+//! Global-local's anytime improvement (`improve`): every improvement is an
+//! exact, certified plan strictly shorter than the one before, and the cost
+//! threshold ends the run.
+
+use quadplan_core::check::check_plan;
+use quadplan_core::{Plan, Planner, StepEvent, StepKind};
+use quadplan_planner::GlobalLocal;
+
+mod common;
+use common::{asset, params, sim, within};
+
+/// The run's plan and its events.
+fn run(pairs: &[(&str, f64)], secs: f64) -> (Plan, Vec<StepEvent>) {
+    let problem = asset("wall.toml");
+    let mut events: Vec<StepEvent> = Vec::new();
+    let outcome = GlobalLocal
+        .solve(
+            &problem,
+            sim().as_ref(),
+            &params(pairs),
+            &within(secs),
+            &mut events,
+        )
+        .unwrap();
+    assert!(outcome.status.is_solved(), "{:?}", outcome.reason);
+    (outcome.plan.unwrap(), events)
+}
+
+#[test]
+fn improvements_strictly_shorten_the_flight_each_exact_and_certified_until_the_threshold() {
+    let problem = asset("wall.toml");
+    // The first exact plan, as a run without improvement returns it.
+    let (first, plain) = run(&[("seed", 0.0)], 600.0);
+    assert!(plain.iter().all(|e| e.kind != StepKind::Improved));
+    let threshold = 0.8 * first.duration_secs();
+    // The threshold, not the clock, ends the run (600 s is a safety net).
+    let (best, events) = run(
+        &[
+            ("seed", 0.0),
+            ("improve", 1.0),
+            ("cost_threshold", threshold),
+        ],
+        600.0,
+    );
+    let improved: Vec<&StepEvent> = events
+        .iter()
+        .filter(|e| e.kind == StepKind::Improved)
+        .collect();
+    assert!(!improved.is_empty(), "no improvement");
+    let mut previous = first.duration_secs();
+    for e in &improved {
+        let plan = e.plan.as_ref().expect("an improvement carries its plan");
+        let d = plan.duration_secs();
+        assert_eq!(e.plan_duration_secs, Some(d));
+        assert!(d < previous, "{d} s is not shorter than {previous} s");
+        previous = d;
+        assert!(e.within_tolerance);
+        let chk = check_plan(&problem, sim().as_ref(), plan).expect("simulates");
+        let gap = chk.violations.max();
+        assert!(gap <= 1e-6, "largest gap (goal included) {gap}");
+        assert_eq!(chk.touching_samples + chk.outside_samples, 0);
+        assert!(chk.certificate.certified(), "not certified");
+    }
+    // The run ended at the first plan within the threshold, and returned it.
+    let last = improved.last().unwrap();
+    assert!(
+        previous <= threshold,
+        "ended at {previous} s > {threshold} s"
+    );
+    assert!(
+        improved[..improved.len() - 1]
+            .iter()
+            .all(|e| e.plan_duration_secs.unwrap() > threshold)
+    );
+    assert_eq!(best.segments, last.plan.as_ref().unwrap().segments);
+    let finished = events.last().unwrap();
+    assert_eq!(finished.kind, StepKind::Finished);
+    assert!(finished.elapsed_secs < 600.0);
+}
