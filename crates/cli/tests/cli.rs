@@ -492,11 +492,9 @@ fn the_step_log_of_the_wall_task_holds_every_sqp_iteration_closing_its_gaps() {
         .rposition(|e| e.kind != quadplan_core::StepKind::SqpIteration)
         .map_or(0, |i| i + 1);
     let iterations = &steps[start..end];
-    assert!(
-        iterations.len() >= 10,
-        "{} SQP iterations",
-        iterations.len()
-    );
+    // The candidate, the time steps, the Gauss–Newton steps (a handful:
+    // ARCHITECTURE, "The local search").
+    assert!(iterations.len() >= 4, "{} SQP iterations", iterations.len());
     let gap = |e: &quadplan_core::StepEvent| e.violations.as_ref().unwrap().max();
     assert!(
         gap(&iterations[0]) > 1e-3,
@@ -548,6 +546,27 @@ fn bench_plots_the_convergence_of_the_median_run_of_each_problem() {
         assert!(svg.contains("largest gap") && svg.contains("SQP iteration"));
         assert!(svg.contains("median wall time of 3 runs"), "{problem}");
     }
+    // Each run's SQP iterations per local search, in the CSV, and their
+    // median in the summary, agreeing with the runs' own step counts.
+    let csv = read(&dir.join("results.csv"));
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "sqp_iterations").unwrap();
+    let mut all: Vec<usize> = Vec::new();
+    for row in csv.lines().skip(1).filter(|l| l.contains(",wall,")) {
+        let cell = row.split(',').nth(col).unwrap();
+        assert!(!cell.is_empty(), "{row}");
+        all.extend(cell.split(';').map(|n| n.parse::<usize>().unwrap()));
+    }
+    assert!(all.iter().all(|&n| n >= 1));
+    all.sort_unstable();
+    let n = all.len();
+    let median = (all[(n - 1) / 2] + all[n / 2]) as f64 / 2.0;
+    let summary = read(&dir.join("summary.md"));
+    let line = summary.lines().find(|l| l.contains("| wall |")).unwrap();
+    assert!(
+        line.ends_with(&format!("| {median:.0} |")),
+        "{line} {all:?}"
+    );
 }
 
 /// A goal-region planner's success has a time: its first plan that
@@ -579,7 +598,13 @@ fn bench_times_a_goal_region_success_by_its_first_plan_in_the_region() {
     );
     let summary = read(&dir.join("summary.md"));
     let line = summary.lines().find(|l| l.contains("| rrt |")).unwrap();
-    assert!(line.contains("| 100% | ") && !line.contains("–"), "{line}");
+    // Every cell filled but the last, the SQP iterations rrt has none of.
+    let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+    let (last, timed) = cells.split_last().unwrap();
+    assert!(
+        line.contains("| 100% | ") && !timed.contains(&"–") && *last == "–",
+        "{line}"
+    );
 }
 
 /// Ctrl-C (SIGINT) stops `plan`: it writes the best candidate it has, says

@@ -140,6 +140,7 @@ fn local_fields<T: 'static>(
         "sqp_max_duration" => |s, x| s.max_duration = x,
         "sqp_max_tilt" => |s, x| s.max_tilt = x,
         "activation_distance" => |s, x| s.activation_distance = x,
+        "quasi_newton" => |s, x| s.quasi_newton = x == 1.0,
         "samples_per_segment" => |s, x| s.samples_per_segment = x as usize,
     ];
     own.into_iter()
@@ -219,6 +220,8 @@ fn global_local_parameters_round_trip() {
         "nominal_speed" => |s, x| s.nominal_speed = x,
         "clearance_margin" => |s, x| s.clearance_margin = x,
         "added_segments" => |s, x| s.added_segments = x as usize,
+        "improve" => |s, x| s.improve = x == 1.0,
+        "cost_threshold" => |s, x| s.cost_threshold = x,
     ];
     fields.extend(local_fields::<S>(|s| &mut s.local));
     check::<S>(S::parameters(), read(S::from_params), S::to_params, fields);

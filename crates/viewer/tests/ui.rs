@@ -528,7 +528,8 @@ fn sqp_iterations_are_grouped_under_their_local_search_and_play_in_order() {
         .into_iter()
         .rev()
         .collect();
-    assert!(iterations.len() >= 10, "{} iterations", iterations.len());
+    // The candidate, its time steps and its Gauss–Newton steps.
+    assert!(iterations.len() >= 4, "{} iterations", iterations.len());
 
     // Collapsed by default: a header, no line per iteration.
     let header = format!("{} SQP iterations", iterations.len());
@@ -678,7 +679,7 @@ fn the_plot_view_shows_the_convergence_of_the_sqp_iterations() {
     );
     let rounds = quadplan_viewer::plot::convergence(h.state().steps());
     let last = rounds.last().unwrap();
-    assert!(last.points.len() >= 10);
+    assert!(last.points.len() >= 4, "{} iterates", last.points.len());
     assert!(last.points[0].largest_gap > 1e-3);
     assert!(last.points.last().unwrap().largest_gap < 1e-6);
 }

@@ -16,11 +16,7 @@
 //! to Newton steps and the search converges superlinearly instead of
 //! shortening the flight by a fixed fraction per iteration.
 
-use super::kkt::{NV, SegmentJacobian};
-use super::qp::tr_scale;
-
-/// One segment's 17 × 17 symmetric block (of the Hessian or its inverse).
-pub(super) type Block = [[f64; NV]; NV];
+use super::kkt::{Block, NV, SegmentJacobian, inverse, mul};
 
 /// Smallest `sᵀy / sᵀBs` taken undamped (Powell's constant).
 const DAMPING: f64 = 0.2;
@@ -31,18 +27,13 @@ pub(super) struct Hessian {
     blocks: Vec<Block>,
 }
 
-/// The initial block: the trust-region scales' diagonal and the time term.
-fn initial_block(w: f64, hover: f64) -> Block {
+/// The initial block: the diagonal `diagonal`.
+fn initial_block(diagonal: &[f64; NV]) -> Block {
     let mut b = [[0.0; NV]; NV];
     for (v, row) in b.iter_mut().enumerate() {
-        row[v] = 1.0 / tr_scale(v, hover).powi(2) + if v == 16 { w } else { 0.0 };
+        row[v] = diagonal[v];
     }
     b
-}
-
-/// `B v`.
-pub(super) fn mul(b: &Block, v: &[f64]) -> [f64; NV] {
-    std::array::from_fn(|r| b[r].iter().zip(v).map(|(x, y)| x * y).sum())
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -50,10 +41,12 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl Hessian {
-    /// The initial model for `segments` segments, time weight `w`.
-    pub(super) fn initial(segments: usize, w: f64, hover: f64) -> Self {
+    /// The initial model for `segments` segments: every block the
+    /// diagonal `diagonal` (the search's: the trust-region scales and the
+    /// time weight).
+    pub(super) fn initial(segments: usize, diagonal: &[f64; NV]) -> Self {
         Self {
-            blocks: vec![initial_block(w, hover); segments],
+            blocks: vec![initial_block(diagonal); segments],
         }
     }
 
@@ -126,70 +119,6 @@ impl Hessian {
         self.blocks.iter().map(inverse).collect()
     }
 }
-
-/// The inverse of a symmetric positive definite block by its Cholesky
-/// factor; `None` when a pivot is not clearly positive.
-pub(super) fn inverse(b: &Block) -> Option<Block> {
-    let mut l = [[0.0; NV]; NV];
-    for j in 0..NV {
-        let mut d = b[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        if !(d.is_finite() && d > 1e-12 * b[j][j].abs().max(f64::MIN_POSITIVE)) {
-            return None;
-        }
-        let d = d.sqrt();
-        l[j][j] = d;
-        for i in j + 1..NV {
-            let mut v = b[i][j];
-            for k in 0..j {
-                v -= l[i][k] * l[j][k];
-            }
-            l[i][j] = v / d;
-        }
-    }
-    let mut inv = [[0.0; NV]; NV];
-    for col in 0..NV {
-        // L Lᵀ x = e_col.
-        let mut x = [0.0; NV];
-        x[col] = 1.0;
-        for i in 0..NV {
-            let mut v = x[i];
-            for k in 0..i {
-                v -= l[i][k] * x[k];
-            }
-            x[i] = v / l[i][i];
-        }
-        for i in (0..NV).rev() {
-            let mut v = x[i];
-            for k in i + 1..NV {
-                v -= l[k][i] * x[k];
-            }
-            x[i] = v / l[i][i];
-        }
-        for (row, xv) in inv.iter_mut().zip(x) {
-            row[col] = xv;
-        }
-    }
-    Some(inv)
-}
-
-/// Diagonal blocks with the entries `h` (17 per segment): the inverse
-/// blocks of `diag(h)`, for the structured solver's tests.
-#[cfg(test)]
-pub(super) fn diagonal_inverses(h: &[f64]) -> Vec<Block> {
-    h.chunks(NV)
-        .map(|c| {
-            let mut b = [[0.0; NV]; NV];
-            for (v, hv) in c.iter().enumerate() {
-                b[v][v] = 1.0 / hv;
-            }
-            b
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -206,7 +135,7 @@ mod tests {
         // The secant condition B⁺s = y holds after an undamped update, and
         // the block stays symmetric positive definite.
         let mut seed = 3;
-        let mut h = Hessian::initial(1, 1.0, 0.4);
+        let mut h = Hessian::initial(1, &[1.0; NV]);
         for _ in 0..30 {
             let s: [f64; NV] = std::array::from_fn(|_| lcg(&mut seed));
             // y from a fixed positive definite matrix A: sᵀy > 0.
@@ -237,7 +166,7 @@ mod tests {
 
     #[test]
     fn negative_curvature_is_damped_and_the_block_stays_positive_definite() {
-        let mut h = Hessian::initial(1, 1.0, 0.4);
+        let mut h = Hessian::initial(1, &[1.0; NV]);
         let s: [f64; NV] = std::array::from_fn(|v| if v == 16 { 0.1 } else { 0.0 });
         let y: [f64; NV] = std::array::from_fn(|v| if v == 16 { -5.0 } else { 0.0 });
         assert!(h.update_block(0, &s, &y));

@@ -24,10 +24,65 @@
 //! conditions (feasible, multipliers of the right sign and below the
 //! elastic penalty), so a step it returns is the QP's solution.
 
-use super::hessian::{Block, mul};
-
 /// Variables per segment.
 pub(super) const NV: usize = 17;
+
+/// One segment's 17 × 17 symmetric block (of the Hessian of [`super::hessian`] or its inverse).
+pub(super) type Block = [[f64; NV]; NV];
+
+/// `B v`.
+pub(super) fn mul(b: &Block, v: &[f64]) -> [f64; NV] {
+    std::array::from_fn(|r| b[r].iter().zip(v).map(|(x, y)| x * y).sum())
+}
+
+/// The inverse of a symmetric positive definite block by its Cholesky
+/// factor; `None` when a pivot is not clearly positive.
+pub(super) fn inverse(b: &Block) -> Option<Block> {
+    let mut l = [[0.0; NV]; NV];
+    for j in 0..NV {
+        let mut d = b[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d.is_finite() && d > 1e-12 * b[j][j].abs().max(f64::MIN_POSITIVE)) {
+            return None;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        for i in j + 1..NV {
+            let mut v = b[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v / d;
+        }
+    }
+    let mut inv = [[0.0; NV]; NV];
+    for col in 0..NV {
+        // L Lᵀ x = e_col.
+        let mut x = [0.0; NV];
+        x[col] = 1.0;
+        for i in 0..NV {
+            let mut v = x[i];
+            for k in 0..i {
+                v -= l[i][k] * x[k];
+            }
+            x[i] = v / l[i][i];
+        }
+        for i in (0..NV).rev() {
+            let mut v = x[i];
+            for k in i + 1..NV {
+                v -= l[k][i] * x[k];
+            }
+            x[i] = v / l[i][i];
+        }
+        for (row, xv) in inv.iter_mut().zip(x) {
+            row[col] = xv;
+        }
+    }
+    Some(inv)
+}
+
 /// Gap equations per block.
 const NE: usize = 12;
 
@@ -606,8 +661,21 @@ fn without_slack(
 
 #[cfg(test)]
 mod tests {
-    use super::super::hessian::{diagonal_inverses, inverse};
     use super::*;
+
+    /// Diagonal blocks with the entries `h` (17 per segment): the inverse
+    /// blocks of `diag(h)`, for the structured solver's tests.
+    fn diagonal_inverses(h: &[f64]) -> Vec<Block> {
+        h.chunks(NV)
+            .map(|c| {
+                let mut b = [[0.0; NV]; NV];
+                for (v, hv) in c.iter().enumerate() {
+                    b[v][v] = 1.0 / hv;
+                }
+                b
+            })
+            .collect()
+    }
 
     /// A small deterministic generator.
     fn lcg(seed: &mut u64) -> f64 {

@@ -6,7 +6,7 @@ use super::eval::{
 };
 use super::hessian::Hessian;
 use super::kkt::SegmentJacobian;
-use super::qp::{QpLayout, QpSolver, QpStep, StepLimits, build_qp, end_jacobians};
+use super::qp::{QpLayout, QpSolver, QpStep, StepLimits, build_qp, end_jacobians, tr_scale};
 use super::split::split_long;
 use super::{LocalResult, LocalSettings, LocalStatus, SqpIterate, tilt_limits};
 use quadplan_core::check::check_plan_with;
@@ -56,6 +56,12 @@ impl Exit {
             evaluated: false,
         }
     }
+}
+
+/// The Hessian's first model of one segment: each variable's trust-region
+/// scale `1/s²` on the diagonal, and the time weight `w` on the duration.
+fn initial_diagonal(w: f64, hover: f64) -> [f64; NV] {
+    std::array::from_fn(|v| 1.0 / tr_scale(v, hover).powi(2) + if v == 16 { w } else { 0.0 })
 }
 
 /// A segment's 17 variables: its start state, actuators and duration.
@@ -203,7 +209,10 @@ pub fn local_search_observed(
     };
     let stop = stop.clone();
     let quad = problem.quadrotor;
-    let hessian = Hessian::initial(segs.len(), s.duration_weight, quad.hover_actuator());
+    let hessian = Hessian::initial(
+        segs.len(),
+        &initial_diagonal(s.duration_weight, quad.hover_actuator()),
+    );
     Search {
         problem,
         sim,
@@ -516,7 +525,10 @@ impl Search<'_> {
         {
             self.qp.forget_clarabel();
             self.last_step = None;
-            self.hessian = Hessian::initial(self.segs.len(), self.s.duration_weight, self.hover);
+            self.hessian = Hessian::initial(
+                self.segs.len(),
+                &initial_diagonal(self.s.duration_weight, self.hover),
+            );
             self.evals = evaluate_all(self.problem, self.sim, &self.segs, self.samples, self.cap)
                 .ok_or_else(Exit::simulation_failed)?;
         }
