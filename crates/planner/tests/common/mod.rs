@@ -57,6 +57,7 @@ pub fn sim() -> Box<dyn quadplan_core::Simulator> {
 }
 
 /// A goal inside a closed box of walls.
+#[allow(dead_code)]
 pub fn sealed() -> Problem {
     let (c, r, t) = ([3.0, 3.0, 1.5], 0.6, 0.1);
     let mut boxes = Vec::new();
