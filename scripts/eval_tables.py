@@ -56,6 +56,7 @@ TABLES = {
     "results": ("results.csv", 10),
     "ompl": ("ompl-peer/results.csv", 5),
     "dynobench": ("dynobench/results.csv", 10),
+    "improve": ("improve/results.csv", 10),
     "limits": ("limits/limit-peaks.txt", 10),
     "overshoot": ("overshoot/overshoot.md", 3),
     "maps": ("maps/seed-*.txt", 3),
@@ -180,7 +181,13 @@ def read_rows(path):
             r[key] = float(r[key]) if r[key] not in ("", None) else None
         r["simulations"] = float(r["simulations"])
         r["touching_samples"] = int(r["touching_samples"] or 0)
+        r["sqp_iterations"] = [int(n) for n in (r.get("sqp_iterations") or "").split(";") if n]
     return rows
+
+
+def iterations(rows):
+    """Every local search's SQP iterations over the rows, sorted."""
+    return sorted(n for r in rows for n in r["sqp_iterations"])
 
 
 def groups(rows, key):
@@ -225,21 +232,24 @@ def bench_table(rows):
     fmt_e = lambda v: DASH if v is None else rust_e(v)
     lines = [
         "| planner | simulator | problem | runs | success | median time | p90 time | worst time "
-        "| median plan duration | median goal error | median largest gap | median simulations |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| median plan duration | median goal error | median largest gap | median simulations "
+        "| median SQP iterations per local search |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (planner, simulator, problem), rs in groups(
             rows, lambda r: (r["planner"], r["simulator"], r["problem"])).items():
         ok = [r for r in rs if r["ok"]]
         t = times(rs)
         sims = quantile(sorted(r["simulations"] for r in rs), 0.5)
+        its = quantile(iterations(rs), 0.5)
         lines.append(
             f"| {planner} | {simulator} | {problem} | {len(rs)} | {100 * len(ok) / len(rs):.0f}% "
             f"| {fmt(quantile(t, 0.5))} | {fmt(quantile(t, 0.9))} | {fmt(t[-1] if t else None)} "
             f"| {fmt(quantile(durations(rs), 0.5))} "
             f"| {fmt_e(quantile(sorted(r['goal_error'] for r in rs if r['goal_error'] is not None), 0.5))} "
             f"| {fmt_e(quantile(sorted(r['max_gap'] for r in rs if r['max_gap'] is not None), 0.5))} "
-            f"| {DASH if sims is None else f'{sims:.0f}'} |")
+            f"| {DASH if sims is None else f'{sims:.0f}'} "
+            f"| {DASH if its is None else f'{its:.0f}'} |")
     return lines
 
 
@@ -462,6 +472,45 @@ def table_dynobench(data):
     return out + ([""] + notes if notes else [])
 
 
+def table_improve(data):
+    """The anytime runs on the dynobench problems: the first exact plan's
+    time and the final flight, p10 / p50 / p90, against iDb-A*'s figures."""
+    rows = [r for r in read_rows(data) if r["planner"] == "global-local"]
+    p3 = lambda v: DASH if not v else " / ".join(secs(quantile(v, q)) for q in (0.1, 0.5, 0.9))
+    out = [
+        "| problem | success | time to the first exact plan, p10 / p50 / p90 (s) | iDb-A*: median "
+        "time to first solution (s) | flight after 10 s of improvement, p10 / p50 / p90 (s) | best "
+        "published median final cost (s) | SQP iterations per local search, median |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    verdicts_t, verdicts_d, all_its = [], [], []
+    for problem, rs in groups(rows, lambda r: r["problem"]).items():
+        t, d = times(rs), durations(rs)
+        its = iterations(rs)
+        all_its += its
+        idb = IDBASTAR.get(problem)
+        out.append(f"| {problem} | {len(t)}/{len(rs)} | {p3(t)} | {idb[0] if idb else DASH} | {p3(d)} "
+                   f"| {idb[3] if idb else DASH} | {DASH if not its else f'{median(its):.0f}'} |")
+        if idb and t:
+            m = quantile(t, 0.5)
+            verdicts_t.append(f"{problem} {secs(m)} ≤ {idb[0]}" if m <= idb[0]
+                              else f"{problem} {secs(m)} > {idb[0]} ({sig2(m / idb[0])}×)")
+        if idb and d:
+            m = quantile(d, 0.5)
+            verdicts_d.append(f"{problem} {secs(m)} ≤ {idb[3]}" if m <= idb[3]
+                              else f"{problem} {secs(m)} > {idb[3]} (+{secs(m - idb[3])} s)")
+    notes = []
+    if verdicts_t:
+        notes.append("- *First plan against iDb-A*'s median first solution (s):* " + ", ".join(verdicts_t) + ".")
+    if verdicts_d:
+        notes.append("- *Flight after 10 s against the best published median final cost (s):* "
+                     + ", ".join(verdicts_d) + ".")
+    if all_its:
+        notes.append(f"- *SQP iterations:* median {median(all_its):.0f} per local search over "
+                     f"{len(all_its)} local searches (the first plan's and every improvement's).")
+    return out + ([""] + notes if notes else [])
+
+
 UNITS = [("velocity", "m/s"), ("speed", "m/s"), ("rate", "rad/s"), ("tilt", "rad")]
 
 
@@ -576,6 +625,7 @@ MAKERS = {
     "results": table_results,
     "ompl": table_ompl,
     "dynobench": table_dynobench,
+    "improve": table_improve,
     "limits": table_limits,
     "overshoot": table_overshoot,
     "maps": table_maps,

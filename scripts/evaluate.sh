@@ -13,6 +13,8 @@
 #              5 seeds, 5 s                        -> docs/evaluation/ompl-peer/
 #   dynobench  global-local on assets/problems/dynobench/*.toml, 10 seeds,
 #              30 s, 2 threads                     -> docs/evaluation/dynobench/
+#   improve    global-local with improve=true on the dynobench problems,
+#              10 seeds, 10 s, 2 threads           -> docs/evaluation/improve/
 #   limits     scripts/limit-peaks.sh 10           -> docs/evaluation/limits/
 #   overshoot  quadplan-cli bench overshoot, 3 seeds -> docs/evaluation/overshoot/
 #   maps       quadplan-map-bench, seeds 0..2      -> docs/evaluation/maps/
@@ -31,8 +33,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-tables=(results ompl dynobench limits overshoot maps)
-declare -A full_seeds=([results]=10 [ompl]=5 [dynobench]=10 [limits]=10 [overshoot]=3 [maps]=3)
+tables=(results ompl dynobench improve limits overshoot maps)
+declare -A full_seeds=([results]=10 [ompl]=5 [dynobench]=10 [improve]=10 [limits]=10 [overshoot]=3 [maps]=3)
 
 usage() {
   cat <<'EOF'
@@ -44,7 +46,7 @@ Usage: scripts/evaluate.sh [--only NAME[,NAME]] [--skip NAME[,NAME]]
                  look, stamped as such in its table
   --tables-only  run no bench: re-make the tables from the data already
                  under docs/evaluation/
-The tables: results ompl dynobench limits overshoot maps.
+The tables: results ompl dynobench improve limits overshoot maps.
 EOF
 }
 die() {
@@ -196,6 +198,14 @@ bench_dynobench() {
     --threads 2 --time-limit 30 --out "$w/bench"
   rm -rf docs/evaluation/dynobench
   cp -r "$w/bench" docs/evaluation/dynobench
+}
+
+bench_improve() {
+  local w="$1" s="$2"
+  "$cli" bench assets/problems/dynobench/*.toml --planners global-local --seeds "$s" \
+    --threads 2 --time-limit 10 --param improve=true --out "$w/bench"
+  rm -rf docs/evaluation/improve
+  cp -r "$w/bench" docs/evaluation/improve
 }
 
 bench_limits() {
