@@ -353,6 +353,7 @@ fn run_one(
         peak_memory_mib: None,
         timings: String::new(),
         sqp_iterations: Vec::new(),
+        best_cost: Vec::new(),
     };
     let started = Instant::now();
     let received = solve_in_thread(job, planner, problem.clone(), sim, values, o.time_limit);
@@ -446,6 +447,15 @@ fn fill_events(row: &mut RunResult, events: &[StepEvent]) {
         .iter()
         .filter(|e| e.kind == StepKind::LocalSearch)
         .filter_map(|e| e.iterations)
+        .collect();
+    // The first exact plan, then each improvement.
+    let first_exact = events
+        .iter()
+        .find(|e| e.within_tolerance && !is_iterate(e) && e.kind != StepKind::Improved);
+    row.best_cost = first_exact
+        .into_iter()
+        .chain(events.iter().filter(|e| e.kind == StepKind::Improved))
+        .filter_map(|e| Some((e.elapsed_secs, e.plan_duration_secs?)))
         .collect();
     if let Some(last) = events.iter().rev().find(|e| !e.timings.is_empty()) {
         row.timings = last

@@ -3,8 +3,8 @@
 //! row, with the run properties [`RUN_PROPERTIES`].
 
 use crate::ompl_log::{
-    Log, PlannerData, STATUS_ABORT, STATUS_APPROXIMATE, STATUS_CRASH, STATUS_EXACT, STATUS_TIMEOUT,
-    STATUS_VALUES,
+    Log, PlannerData, Progress, STATUS_ABORT, STATUS_APPROXIMATE, STATUS_CRASH, STATUS_EXACT,
+    STATUS_TIMEOUT, STATUS_VALUES,
 };
 use crate::results::RunResult;
 use std::collections::BTreeMap;
@@ -108,6 +108,28 @@ fn run_row(r: &RunResult, tolerance: f64) -> Vec<Option<String>> {
         .collect()
 }
 
+/// The best cost over time of planners that improve their plans (OMPL's
+/// progress properties, which Planner Arena draws as the cost-over-time
+/// curve): per run, a `best cost`, `time` sample at its first exact plan
+/// and at each improvement; `None` when no run improved.
+fn best_cost_progress(runs: &[&&RunResult]) -> Option<Progress> {
+    if runs.iter().all(|r| r.best_cost.len() < 2) {
+        return None;
+    }
+    Some(Progress {
+        properties: vec!["best cost REAL".into(), "time REAL".into()],
+        runs: runs
+            .iter()
+            .map(|r| {
+                r.best_cost
+                    .iter()
+                    .map(|(t, c)| vec![Some(c.to_string()), Some(t.to_string())])
+                    .collect()
+            })
+            .collect(),
+    })
+}
+
 /// The experiment name of a problem: OMPL's script keeps only the last
 /// word of the line, so whitespace becomes `_`.
 pub fn experiment_name(problem: &str) -> String {
@@ -140,11 +162,11 @@ pub fn logs_from_results(results: &[RunResult], info: &BenchInfo) -> Vec<(String
                 }
             }
             for (planner, simulator) in &keys {
-                let runs = rows
+                let mine: Vec<&&RunResult> = rows
                     .iter()
                     .filter(|r| &r.planner == planner && &r.simulator == simulator)
-                    .map(|r| run_row(r, info.tolerance))
                     .collect();
+                let runs = mine.iter().map(|r| run_row(r, info.tolerance)).collect();
                 planners.push(PlannerData {
                     name: crate::plot::with_simulator(planner, simulator),
                     common: info
@@ -154,7 +176,7 @@ pub fn logs_from_results(results: &[RunResult], info: &BenchInfo) -> Vec<(String
                         .unwrap_or_default(),
                     properties: props.clone(),
                     runs,
-                    progress: None,
+                    progress: best_cost_progress(&mine),
                 });
             }
             let log = Log {
@@ -263,6 +285,7 @@ mod tests {
             peak_memory_mib: Some(50.0),
             timings: String::new(),
             sqp_iterations: Vec::new(),
+            best_cost: Vec::new(),
         }
     }
 

@@ -41,19 +41,22 @@ pub struct RunResult {
     pub timings: String,
     /// SQP iterations of each local search of the run, in order.
     pub sqp_iterations: Vec<usize>,
+    /// The best exact plan's flight over the run: `(elapsed s, flight s)`
+    /// at the first exact plan and at each `improved` step.
+    pub best_cost: Vec<(f64, f64)>,
 }
 
 /// Writes `DIR/results.csv`, one row per run.
 pub fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
     let path = dir.join("results.csv");
     let mut csv = String::from(
-        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings,sqp_iterations\n",
+        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings,sqp_iterations,best_cost\n",
     );
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
     for r in results {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.planner,
             r.simulator,
             r.problem,
@@ -74,6 +77,11 @@ pub fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
                 .iter()
                 .map(|n| n.to_string())
                 .collect::<Vec<_>>()
+                .join(";"),
+            r.best_cost
+                .iter()
+                .map(|(t, c)| format!("{t}:{c}"))
+                .collect::<Vec<_>>()
                 .join(";")
         );
     }
@@ -81,7 +89,8 @@ pub fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
 }
 
 /// Reads a `results.csv` written by [`write_results`] (or by a bench from
-/// before the `sqp_iterations` column, which reads as none).
+/// before the `sqp_iterations` and `best_cost` columns, which read as
+/// none).
 pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(format!("{}: cannot read: {e}", path.display())))?;
@@ -95,7 +104,7 @@ pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
                 i + 1
             ))
         };
-        if f.len() != 16 && f.len() != 17 {
+        if !(16..=18).contains(&f.len()) {
             return Err(err());
         }
         let of = |s: &str| {
@@ -131,6 +140,16 @@ pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
                 Some(list) => list
                     .split(';')
                     .map(|n| n.parse().map_err(|_| err()))
+                    .collect::<Result<_>>()?,
+            },
+            best_cost: match f.get(17) {
+                None | Some(&"") => Vec::new(),
+                Some(list) => list
+                    .split(';')
+                    .map(|pair| {
+                        let (t, c) = pair.split_once(':').ok_or_else(err)?;
+                        Ok((t.parse().map_err(|_| err())?, c.parse().map_err(|_| err())?))
+                    })
                     .collect::<Result<_>>()?,
             },
         });

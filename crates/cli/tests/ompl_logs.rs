@@ -35,13 +35,9 @@ fn stderr(o: &Output) -> String {
 
 /// A small bench of two planners on two problems into a fresh directory.
 fn bench(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir()
-        .join(format!("quadplan-ompl-test-{}", std::process::id()))
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    let o = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
-        .args([
-            "bench",
+    bench_with(
+        name,
+        &[
             &asset("clear.toml"),
             &asset("wall.toml"),
             "--planners",
@@ -52,10 +48,21 @@ fn bench(name: &str) -> PathBuf {
             "0.5",
             "--threads",
             "1",
-            "--quiet",
-            "--out",
-            dir.to_str().unwrap(),
-        ])
+        ],
+    )
+}
+
+/// `bench ARGS --quiet --out DIR` into a fresh directory `DIR` named
+/// `name`, which must exit 0.
+fn bench_with(name: &str, args: &[&str]) -> PathBuf {
+    let dir = std::env::temp_dir()
+        .join(format!("quadplan-ompl-test-{}", std::process::id()))
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
+        .arg("bench")
+        .args(args)
+        .args(["--quiet", "--out", dir.to_str().unwrap()])
         .output()
         .expect("runs");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -233,5 +240,84 @@ print('exact', c.execute(\"SELECT COUNT(*) FROM enums WHERE name = 'status' AND 
         "exact 1",
     ] {
         assert!(out.lines().any(|l| l == line), "{line} in\n{out}");
+    }
+}
+
+/// An improving run's best flight over time is its planner's progress
+/// block (`best cost REAL`, `time REAL`), the curve Planner Arena draws: a
+/// sample at the first exact plan and at each improvement, the cost falling
+/// and the time rising; where OMPL's script is at hand, its database holds
+/// them in its progress table.
+#[test]
+fn an_improving_run_logs_its_best_cost_over_time_as_ompl_progress() {
+    // The wall task's first plan (seed 0) is about 2.3 s long; the cost
+    // threshold, not the clock, ends the run once improvement reaches 2.2 s.
+    let dir = bench_with(
+        "progress",
+        &[
+            &asset("wall.toml"),
+            "--seeds",
+            "1",
+            "--time-limit",
+            "120",
+            "--param",
+            "improve=true",
+            "--param",
+            "cost_threshold=2.2",
+        ],
+    );
+    let rows = results(&dir);
+    let pairs: Vec<(f64, f64)> = rows[0]["best_cost"]
+        .split(';')
+        .map(|p| {
+            let (t, c) = p.split_once(':').unwrap();
+            (t.parse().unwrap(), c.parse().unwrap())
+        })
+        .collect();
+    assert!(
+        pairs.len() >= 2,
+        "the first plan and an improvement: {pairs:?}"
+    );
+    assert!(pairs.last().unwrap().1 <= 2.2, "{pairs:?}");
+    let path = dir.join("ompl/wall.log");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let log = ompl_log::Log::parse(&text, &path.display().to_string())
+        .unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let progress = log.planners[0].progress.as_ref().expect("a progress block");
+    assert_eq!(progress.properties, ["best cost REAL", "time REAL"]);
+    let samples = &progress.runs[0];
+    assert_eq!(samples.len(), pairs.len());
+    for (w, (t, c)) in samples.windows(2).zip(pairs.iter().skip(1)) {
+        let value = |s: &Vec<Option<String>>, k: usize| -> f64 {
+            s[k].as_deref().unwrap().parse().unwrap()
+        };
+        assert!(value(&w[1], 0) < value(&w[0], 0), "cost falls: {samples:?}");
+        assert!(
+            value(&w[1], 1) >= value(&w[0], 1),
+            "time rises: {samples:?}"
+        );
+        assert_eq!((value(&w[1], 1), value(&w[1], 0)), (*t, *c));
+    }
+    if let Some(script) = ompl_script() {
+        let db = dir.join("arena.db");
+        let o = python(&[
+            script.to_str().unwrap(),
+            path.to_str().unwrap(),
+            "-d",
+            db.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let query = "import sqlite3, sys
+c = sqlite3.connect(sys.argv[1])
+print(c.execute('SELECT COUNT(*) FROM progress').fetchone()[0])";
+        let o = python(&["-c", query, db.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let n: usize = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
+        assert_eq!(n, pairs.len());
+    } else {
+        assert!(
+            std::env::var(REQUIRE_VARIABLE).as_deref() != Ok("1"),
+            "{REQUIRE_VARIABLE}=1 but OMPL's ompl_benchmark_statistics.py was not found"
+        );
     }
 }
