@@ -79,7 +79,10 @@ quadplan_core::settings_table! {
         /// Each improvement is an exact, certified plan, reported as an
         /// `improved` step; the run ends `Solved` with the shortest when
         /// the time limit or `cost_threshold` is reached or it is stopped.
-        /// Rounds after the first plan do not count against `max_rounds`.
+        /// Rounds after the first plan do not count against `max_rounds`;
+        /// a run without a time limit (a library caller's
+        /// `Termination::never()`) ends its improvement after `max_rounds`
+        /// rounds in a row that found nothing shorter.
         pub improve: bool {
             default: false,
             about: "After the first exact plan, keep shortening the flight until the time limit, the cost threshold or Stop.",

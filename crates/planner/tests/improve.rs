@@ -77,3 +77,32 @@ fn improvements_strictly_shorten_the_flight_each_exact_and_certified_until_the_t
     assert_eq!(finished.kind, StepKind::Finished);
     assert!(finished.elapsed_secs < 600.0);
 }
+
+#[test]
+fn without_a_time_limit_improvement_ends_after_rounds_that_find_nothing_shorter() {
+    // A library caller's `Termination::never()`: no clock, no threshold;
+    // the run still ends, solved, once `max_rounds` rounds in a row found
+    // no shorter plan.
+    let problem = asset("clear.toml");
+    let mut events: Vec<StepEvent> = Vec::new();
+    let outcome = GlobalLocal
+        .solve(
+            &problem,
+            sim().as_ref(),
+            &params(&[("seed", 0.0), ("improve", 1.0), ("max_rounds", 2.0)]),
+            &quadplan_core::Termination::never(),
+            &mut events,
+        )
+        .unwrap();
+    assert!(outcome.status.is_solved(), "{:?}", outcome.reason);
+    assert!(outcome.reason.is_none(), "{:?}", outcome.reason);
+    let best = outcome.plan.unwrap().duration_secs();
+    let last_improved = events
+        .iter()
+        .rev()
+        .find(|e| e.kind == StepKind::Improved)
+        .and_then(|e| e.plan_duration_secs);
+    if let Some(d) = last_improved {
+        assert_eq!(d, best, "the run returns its last improvement");
+    }
+}

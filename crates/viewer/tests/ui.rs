@@ -659,7 +659,14 @@ fn show_exploration_draws_the_pool_and_the_chosen_path() {
 
 #[test]
 fn the_plot_view_shows_the_convergence_of_the_sqp_iterations() {
-    let mut h = planned();
+    // With QUADPLAN_DOCS_IMAGES=1, on the renderer, writing
+    // docs/convergence.png (the README's).
+    let docs = std::env::var(DOCS_IMAGES).as_deref() == Ok("1");
+    let mut h = if docs {
+        gpu_planned().expect("a renderer for docs/convergence.png")
+    } else {
+        planned()
+    };
     h.get_by_label("View").click();
     h.run_steps(2);
     h.get_by_label("plot").click();
@@ -682,6 +689,13 @@ fn the_plot_view_shows_the_convergence_of_the_sqp_iterations() {
     assert!(last.points.len() >= 4, "{} iterates", last.points.len());
     assert!(last.points[0].largest_gap > 1e-3);
     assert!(last.points.last().unwrap().largest_gap < 1e-6);
+    if docs {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        h.render()
+            .expect("render")
+            .save(root.join("docs/convergence.png"))
+            .expect("docs/ is writable");
+    }
 }
 
 #[test]
@@ -816,8 +830,9 @@ fn translucent_obstacles_show_the_plan_behind_them() {
     );
 }
 
-/// Where `QUADPLAN_DOCS_IMAGES=1` has the map tests write their frames
-/// (the screenshots of docs/maps.md).
+/// Where `QUADPLAN_DOCS_IMAGES=1` has the map tests and the convergence
+/// test write their frames (the screenshots of docs/maps.md and README's
+/// convergence plot).
 const DOCS_IMAGES: &str = "QUADPLAN_DOCS_IMAGES";
 
 #[test]

@@ -60,6 +60,7 @@ pub(super) fn run(
         best: None,
         round: 0,
         capped: false,
+        stale_rounds: 0,
     }
     .plan()
 }
@@ -94,6 +95,8 @@ struct Run<'a> {
     round: usize,
     /// The pool reached [`MAX_POOL_SEGMENTS`] without a clear path.
     capped: bool,
+    /// Rounds in a row, while improving, that found nothing shorter.
+    stale_rounds: usize,
 }
 
 impl Run<'_> {
@@ -172,13 +175,21 @@ impl Run<'_> {
     /// generation), nor do an improving run's rounds after its first plan.
     fn rounds(&mut self) -> PlanStatus {
         let mut status = PlanStatus::IterationLimit;
-        while self.round < self.s.max_rounds || self.improving() {
+        while self.round < self.s.max_rounds || (self.improving() && !self.improvement_stale()) {
             if let Some(why) = self.stop.stop() {
                 return why.status();
             }
+            let best_before = self.improving().then(|| self.best_flight());
             match self.round() {
                 Round::Next(next) => status = next,
                 Round::End(end) => return end,
+            }
+            if let Some(before) = best_before {
+                self.stale_rounds = if self.best_flight() < before {
+                    0
+                } else {
+                    self.stale_rounds + 1
+                };
             }
         }
         status
@@ -410,7 +421,10 @@ impl Run<'_> {
     /// the pool's cap, or no candidate at all before the time limit (then
     /// `NotFound`, not `TimeLimit`).
     fn ending(&self, status: PlanStatus) -> (PlanStatus, Option<String>) {
-        if self.capped {
+        if self.improving() {
+            // Solved: whatever ended the improvement, the best is exact.
+            (status, None)
+        } else if self.capped {
             let why = format!(
                 "no clear path from start to goal: the pool reached its cap of {MAX_POOL_SEGMENTS} segments ({} clear)",
                 self.pool.len()

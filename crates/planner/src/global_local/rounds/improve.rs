@@ -33,6 +33,20 @@ impl Run<'_> {
         self.s.improve && self.best.as_ref().is_some_and(|(score, _)| *score < 0.0)
     }
 
+    /// The best plan's flight, s (infinite without one).
+    pub(super) fn best_flight(&self) -> f64 {
+        self.best
+            .as_ref()
+            .map_or(f64::INFINITY, |(_, b)| duration(b))
+    }
+
+    /// Whether a run without a time limit has improved for nothing: its
+    /// last `max_rounds` rounds in a row found no shorter plan (with a time
+    /// limit, the limit ends the improvement).
+    pub(super) fn improvement_stale(&self) -> bool {
+        self.stop.remaining_secs().is_none() && self.stale_rounds >= self.s.max_rounds
+    }
+
     /// Whether improving is over: the cost threshold is reached (the time
     /// limit and Stop end the rounds themselves).
     pub(super) fn improvement_done(&self) -> bool {
