@@ -57,6 +57,7 @@ TABLES = {
     "ompl": ("ompl-peer/results.csv", 5),
     "dynobench": ("dynobench/results.csv", 10),
     "improve": ("improve/results.csv", 10),
+    "doors": ("doors/results.csv", 10),
     "limits": ("limits/limit-peaks.txt", 10),
     "overshoot": ("overshoot/overshoot.md", 3),
     "maps": ("maps/seed-*.txt", 3),
@@ -511,6 +512,34 @@ def table_improve(data):
     return out + ([""] + notes if notes else [])
 
 
+def table_doors(data):
+    """The door problems (scripts/make_door_problems.py): the distribution
+    of the time to a certified plan over every problem and seed, against
+    issue 19's goals (median under 0.5 s, no run over 5 s)."""
+    rows = [r for r in read_rows(data) if r["planner"] == "global-local"]
+    t = times(rows)
+    slow = [r for r in rows if r["ok"] and solved_at(r) is not None and solved_at(r) > 5]
+    failed = [r for r in rows if not r["ok"]]
+    its = iterations(rows)
+    problems = len({r["problem"] for r in rows})
+    q = lambda x: DASH if not t else secs(quantile(t, x))
+    out = [
+        "| problems | runs | success | p10 / median / p90 time to a certified plan | worst | runs over 5 s "
+        "| median SQP iterations per local search |",
+        "|---|---|---|---|---|---|---|",
+        f"| {problems} | {len(rows)} | {len(t)}/{len(rows)} | {q(0.1)} / {q(0.5)} / {q(0.9)} s "
+        f"| {DASH if not t else secs(t[-1]) + ' s'} | {len(slow) + len(failed)} "
+        f"| {DASH if not its else f'{median(its):.0f}'} |",
+    ]
+    notes = []
+    if t:
+        m = quantile(t, 0.5)
+        notes.append(f"- *Goals* (median under 0.5 s, no run over 5 s): median {secs(m)} s "
+                     f"({'meets' if m < 0.5 else 'misses'} it), {len(slow) + len(failed)} runs over 5 s or "
+                     f"failed.")
+    return out + ([""] + notes if notes else [])
+
+
 UNITS = [("velocity", "m/s"), ("speed", "m/s"), ("rate", "rad/s"), ("tilt", "rad")]
 
 
@@ -626,6 +655,7 @@ MAKERS = {
     "ompl": table_ompl,
     "dynobench": table_dynobench,
     "improve": table_improve,
+    "doors": table_doors,
     "limits": table_limits,
     "overshoot": table_overshoot,
     "maps": table_maps,

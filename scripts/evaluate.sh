@@ -15,6 +15,9 @@
 #              30 s, 2 threads                     -> docs/evaluation/dynobench/
 #   improve    global-local with improve=true on the dynobench problems,
 #              10 seeds, 10 s, 2 threads           -> docs/evaluation/improve/
+#   doors      global-local on assets/bench/doors/*.toml (made by
+#              scripts/make_door_problems.py), 10 seeds, 20 s, 2 threads
+#                                                  -> docs/evaluation/doors/
 #   limits     scripts/limit-peaks.sh 10           -> docs/evaluation/limits/
 #   overshoot  quadplan-cli bench overshoot, 3 seeds -> docs/evaluation/overshoot/
 #   maps       quadplan-map-bench, seeds 0..2      -> docs/evaluation/maps/
@@ -33,8 +36,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-tables=(results ompl dynobench improve limits overshoot maps)
-declare -A full_seeds=([results]=10 [ompl]=5 [dynobench]=10 [improve]=10 [limits]=10 [overshoot]=3 [maps]=3)
+tables=(results ompl dynobench improve doors limits overshoot maps)
+declare -A full_seeds=([results]=10 [ompl]=5 [dynobench]=10 [improve]=10 [doors]=10 [limits]=10 [overshoot]=3 [maps]=3)
 
 usage() {
   cat <<'EOF'
@@ -46,7 +49,7 @@ Usage: scripts/evaluate.sh [--only NAME[,NAME]] [--skip NAME[,NAME]]
                  look, stamped as such in its table
   --tables-only  run no bench: re-make the tables from the data already
                  under docs/evaluation/
-The tables: results ompl dynobench improve limits overshoot maps.
+The tables: results ompl dynobench improve doors limits overshoot maps.
 EOF
 }
 die() {
@@ -206,6 +209,15 @@ bench_improve() {
     --threads 2 --time-limit 10 --param improve=true --out "$w/bench"
   rm -rf docs/evaluation/improve
   cp -r "$w/bench" docs/evaluation/improve
+}
+
+bench_doors() {
+  local w="$1" s="$2"
+  "$cli" bench assets/bench/doors/*.toml --planners global-local --seeds "$s" \
+    --threads 2 --time-limit 20 --out "$w/bench"
+  rm -rf docs/evaluation/doors
+  cp -r "$w/bench" docs/evaluation/doors
+  rm -f docs/evaluation/doors/*.png docs/evaluation/doors/*.svg
 }
 
 bench_limits() {
