@@ -185,21 +185,27 @@ mod tests {
         panic!("not finished in 10 s");
     }
 
-    #[test]
-    fn the_run_is_handed_its_time_limit() {
+    /// The waiting planner on the demo problem with rk45, spawned with
+    /// `time_limit` seconds.
+    fn spawn_waiter(time_limit: f64) -> PlannerRun {
         let registry = quadplan_builtin::builtin_registry();
         let sim = registry
             .simulator("rk45", &ParamValues::default())
             .expect("rk45");
-        let mut run = PlannerRun::spawn(
+        PlannerRun::spawn(
             Arc::new(Waiter),
             sim,
             crate::demo::demo_problem(),
             ParamValues::default(),
-            0.05,
+            time_limit,
             || {},
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    #[test]
+    fn the_run_is_handed_its_time_limit() {
+        let mut run = spawn_waiter(0.05);
         let outcome = finished(&mut run).unwrap();
         assert_eq!(outcome.status, PlanStatus::TimeLimit);
         assert!(!run.is_cancelling());
@@ -207,19 +213,7 @@ mod tests {
 
     #[test]
     fn planner_runs_on_the_named_thread_and_stops_when_cancelled() {
-        let registry = quadplan_builtin::builtin_registry();
-        let sim = registry
-            .simulator("rk45", &ParamValues::default())
-            .expect("rk45");
-        let mut run = PlannerRun::spawn(
-            Arc::new(Waiter),
-            sim,
-            crate::demo::demo_problem(),
-            ParamValues::default(),
-            1e6,
-            || {},
-        )
-        .unwrap();
+        let mut run = spawn_waiter(1e6);
         let mut got = Vec::new();
         let deadline = Instant::now() + Duration::from_secs(10);
         while got.is_empty() && Instant::now() < deadline {

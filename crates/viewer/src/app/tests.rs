@@ -85,10 +85,9 @@ fn without_a_sampling_thread_a_plan_is_shown_at_once_and_nothing_waits() {
     assert!(a.wait_for_samples(std::time::Duration::ZERO));
 }
 
-#[test]
-fn a_plan_saved_and_opened_again_is_the_same_plan() {
-    let dir = std::env::temp_dir().join(format!("quadplan-viewer-plan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+/// The demo app showing (sampled) a one-second hover from the start, and
+/// that plan.
+fn app_showing_a_hover() -> (QuadplanApp, Plan) {
     let mut a = app();
     let hover = a.shared.doc.problem.quadrotor.hover_actuator();
     let plan = Plan::from_segments(vec![quadplan_core::Segment {
@@ -98,6 +97,14 @@ fn a_plan_saved_and_opened_again_is_the_same_plan() {
     }]);
     a.show_plan("test".into(), plan.clone(), None, OnArrival::Keep);
     assert!(a.wait_for_samples(std::time::Duration::from_secs(30)));
+    (a, plan)
+}
+
+#[test]
+fn a_plan_saved_and_opened_again_is_the_same_plan() {
+    let dir = std::env::temp_dir().join(format!("quadplan-viewer-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (mut a, plan) = app_showing_a_hover();
     let path = dir.join("p.json");
     a.save_plan_to(&path);
     a.shared.shown.plan = None;
@@ -144,15 +151,7 @@ fn choosing_a_scene_file_loads_its_meshes_and_a_missing_one_changes_nothing() {
 fn save_plan_as_writes_what_quadplan_cli_export_writes_and_refuses_with_the_reason() {
     let dir = std::env::temp_dir().join(format!("quadplan-viewer-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut a = app();
-    let hover = a.shared.doc.problem.quadrotor.hover_actuator();
-    let plan = Plan::from_segments(vec![quadplan_core::Segment {
-        start: a.shared.doc.problem.start,
-        actuators: quadplan_core::Actuators::uniform(hover),
-        duration: 1.0,
-    }]);
-    a.show_plan("test".into(), plan.clone(), None, OnArrival::Keep);
-    assert!(a.wait_for_samples(std::time::Duration::from_secs(30)));
+    let (mut a, plan) = app_showing_a_hover();
 
     let px4 = dir.join("flight.csv");
     a.file_chosen(FileRequest::ExportPlan(quadplan_export::Format::Px4), &px4);
