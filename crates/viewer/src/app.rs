@@ -33,7 +33,7 @@ mod view_panel;
 use action::Action;
 pub use files_panel::Discarding;
 pub use modules_panel::{GEAR, HELP, ModuleKind};
-pub use plot_panel::{CONVERGENCE, PlotTab, STATE_PLOTS};
+pub use plot_panel::{BEST_FLIGHT, CONVERGENCE, PlotTab, STATE_PLOTS};
 pub use run_panel::{START, STOP};
 pub use steps_panel::{
     FOLLOW_LATEST, ITERATION_DWELL_SECS, PLAY, PLAY_ALL, SHOW, STEP_DWELL_SECS, StepRow,

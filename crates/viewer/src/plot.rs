@@ -315,9 +315,86 @@ pub fn convergence_ui(ui: &mut egui::Ui, rounds: &[ConvergenceRound]) {
     }
 }
 
+/// The best exact plan's flight over the run, `[elapsed s, flight s]`: at
+/// the first plan within tolerance and at each `improved` step (an
+/// optimizing run: global-local with `improve`).
+pub fn best_flight(steps: &[StepEvent]) -> Vec<[f64; 2]> {
+    let first = steps.iter().find(|e| {
+        e.within_tolerance && e.kind != StepKind::SqpIteration && e.kind != StepKind::Improved
+    });
+    first
+        .into_iter()
+        .chain(steps.iter().filter(|e| e.kind == StepKind::Improved))
+        .filter_map(|e| Some([e.elapsed_secs, e.plan_duration_secs?]))
+        .collect()
+}
+
+/// Title of the best-flight plot.
+pub const BEST_FLIGHT_PANEL: &str = "best exact flight (s) against the run's time (s)";
+
+/// The best exact flight against the run's time, as a staircase, filling
+/// the rest of `ui`; a hint where the run has no exact plan yet.
+pub fn best_flight_ui(ui: &mut egui::Ui, points: &[[f64; 2]]) {
+    if points.is_empty() {
+        ui.centered_and_justified(|ui| {
+            ui.label(
+                "No exact plan in this run yet. With global-local's improve parameter (its gear) the run keeps shortening its flight, and each shorter plan is a point here.",
+            );
+        });
+        return;
+    }
+    ui.add_space(4.0);
+    ui.label(egui::RichText::new(BEST_FLIGHT_PANEL).strong());
+    let mut stairs: Vec<[f64; 2]> = Vec::with_capacity(2 * points.len());
+    for (i, p) in points.iter().enumerate() {
+        if i > 0 {
+            stairs.push([p[0], points[i - 1][1]]);
+        }
+        stairs.push(*p);
+    }
+    Plot::new("best-flight")
+        .height((ui.available_height() - 8.0).max(80.0))
+        .x_grid_spacer(|i| marks(i, false))
+        .y_grid_spacer(|i| marks(i, false))
+        .x_axis_formatter(|m, _| tick_label(m))
+        .y_axis_formatter(|m, _| tick_label(m))
+        .y_axis_min_width(40.0)
+        .x_axis_label("run time (s)")
+        .show(ui, |plot_ui| {
+            plot_ui.line(Line::new("best flight", stairs).color(PALETTE[0]));
+            plot_ui.points(
+                Points::new("best flight", PlotPoints::from(points.to_vec()))
+                    .color(PALETTE[0])
+                    .radius(3.0),
+            );
+        });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_best_flight_is_the_first_exact_plan_then_each_improvement() {
+        let mut iterate = StepEvent::note(StepKind::SqpIteration, 0.1, "");
+        iterate.within_tolerance = true;
+        iterate.plan_duration_secs = Some(9.0);
+        let mut first = StepEvent::note(StepKind::LocalSearch, 0.2, "");
+        first.within_tolerance = true;
+        first.plan_duration_secs = Some(3.0);
+        let mut later = StepEvent::note(StepKind::LocalSearch, 0.3, "");
+        later.within_tolerance = true;
+        later.plan_duration_secs = Some(3.5);
+        let mut improved = StepEvent::note(StepKind::Improved, 0.4, "");
+        improved.within_tolerance = true;
+        improved.plan_duration_secs = Some(2.5);
+        let steps = [iterate, first, later, improved];
+        assert_eq!(best_flight(&steps), vec![[0.2, 3.0], [0.4, 2.5]]);
+        assert!(
+            best_flight(&steps[..1]).is_empty(),
+            "an iterate is not a plan"
+        );
+    }
 
     #[test]
     fn nice_steps_are_one_two_or_five_times_a_power_of_ten() {

@@ -1,6 +1,6 @@
 //! The plot view: the selected view's series (state and actuators against
-//! time; a click seeks the clock) or the run's convergence. [`PlotPanel`]
-//! owns which of the two is shown.
+//! time; a click seeks the clock), the run's convergence, or its best exact
+//! flight over time. [`PlotPanel`] owns which is shown.
 
 use super::shared::Shared;
 use crate::canvas3d::LayerCache;
@@ -10,6 +10,8 @@ use eframe::egui;
 pub const CONVERGENCE: &str = "Convergence";
 /// Label of the plot view's state-and-actuators tab.
 pub const STATE_PLOTS: &str = "State and actuators";
+/// Label of the plot view's best-flight tab.
+pub const BEST_FLIGHT: &str = "Best flight";
 
 /// What the plot view shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -18,6 +20,8 @@ pub enum PlotTab {
     State,
     /// The run's convergence against the SQP iteration.
     Convergence,
+    /// The run's best exact flight against its time (improvement).
+    BestFlight,
 }
 
 /// The plot view's tab.
@@ -39,6 +43,7 @@ impl PlotPanel {
         ui.horizontal(|ui| {
             ui.selectable_value(&mut self.tab, PlotTab::State, STATE_PLOTS);
             ui.selectable_value(&mut self.tab, PlotTab::Convergence, CONVERGENCE);
+            ui.selectable_value(&mut self.tab, PlotTab::BestFlight, BEST_FLIGHT);
         });
         match self.tab {
             PlotTab::State => {
@@ -50,6 +55,10 @@ impl PlotPanel {
             PlotTab::Convergence => {
                 let rounds = crate::plot::convergence(&shared.run.steps);
                 crate::plot::convergence_ui(ui, &rounds);
+            }
+            PlotTab::BestFlight => {
+                let points = crate::plot::best_flight(&shared.run.steps);
+                crate::plot::best_flight_ui(ui, &points);
             }
         }
     }
