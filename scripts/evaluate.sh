@@ -209,6 +209,9 @@ bench_improve() {
     --threads 2 --time-limit 10 --param improve=true --out "$w/bench"
   rm -rf docs/evaluation/improve
   cp -r "$w/bench" docs/evaluation/improve
+  # Each run's hundreds of local searches make its convergence plots a few
+  # MB; the table needs only the rows.
+  rm -f docs/evaluation/improve/*.png docs/evaluation/improve/*.svg
 }
 
 bench_doors() {
