@@ -195,32 +195,37 @@ bench_ompl() {
   cp -r "$w/merged" docs/evaluation/ompl-peer
 }
 
+# A bench's output directory $1 kept as docs/evaluation/$2 (replacing it);
+# with a third argument, without its plots (an improving run's hundreds of
+# local searches make its convergence plots a few MB; a table needs only the
+# rows and the OMPL logs).
+keep_bench() {
+  rm -rf "docs/evaluation/$2"
+  cp -r "$1" "docs/evaluation/$2"
+  if (($# > 2)); then
+    rm -f "docs/evaluation/$2"/*.png "docs/evaluation/$2"/*.svg
+  fi
+}
+
 bench_dynobench() {
   local w="$1" s="$2"
   "$cli" bench assets/problems/dynobench/*.toml --planners global-local --seeds "$s" \
     --threads 2 --time-limit 30 --out "$w/bench"
-  rm -rf docs/evaluation/dynobench
-  cp -r "$w/bench" docs/evaluation/dynobench
+  keep_bench "$w/bench" dynobench
 }
 
 bench_improve() {
   local w="$1" s="$2"
   "$cli" bench assets/problems/dynobench/*.toml --planners global-local --seeds "$s" \
     --threads 2 --time-limit 10 --param improve=true --out "$w/bench"
-  rm -rf docs/evaluation/improve
-  cp -r "$w/bench" docs/evaluation/improve
-  # Each run's hundreds of local searches make its convergence plots a few
-  # MB; the table needs only the rows.
-  rm -f docs/evaluation/improve/*.png docs/evaluation/improve/*.svg
+  keep_bench "$w/bench" improve without-plots
 }
 
 bench_doors() {
   local w="$1" s="$2"
   "$cli" bench assets/bench/doors/*.toml --planners global-local --seeds "$s" \
     --threads 2 --time-limit 20 --out "$w/bench"
-  rm -rf docs/evaluation/doors
-  cp -r "$w/bench" docs/evaluation/doors
-  rm -f docs/evaluation/doors/*.png docs/evaluation/doors/*.svg
+  keep_bench "$w/bench" doors without-plots
 }
 
 bench_limits() {

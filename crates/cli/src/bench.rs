@@ -448,15 +448,7 @@ fn fill_events(row: &mut RunResult, events: &[StepEvent]) {
         .filter(|e| e.kind == StepKind::LocalSearch)
         .filter_map(|e| e.iterations)
         .collect();
-    // The first exact plan, then each improvement.
-    let first_exact = events
-        .iter()
-        .find(|e| e.within_tolerance && !is_iterate(e) && e.kind != StepKind::Improved);
-    row.best_cost = first_exact
-        .into_iter()
-        .chain(events.iter().filter(|e| e.kind == StepKind::Improved))
-        .filter_map(|e| Some((e.elapsed_secs, e.plan_duration_secs?)))
-        .collect();
+    row.best_cost = quadplan_core::event::best_exact_flight(events);
     if let Some(last) = events.iter().rev().find(|e| !e.timings.is_empty()) {
         row.timings = last
             .timings

@@ -607,20 +607,50 @@ fn bench_times_a_goal_region_success_by_its_first_plan_in_the_region() {
     );
 }
 
+/// Runs `plan ARGS` (not `--quiet`), sends it Ctrl-C (SIGINT) once its
+/// stderr has a line containing `marker`, and returns its exit code and the
+/// stderr that followed; fails if the run ends before that line.
+#[cfg(unix)]
+fn interrupted_plan(args: &[&str], marker: &str) -> (Option<i32>, String) {
+    use std::io::BufRead as _;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
+        .arg("plan")
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut seen = Vec::new();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        let reached = line.contains(marker);
+        seen.push(line);
+        if reached {
+            break;
+        }
+    }
+    assert!(
+        seen.last().is_some_and(|l| l.contains(marker)),
+        "the run ended before a line with {marker:?}: {seen:?}"
+    );
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
+    let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
+    (child.wait().unwrap().code(), rest.join("\n"))
+}
+
 /// Ctrl-C (SIGINT) stops `plan`: it writes the best candidate it has, says
 /// so, and exits 130.
 #[cfg(unix)]
 #[test]
 fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
-    use std::io::BufRead as _;
     let out = tmp("interrupted.json");
     // A 0.1 mm goal region is not reached in seconds: the run is still
-    // going when interrupted. Not `--quiet`: the run's first progress line
-    // says the handler is set and the tree has grown (a candidate exists),
-    // so the signal is sent then, whatever the machine's speed.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
-        .args([
-            "plan",
+    // going when interrupted. The run's first progress line says the
+    // handler is set and the tree has grown (a candidate exists), so the
+    // signal is sent then, whatever the machine's speed.
+    let (code, err) = interrupted_plan(
+        &[
             &asset("wall.toml"),
             "--planner",
             "rrt",
@@ -632,31 +662,10 @@ fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
             "progress_every=100",
             "--out",
             out.to_str().unwrap(),
-        ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
-    let mut seen = Vec::new();
-    for line in lines.by_ref() {
-        let line = line.unwrap();
-        let progress = line.contains("iterations, tree of");
-        seen.push(line);
-        if progress {
-            break;
-        }
-    }
-    assert!(
-        seen.last()
-            .is_some_and(|l| l.contains("iterations, tree of")),
-        "the run ended before its first progress line: {seen:?}"
+        ],
+        "iterations, tree of",
     );
-    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
-    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
-    let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
-    let status = child.wait().unwrap();
-    let err = rest.join("\n");
-    assert_eq!(status.code(), Some(130), "{err}");
+    assert_eq!(code, Some(130), "{err}");
     assert!(
         err.contains("interrupted (Ctrl-C): writing the best candidate"),
         "{err}"
@@ -669,11 +678,11 @@ fn ctrl_c_stops_plan_and_writes_the_best_candidate() {
 #[cfg(unix)]
 #[test]
 fn ctrl_c_while_improving_writes_the_best_exact_plan_and_exits_0() {
-    use std::io::BufRead as _;
     let out = tmp("improving-interrupted.json");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_quadplan-cli"))
-        .args([
-            "plan",
+    // At the first `improved` step an exact plan exists and the run goes on
+    // shortening it (600 s, no threshold) when the signal comes.
+    let (code, err) = interrupted_plan(
+        &[
             &asset("wall.toml"),
             "--time-limit",
             "600",
@@ -681,32 +690,10 @@ fn ctrl_c_while_improving_writes_the_best_exact_plan_and_exits_0() {
             "improve=true",
             "--out",
             out.to_str().unwrap(),
-        ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // The first `improved` step: an exact plan exists and the run goes on
-    // shortening it (600 s, no threshold) when the signal comes.
-    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
-    let mut seen = Vec::new();
-    for line in lines.by_ref() {
-        let line = line.unwrap();
-        let improved = line.contains("improved: flight");
-        seen.push(line);
-        if improved {
-            break;
-        }
-    }
-    assert!(
-        seen.last().is_some_and(|l| l.contains("improved: flight")),
-        "the run ended before its first improvement: {seen:?}"
+        ],
+        "improved: flight",
     );
-    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
-    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
-    let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
-    let status = child.wait().unwrap();
-    let err = rest.join("\n");
-    assert_eq!(status.code(), Some(0), "{err}");
+    assert_eq!(code, Some(0), "{err}");
     assert!(
         err.contains("interrupted (Ctrl-C): writing the best exact plan"),
         "{err}"

@@ -167,6 +167,21 @@ impl StepEvent {
     }
 }
 
+/// The best exact plan's flight over a run's events, `(elapsed s, flight
+/// s)`: at the first plan within tolerance (not an SQP iterate) and at each
+/// `improved` step of an optimizing run. The bench's `best_cost` and the
+/// app's Best flight tab.
+pub fn best_exact_flight(events: &[StepEvent]) -> Vec<(f64, f64)> {
+    let first = events.iter().find(|e| {
+        e.within_tolerance && e.kind != StepKind::SqpIteration && e.kind != StepKind::Improved
+    });
+    first
+        .into_iter()
+        .chain(events.iter().filter(|e| e.kind == StepKind::Improved))
+        .filter_map(|e| Some((e.elapsed_secs, e.plan_duration_secs?)))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -89,7 +89,13 @@ impl Plan {
 
     /// Total duration, s.
     pub fn duration_secs(&self) -> f64 {
-        self.segments.iter().map(|s| s.duration).sum()
+        Self::duration_of(&self.segments)
+    }
+
+    /// Total duration of a chain of segments, s (a plan's
+    /// [`duration_secs`](Self::duration_secs) without building the plan).
+    pub fn duration_of(segments: &[Segment]) -> f64 {
+        segments.iter().map(|s| s.duration).sum()
     }
 
     /// Parses a plan from JSON text; `file` names it in errors.

@@ -43,7 +43,7 @@ pub fn sample(
 ) -> Result<Vec<FlightSample>> {
     let quad = &problem.quadrotor;
     let mut segments = plan.segments.clone();
-    let total: f64 = segments.iter().map(|s| s.duration).sum();
+    let total = plan.duration_secs();
     if tail == Tail::Hover {
         let last = segments
             .last()

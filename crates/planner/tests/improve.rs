@@ -3,45 +3,52 @@
 //! threshold ends the run.
 
 use quadplan_core::check::check_plan;
-use quadplan_core::{Plan, Planner, StepEvent, StepKind};
+use quadplan_core::{PlanOutcome, Planner, StepEvent, StepKind, Termination};
 use quadplan_planner::GlobalLocal;
 
 mod common;
 use common::{asset, params, sim, within};
 
-/// The run's plan and its events.
-fn run(pairs: &[(&str, f64)], secs: f64) -> (Plan, Vec<StepEvent>) {
-    let problem = asset("wall.toml");
+/// A global-local run on the demo problem `problem` with the parameters
+/// `pairs` until `stop`, which must end solved: its outcome and events.
+fn solved(
+    problem: &str,
+    pairs: &[(&str, f64)],
+    stop: &Termination,
+) -> (PlanOutcome, Vec<StepEvent>) {
     let mut events: Vec<StepEvent> = Vec::new();
     let outcome = GlobalLocal
         .solve(
-            &problem,
+            &asset(problem),
             sim().as_ref(),
             &params(pairs),
-            &within(secs),
+            stop,
             &mut events,
         )
         .unwrap();
     assert!(outcome.status.is_solved(), "{:?}", outcome.reason);
-    (outcome.plan.unwrap(), events)
+    (outcome, events)
 }
 
 #[test]
 fn improvements_strictly_shorten_the_flight_each_exact_and_certified_until_the_threshold() {
     let problem = asset("wall.toml");
     // The first exact plan, as a run without improvement returns it.
-    let (first, plain) = run(&[("seed", 0.0)], 600.0);
+    let (first, plain) = solved("wall.toml", &[("seed", 0.0)], &within(600.0));
+    let first = first.plan.unwrap();
     assert!(plain.iter().all(|e| e.kind != StepKind::Improved));
     let threshold = 0.8 * first.duration_secs();
     // The threshold, not the clock, ends the run (600 s is a safety net).
-    let (best, events) = run(
+    let (best, events) = solved(
+        "wall.toml",
         &[
             ("seed", 0.0),
             ("improve", 1.0),
             ("cost_threshold", threshold),
         ],
-        600.0,
+        &within(600.0),
     );
+    let best = best.plan.unwrap();
     let improved: Vec<&StepEvent> = events
         .iter()
         .filter(|e| e.kind == StepKind::Improved)
@@ -83,18 +90,11 @@ fn without_a_time_limit_improvement_ends_after_rounds_that_find_nothing_shorter(
     // A library caller's `Termination::never()`: no clock, no threshold;
     // the run still ends, solved, once `max_rounds` rounds in a row found
     // no shorter plan.
-    let problem = asset("clear.toml");
-    let mut events: Vec<StepEvent> = Vec::new();
-    let outcome = GlobalLocal
-        .solve(
-            &problem,
-            sim().as_ref(),
-            &params(&[("seed", 0.0), ("improve", 1.0), ("max_rounds", 2.0)]),
-            &quadplan_core::Termination::never(),
-            &mut events,
-        )
-        .unwrap();
-    assert!(outcome.status.is_solved(), "{:?}", outcome.reason);
+    let (outcome, events) = solved(
+        "clear.toml",
+        &[("seed", 0.0), ("improve", 1.0), ("max_rounds", 2.0)],
+        &Termination::never(),
+    );
     assert!(outcome.reason.is_none(), "{:?}", outcome.reason);
     let best = outcome.plan.unwrap().duration_secs();
     let last_improved = events

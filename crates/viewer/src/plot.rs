@@ -141,16 +141,11 @@ pub fn plots_ui(ui: &mut egui::Ui, cache: &LayerCache) -> Option<f64> {
                     .collect();
                 legend_row(ui, &names);
             });
-            let response = Plot::new(("plot", *panel))
+            let response = linear_axes(Plot::new(("plot", *panel)), "t (s)")
                 .height(height - 22.0)
                 .link_axis(link, [true, false])
                 .link_cursor(link, [true, false])
-                .x_grid_spacer(|i| marks(i, false))
-                .y_grid_spacer(|i| marks(i, false))
-                .x_axis_formatter(|m, _| tick_label(m))
-                .y_axis_formatter(|m, _| tick_label(m))
                 .y_axis_min_width(36.0)
-                .x_axis_label("t (s)")
                 .show(ui, |plot_ui| {
                     for (i, s) in list.iter().enumerate() {
                         plot_ui.line(
@@ -315,17 +310,23 @@ pub fn convergence_ui(ui: &mut egui::Ui, rounds: &[ConvergenceRound]) {
     }
 }
 
+/// `plot` with linear axes: grid lines at round values, ticks labelled
+/// without repeats ([`marks`], [`tick_label`]), the x axis named `x_label`.
+fn linear_axes<'a>(plot: Plot<'a>, x_label: &str) -> Plot<'a> {
+    plot.x_grid_spacer(|i| marks(i, false))
+        .y_grid_spacer(|i| marks(i, false))
+        .x_axis_formatter(|m, _| tick_label(m))
+        .y_axis_formatter(|m, _| tick_label(m))
+        .x_axis_label(x_label)
+}
+
 /// The best exact plan's flight over the run, `[elapsed s, flight s]`: at
 /// the first plan within tolerance and at each `improved` step (an
 /// optimizing run: global-local with `improve`).
 pub fn best_flight(steps: &[StepEvent]) -> Vec<[f64; 2]> {
-    let first = steps.iter().find(|e| {
-        e.within_tolerance && e.kind != StepKind::SqpIteration && e.kind != StepKind::Improved
-    });
-    first
+    quadplan_core::event::best_exact_flight(steps)
         .into_iter()
-        .chain(steps.iter().filter(|e| e.kind == StepKind::Improved))
-        .filter_map(|e| Some([e.elapsed_secs, e.plan_duration_secs?]))
+        .map(|(t, d)| [t, d])
         .collect()
 }
 
@@ -352,14 +353,9 @@ pub fn best_flight_ui(ui: &mut egui::Ui, points: &[[f64; 2]]) {
         }
         stairs.push(*p);
     }
-    Plot::new("best-flight")
+    linear_axes(Plot::new("best-flight"), "run time (s)")
         .height((ui.available_height() - 8.0).max(80.0))
-        .x_grid_spacer(|i| marks(i, false))
-        .y_grid_spacer(|i| marks(i, false))
-        .x_axis_formatter(|m, _| tick_label(m))
-        .y_axis_formatter(|m, _| tick_label(m))
         .y_axis_min_width(40.0)
-        .x_axis_label("run time (s)")
         .show(ui, |plot_ui| {
             plot_ui.line(Line::new("best flight", stairs).color(PALETTE[0]));
             plot_ui.points(

@@ -116,7 +116,7 @@ pub(super) struct Qp<'a> {
     /// `g` over Δz: the time term's gradient.
     lin: Vec<f64>,
     /// Each segment's Jacobian of its end state in its variables.
-    jac: Vec<kkt::SegmentJacobian>,
+    jac: &'a [kkt::SegmentJacobian],
     /// The gaps (start, each joint, goal): the gap rows are `JΔ + e⁺ − e⁻ = −c`.
     gaps: &'a [[f64; 12]],
     /// Per sample, its clearance row, then one row per limited quantity:
@@ -129,8 +129,9 @@ pub(super) struct Qp<'a> {
     rho: f64,
 }
 
-/// The QP at the iterate `segs` (simulated as `evals`, with gaps `gaps`
-/// and sensitivities `sens`), with Hessian `hess`, time weight `w`, penalty
+/// The QP at the iterate `segs` (simulated as `evals`, with gaps `gaps`,
+/// sensitivities `sens` and their end Jacobians `jac`, from
+/// [`end_jacobians`]), with Hessian `hess`, time weight `w`, penalty
 /// `rho`, the clearance capped at `cap` and the step bounded by `limits`.
 pub(super) fn build_qp<'a>(
     problem: &Problem,
@@ -138,6 +139,7 @@ pub(super) fn build_qp<'a>(
     segs: &[Segment],
     evals: &[Eval],
     sens: &[SegmentSensitivities],
+    jac: &'a [kkt::SegmentJacobian],
     gaps: &'a [[f64; 12]],
     hess: &'a Hessian,
     layout: QpLayout,
@@ -150,7 +152,7 @@ pub(super) fn build_qp<'a>(
         layout,
         hess,
         lin: time_gradient(segs, w),
-        jac: end_jacobians(sens),
+        jac,
         gaps,
         clear_rows: sample_rows(rule, evals, sens, layout, cap),
         boxes: step_boxes(problem, segs, limits),
@@ -496,7 +498,7 @@ impl QpSolver {
         let sol = kkt::solve_qp(
             &hinv,
             &qp.lin,
-            &qp.jac,
+            qp.jac,
             qp.gaps,
             &ineq,
             qp.rho,

@@ -375,7 +375,7 @@ impl Search<'_> {
         }
 
         let t1 = Instant::now();
-        let solved = self.solve_qp(c, &sens, w);
+        let solved = self.solve_qp(c, &sens, &jacobians, w);
         self.qp_secs += t1.elapsed().as_secs_f64();
         let Some(step) = solved.map_err(|_| at(LocalStatus::Stalled))? else {
             return self.shrink_trust(cur);
@@ -386,11 +386,13 @@ impl Search<'_> {
         }
     }
 
-    /// The QP at the current iterate, solved.
+    /// The QP at the current iterate (sensitivities `sens`, their end
+    /// Jacobians `jacobians`), solved.
     fn solve_qp(
         &mut self,
         c: &[[f64; 12]],
         sens: &[SegmentSensitivities],
+        jacobians: &[SegmentJacobian],
         w: f64,
     ) -> Result<Option<QpStep>, super::qp::SetupFailed> {
         let layout = QpLayout {
@@ -411,6 +413,7 @@ impl Search<'_> {
             &self.segs,
             &self.evals,
             sens,
+            jacobians,
             c,
             &self.hessian,
             layout,
@@ -461,7 +464,7 @@ impl Search<'_> {
         merit_now: f64,
     ) -> Option<(f64, Vec<Segment>, Vec<Eval>)> {
         let funnel = (self.iterations <= self.time_iterations).then_some(self.s.polish_below);
-        let flight: f64 = self.segs.iter().map(|g| g.duration).sum();
+        let flight = Plan::duration_of(&self.segs);
         let mut alpha = 1.0;
         for _ in 0..LINE_SEARCH_TRIALS {
             if self.stop.should_stop() {
@@ -475,7 +478,7 @@ impl Search<'_> {
                     tm.theta <= f
                         && tm.min_clearance >= -CONTACT_TOLERANCE
                         && !tm.beyond_limit
-                        && trial.iter().map(|g| g.duration).sum::<f64>() < flight
+                        && Plan::duration_of(&trial) < flight
                 });
                 if tm.value < merit_now || in_funnel {
                     return Some((alpha, trial, te));

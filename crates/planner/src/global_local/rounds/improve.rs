@@ -22,11 +22,6 @@ use quadplan_core::{Plan, Segment, StepEvent, StepKind};
 /// rounding, not a new plan).
 const MIN_GAIN: f64 = 1e-4;
 
-/// The flight time of a chain of segments, s.
-pub(super) fn duration(segs: &[Segment]) -> f64 {
-    segs.iter().map(|g| g.duration).sum()
-}
-
 impl Run<'_> {
     /// Whether the run improves and has an exact plan to improve on.
     pub(super) fn improving(&self) -> bool {
@@ -37,7 +32,7 @@ impl Run<'_> {
     pub(super) fn best_flight(&self) -> f64 {
         self.best
             .as_ref()
-            .map_or(f64::INFINITY, |(_, b)| duration(b))
+            .map_or(f64::INFINITY, |(_, b)| Plan::duration_of(b))
     }
 
     /// Whether a run without a time limit has improved for nothing: its
@@ -51,11 +46,7 @@ impl Run<'_> {
     /// limit and Stop end the rounds themselves).
     pub(super) fn improvement_done(&self) -> bool {
         let threshold = self.s.cost_threshold;
-        threshold > 0.0
-            && self
-                .best
-                .as_ref()
-                .is_some_and(|(score, segs)| *score < 0.0 && duration(segs) <= threshold)
+        threshold > 0.0 && self.improving() && self.best_flight() <= threshold
     }
 
     /// A converged plan `segs` from a round: the best when it is the first
@@ -70,17 +61,11 @@ impl Run<'_> {
     /// Keeps `segs` as the best when shorter than the best (or `first`);
     /// an `improved` step for each that is not the first.
     fn offer(&mut self, segs: Vec<Segment>, first: bool) {
-        let d = duration(&segs);
-        let shorter = first
-            || self
-                .best
-                .as_ref()
-                .is_some_and(|(_, b)| d < duration(b) * (1.0 - MIN_GAIN));
-        if !shorter {
+        let (d, before) = (Plan::duration_of(&segs), self.best_flight());
+        if !(first || d < before * (1.0 - MIN_GAIN)) {
             return;
         }
         if !first {
-            let before = self.best.as_ref().map_or(f64::NAN, |(_, b)| duration(b));
             let plan = Plan::from_segments(segs.clone());
             let mut e = StepEvent::note(
                 StepKind::Improved,
@@ -108,7 +93,8 @@ impl Run<'_> {
                 return;
             }
             let r: LocalResult = self.local_search(segs.clone(), &ls, SearchFrom::ExactPlan);
-            let shorter = duration(&r.segments) < duration(&segs) * (1.0 - MIN_GAIN);
+            let shorter =
+                Plan::duration_of(&r.segments) < Plan::duration_of(&segs) * (1.0 - MIN_GAIN);
             if r.status != LocalStatus::Converged || !shorter {
                 return;
             }
