@@ -22,7 +22,12 @@
 //! [`solve_qp`] finds the working set by a primal–dual active-set loop and
 //! returns a step only when it satisfies the whole QP's optimality
 //! conditions (feasible, multipliers of the right sign and below the
-//! elastic penalty), so a step it returns is the QP's solution.
+//! elastic penalty), so a step it returns is the QP's solution. Its first
+//! rounds change a row per segment at once; later rounds one row in all
+//! (the simultaneous changes can cycle); a row whose addition makes the
+//! equations dependent is taken out again and not added back (a QP that
+//! then leaves it violated is refused), and a dependent warm start is
+//! dropped for a cold one.
 
 /// Variables per segment.
 pub(super) const NV: usize = 17;
@@ -538,16 +543,49 @@ pub(super) fn solve_qp(
         }
         (v, SLACK + 1e-12 * size)
     };
-    for _ in 0..max_rounds {
+    // Rows whose addition made the equations dependent: not added again
+    // (still checked: one violated at the end refuses the QP).
+    let mut blocked = vec![false; ineq.len()];
+    let mut last_added: Vec<usize> = Vec::new();
+    let mut cold = false;
+    for round in 0..max_rounds {
         let rows = Rows {
             jac,
             working: working.clone(),
             ineq,
         };
-        let eqp = solve_eqp(&rows, hinv, g, c).ok_or(Refused::Singular)?;
-        let dropped = drop_wrongly_signed(&eqp, &mut working, &mut in_set);
-        let (added, violated) = add_most_violated(ineq, &eqp, &mut working, &mut in_set, value);
-        if !(dropped || added) {
+        let Some(eqp) = solve_eqp(&rows, hinv, g, c) else {
+            if last_added.is_empty() {
+                // The warm start's rows are dependent: once, start cold.
+                if working.iter().all(Vec::is_empty) || cold {
+                    return Err(Refused::Singular);
+                }
+                cold = true;
+                working.iter_mut().for_each(Vec::clear);
+                in_set.iter_mut().for_each(|v| *v = false);
+                continue;
+            }
+            for &j in &last_added {
+                let set = &mut working[ineq[j].segment];
+                set.retain(|&w| w != j);
+                in_set[j] = false;
+                blocked[j] = true;
+            }
+            last_added.clear();
+            continue;
+        };
+        // After the first rounds, one change per round (the most wrongly
+        // signed row out, else the most violated in): changing a row per
+        // segment at once can cycle.
+        let one = round >= SIMULTANEOUS_ROUNDS;
+        let dropped = drop_wrongly_signed(&eqp, &mut working, &mut in_set, one);
+        let violated;
+        (last_added, violated) = if dropped && one {
+            (Vec::new(), true)
+        } else {
+            add_most_violated(ineq, &eqp, &mut working, &mut in_set, &blocked, value, one)
+        };
+        if !dropped && last_added.is_empty() {
             if violated {
                 return Err(Refused::Unsettled);
             }
@@ -557,47 +595,83 @@ pub(super) fn solve_qp(
     Err(Refused::Unsettled)
 }
 
-/// Drops, per segment, the working row with the most wrongly signed
-/// multiplier. With Lagrangian ½ΔᵀHΔ + gᵀΔ + λᵀ(RΔ + b), an inequality
+/// Rounds of [`solve_qp`] that change a row per segment at once; later
+/// rounds change one row in all.
+const SIMULTANEOUS_ROUNDS: usize = 8;
+
+/// Drops, per segment (with `one`: of all segments), the working row with
+/// the most wrongly signed multiplier. With Lagrangian ½ΔᵀHΔ + gᵀΔ + λᵀ(RΔ + b), an inequality
 /// aᵀΔ + b ≥ 0 held as an equality needs λ ≤ 0 (and −λ ≤ ρ_j); the sign is
 /// tested to 1e-9 of the largest multiplier. Says whether any was dropped.
-fn drop_wrongly_signed(eqp: &Eqp, working: &mut [Vec<usize>], in_set: &mut [bool]) -> bool {
+fn drop_wrongly_signed(
+    eqp: &Eqp,
+    working: &mut [Vec<usize>],
+    in_set: &mut [bool],
+    one: bool,
+) -> bool {
     let largest = eqp
         .lambda
         .iter()
         .flatten()
         .fold(1.0f64, |m, v| m.max(v.abs()));
     let wrong = 1e-9 * largest;
-    let mut changed = false;
-    for (i, set) in working.iter_mut().enumerate() {
-        let l = &eqp.lambda[i + 1][NE..];
-        let worst = l
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| **v > wrong)
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(a, _)| a);
-        if let Some(a) = worst {
-            in_set[set[a]] = false;
-            set.remove(a);
-            changed = true;
+    let worst: Vec<Option<(usize, f64)>> = working
+        .iter()
+        .enumerate()
+        .map(|(i, _)| {
+            eqp.lambda[i + 1][NE..]
+                .iter()
+                .copied()
+                .enumerate()
+                .filter(|(_, v)| *v > wrong)
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+        })
+        .collect();
+    let chosen = only_the_largest(worst, one);
+    for (i, w) in chosen.iter().enumerate().rev() {
+        if let Some((a, _)) = *w {
+            in_set[working[i][a]] = false;
+            working[i].remove(a);
         }
     }
-    changed
+    chosen.iter().any(Option::is_some)
 }
 
-/// Adds, per segment, its most violated row (by `value`: the row's value
+/// The per-segment choices, or with `one` only the one of largest value.
+fn only_the_largest(
+    mut per_segment: Vec<Option<(usize, f64)>>,
+    one: bool,
+) -> Vec<Option<(usize, f64)>> {
+    if one {
+        let best = per_segment
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| c.map(|(_, v)| (i, v)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i);
+        for (i, c) in per_segment.iter_mut().enumerate() {
+            if Some(i) != best {
+                *c = None;
+            }
+        }
+    }
+    per_segment
+}
+
+/// Adds, per segment (with `one`: of all segments), its most violated row (by `value`: the row's value
 /// at the step and its rounding allowance), unless the working set holds
 /// its opposite (the other bound of the same variable: both hold only
-/// where the two bounds meet, and one of them suffices). Says whether any
-/// was added and whether any row is violated.
+/// where the two bounds meet, and one of them suffices) or it is
+/// `blocked`. Returns the rows added and whether any row is violated.
 fn add_most_violated(
     ineq: &[Inequality],
     eqp: &Eqp,
     working: &mut [Vec<usize>],
     in_set: &mut [bool],
+    blocked: &[bool],
     value: impl Fn(usize, &[f64]) -> (f64, f64),
-) -> (bool, bool) {
+    one: bool,
+) -> (Vec<usize>, bool) {
     let mut most: Vec<Option<(usize, f64)>> = vec![None; working.len()];
     let mut violated = false;
     for (j, q) in ineq.iter().enumerate() {
@@ -609,6 +683,9 @@ fn add_most_violated(
             continue;
         }
         violated = true;
+        if blocked[j] {
+            continue;
+        }
         let opposite = working[q.segment]
             .iter()
             .any(|&w| ineq[w].row.iter().zip(&q.row).all(|(a, b)| *a == -*b));
@@ -616,15 +693,20 @@ fn add_most_violated(
             most[q.segment] = Some((j, v));
         }
     }
-    let mut changed = false;
+    // The most violated has the most negative value.
+    let most = only_the_largest(
+        most.into_iter().map(|m| m.map(|(j, v)| (j, -v))).collect(),
+        one,
+    );
+    let mut added = Vec::new();
     for (i, m) in most.iter().enumerate() {
         if let Some((j, _)) = *m {
             in_set[j] = true;
             working[i].push(j);
-            changed = true;
+            added.push(j);
         }
     }
-    (changed, violated)
+    (added, violated)
 }
 
 /// The settled step, optimal for the QP without slack; the elastic QP has
@@ -878,6 +960,30 @@ mod tests {
                     .zip(&again.delta)
                     .all(|(a, b)| (a - b).abs() < 1e-9)
             );
+        }
+    }
+
+    #[test]
+    fn a_dependent_warm_start_is_dropped_and_the_qp_still_solved() {
+        // Each binding row twice, both in the warm start: holding both
+        // makes the equations dependent (refused as singular before a
+        // dependent warm start was dropped). The step must still be the
+        // QP's solution.
+        let mut seed = 11;
+        for k in [4, 9] {
+            let qp = problem(k, &mut seed);
+            let once = binding(&qp, k, &mut seed);
+            let twice: Vec<Inequality> = once.iter().flat_map(|q| [*q, *q]).collect();
+            let warm: Vec<usize> = (0..twice.len()).collect();
+            let sol = solve_qp(&qp.hinv, &qp.g, &qp.jac, &qp.c, &twice, 1e9, &warm, 60)
+                .expect("settles from a cold start");
+            let reference = clarabel_reference(&qp, &once);
+            for (v, (a, b)) in sol.delta.iter().zip(&reference).enumerate() {
+                assert!(
+                    (a - b).abs() < 1e-6,
+                    "k = {k}, variable {v}: {a} against {b}"
+                );
+            }
         }
     }
 

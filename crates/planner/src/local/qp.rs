@@ -503,7 +503,7 @@ impl QpSolver {
             &ineq,
             qp.rho,
             &self.active,
-            30,
+            60,
         )
         .ok()?;
         self.active = sol.working;
@@ -531,6 +531,11 @@ impl QpSolver {
                 verbose: false,
                 presolve_enable: false,
                 max_iter: 200,
+                // Refinement to 1e-8 (not Clarabel's 1e-13): the step only
+                // needs the accuracy the next simulation checks, and the
+                // refinement was a third of the solve.
+                iterative_refinement_reltol: 1e-8,
+                iterative_refinement_abstol: 1e-8,
                 ..DefaultSettings::default()
             };
             let mut sv =
