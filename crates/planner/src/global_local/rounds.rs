@@ -3,7 +3,7 @@
 //! end that checks the best candidate.
 
 use super::{GlobalLocalSettings, MAX_GROWTH_POOL, MAX_POOL_SEGMENTS, TimeBreakdown};
-use crate::global::{Graph, PathStep, PoolSegment, generate};
+use crate::global::{Graph, PathStep, PoolSegment, generate, righting};
 use crate::local::{
     LocalResult, LocalSettings, LocalStatus, SearchFrom, SqpIterate, local_search_observed,
     sqp_iteration_event,
@@ -61,6 +61,7 @@ pub(super) fn run(
         round: 0,
         capped: false,
         stale_rounds: 0,
+        first_move: 0,
     }
     .plan()
 }
@@ -97,6 +98,8 @@ struct Run<'a> {
     capped: bool,
     /// Rounds in a row, while improving, that found nothing shorter.
     stale_rounds: usize,
+    /// Segments of the righting move at the pool's front (0: none).
+    first_move: usize,
 }
 
 impl Run<'_> {
@@ -151,17 +154,31 @@ impl Run<'_> {
         } else {
             MAX_POOL_SEGMENTS
         };
-        self.pool = self.generate(0, count);
+        self.pool = righting(
+            self.problem,
+            self.sim,
+            self.hover,
+            s.local.max_segment_duration,
+            &self.rule,
+        );
+        let first_move = self.pool.len();
+        self.first_move = first_move;
+        self.pool.extend(self.generate(0, count));
         self.generated = count;
         self.times.generation += t.elapsed().as_secs_f64();
         let mut e = StepEvent::note(
             StepKind::Generation,
             self.elapsed(),
             format!(
-                "hover at {:.6}; generated {count} segments of {} s, {} stayed clear",
+                "hover at {:.6}; generated {count} segments of {} s, {} stayed clear{}",
                 self.hover,
                 s.segment_duration,
-                self.pool.len()
+                self.pool.len() - first_move,
+                if first_move > 0 {
+                    format!("; a righting move of {first_move} segments from the start")
+                } else {
+                    String::new()
+                }
             ),
         );
         e.exploration = Some(pool_lines(&self.pool, true));
@@ -208,6 +225,9 @@ impl Run<'_> {
             .install(|| Graph::new(problem, pool, neighbours, stop));
         for &(a, b) in &self.penalties {
             graph.penalise(a, b, 3.0);
+        }
+        if self.first_move > 0 {
+            graph.begin_with_segment(0);
         }
         let (path, removed) = self.clear_path(&mut graph);
         self.times.graph += t.elapsed().as_secs_f64();
