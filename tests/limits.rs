@@ -21,7 +21,7 @@ const ENDS: &str = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [2.0
 #[test]
 fn every_key_is_read_as_one_number_or_three() {
     let p = parse(&format!(
-        "{ENDS}[limits]\nvelocity = 4.0\nspeed = 5.0\nangular_velocity = [3.84, 3.84, 3.49]\ntilt = 0.785\n"
+        "{ENDS}[limits]\nvelocity = 4.0\nspeed = 5.0\nangular_velocity = [3.84, 3.84, 3.49]\ntilt = 0.785\ndiagonal_rate = 5.4\n"
     ))
     .unwrap();
     assert_eq!(
@@ -31,6 +31,7 @@ fn every_key_is_read_as_one_number_or_three() {
             speed: Some(5.0),
             angular_velocity: Some([3.84, 3.84, 3.49]),
             tilt: Some(0.785),
+            diagonal_rate: Some(5.4),
         }
     );
     // Saved and read again, the limits are the same.

@@ -10,6 +10,12 @@
 //! | `speed` | `|(ẋ, ẏ, ż)|` | `|(u, v, w)|` (a rotation keeps the norm) |
 //! | `angular_velocity` | `|p|`, `|q|`, `|r|` | the body rates |
 //! | `tilt` | angle of body z from world z | `acos(cos φ · cos θ)` |
+//! | `diagonal_rate` | `|p + q|/√2`, `|p − q|/√2` | the body rates about the two horizontal diagonals between the rotors |
+//!
+//! `diagonal_rate` is an X-frame drone's own roll and pitch rate limit:
+//! its body x and y axes are our `+` frame's diagonals (turned 45° about
+//! z), so its rates are `(p ± q)/√2` of ours; a Crazyflie's or
+//! dynobench's `max_angular_vel` is this, exactly.
 //!
 //! A plan holds a limit when the quantity stays at or below it at every
 //! moment of the flight, not only at samples: [`check`](crate::check)
@@ -50,6 +56,11 @@ pub struct Limits {
     /// The angle between the body's z axis and the world's, rad.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tilt: Option<f64>,
+    /// Each body rate about a horizontal diagonal between the rotors,
+    /// `|p + q|/√2` and `|p − q|/√2`, rad/s (an X frame's roll and pitch
+    /// rates).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diagonal_rate: Option<f64>,
 }
 
 /// One number for all three components, or three.
@@ -88,6 +99,12 @@ pub enum Limited {
     YawRate,
     /// The angle between the body's z axis and the world's, rad.
     Tilt,
+    /// `|p + q|/√2`, rad/s: the rate about the diagonal between the front
+    /// and the left rotor.
+    DiagonalRatePlus,
+    /// `|p − q|/√2`, rad/s: the rate about the diagonal between the front
+    /// and the right rotor.
+    DiagonalRateMinus,
 }
 
 /// What the certificate bounds a limited quantity's rate of change by;
@@ -104,7 +121,7 @@ pub enum RateKind {
 
 impl Limited {
     /// Every limited quantity, in the order [`Limits::active`] lists them.
-    pub const ALL: [Limited; 8] = [
+    pub const ALL: [Limited; 10] = [
         Limited::VelocityX,
         Limited::VelocityY,
         Limited::VelocityZ,
@@ -113,6 +130,8 @@ impl Limited {
         Limited::PitchRate,
         Limited::YawRate,
         Limited::Tilt,
+        Limited::DiagonalRatePlus,
+        Limited::DiagonalRateMinus,
     ];
 
     /// The quantity's name, as messages, `check` and the app print it
@@ -127,6 +146,8 @@ impl Limited {
             Limited::PitchRate => "pitch rate |q|",
             Limited::YawRate => "yaw rate |r|",
             Limited::Tilt => "tilt",
+            Limited::DiagonalRatePlus => "diagonal rate |p+q|/sqrt(2)",
+            Limited::DiagonalRateMinus => "diagonal rate |p-q|/sqrt(2)",
         }
     }
 
@@ -141,6 +162,7 @@ impl Limited {
             Limited::PitchRate => "limits.angular_velocity[1]",
             Limited::YawRate => "limits.angular_velocity[2]",
             Limited::Tilt => "limits.tilt",
+            Limited::DiagonalRatePlus | Limited::DiagonalRateMinus => "limits.diagonal_rate",
         }
     }
 
@@ -148,7 +170,11 @@ impl Limited {
     pub fn unit(self) -> &'static str {
         match self {
             Limited::VelocityX | Limited::VelocityY | Limited::VelocityZ | Limited::Speed => "m/s",
-            Limited::RollRate | Limited::PitchRate | Limited::YawRate => "rad/s",
+            Limited::RollRate
+            | Limited::PitchRate
+            | Limited::YawRate
+            | Limited::DiagonalRatePlus
+            | Limited::DiagonalRateMinus => "rad/s",
             Limited::Tilt => "rad",
         }
     }
@@ -159,9 +185,13 @@ impl Limited {
             Limited::VelocityX | Limited::VelocityY | Limited::VelocityZ | Limited::Speed => {
                 RateKind::Acceleration
             }
-            Limited::RollRate | Limited::PitchRate | Limited::YawRate => {
-                RateKind::AngularAcceleration
-            }
+            // A diagonal rate is ω's component along a unit vector: it
+            // changes no faster than |ω̇|, which the certificate bounds.
+            Limited::RollRate
+            | Limited::PitchRate
+            | Limited::YawRate
+            | Limited::DiagonalRatePlus
+            | Limited::DiagonalRateMinus => RateKind::AngularAcceleration,
             Limited::Tilt => RateKind::AngularRate,
         }
     }
@@ -180,6 +210,7 @@ impl Limited {
             Limited::Tilt => (s.rotation.x.cos() * s.rotation.y.cos())
                 .clamp(-1.0, 1.0)
                 .acos(),
+            Limited::DiagonalRatePlus | Limited::DiagonalRateMinus => diagonal_rate(self, s).abs(),
         }
     }
 
@@ -227,6 +258,18 @@ impl Limited {
                 grad[4] = -cf * st / sl;
                 (cf * ct - limit.cos()) / sl
             }
+            Limited::DiagonalRatePlus | Limited::DiagonalRateMinus => {
+                let w = diagonal_rate(self, s);
+                let sign = if w < 0.0 { -1.0 } else { 1.0 };
+                let q_sign = if self == Limited::DiagonalRatePlus {
+                    1.0
+                } else {
+                    -1.0
+                };
+                grad[9] = -sign * std::f64::consts::FRAC_1_SQRT_2;
+                grad[10] = -sign * q_sign * std::f64::consts::FRAC_1_SQRT_2;
+                limit - sign * w
+            }
         };
         (value, grad)
     }
@@ -249,6 +292,7 @@ impl Limits {
             Limited::PitchRate => self.angular_velocity.map(|v| v[1]),
             Limited::YawRate => self.angular_velocity.map(|v| v[2]),
             Limited::Tilt => self.tilt,
+            Limited::DiagonalRatePlus | Limited::DiagonalRateMinus => self.diagonal_rate,
         }
     }
 
@@ -307,6 +351,9 @@ impl Limits {
         if let Some(v) = self.tilt {
             one("limits.tilt", v, "rad");
         }
+        if let Some(v) = self.diagonal_rate {
+            one("limits.diagonal_rate", v, "rad/s");
+        }
         errors
     }
 
@@ -327,6 +374,17 @@ impl Limits {
             })
             .collect()
     }
+}
+
+/// The signed rate `(p ± q)/√2` of a diagonal-rate quantity.
+fn diagonal_rate(q: Limited, s: &State) -> f64 {
+    let w = s.ang_vel_in_body;
+    let q_sign = if q == Limited::DiagonalRatePlus {
+        1.0
+    } else {
+        -1.0
+    };
+    (w.x + q_sign * w.y) * std::f64::consts::FRAC_1_SQRT_2
 }
 
 /// Whether a value `v` holds the limit `b` (within [`LIMIT_TOLERANCE`]);
@@ -412,12 +470,40 @@ mod tests {
     }
 
     #[test]
+    fn the_diagonal_rate_bounds_an_x_frames_roll_and_pitch_rates() {
+        let limits = Limits {
+            diagonal_rate: Some(8.0),
+            ..Limits::default()
+        };
+        assert_eq!(limits.count(), 2);
+        let rates =
+            |p: f64, q: f64| state([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p, q, 0.0]);
+        // Rolling alone at 11 rad/s is 7.8 about each diagonal: allowed
+        // (a + frame's |p| ≤ 8/√2 would refuse it) ...
+        assert!(limits.holds(&rates(11.0, 0.0)));
+        // ... and p = q = 5.7 is 8.06 about one diagonal: refused, named.
+        let (q, v, b) = limits.first_violation(&rates(5.7, 5.7)).expect("beyond");
+        assert_eq!((q, b), (Limited::DiagonalRatePlus, 8.0));
+        assert!((v - 5.7 * 2f64.sqrt()).abs() < 1e-12);
+        let (q, _, _) = limits.first_violation(&rates(5.7, -5.7)).expect("beyond");
+        assert_eq!(q, Limited::DiagonalRateMinus);
+        let errors = limits.state_errors("goal", &rates(5.7, -5.7));
+        assert!(errors[0].contains("limits.diagonal_rate"), "{errors:?}");
+        let bad = Limits {
+            diagonal_rate: Some(-1.0),
+            ..Limits::default()
+        };
+        assert!(bad.validate()[0].contains("limits.diagonal_rate = -1"));
+    }
+
+    #[test]
     fn bad_values_are_named_by_key() {
         let limits = Limits {
             velocity: Some([4.0, -1.0, f64::NAN]),
             speed: Some(0.0),
             angular_velocity: None,
             tilt: Some(f64::INFINITY),
+            diagonal_rate: None,
         };
         let errors = limits.validate();
         assert_eq!(errors.len(), 4, "{errors:?}");

@@ -320,7 +320,7 @@ struct Point {
     slack: f64,
     /// Per [`Limited`] (by its index in [`Limited::ALL`]): its limit (with
     /// [`LIMIT_TOLERANCE`]) less its value; infinite where not limited.
-    limit_slack: [f64; 8],
+    limit_slack: [f64; Limited::ALL.len()],
 }
 
 impl Point {
@@ -385,7 +385,7 @@ impl<'a> MotionValidator<'a> {
     }
 
     fn point(&self, t: f64, state: State) -> Point {
-        let mut limit_slack = [f64::INFINITY; 8];
+        let mut limit_slack = [f64::INFINITY; Limited::ALL.len()];
         for (q, limit) in self.problem.limits.active() {
             limit_slack[q as usize] = limit * (1.0 + LIMIT_TOLERANCE) - q.value(&state);
         }

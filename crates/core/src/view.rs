@@ -593,6 +593,8 @@ fn limit_panel(q: Limited) -> (&'static str, &'static str) {
         Limited::PitchRate => ("body rate (rad/s)", "q"),
         Limited::YawRate => ("body rate (rad/s)", "r"),
         Limited::Tilt => ("tilt (rad)", "tilt"),
+        Limited::DiagonalRatePlus => ("body rate (rad/s)", "(p+q)/sqrt2"),
+        Limited::DiagonalRateMinus => ("body rate (rad/s)", "(p-q)/sqrt2"),
     }
 }
 
@@ -611,12 +613,18 @@ fn draw_limits(input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
     );
     let active: Vec<(Limited, f64)> = limits.active().collect();
     type Quantity = fn(&State) -> f64;
-    let derived: [(Limited, Quantity); 5] = [
+    let derived: [(Limited, Quantity); 7] = [
         (Limited::VelocityX, |s| crate::limits::world_velocity(s).x),
         (Limited::VelocityY, |s| crate::limits::world_velocity(s).y),
         (Limited::VelocityZ, |s| crate::limits::world_velocity(s).z),
         (Limited::Speed, |s| Limited::Speed.value(s)),
         (Limited::Tilt, |s| Limited::Tilt.value(s)),
+        (Limited::DiagonalRatePlus, |s| {
+            (s.ang_vel_in_body.x + s.ang_vel_in_body.y) * std::f64::consts::FRAC_1_SQRT_2
+        }),
+        (Limited::DiagonalRateMinus, |s| {
+            (s.ang_vel_in_body.x - s.ang_vel_in_body.y) * std::f64::consts::FRAC_1_SQRT_2
+        }),
     ];
     for (q, f) in derived {
         if active.iter().any(|(a, _)| *a == q) {

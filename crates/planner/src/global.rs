@@ -118,7 +118,7 @@ pub fn generate(
 pub const FAR_FROM_HOVER: [f64; 2] = [0.35, 1.0];
 
 /// Peak roll and pitch rate of [`righting`] without a rate limit, rad/s
-/// (with one: 98% of it).
+/// (with one, `angular_velocity` or `diagonal_rate`: 98% of it).
 const RIGHTING_RATE: f64 = 6.0;
 
 /// Longest segment of [`righting`]'s coasting, s: its thrust follows the
@@ -190,6 +190,16 @@ pub fn righting(
     let base = hover.min(0.5 * q.actuator_limit());
     let inertia = q.inertia();
     let limit = problem.limits.angular_velocity;
+    // The diagonal rates (p ± q)/√2 bound one axis turning alone at
+    // d·√2, both at once at d/√2 each.
+    let both = far(0) && far(1);
+    let diagonal = problem.limits.diagonal_rate.map(|d| {
+        if both {
+            d * std::f64::consts::FRAC_1_SQRT_2
+        } else {
+            d * std::f64::consts::SQRT_2
+        }
+    });
     // Per axis (roll by rotors 4 − 2, pitch by 3 − 1): the turn's
     // direction and its phases' ends.
     let plans: Vec<(f64, [f64; 3])> = (0..2)
@@ -198,7 +208,10 @@ pub fn righting(
                 return (0.0, [0.0; 3]);
             }
             let alpha = q.arm_length * q.k1 * 2.0 * base / inertia[a];
-            let vmax = limit.map_or(RIGHTING_RATE, |l| 0.98 * l[a]);
+            let vmax = match (limit.map(|l| l[a]), diagonal) {
+                (None, None) => RIGHTING_RATE,
+                (l, d) => 0.98 * l.unwrap_or(f64::INFINITY).min(d.unwrap_or(f64::INFINITY)),
+            };
             let e = -angle[a];
             let dir = if e.abs() > 1e-9 {
                 e.signum()

@@ -20,13 +20,14 @@ pub struct Preset {
 
 /// dynobench's `quad3d_v0` bounds as `quadplan-cli import dynobench`
 /// writes them: `max_vel` 4 m/s per world velocity component,
-/// `max_angular_vel` 8 rad/s per rate of its X frame (so 8/√2 on our
-/// roll and pitch rates).
+/// `max_angular_vel` 8 rad/s per rate of its X frame (our diagonal rates
+/// `(p ± q)/√2`, and `r`; `|p|, |q| ≤ 8√2` follow from the diagonals).
 pub fn dynobench_limits() -> Limits {
-    let xy = 8.0 / std::f64::consts::SQRT_2;
+    let xy = 8.0 * std::f64::consts::SQRT_2;
     Limits {
         velocity: Some([4.0; 3]),
         angular_velocity: Some([xy, xy, 8.0]),
+        diagonal_rate: Some(8.0),
         ..Limits::default()
     }
 }
@@ -46,6 +47,7 @@ pub fn px4_default_limits() -> Limits {
             200f64.to_radians(),
         ]),
         tilt: Some(45f64.to_radians()),
+        diagonal_rate: None,
     }
 }
 
@@ -280,6 +282,14 @@ fn limit_rows(ui: &mut egui::Ui, l: &mut Limits) -> bool {
         5.0,
         "m/s",
         "The norm of the world-frame velocity",
+    );
+    single(
+        ui,
+        "diagonal_rate",
+        &mut l.diagonal_rate,
+        8.0,
+        "rad/s",
+        "Each body rate about a horizontal diagonal between the rotors, |p ± q|/√2: an X-frame drone's roll and pitch rates",
     );
     single(
         ui,

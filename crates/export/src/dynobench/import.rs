@@ -26,9 +26,9 @@
 //! bounds become `[limits]`: `max_vel` bounds each world-frame velocity
 //! component there as here (`velocity`); `max_angular_vel` bounds each of
 //! its body rates, in its X body frame, whose x and y rates are
-//! `(p ∓ q)/√2` of ours, so `|p|, |q| ≤ max_angular_vel/√2` (the largest
-//! square inside its bound) and `|r| ≤ max_angular_vel` keep every plan
-//! within its bounds. The acceleration bounds (`max_acc`,
+//! `(p ∓ q)/√2` of ours: exactly our `diagonal_rate`, with
+//! `|r| ≤ max_angular_vel` (`angular_velocity`, whose `|p|, |q| ≤
+//! max_angular_vel·√2` the diagonals imply and so never bind). The acceleration bounds (`max_acc`,
 //! `max_angular_acc`) have no counterpart and are reported as notes.
 //!
 //! What it refuses, with the key path: other robot types, more than one
@@ -458,11 +458,15 @@ fn problem_text(
         );
     }
     if let Some(w) = m.max_angular_vel {
-        let xy = w / std::f64::consts::SQRT_2;
+        let xy = w * std::f64::consts::SQRT_2;
         let _ = writeln!(
             out,
-            "angular_velocity = {}  # its max_angular_vel {w:?} on each of its X-frame rates (p ∓ q)/√2 and r: |p|, |q| ≤ {w:?}/√2 keep both",
+            "angular_velocity = {}  # its max_angular_vel {w:?} on r; |p|, |q| ≤ {w:?}·√2 follow from the diagonal rates",
             toml_list(&[xy, xy, w])
+        );
+        let _ = writeln!(
+            out,
+            "diagonal_rate = {w:?}  # its max_angular_vel on each of its X-frame rates (p ∓ q)/√2, exactly"
         );
     }
     let _ = writeln!(out, "\n[scene]");
@@ -590,20 +594,33 @@ mod tests {
     }
 
     #[test]
-    fn the_models_bounds_become_limits_that_keep_its_x_frame_rates_within_them() {
+    fn the_models_bounds_become_limits_that_hold_its_x_frame_rates_exactly() {
+        use quadplan_core::State;
         let c = convert(WINDOW, Path::new("window.yaml"), &Quad3dModel::default()).unwrap();
         let p = Problem::from_toml_str(&c.toml, Path::new("window.toml")).unwrap();
         assert_eq!(p.limits.velocity, Some([4.0; 3]));
-        let [lp, lq, lr] = p.limits.angular_velocity.expect("written");
+        assert_eq!(p.limits.diagonal_rate, Some(8.0));
+        let [_, _, lr] = p.limits.angular_velocity.expect("written");
         assert_eq!(lr, 8.0);
-        // Every rate our limits allow is within theirs in their X frame:
-        // the worst corner |p| = |q| = limit gives (p ± q)/√2 = 8.
-        let their_x = (lp + lq) / std::f64::consts::SQRT_2;
-        assert!(their_x <= 8.0 * (1.0 + 1e-12), "{their_x}");
-        assert!(
-            their_x >= 8.0 * (1.0 - 1e-12),
-            "as large as it can be: {their_x}"
-        );
+        // A state holds our limits exactly when its rates in their X frame,
+        // ((p ∓ q)/√2, r), are within 8: on both sides of their bound,
+        // around the circle of (p, q) directions.
+        let rates = |w: [f64; 3]| {
+            let mut s = State::default();
+            s.ang_vel_in_body = w.into();
+            s
+        };
+        for k in 0..24 {
+            let a = k as f64 * std::f64::consts::TAU / 24.0;
+            let (p_, q_) = (a.cos(), a.sin());
+            let theirs = ((p_ - q_).abs().max((p_ + q_).abs())) / std::f64::consts::SQRT_2;
+            for f in [0.99, 1.01] {
+                let scale = f * 8.0 / theirs;
+                let s = rates([scale * p_, scale * q_, 0.0]);
+                assert_eq!(p.limits.holds(&s), f < 1.0, "direction {a}, factor {f}");
+            }
+        }
+        assert!(!p.limits.holds(&rates([0.0, 0.0, 8.1])));
     }
 
     #[test]
