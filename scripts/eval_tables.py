@@ -513,30 +513,39 @@ def table_improve(data):
 
 
 def table_doors(data):
-    """The door problems (scripts/make_door_problems.py): the distribution
-    of the time to a certified plan over every problem and seed, against
-    issue 19's goals (median under 0.5 s, no run over 5 s)."""
-    rows = [r for r in read_rows(data) if r["planner"] == "global-local"]
-    t = times(rows)
-    slow = [r for r in rows if r["ok"] and solved_at(r) is not None and solved_at(r) > 5]
-    failed = [r for r in rows if not r["ok"]]
-    its = iterations(rows)
-    problems = len({r["problem"] for r in rows})
-    q = lambda x: DASH if not t else secs(quantile(t, x))
+    """The door problems (scripts/make_door_problems.py), one row per
+    family: the sphere's (doors/) and the box airframes' (doors-box/, when
+    its data is there): the distribution of the time to a certified plan
+    over every problem and seed, against issue 19's goals (median under
+    0.5 s, no run over 5 s)."""
+    families = [("sphere (assets/bench/doors)", data)]
+    box = data.parent.parent / "doors-box" / "results.csv"
+    if box.is_file():
+        families.append(("box airframes (assets/bench/doors-box)", box))
     out = [
-        "| problems | runs | success | p10 / median / p90 time to a certified plan | worst | runs over 5 s "
-        "| median SQP iterations per local search |",
-        "|---|---|---|---|---|---|---|",
-        f"| {problems} | {len(rows)} | {len(t)}/{len(rows)} | {q(0.1)} / {q(0.5)} / {q(0.9)} s "
-        f"| {DASH if not t else secs(t[-1]) + ' s'} | {len(slow) + len(failed)} "
-        f"| {DASH if not its else f'{median(its):.0f}'} |",
+        "| family | problems | runs | success | p10 / median / p90 time to a certified plan | worst "
+        "| runs over 5 s or failed | median SQP iterations per local search |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     notes = []
-    if t:
-        m = quantile(t, 0.5)
-        notes.append(f"- *Goals* (median under 0.5 s, no run over 5 s): median {secs(m)} s "
-                     f"({'meets' if m < 0.5 else 'misses'} it), {len(slow) + len(failed)} runs over 5 s or "
-                     f"failed.")
+    for name, path in families:
+        rows = [r for r in read_rows(path) if r["planner"] == "global-local"]
+        t = times(rows)
+        slow = [r for r in rows if r["ok"] and solved_at(r) is not None and solved_at(r) > 5]
+        failed = [r for r in rows if not r["ok"]]
+        its = iterations(rows)
+        problems = len({r["problem"] for r in rows})
+        q = lambda x: DASH if not t else secs(quantile(t, x))
+        out.append(
+            f"| {name} | {problems} | {len(rows)} | {len(t)}/{len(rows)} | {q(0.1)} / {q(0.5)} / {q(0.9)} s "
+            f"| {DASH if not t else secs(t[-1]) + ' s'} | {len(slow) + len(failed)} "
+            f"| {DASH if not its else f'{median(its):.0f}'} |"
+        )
+        if t:
+            m = quantile(t, 0.5)
+            notes.append(f"- *Goals, {name.split(' (')[0]}* (median under 0.5 s, no run over 5 s): median "
+                         f"{secs(m)} s ({'meets' if m < 0.5 else 'misses'} it), {len(slow) + len(failed)} "
+                         f"runs over 5 s or failed.")
     return out + ([""] + notes if notes else [])
 
 

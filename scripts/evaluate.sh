@@ -15,9 +15,10 @@
 #              30 s, 2 threads                     -> docs/evaluation/dynobench/
 #   improve    global-local with improve=true on the dynobench problems,
 #              10 seeds, 10 s, 2 threads           -> docs/evaluation/improve/
-#   doors      global-local on assets/bench/doors/*.toml (made by
-#              scripts/make_door_problems.py), 10 seeds, 20 s, 2 threads
-#                                                  -> docs/evaluation/doors/
+#   doors      global-local on assets/bench/doors/*.toml and
+#              assets/bench/doors-box/*.toml (made by
+#              scripts/make_door_problems.py, --body box), 10 seeds, 20 s,
+#              2 threads         -> docs/evaluation/doors/, doors-box/
 #   limits     scripts/limit-peaks.sh 10           -> docs/evaluation/limits/
 #   overshoot  quadplan-cli bench overshoot, 3 seeds -> docs/evaluation/overshoot/
 #   maps       quadplan-map-bench, seeds 0..2      -> docs/evaluation/maps/
@@ -226,6 +227,9 @@ bench_doors() {
   "$cli" bench assets/bench/doors/*.toml --planners global-local --seeds "$s" \
     --threads 2 --time-limit 20 --out "$w/bench"
   keep_bench "$w/bench" doors without-plots
+  "$cli" bench assets/bench/doors-box/*.toml --planners global-local --seeds "$s" \
+    --threads 2 --time-limit 20 --out "$w/bench-box"
+  keep_bench "$w/bench-box" doors-box without-plots
 }
 
 bench_limits() {

@@ -250,8 +250,8 @@ print('exact', c.execute(\"SELECT COUNT(*) FROM enums WHERE name = 'status' AND 
 /// them in its progress table.
 #[test]
 fn an_improving_run_logs_its_best_cost_over_time_as_ompl_progress() {
-    // The wall task's first plan (seed 0) is about 2.3 s long; the cost
-    // threshold, not the clock, ends the run once improvement reaches 2.2 s.
+    // The wall task's first plan (seed 0) is about 2.2 s long; the cost
+    // threshold, not the clock, ends the run once improvement reaches 1.7 s.
     let dir = bench_with(
         "progress",
         &[
@@ -263,7 +263,7 @@ fn an_improving_run_logs_its_best_cost_over_time_as_ompl_progress() {
             "--param",
             "improve=true",
             "--param",
-            "cost_threshold=2.2",
+            "cost_threshold=1.7",
         ],
     );
     let rows = results(&dir);
@@ -278,7 +278,7 @@ fn an_improving_run_logs_its_best_cost_over_time_as_ompl_progress() {
         pairs.len() >= 2,
         "the first plan and an improvement: {pairs:?}"
     );
-    assert!(pairs.last().unwrap().1 <= 2.2, "{pairs:?}");
+    assert!(pairs.last().unwrap().1 <= 1.7, "{pairs:?}");
     let path = dir.join("ompl/wall.log");
     let text = std::fs::read_to_string(&path).unwrap();
     let log = ompl_log::Log::parse(&text, &path.display().to_string())

@@ -58,8 +58,27 @@ pub fn pattern(index: usize, hover: f64, variation: f64) -> Actuators {
     })
 }
 
+/// The yaw of a pool segment from a uniform draw `u` in [0, 1): the
+/// start's yaw plus one of the eight multiples of 45°. A square airframe
+/// is as narrow as it gets at the start's yaw and every quarter turn from
+/// it (at 45° its diagonal is 1.41 times its side), so half the pool fits
+/// a door the start is square to; the other half turns the pair patterns'
+/// pushes into the four directions between, eight in all. (Uniform random
+/// yaws, as before 2026-12-21, left few segments square to a door:
+/// docs/evaluation.md, the doors tables.)
+pub fn pool_yaw(start_yaw: f64, u: f64) -> f64 {
+    let k = (u * 8.0).floor().clamp(0.0, 7.0);
+    let y = start_yaw + k * std::f64::consts::FRAC_PI_4;
+    if y > std::f64::consts::PI {
+        y - std::f64::consts::TAU
+    } else {
+        y
+    }
+}
+
 /// Generates segments `first..first + count` of the run seeded `seed`:
-/// random start positions in the bounds, at rest, level, random yaw; one of
+/// random start positions in the bounds, at rest, level, the yaw of
+/// [`pool_yaw`]; one of
 /// the six patterns; `duration` seconds. Drops those that `rule` finds
 /// invalid at a sample (too close to an obstacle, outside the bounds) or
 /// that diverge. Item `i` depends only
@@ -90,7 +109,7 @@ pub fn generate(
                 rng.range(b.min[2], b.max[2]),
             );
             let mut start = State::at_rest(p);
-            start.rotation.z = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
+            start.rotation.z = pool_yaw(problem.start.rotation.z, rng.range(0.0, 1.0));
             let segment = Segment {
                 start,
                 actuators: Actuators(
@@ -117,8 +136,11 @@ pub fn generate(
 /// so [`righting`] adds a first move from it.
 pub const FAR_FROM_HOVER: [f64; 2] = [0.35, 1.0];
 
-/// Peak roll and pitch rate of [`righting`] without a rate limit, rad/s
-/// (with one, `angular_velocity` or `diagonal_rate`: 98% of it).
+/// Peak roll and pitch rate of [`righting`], rad/s, or 98% of a rate
+/// limit (`angular_velocity`, `diagonal_rate`) where that is lower. A
+/// turn at the limit leaves the local search no room: on dynobench's
+/// recovery (whose X-frame limit allows a roll at 11.3 rad/s) a first
+/// move at 11 rad/s took 35 SQP iterations, at 6 rad/s 12 (10 seeds).
 const RIGHTING_RATE: f64 = 6.0;
 
 /// Longest segment of [`righting`]'s coasting, s: its thrust follows the
@@ -208,10 +230,11 @@ pub fn righting(
                 return (0.0, [0.0; 3]);
             }
             let alpha = q.arm_length * q.k1 * 2.0 * base / inertia[a];
-            let vmax = match (limit.map(|l| l[a]), diagonal) {
-                (None, None) => RIGHTING_RATE,
-                (l, d) => 0.98 * l.unwrap_or(f64::INFINITY).min(d.unwrap_or(f64::INFINITY)),
-            };
+            let limited = 0.98
+                * limit
+                    .map_or(f64::INFINITY, |l| l[a])
+                    .min(diagonal.unwrap_or(f64::INFINITY));
+            let vmax = RIGHTING_RATE.min(limited);
             let e = -angle[a];
             let dir = if e.abs() > 1e-9 {
                 e.signum()
@@ -433,5 +456,30 @@ impl PartialOrd for OrdF64 {
 impl Ord for OrdF64 {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_4, PI};
+
+    #[test]
+    fn pool_yaws_are_the_starts_and_its_eight_multiples_of_45_degrees() {
+        for start in [0.0, 0.3, -2.9, PI] {
+            let mut seen = Vec::new();
+            for i in 0..800 {
+                let y = pool_yaw(start, i as f64 / 800.0);
+                assert!(y > -PI - 1e-12 && y <= PI + 1e-12, "{y}");
+                let k = (y - start) / FRAC_PI_4;
+                assert!((k - k.round()).abs() < 1e-9, "start {start}: {y}");
+                let k = k.round().rem_euclid(8.0) as usize;
+                if !seen.contains(&k) {
+                    seen.push(k);
+                }
+            }
+            seen.sort();
+            assert_eq!(seen, (0..8).collect::<Vec<_>>(), "start {start}");
+        }
     }
 }

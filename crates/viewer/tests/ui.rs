@@ -881,13 +881,13 @@ fn point_clouds_and_octomaps_are_drawn_coloured_by_height() {
 #[test]
 fn the_best_flight_tab_plots_an_improving_run_shortening_its_flight() {
     let mut h = harness();
-    // global-local's gear: improve until the flight is 2.2 s or shorter
-    // (the demo's first plan is about 2.4 s), so the run ends on its own.
+    // global-local's gear: improve until the flight is 1.7 s or shorter
+    // (the demo's first plan is about 2.2 s), so the run ends on its own.
     assert!(h.state_mut().planner_params_mut().set_text("improve", "1"));
     assert!(
         h.state_mut()
             .planner_params_mut()
-            .set_text("cost_threshold", "2.2")
+            .set_text("cost_threshold", "1.7")
     );
     plan(&mut h);
     let points = quadplan_viewer::plot::best_flight(h.state().steps());
@@ -900,7 +900,7 @@ fn the_best_flight_tab_plots_an_improving_run_shortening_its_flight() {
             .windows(2)
             .all(|w| w[1][1] < w[0][1] && w[1][0] >= w[0][0])
     );
-    assert!(points.last().unwrap()[1] <= 2.2, "{points:?}");
+    assert!(points.last().unwrap()[1] <= 1.7, "{points:?}");
     h.get_by_label("View").click();
     h.run_steps(2);
     h.get_by_label("plot").click();

@@ -8,6 +8,7 @@ use quadplan_core::{
 use std::path::PathBuf;
 
 /// A demo problem from `assets/problems/`.
+#[allow(dead_code)]
 pub fn asset(name: &str) -> Problem {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../assets/problems")
