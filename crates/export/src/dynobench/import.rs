@@ -605,10 +605,9 @@ mod tests {
         // A state holds our limits exactly when its rates in their X frame,
         // ((p ∓ q)/√2, r), are within 8: on both sides of their bound,
         // around the circle of (p, q) directions.
-        let rates = |w: [f64; 3]| {
-            let mut s = State::default();
-            s.ang_vel_in_body = w.into();
-            s
+        let rates = |w: [f64; 3]| State {
+            ang_vel_in_body: w.into(),
+            ..State::default()
         };
         for k in 0..24 {
             let a = k as f64 * std::f64::consts::TAU / 24.0;
