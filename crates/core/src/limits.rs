@@ -261,13 +261,8 @@ impl Limited {
             Limited::DiagonalRatePlus | Limited::DiagonalRateMinus => {
                 let w = diagonal_rate(self, s);
                 let sign = if w < 0.0 { -1.0 } else { 1.0 };
-                let q_sign = if self == Limited::DiagonalRatePlus {
-                    1.0
-                } else {
-                    -1.0
-                };
                 grad[9] = -sign * std::f64::consts::FRAC_1_SQRT_2;
-                grad[10] = -sign * q_sign * std::f64::consts::FRAC_1_SQRT_2;
+                grad[10] = -sign * diagonal_q_sign(self) * std::f64::consts::FRAC_1_SQRT_2;
                 limit - sign * w
             }
         };
@@ -376,15 +371,19 @@ impl Limits {
     }
 }
 
-/// The signed rate `(p ± q)/√2` of a diagonal-rate quantity.
-fn diagonal_rate(q: Limited, s: &State) -> f64 {
-    let w = s.ang_vel_in_body;
-    let q_sign = if q == Limited::DiagonalRatePlus {
+/// The sign of `q` in a diagonal-rate quantity `(p ± q)/√2`.
+fn diagonal_q_sign(q: Limited) -> f64 {
+    if q == Limited::DiagonalRatePlus {
         1.0
     } else {
         -1.0
-    };
-    (w.x + q_sign * w.y) * std::f64::consts::FRAC_1_SQRT_2
+    }
+}
+
+/// The signed rate `(p ± q)/√2` of a diagonal-rate quantity.
+pub(crate) fn diagonal_rate(q: Limited, s: &State) -> f64 {
+    let w = s.ang_vel_in_body;
+    (w.x + diagonal_q_sign(q) * w.y) * std::f64::consts::FRAC_1_SQRT_2
 }
 
 /// Whether a value `v` holds the limit `b` (within [`LIMIT_TOLERANCE`]);

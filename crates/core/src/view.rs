@@ -620,10 +620,10 @@ fn draw_limits(input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
         (Limited::Speed, |s| Limited::Speed.value(s)),
         (Limited::Tilt, |s| Limited::Tilt.value(s)),
         (Limited::DiagonalRatePlus, |s| {
-            (s.ang_vel_in_body.x + s.ang_vel_in_body.y) * std::f64::consts::FRAC_1_SQRT_2
+            crate::limits::diagonal_rate(Limited::DiagonalRatePlus, s)
         }),
         (Limited::DiagonalRateMinus, |s| {
-            (s.ang_vel_in_body.x - s.ang_vel_in_body.y) * std::f64::consts::FRAC_1_SQRT_2
+            crate::limits::diagonal_rate(Limited::DiagonalRateMinus, s)
         }),
     ];
     for (q, f) in derived {

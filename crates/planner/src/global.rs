@@ -119,16 +119,31 @@ pub fn generate(
                 ),
                 duration,
             };
-            let samples = sim
-                .sample(&problem.quadrotor, &segment, (duration / 20.0).max(0.01))
-                .ok()?;
-            let clear = samples.iter().all(|s| rule.is_valid(problem, &s.state));
-            clear.then(|| PoolSegment {
-                segment,
-                end: samples.last().expect("sample ends at duration").state,
-            })
+            clear_segment(problem, sim, rule, segment)
         })
         .collect()
+}
+
+/// `segment` with its simulated end when it diverges nowhere and `rule`
+/// finds it valid at every sample (20 per segment, at most 0.01 s apart).
+fn clear_segment(
+    problem: &Problem,
+    sim: &dyn Simulator,
+    rule: &ClearanceRule,
+    segment: Segment,
+) -> Option<PoolSegment> {
+    let samples = sim
+        .sample(
+            &problem.quadrotor,
+            &segment,
+            (segment.duration / 20.0).max(0.01),
+        )
+        .ok()?;
+    let clear = samples.iter().all(|s| rule.is_valid(problem, &s.state));
+    clear.then(|| PoolSegment {
+        segment,
+        end: samples.last().expect("sample ends at duration").state,
+    })
 }
 
 /// Roll or pitch (rad) or their rate (rad/s) beyond which a start is far
@@ -189,9 +204,10 @@ fn turn_phases(x: f64, v0: f64, alpha: f64, vmax: f64) -> [f64; 3] {
 /// (bang–coast–bang, the peak rate within the problem's rate limits), as
 /// a chain of segments from the start. The chain is cut before its first
 /// segment that is not clear; empty for a start near hover. Its segments
-/// join the pool like any other (their nodes are the chain's states), so
-/// the graph can pick a candidate that begins with the turn instead of a
-/// straight connector the local search would have to bend into one.
+/// join the pool like any other (their nodes are the chain's states), and
+/// global-local makes every candidate begin with its first
+/// ([`Graph::begin_with_segment`]) instead of a straight connector the
+/// local search would have to bend into a turn.
 pub fn righting(
     problem: &Problem,
     sim: &dyn Simulator,
@@ -292,15 +308,11 @@ pub fn righting(
                 ]),
                 duration: (t1 - t0) / pieces,
             };
-            let Ok(samples) = sim.sample(q, &segment, (segment.duration / 20.0).max(0.01)) else {
+            let Some(clear) = clear_segment(problem, sim, rule, segment) else {
                 return out;
             };
-            if !samples.iter().all(|s| rule.is_valid(problem, &s.state)) {
-                return out;
-            }
-            let end = samples.last().expect("sample ends at duration").state;
-            out.push(PoolSegment { segment, end });
-            state = end;
+            state = clear.end;
+            out.push(clear);
         }
     }
     out

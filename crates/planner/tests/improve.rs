@@ -2,12 +2,10 @@
 //! exact, certified plan strictly shorter than the one before, and the cost
 //! threshold ends the run.
 
-use quadplan_core::check::check_plan;
-use quadplan_core::{PlanOutcome, Planner, StepEvent, StepKind, Termination};
-use quadplan_planner::GlobalLocal;
+use quadplan_core::{PlanOutcome, StepEvent, StepKind, Termination};
 
 mod common;
-use common::{asset, params, sim, within};
+use common::{assert_exact_and_certified, asset, solved_run, within};
 
 /// A global-local run on the demo problem `problem` with the parameters
 /// `pairs` until `stop`, which must end solved: its outcome and events.
@@ -16,18 +14,7 @@ fn solved(
     pairs: &[(&str, f64)],
     stop: &Termination,
 ) -> (PlanOutcome, Vec<StepEvent>) {
-    let mut events: Vec<StepEvent> = Vec::new();
-    let outcome = GlobalLocal
-        .solve(
-            &asset(problem),
-            sim().as_ref(),
-            &params(pairs),
-            stop,
-            &mut events,
-        )
-        .unwrap();
-    assert!(outcome.status.is_solved(), "{:?}", outcome.reason);
-    (outcome, events)
+    solved_run(&asset(problem), pairs, stop)
 }
 
 #[test]
@@ -62,11 +49,7 @@ fn improvements_strictly_shorten_the_flight_each_exact_and_certified_until_the_t
         assert!(d < previous, "{d} s is not shorter than {previous} s");
         previous = d;
         assert!(e.within_tolerance);
-        let chk = check_plan(&problem, sim().as_ref(), plan).expect("simulates");
-        let gap = chk.violations.max();
-        assert!(gap <= 1e-6, "largest gap (goal included) {gap}");
-        assert_eq!(chk.touching_samples + chk.outside_samples, 0);
-        assert!(chk.certificate.certified(), "not certified");
+        assert_exact_and_certified(&problem, plan);
     }
     // The run ended at the first plan within the threshold, and returned it.
     let last = improved.last().unwrap();

@@ -1,13 +1,12 @@
 //! Starts far from hover: global-local's righting move from an upside-down
 //! start, and the first plan that begins with it.
 
+use quadplan_core::StepKind;
 use quadplan_core::validity::ClearanceRule;
-use quadplan_core::{Planner, StepEvent, StepKind};
-use quadplan_planner::GlobalLocal;
 use quadplan_planner::global::righting;
 
 mod common;
-use common::{asset, limit, params, sim};
+use common::{asset, limit, sim, solved_run};
 
 /// The righting move of `problem` at the default settings (1 s longest
 /// segment, 0.05 m margin).
@@ -65,17 +64,7 @@ fn a_start_at_hover_gets_no_righting_move() {
 fn the_first_candidate_from_upside_down_begins_with_the_righting_move() {
     let problem = asset("dynobench/recovery.toml");
     let chain = move_of(&problem);
-    let mut events: Vec<StepEvent> = Vec::new();
-    let outcome = GlobalLocal
-        .solve(
-            &problem,
-            sim().as_ref(),
-            &params(&[("seed", 0.0)]),
-            &limit(),
-            &mut events,
-        )
-        .unwrap();
-    assert!(outcome.status.is_solved(), "{:?}", outcome.reason);
+    let (_, events) = solved_run(&problem, &[("seed", 0.0)], &limit());
     let candidate = events
         .iter()
         .find(|e| e.kind == StepKind::ShortestPath && e.plan.is_some())

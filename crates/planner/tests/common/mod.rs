@@ -7,6 +7,34 @@ use quadplan_core::{
 };
 use std::path::PathBuf;
 
+/// A global-local run on `problem` with the parameters `pairs` until
+/// `stop`, which must end solved: its outcome and events.
+#[allow(dead_code)]
+pub fn solved_run(
+    problem: &Problem,
+    pairs: &[(&str, f64)],
+    stop: &Termination,
+) -> (quadplan_core::PlanOutcome, Vec<quadplan_core::StepEvent>) {
+    use quadplan_core::Planner;
+    let mut events = Vec::new();
+    let outcome = quadplan_planner::GlobalLocal
+        .solve(problem, sim().as_ref(), &params(pairs), stop, &mut events)
+        .unwrap();
+    assert!(outcome.status.is_solved(), "{:?}", outcome.reason);
+    (outcome, events)
+}
+
+/// Asserts that `plan` re-simulated against `problem` joins within 1e-6
+/// (the goal included), touches nothing, stays in bounds and is certified.
+#[allow(dead_code)]
+pub fn assert_exact_and_certified(problem: &Problem, plan: &quadplan_core::Plan) {
+    let chk = quadplan_core::check::check_plan(problem, sim().as_ref(), plan).expect("simulates");
+    let gap = chk.violations.max();
+    assert!(gap <= 1e-6, "largest gap (goal included) {gap}");
+    assert_eq!(chk.touching_samples + chk.outside_samples, 0);
+    assert!(chk.certificate.certified(), "not certified");
+}
+
 /// A demo problem from `assets/problems/`.
 #[allow(dead_code)]
 pub fn asset(name: &str) -> Problem {
