@@ -10,6 +10,9 @@ use std::collections::BTreeMap;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StepKind {
+    /// The passage analysis before a search: a proof that no path exists,
+    /// or the corridor the global search lays segments along.
+    Passage,
     /// Global search: segments generated.
     Generation,
     /// Graph built and the cheapest candidate picked.

@@ -40,6 +40,11 @@ pub enum PlanStatus {
     Approximate,
     /// Nothing usable was found before the limits.
     NotFound,
+    /// No plan exists: a sound geometric proof shows that no path of the
+    /// body's centre joins the start to the goal while the body, grown by
+    /// the planner's clearance margin, keeps clear of the obstacles (the
+    /// reason says what blocks it). A longer time limit would not help.
+    Infeasible,
     /// The time limit was reached with no plan.
     TimeLimit,
     /// The iteration limit was reached with no plan.
@@ -100,6 +105,7 @@ impl PlanOutcome {
             PlanStatus::IterationLimit => Some("stopped by the iteration limit"),
             PlanStatus::Cancelled => Some("cancelled"),
             PlanStatus::NotFound => Some("not found"),
+            PlanStatus::Infeasible => Some("infeasible"),
             _ => None,
         };
         match (&self.plan, stopped) {
@@ -227,6 +233,7 @@ mod tests {
             PlanStatus::TimeLimit,
             PlanStatus::Cancelled,
             PlanStatus::IterationLimit,
+            PlanStatus::Infeasible,
         ] {
             assert_eq!(outcome(s, false).normalised().status, s);
         }

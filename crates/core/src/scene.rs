@@ -685,6 +685,30 @@ impl Scene {
         }
         best
     }
+
+    /// Distance from the point `p` to the nearest obstacle, m: 0 or less
+    /// inside a solid (a box, a closed mesh, a cloud's ball, a leaf), `cap`
+    /// when nothing is nearer than `cap`. A ball of radius `ρ` at `p`
+    /// touches an obstacle exactly when this is at most `ρ` (the test
+    /// [`Self::touches`] makes for a spherical body), and it is 1-Lipschitz
+    /// in `p`, so it bounds what a ball can do anywhere near `p`: the
+    /// passage analysis of the planners builds its proofs on both facts.
+    pub fn point_distance(&self, p: &Vec3, cap: f64) -> f64 {
+        let body = Ball::new(MIN_BODY_SIZE);
+        let pose = Pose::from_translation(to_parry(p));
+        let mut best = cap;
+        for i in self.candidates(p, cap + MIN_BODY_SIZE) {
+            if let Some((distance, ..)) =
+                self.obstacles[i].contact_body(&body, &pose, MIN_BODY_SIZE, best)
+            {
+                best = best.min(distance + MIN_BODY_SIZE);
+            } else if self.obstacles[i].contains_point(pose.translation) {
+                // Deep inside a closed mesh: its surface is beyond the cap.
+                return 0.0;
+            }
+        }
+        best
+    }
 }
 
 /// Smallest size a shrunk body keeps, m (a negative margin larger than the

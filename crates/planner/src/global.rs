@@ -126,7 +126,7 @@ pub fn generate(
 
 /// `segment` with its simulated end when it diverges nowhere and `rule`
 /// finds it valid at every sample (20 per segment, at most 0.01 s apart).
-fn clear_segment(
+pub(crate) fn clear_segment(
     problem: &Problem,
     sim: &dyn Simulator,
     rule: &ClearanceRule,
@@ -397,6 +397,18 @@ impl Graph {
         for (x, y) in [(a, b), (b, a)] {
             for e in self.adj[x].iter_mut().filter(|e| e.0 == y && !e.2) {
                 e.1 *= factor;
+            }
+        }
+    }
+
+    /// Adds a gap edge between nodes `a` and `b` (both ways), weighted by
+    /// their [`distance`]: the passage corridor's chain, joined whether or
+    /// not the nodes are each other's nearest neighbours.
+    pub fn join(&mut self, a: usize, b: usize) {
+        let w = distance(&self.nodes[a], &self.nodes[b]);
+        for (x, y) in [(a, b), (b, a)] {
+            if !self.adj[x].iter().any(|e| e.0 == y && !e.2) {
+                self.adj[x].push((y, w, false));
             }
         }
     }

@@ -72,6 +72,13 @@ quadplan_core::settings_table! {
             default: 0.05, range: [0.0, 1.0], unit: "m",
             about: "Clearance the local search keeps from obstacles and the bounds.",
         },
+        /// See [`crate::passage`]: sound, so an `Infeasible` run is never
+        /// wrong; a heuristic for the corridor, so every plan is still
+        /// closed by the SQP and certified.
+        pub passage_analysis: bool {
+            default: true,
+            about: "Before the search, analyse the free space on an adaptive grid: prove that no path exists (status Infeasible, at once) or lay segments along a corridor through the narrow openings.",
+        },
         pub added_segments: usize {
             default: 50, range: [0, 1_000_000],
             about: "Segments added to the pool after a failed local search.",
@@ -104,6 +111,8 @@ pub struct GlobalLocal;
 /// Where a run's time went, s.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TimeBreakdown {
+    /// The passage analysis (the proof or the corridor).
+    pub passage: f64,
     /// Generating segments.
     pub generation: f64,
     /// Building graphs, shortest paths and checking their edges.

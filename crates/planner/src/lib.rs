@@ -17,6 +17,7 @@ pub mod global_local;
 pub mod kdtree;
 pub mod local;
 mod outcome;
+pub mod passage;
 pub mod rng;
 pub mod rrt;
 pub mod rrt_sqp;

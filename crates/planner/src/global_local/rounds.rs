@@ -3,13 +3,15 @@
 //! end that checks the best candidate.
 
 use super::{GlobalLocalSettings, MAX_GROWTH_POOL, MAX_POOL_SEGMENTS, TimeBreakdown};
-use crate::global::{Graph, PathStep, PoolSegment, generate, righting};
+use crate::global::{Graph, PathStep, PoolSegment, clear_segment, generate, righting};
 use crate::local::{
     LocalResult, LocalSettings, LocalStatus, SearchFrom, SqpIterate, local_search_observed,
     sqp_iteration_event,
 };
 use crate::outcome::{Ending, Started, finish, finished_plan};
+use crate::passage::{Need, Passage, PassageLimits, analyse};
 use quadplan_core::check::{sample_plan, violations};
+use quadplan_core::math::Vec3;
 use quadplan_core::validity::ClearanceRule;
 use quadplan_core::{
     Actuators, EventSink, Plan, PlanOutcome, PlanStatus, Problem, Segment, Simulator, State,
@@ -62,6 +64,8 @@ pub(super) fn run(
         capped: false,
         stale_rounds: 0,
         first_move: 0,
+        corridor: Vec::new(),
+        infeasible: None,
     }
     .plan()
 }
@@ -100,7 +104,17 @@ struct Run<'a> {
     stale_rounds: usize,
     /// Segments of the righting move at the pool's front (0: none).
     first_move: usize,
+    /// Pool indices of the passage corridor's segments, in order.
+    corridor: Vec<usize>,
+    /// The passage analysis's proof that no path exists, in words.
+    infeasible: Option<String>,
 }
+
+/// Longest the passage analysis may take, s (within the run's time).
+pub(super) const PASSAGE_SECS: f64 = 1.0;
+
+/// Duration of a corridor segment (hovering at a corridor point), s.
+const CORRIDOR_SEGMENT: f64 = 0.1;
 
 impl Run<'_> {
     /// Seconds since the run started.
@@ -111,7 +125,11 @@ impl Run<'_> {
     /// The run: the first pool, the rounds, the end (`Solved` whatever
     /// ended an improving run: its best is exact).
     fn plan(mut self) -> (PlanOutcome, TimeBreakdown) {
-        self.first_generation();
+        let corridor = self.passage();
+        if self.infeasible.is_some() {
+            return self.finish(PlanStatus::Infeasible);
+        }
+        self.first_generation(&corridor);
         let status = self.rounds();
         let status = if self.improving() {
             PlanStatus::Solved
@@ -143,9 +161,87 @@ impl Run<'_> {
         })
     }
 
+    /// The passage analysis ([`crate::passage`]), when asked for: a proof
+    /// that no path exists ends the run (`infeasible`), a corridor comes
+    /// back as its points; its event either way.
+    fn passage(&mut self) -> Vec<Vec3> {
+        if !self.s.passage_analysis {
+            return Vec::new();
+        }
+        let t = Instant::now();
+        let need = Need::of(self.problem, self.s.clearance_margin);
+        let stop = self.stop.within(PASSAGE_SECS);
+        let problem = self.problem;
+        let verdict = self
+            .threads
+            .install(|| analyse(problem, need, &PassageLimits::default(), &stop));
+        self.times.passage += t.elapsed().as_secs_f64();
+        let (text, points, lines) = match verdict {
+            Passage::Infeasible(proof) => {
+                let why = proof.message();
+                self.infeasible = Some(why.clone());
+                let lines = proof.blocking.iter().map(|b| {
+                    let c = |k: usize| 0.5 * (b.min[k] + b.max[k]);
+                    (
+                        Vec3::new(b.min[0], c(1), c(2)),
+                        Vec3::new(b.max[0], c(1), c(2)),
+                    )
+                });
+                (
+                    why,
+                    Vec::new(),
+                    Exploration::from_pairs(ExplorationLayer::Path, true, lines),
+                )
+            }
+            Passage::Corridor(points) => (
+                format!(
+                    "passage: a corridor of {} points from the start to the goal for the grown body",
+                    points.len()
+                ),
+                points.clone(),
+                Exploration::from_pairs(
+                    ExplorationLayer::Path,
+                    true,
+                    points.windows(2).map(|w| (w[0], w[1])),
+                ),
+            ),
+            Passage::Unknown { cells, finest } => (
+                format!(
+                    "passage: neither a proof nor a corridor within {cells} cells (finest {finest:.4} m); the random pool alone"
+                ),
+                Vec::new(),
+                Exploration::from_pairs(ExplorationLayer::Path, true, std::iter::empty()),
+            ),
+        };
+        let mut e = StepEvent::note(StepKind::Passage, self.elapsed(), text);
+        e.exploration = Some(lines);
+        self.events.event(e);
+        points
+    }
+
+    /// Hover segments at the corridor's inner points (at rest, the start's
+    /// yaw), those that are clear, in order.
+    fn corridor_segments(&self, points: &[Vec3]) -> Vec<PoolSegment> {
+        let inner = &points[1.min(points.len())..points.len().saturating_sub(1)];
+        inner
+            .iter()
+            .filter_map(|p| {
+                let mut start = State::at_rest(*p);
+                start.rotation.z = self.problem.start.rotation.z;
+                let segment = Segment {
+                    start,
+                    actuators: Actuators::uniform(self.hover),
+                    duration: CORRIDOR_SEGMENT,
+                };
+                clear_segment(self.problem, self.sim, &self.rule, segment)
+            })
+            .collect()
+    }
+
     /// The first pool: `segments_per_cubic_metre` of the bounds' volume,
-    /// at most [`MAX_POOL_SEGMENTS`].
-    fn first_generation(&mut self) {
+    /// at most [`MAX_POOL_SEGMENTS`], after the righting move and the
+    /// corridor's segments.
+    fn first_generation(&mut self, corridor: &[Vec3]) {
         let s = self.s;
         let t = Instant::now();
         let wanted = (s.segments_per_cubic_metre * self.problem.bounds.volume()).ceil();
@@ -163,6 +259,10 @@ impl Run<'_> {
         );
         let first_move = self.pool.len();
         self.first_move = first_move;
+        let along = self.corridor_segments(corridor);
+        self.corridor = (first_move..first_move + along.len()).collect();
+        self.pool.extend(along);
+        let guided = self.pool.len();
         self.pool.extend(self.generate(0, count));
         self.generated = count;
         self.times.generation += t.elapsed().as_secs_f64();
@@ -170,12 +270,17 @@ impl Run<'_> {
             StepKind::Generation,
             self.elapsed(),
             format!(
-                "hover at {:.6}; generated {count} segments of {} s, {} stayed clear{}",
+                "hover at {:.6}; generated {count} segments of {} s, {} stayed clear{}{}",
                 self.hover,
                 s.segment_duration,
-                self.pool.len() - first_move,
+                self.pool.len() - guided,
                 if first_move > 0 {
                     format!("; a righting move of {first_move} segments from the start")
+                } else {
+                    String::new()
+                },
+                if guided > first_move {
+                    format!("; {} along the passage corridor", guided - first_move)
                 } else {
                     String::new()
                 }
@@ -226,6 +331,7 @@ impl Run<'_> {
         for &(a, b) in &self.penalties {
             graph.penalise(a, b, 3.0);
         }
+        self.join_corridor(&mut graph);
         if self.first_move > 0 {
             graph.begin_with_segment(0);
         }
@@ -273,6 +379,25 @@ impl Run<'_> {
         self.penalise_and_grow(&path);
         self.round += 1;
         Round::Next(PlanStatus::IterationLimit)
+    }
+
+    /// Joins the corridor's segments in order in `graph`, from the start
+    /// (or the righting move's end) to the goal.
+    fn join_corridor(&self, graph: &mut Graph) {
+        if self.corridor.is_empty() {
+            return;
+        }
+        let first = if self.first_move > 0 {
+            3 + 2 * (self.first_move - 1)
+        } else {
+            0
+        };
+        let mut from = first;
+        for &j in &self.corridor {
+            graph.join(from, 2 + 2 * j);
+            from = 3 + 2 * j;
+        }
+        graph.join(from, 1);
     }
 
     /// The graph's cheapest path whose gaps are straight and clear, edges
@@ -444,6 +569,8 @@ impl Run<'_> {
         if self.improving() {
             // Solved: whatever ended the improvement, the best is exact.
             (status, None)
+        } else if let Some(why) = &self.infeasible {
+            (status, Some(why.clone()))
         } else if self.capped {
             let why = format!(
                 "no clear path from start to goal: the pool reached its cap of {MAX_POOL_SEGMENTS} segments ({} clear)",
@@ -483,9 +610,10 @@ impl Run<'_> {
         });
         let times = self.times;
         let summary = format!(
-            "{} in {:.3} s (generation {:.3} s, graph {:.3} s, sensitivities {:.3} s, QP {:.3} s)",
+            "{} in {:.3} s (passage {:.3} s, generation {:.3} s, graph {:.3} s, sensitivities {:.3} s, QP {:.3} s)",
             reason.as_ref().map_or(String::new(), |r| format!(": {r},")),
             times.total,
+            times.passage,
             times.generation,
             times.graph,
             times.sensitivities,
@@ -497,6 +625,7 @@ impl Run<'_> {
             reason,
             summary,
             timings: vec![
+                ("passage", times.passage),
                 ("generation", times.generation),
                 ("graph", times.graph),
                 ("sensitivities", times.sensitivities),

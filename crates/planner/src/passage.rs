@@ -1,0 +1,746 @@
+//! Where the grown body can go: an adaptive grid over the bounds that
+//! either **proves** that no path joins the start to the goal, or finds a
+//! **corridor** of cells the body fits through, for the global search to
+//! put segments along.
+//!
+//! **The grid.** The bounds are covered by cubic root cells (32 along the
+//! longest side), each the root of an octree. A cell is judged by one
+//! distance, `d`, from its centre to the nearest obstacle
+//! ([`Scene::point_distance`](quadplan_core::Scene::point_distance): 0 or
+//! less inside a solid). Distance is 1-Lipschitz, so every point of a
+//! closed cell of half-diagonal `r` lies between `d − r` and `d + r` from
+//! the obstacles.
+//!
+//! **What the body needs.** A ball of radius `ρ` at a point is clear
+//! exactly when the point's distance exceeds `ρ`. The planners keep the
+//! body, grown by the required clearance of
+//! [`ClearanceRule`](quadplan_core::ClearanceRule) (the margin, ramping
+//! to 0 at the start and the goal) less
+//! [`CONTACT_TOLERANCE`](quadplan_core::validity::CONTACT_TOLERANCE), out
+//! of every obstacle, and its centre inside the bounds. A collision sphere
+//! of radius `R` is such a ball; a collision box, turned any way, contains
+//! the ball of its smallest half side. So a valid centre `p` has distance
+//! above `need(p) = R + required(p) − CONTACT_TOLERANCE` (`R` the sphere's
+//! radius or the box's smallest half side: for a box a necessary
+//! condition only).
+//!
+//! **The proof.** A cell is *blocked* when `d + r < need_lo`, where
+//! `need_lo` is the least need over the cell (the ramp taken at the cell's
+//! nearest possible distance from each endpoint): then no point of the
+//! cell is a valid centre. A continuous path of the centre from the start
+//! to the goal passes through a chain of cells, each consecutive two
+//! touching (26-connected, closed cells), each holding a valid point of
+//! the path, so none blocked; the cells cover the bounds. So when the
+//! start's cell and the goal's cell are not connected through cells that
+//! are not blocked, **no valid path exists**, for any dynamics and any
+//! planner that keeps the rule. The grid is refined where it cannot decide
+//! (cells neither blocked nor wholly clear, in the start's region), up to a
+//! finest cell and a budget of evaluated cells; refining changes what can
+//! be proved, never what a proof says.
+//!
+//! **The corridor.** A cell is *free* when `d − r` reaches the guide's ball
+//! (the sphere's radius, or a box's larger horizontal half side, plus the
+//! margin): every point of it is clear. When the start's and the goal's
+//! cells are joined through free cells, the chain of their centres is the
+//! corridor, drawn tight by straight moves the planner's own rule accepts.
+//! It is only a guide: the segments placed along it are closed by the SQP
+//! and certified like any other.
+
+use quadplan_core::math::Vec3;
+use quadplan_core::validity::{CONTACT_TOLERANCE, ENDPOINT_RAMP_SLOPE, RAMP_SMOOTHING};
+use quadplan_core::{Bounds, ClearanceRule, CollisionShape, Problem, Termination};
+use rayon::prelude::*;
+use std::collections::{BinaryHeap, VecDeque};
+
+/// Depth of the finest possible cell below a root (the integer units of a
+/// cell's corner are root side / 2^MAX_DEPTH).
+const MAX_DEPTH: u32 = 16;
+
+/// Root cells along the bounds' longest side.
+const ROOTS_ALONG_LONGEST: f64 = 32.0;
+
+/// Safety added to every comparison of the proof, m: far above the
+/// rounding of the distance queries, far below any passage that matters.
+const PROOF_EPS: f64 = 1e-6;
+
+/// The limits of one analysis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PassageLimits {
+    /// Cells evaluated at most (each one distance query).
+    pub max_cells: usize,
+    /// Smallest side a cell is refined to, m.
+    pub finest: f64,
+}
+
+impl Default for PassageLimits {
+    fn default() -> Self {
+        Self {
+            max_cells: 1_500_000,
+            finest: 0.002,
+        }
+    }
+}
+
+/// What the body needs of a point's distance to the obstacles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Need {
+    /// Radius of the ball the body always contains: the collision sphere's
+    /// radius or the collision box's smallest half side, m.
+    pub proof_radius: f64,
+    /// Radius of the ball the corridor keeps clear: the sphere's radius or
+    /// the box's larger horizontal half side, m.
+    pub guide_radius: f64,
+    /// The planner's rule: its margin and the endpoints its ramp starts at.
+    pub rule: ClearanceRule,
+}
+
+impl Need {
+    /// What `problem`'s body needs at clearance `margin` (the planner's
+    /// `clearance_margin`).
+    pub fn of(problem: &Problem, margin: f64) -> Self {
+        let (proof_radius, guide_radius) = match problem.quadrotor.collision_shape() {
+            CollisionShape::Sphere(r) => (r, r),
+            CollisionShape::Box(s) => (0.5 * s[0].min(s[1]).min(s[2]), 0.5 * s[0].max(s[1])),
+        };
+        Self {
+            proof_radius,
+            guide_radius,
+            rule: ClearanceRule::new(problem, margin),
+        }
+    }
+
+    /// The need away from the start and the goal: the proof's ball grown
+    /// by the margin, m.
+    pub fn full(&self) -> f64 {
+        self.proof_radius + self.rule.margin
+    }
+
+    /// The least required clearance over the closed ball of radius `r`
+    /// around `p`: the ramp at each endpoint's nearest possible distance.
+    fn required_lo(&self, p: &Vec3, r: f64) -> f64 {
+        let ramp = |dist: f64| {
+            let dist = dist.max(0.0);
+            ENDPOINT_RAMP_SLOPE
+                * ((dist * dist + RAMP_SMOOTHING * RAMP_SMOOTHING).sqrt() - RAMP_SMOOTHING)
+        };
+        self.rule
+            .endpoints
+            .iter()
+            .map(|e| ramp((p - e).norm() - r))
+            .fold(self.rule.margin, f64::min)
+    }
+}
+
+/// How a cell is judged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    /// No point of it is a valid centre.
+    Blocked,
+    /// Undecided at its size.
+    Open,
+    /// Its centre is clear for the guide's ball.
+    Good,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Cell {
+    /// Its min corner in grid units.
+    lo: [u32; 3],
+    /// Its depth below a root.
+    depth: u8,
+    kind: Kind,
+    /// Index of its first of 8 children; 0 for a leaf (roots are never
+    /// children).
+    child: u32,
+    /// Upper bound over the cell of (distance − need), m: below 0 blocked.
+    slack: f64,
+    /// The centre's distance less the guide's need there, m.
+    clear: f64,
+}
+
+/// What an analysis found.
+#[derive(Clone, Debug)]
+pub enum Passage {
+    /// No path exists: the proof.
+    Infeasible(Proof),
+    /// A corridor of points from the start's position to the goal's, each
+    /// straight move between two of them valid for the planner's rule at
+    /// rest and level.
+    Corridor(Vec<Vec3>),
+    /// Neither, within the limits.
+    Unknown {
+        /// Cells evaluated.
+        cells: usize,
+        /// Side of the finest cell, m.
+        finest: f64,
+    },
+}
+
+/// A proof that no path joins the start to the goal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Proof {
+    /// Distance the centre needs from every obstacle away from the start
+    /// and the goal: the body's ball plus the margin, m.
+    pub needed: f64,
+    /// Distance from the obstacles that no way from the start to the goal
+    /// keeps everywhere, as an upper bound in the terms of `needed` (every
+    /// way passes a cell where even the best point is this close), m.
+    pub widest: f64,
+    /// Side of the finest cell the proof used, m.
+    pub finest: f64,
+    /// Cells evaluated.
+    pub cells: usize,
+    /// The blocked cells that touch the start's region, the wall that
+    /// encloses it (at most [`MAX_LISTED_CELLS`]).
+    pub blocking: Vec<Bounds>,
+    /// Whether the proof is about a box body's inscribed ball (necessary,
+    /// not sufficient: the box itself may need more).
+    pub inscribed: bool,
+}
+
+/// Most blocking cells a [`Proof`] lists.
+pub const MAX_LISTED_CELLS: usize = 20_000;
+
+impl Proof {
+    /// The proof in words, for a run's reason.
+    pub fn message(&self) -> String {
+        format!(
+            "no path for the grown body: it needs {:.3} m of clearance ({}the clearance margin; less near the start and the goal), and every way from the start to the goal passes a place with at most {:.3} m (proved on a grid refined to {:.4} m where the proof needed it, {} cells)",
+            self.needed,
+            if self.inscribed {
+                "the collision box's inscribed ball plus "
+            } else {
+                "the collision sphere plus "
+            },
+            self.widest.max(0.0),
+            self.finest,
+            self.cells
+        )
+    }
+}
+
+/// The adaptive grid.
+struct Grid<'a> {
+    problem: &'a Problem,
+    need: Need,
+    origin: Vec3,
+    /// Side of a root cell, m.
+    root: f64,
+    /// Roots per axis.
+    n: [u32; 3],
+    cells: Vec<Cell>,
+    /// Deepest depth a cell may be refined to.
+    max_depth: u8,
+    /// Deepest depth reached.
+    deepest: u8,
+}
+
+impl<'a> Grid<'a> {
+    fn new(problem: &'a Problem, need: Need, limits: &PassageLimits) -> Self {
+        let b = problem.bounds;
+        let ext: [f64; 3] = std::array::from_fn(|k| (b.max[k] - b.min[k]).max(1e-6));
+        let root = ext.iter().copied().fold(0.0, f64::max) / ROOTS_ALONG_LONGEST;
+        let n = ext.map(|e| ((e / root).ceil() as u32).max(1));
+        let levels = (root / limits.finest.max(1e-6)).log2().ceil().max(0.0);
+        let max_depth = (levels as u32).min(MAX_DEPTH) as u8;
+        let mut g = Self {
+            problem,
+            need,
+            origin: Vec3::new(b.min[0], b.min[1], b.min[2]),
+            root,
+            n,
+            cells: Vec::new(),
+            max_depth,
+            deepest: 0,
+        };
+        let mut roots = Vec::new();
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    roots.push(([i, j, k].map(|v| v << MAX_DEPTH), 0u8));
+                }
+            }
+        }
+        g.cells = g.evaluate(&roots);
+        g
+    }
+
+    /// Side of a cell at `depth`, in grid units.
+    fn units(depth: u8) -> u32 {
+        1 << (MAX_DEPTH - depth as u32)
+    }
+
+    /// Side of a cell at `depth`, m.
+    fn side(&self, depth: u8) -> f64 {
+        self.root / f64::from(1u32 << depth)
+    }
+
+    fn centre(&self, lo: &[u32; 3], depth: u8) -> Vec3 {
+        let unit = self.root / f64::from(1u32 << MAX_DEPTH);
+        let half = 0.5 * f64::from(Self::units(depth));
+        Vec3::new(
+            self.origin.x + (f64::from(lo[0]) + half) * unit,
+            self.origin.y + (f64::from(lo[1]) + half) * unit,
+            self.origin.z + (f64::from(lo[2]) + half) * unit,
+        )
+    }
+
+    fn bounds_of(&self, c: &Cell) -> Bounds {
+        let p = self.centre(&c.lo, c.depth);
+        let h = 0.5 * self.side(c.depth);
+        Bounds {
+            min: [p.x - h, p.y - h, p.z - h],
+            max: [p.x + h, p.y + h, p.z + h],
+        }
+    }
+
+    /// The cells at these corners and depths, judged (in parallel).
+    fn evaluate(&self, at: &[([u32; 3], u8)]) -> Vec<Cell> {
+        let need = &self.need;
+        let guide = need.guide_radius + need.rule.margin;
+        at.par_iter()
+            .map(|&(lo, depth)| {
+                let p = self.centre(&lo, depth);
+                let r = 0.5 * self.side(depth) * 3f64.sqrt();
+                let cap = guide.max(need.full()) + r + 0.01;
+                let d = self.problem.scene.point_distance(&p, cap);
+                let need_lo = need.proof_radius + need.required_lo(&p, r) - CONTACT_TOLERANCE;
+                let slack = d + r - need_lo;
+                let clear = d - need.guide_radius - need.rule.required(&p);
+                let kind = if slack < -PROOF_EPS {
+                    Kind::Blocked
+                } else if clear >= 0.0 {
+                    Kind::Good
+                } else {
+                    Kind::Open
+                };
+                Cell {
+                    lo,
+                    depth,
+                    kind,
+                    child: 0,
+                    slack,
+                    clear,
+                }
+            })
+            .collect()
+    }
+
+    /// Splits these leaves into 8 children each.
+    fn refine(&mut self, leaves: &[u32]) {
+        let mut at = Vec::with_capacity(8 * leaves.len());
+        for &i in leaves {
+            let c = self.cells[i as usize];
+            let half = Self::units(c.depth + 1);
+            for k in 0..8u32 {
+                let off = [k & 1, (k >> 1) & 1, (k >> 2) & 1].map(|b| b * half);
+                at.push((std::array::from_fn(|a| c.lo[a] + off[a]), c.depth + 1));
+            }
+        }
+        let children = self.evaluate(&at);
+        for (n, &i) in leaves.iter().enumerate() {
+            self.cells[i as usize].child = (self.cells.len() + 8 * n) as u32;
+        }
+        self.cells.extend(children);
+        if let Some(&i) = leaves.first() {
+            self.deepest = self.deepest.max(self.cells[i as usize].depth + 1);
+        }
+    }
+
+    /// The leaf whose closed cell holds `p` (clamped into the grid).
+    fn leaf_at(&self, p: &Vec3) -> u32 {
+        let unit = self.root / f64::from(1u32 << MAX_DEPTH);
+        let u: [u32; 3] = std::array::from_fn(|k| {
+            let top = (self.n[k] << MAX_DEPTH) - 1;
+            (((p[k] - self.origin[k]) / unit).floor().max(0.0) as u64).min(u64::from(top)) as u32
+        });
+        let r = u.map(|v| v >> MAX_DEPTH);
+        let mut i = (r[0] + self.n[0] * (r[1] + self.n[1] * r[2])) as usize;
+        while self.cells[i].child != 0 {
+            let c = &self.cells[i];
+            let shift = MAX_DEPTH - 1 - c.depth as u32;
+            let k =
+                ((u[0] >> shift) & 1) | (((u[1] >> shift) & 1) << 1) | (((u[2] >> shift) & 1) << 2);
+            i = c.child as usize + k as usize;
+        }
+        i as u32
+    }
+
+    /// The leaves whose closed cells touch leaf `i`'s (itself left out).
+    fn touching(&self, i: u32, out: &mut Vec<u32>, _stack: &mut Vec<u32>) {
+        let c = &self.cells[i as usize];
+        let s = i64::from(Self::units(c.depth));
+        let qlo: [i64; 3] = c.lo.map(|v| i64::from(v) - 1);
+        let qhi: [i64; 3] = c.lo.map(|v| i64::from(v) + s + 1);
+        self.leaves_in(qlo, qhi, i, out);
+    }
+
+    /// The leaves (but `skip`) that meet the half-open box `qlo..qhi` of
+    /// grid units.
+    fn leaves_in(&self, qlo: [i64; 3], qhi: [i64; 3], skip: u32, out: &mut Vec<u32>) {
+        out.clear();
+        let rs = 1i64 << MAX_DEPTH;
+        let range = |k: usize| {
+            let a = qlo[k].max(0) / rs;
+            let b = ((qhi[k] - 1) / rs).min(i64::from(self.n[k]) - 1);
+            a..=b
+        };
+        let mut stack = Vec::new();
+        for z in range(2) {
+            for y in range(1) {
+                for x in range(0) {
+                    let n = &self.n;
+                    stack.push((x + i64::from(n[0]) * (y + i64::from(n[1]) * z)) as u32);
+                }
+            }
+        }
+        while let Some(j) = stack.pop() {
+            let d = &self.cells[j as usize];
+            let ds = i64::from(Self::units(d.depth));
+            let meets = (0..3).all(|k| {
+                let lo = i64::from(d.lo[k]);
+                lo < qhi[k] && qlo[k] < lo + ds
+            });
+            if !meets {
+                continue;
+            }
+            if d.child == 0 {
+                if j != skip {
+                    out.push(j);
+                }
+            } else {
+                stack.extend(d.child..d.child + 8);
+            }
+        }
+    }
+
+    /// Breadth-first search from leaf `from` through leaves `pass`
+    /// accepts (`from` and `to` always pass): the leaves reached, and the
+    /// chain of leaves to `to` when it is reached.
+    fn flood(
+        &self,
+        from: u32,
+        to: u32,
+        pass: impl Fn(&Cell) -> bool,
+    ) -> (Vec<u32>, Option<Vec<u32>>) {
+        let mut parent = vec![u32::MAX; self.cells.len()];
+        let mut queue = VecDeque::from([from]);
+        parent[from as usize] = from;
+        let mut reached = vec![from];
+        let (mut out, mut stack) = (Vec::new(), Vec::new());
+        while let Some(i) = queue.pop_front() {
+            if i == to {
+                let mut chain = vec![to];
+                let mut k = to;
+                while k != from {
+                    k = parent[k as usize];
+                    chain.push(k);
+                }
+                chain.reverse();
+                return (reached, Some(chain));
+            }
+            self.touching(i, &mut out, &mut stack);
+            for &j in &out {
+                if parent[j as usize] == u32::MAX && (j == to || pass(&self.cells[j as usize])) {
+                    parent[j as usize] = i;
+                    reached.push(j);
+                    queue.push_back(j);
+                }
+            }
+        }
+        (reached, None)
+    }
+
+    /// The widest way from leaf `from` to leaf `to` through the leaves
+    /// `pass` accepts (`to` always): the largest, over chains of touching
+    /// leaves, of the least slack along the chain, and that chain.
+    fn widest(
+        &self,
+        from: u32,
+        to: u32,
+        pass: impl Fn(&Cell) -> bool,
+        value: impl Fn(&Cell) -> f64,
+    ) -> Option<(f64, Vec<u32>)> {
+        let mut best = vec![f64::NEG_INFINITY; self.cells.len()];
+        let mut parent = vec![u32::MAX; self.cells.len()];
+        let mut heap = BinaryHeap::new();
+        let first = value(&self.cells[from as usize]);
+        best[from as usize] = first;
+        parent[from as usize] = from;
+        heap.push((Ord64(first), from));
+        let (mut out, mut stack) = (Vec::new(), Vec::new());
+        while let Some((Ord64(w), i)) = heap.pop() {
+            if i == to {
+                let mut chain = vec![to];
+                let mut k = to;
+                while k != from {
+                    k = parent[k as usize];
+                    chain.push(k);
+                }
+                chain.reverse();
+                return Some((w, chain));
+            }
+            if w < best[i as usize] {
+                continue;
+            }
+            self.touching(i, &mut out, &mut stack);
+            for &j in &out {
+                let c = &self.cells[j as usize];
+                if j != to && !pass(c) {
+                    continue;
+                }
+                let v = w.min(value(c));
+                if v > best[j as usize] {
+                    best[j as usize] = v;
+                    parent[j as usize] = i;
+                    heap.push((Ord64(v), j));
+                }
+            }
+        }
+        None
+    }
+
+    /// The leaves that meet the box of half side `rho` around `p`.
+    fn near(&self, p: &Vec3, rho: f64, out: &mut Vec<u32>) {
+        let unit = self.root / f64::from(1u32 << MAX_DEPTH);
+        let qlo: [i64; 3] =
+            std::array::from_fn(|k| ((p[k] - rho - self.origin[k]) / unit).floor() as i64);
+        let qhi: [i64; 3] =
+            std::array::from_fn(|k| ((p[k] + rho - self.origin[k]) / unit).ceil() as i64 + 1);
+        self.leaves_in(qlo, qhi, u32::MAX, out);
+    }
+
+    fn evaluated(&self) -> usize {
+        self.cells.len()
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, PartialOrd)]
+struct Ord64(f64);
+impl Eq for Ord64 {}
+impl Ord for Ord64 {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+/// Analyses `problem` for a body that needs `need`, within `limits`, until
+/// `stop` fires: a proof that no path exists, a corridor, or neither.
+pub fn analyse(
+    problem: &Problem,
+    need: Need,
+    limits: &PassageLimits,
+    stop: &Termination,
+) -> Passage {
+    let mut grid = Grid::new(problem, need, limits);
+    let (start, goal) = (problem.start.pos_in_world, problem.goal.pos_in_world);
+    let mut near = Vec::new();
+    loop {
+        let (s, g) = (grid.leaf_at(&start), grid.leaf_at(&goal));
+        let (region, chain) = grid.flood(s, g, |c| c.kind != Kind::Blocked);
+        if chain.is_none() {
+            return Passage::Infeasible(proof(&grid, s, g, &region));
+        }
+        let (_, good) = grid.flood(s, g, |c| c.kind == Kind::Good);
+        if good.is_some() {
+            // The way through Good cells whose centres keep the most
+            // clearance at its narrowest (a BFS chain hugs corners).
+            let (_, chain) = grid
+                .widest(s, g, |c| c.kind == Kind::Good, |c| c.clear)
+                .expect("the flood reached the goal");
+            return Passage::Corridor(corridor(&grid, &chain));
+        }
+        let unknown = || Passage::Unknown {
+            cells: grid.evaluated(),
+            finest: grid.side(grid.deepest),
+        };
+        // Refine around the undecided cells of the widest way: the
+        // narrowest place the start's region reaches the goal through.
+        let Some((_, way)) = grid.widest(s, g, |c| c.kind != Kind::Blocked, |c| c.slack) else {
+            return unknown();
+        };
+        let mut refine = vec![false; grid.cells.len()];
+        let mut chosen = Vec::new();
+        let in_region = {
+            let mut m = vec![false; grid.cells.len()];
+            for &i in &region {
+                m[i as usize] = true;
+            }
+            m
+        };
+        let can_split = |c: &Cell| c.kind == Kind::Open && c.depth < grid.max_depth && c.child == 0;
+        // The way's narrowest undecided cell: where refining may block it.
+        let narrowest = way
+            .iter()
+            .copied()
+            .filter(|&i| can_split(&grid.cells[i as usize]))
+            .min_by(|&a, &b| {
+                grid.cells[a as usize]
+                    .slack
+                    .total_cmp(&grid.cells[b as usize].slack)
+            });
+        if let Some(i) = narrowest {
+            let c = grid.cells[i as usize];
+            let rho = (2.0 * need.full()).max(8.0 * grid.side(c.depth));
+            grid.near(&grid.centre(&c.lo, c.depth), rho, &mut near);
+            for &j in &near {
+                if !refine[j as usize]
+                    && in_region[j as usize]
+                    && can_split(&grid.cells[j as usize])
+                {
+                    refine[j as usize] = true;
+                    chosen.push(j);
+                }
+            }
+        }
+        if chosen.is_empty()
+            || grid.evaluated() + 8 * chosen.len() > limits.max_cells
+            || stop.should_stop()
+        {
+            return unknown();
+        }
+        grid.refine(&chosen);
+    }
+}
+
+/// The proof of a grid whose start leaf `s` reaches `region` and not the
+/// goal leaf `g`.
+fn proof(grid: &Grid, s: u32, g: u32, region: &[u32]) -> Proof {
+    let mut inside = vec![false; grid.cells.len()];
+    for &i in region {
+        inside[i as usize] = true;
+    }
+    let (mut out, mut stack) = (Vec::new(), Vec::new());
+    let mut blocking = Vec::new();
+    let mut listed = vec![false; grid.cells.len()];
+    'cells: for &i in region {
+        grid.touching(i, &mut out, &mut stack);
+        for &j in &out {
+            if !inside[j as usize] && !listed[j as usize] {
+                listed[j as usize] = true;
+                blocking.push(grid.bounds_of(&grid.cells[j as usize]));
+                if blocking.len() >= MAX_LISTED_CELLS {
+                    break 'cells;
+                }
+            }
+        }
+    }
+    let need = grid.need;
+    Proof {
+        needed: need.full(),
+        widest: need.full()
+            + grid
+                .widest(s, g, |_| true, |c| c.slack)
+                .map_or(f64::NEG_INFINITY, |w| w.0)
+                .min(0.0),
+        finest: grid.side(grid.deepest),
+        cells: grid.evaluated(),
+        blocking,
+        inscribed: matches!(
+            grid.problem.quadrotor.collision_shape(),
+            CollisionShape::Box(_)
+        ),
+    }
+}
+
+/// The corridor of a chain of leaves from the start's to the goal's: the
+/// start, the leaves' centres, the goal, drawn tight where a straight move
+/// between two of them is valid for the rule (at rest and level).
+fn corridor(grid: &Grid, chain: &[u32]) -> Vec<Vec3> {
+    let problem = grid.problem;
+    let mut points = vec![problem.start.pos_in_world];
+    points.extend(
+        chain[1..chain.len().saturating_sub(1)]
+            .iter()
+            .map(|&i| grid.centre(&grid.cells[i as usize].lo, grid.cells[i as usize].depth)),
+    );
+    points.push(problem.goal.pos_in_world);
+    let rule = &grid.need.rule;
+    let step = 0.5 * grid.side(grid.deepest).min(0.05);
+    let valid = |a: &Vec3, b: &Vec3| rule.straight_is_valid(problem, a, b, step);
+    let mut tight = vec![points[0]];
+    let mut i = 0;
+    while i + 1 < points.len() {
+        // The farthest point reachable in a straight move, looking on
+        // while moves keep being valid.
+        let mut j = i + 1;
+        while j + 1 < points.len() && valid(&points[i], &points[j + 1]) {
+            j += 1;
+        }
+        tight.push(points[j]);
+        i = j;
+    }
+    tight
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadplan_core::{Quadrotor, State};
+
+    /// A room 4 × 2 × 2 m split at x = 2 by a 0.1 m wall with a square
+    /// window of side `side` around (2, 1, 1); a sphere body of radius 0.15.
+    fn window(side: f64) -> Problem {
+        let h = side / 2.0;
+        let b = |min: [f64; 3], max: [f64; 3]| Bounds { min, max };
+        let boxes = vec![
+            b([1.95, 0.0, 0.0], [2.05, 1.0 - h, 2.0]),
+            b([1.95, 1.0 + h, 0.0], [2.05, 2.0, 2.0]),
+            b([1.95, 1.0 - h, 0.0], [2.05, 1.0 + h, 1.0 - h]),
+            b([1.95, 1.0 - h, 1.0 + h], [2.05, 1.0 + h, 2.0]),
+        ];
+        let quadrotor = Quadrotor {
+            collision: Some(CollisionShape::Sphere(0.15)),
+            ..Quadrotor::default()
+        };
+        let bounds = b([0.0, 0.0, 0.0], [4.0, 2.0, 2.0]);
+        Problem::new(
+            "window",
+            quadrotor,
+            State::at_rest(Vec3::new(0.7, 1.0, 1.0)),
+            State::at_rest(Vec3::new(3.3, 1.0, 1.0)),
+            boxes,
+            Some(bounds),
+        )
+        .unwrap()
+    }
+
+    fn run(p: &Problem) -> Passage {
+        analyse(
+            p,
+            Need::of(p, 0.05),
+            &PassageLimits::default(),
+            &Termination::never(),
+        )
+    }
+
+    #[test]
+    fn a_window_two_centimetres_too_narrow_is_proved_closed() {
+        // The grown sphere needs 2 × 0.2 = 0.4 m.
+        let Passage::Infeasible(proof) = run(&window(0.38)) else {
+            panic!("not proved")
+        };
+        assert!((proof.needed - 0.2).abs() < 1e-12);
+        assert!(proof.widest < 0.2 && proof.widest > 0.18, "{proof:?}");
+        assert!(!proof.blocking.is_empty());
+        assert!(
+            proof.message().contains("needs 0.200 m"),
+            "{}",
+            proof.message()
+        );
+    }
+
+    #[test]
+    fn a_window_two_centimetres_wide_enough_gets_a_corridor_through_it() {
+        let p = window(0.42);
+        let Passage::Corridor(points) = run(&p) else {
+            panic!("no corridor")
+        };
+        assert_eq!(points[0], p.start.pos_in_world);
+        assert_eq!(*points.last().unwrap(), p.goal.pos_in_world);
+        let rule = ClearanceRule::new(&p, 0.05);
+        for w in points.windows(2) {
+            assert!(rule.straight_is_valid(&p, &w[0], &w[1], 0.005), "{w:?}");
+        }
+    }
+}
