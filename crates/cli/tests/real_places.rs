@@ -118,7 +118,7 @@ fn check_reports_actuators_beyond_the_quadrotors_limit() {
 }
 
 #[test]
-fn plan_answers_start_equal_to_goal_with_exit_0_and_an_enclosed_goal_with_exit_1_and_a_reason() {
+fn plan_answers_start_equal_to_goal_with_exit_0_and_an_enclosed_goal_with_exit_1_and_a_proof() {
     let same = tmp("same.toml");
     std::fs::write(
         &same,
@@ -153,8 +153,11 @@ fn plan_answers_start_equal_to_goal_with_exit_0_and_an_enclosed_goal_with_exit_1
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
+    // The passage analysis proves it at once: no longer "not found".
     assert!(
-        e.contains("NotFound: no plan: no clear path from start to goal after growing the pool to"),
+        e.contains(
+            "Infeasible: no plan: no path for the grown body: it needs 0.100 m of clearance"
+        ),
         "{e}"
     );
 }

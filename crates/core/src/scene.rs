@@ -698,6 +698,9 @@ impl Scene {
         let pose = Pose::from_translation(to_parry(p));
         let mut best = cap;
         for i in self.candidates(p, cap + MIN_BODY_SIZE) {
+            if best <= 0.0 {
+                return best;
+            }
             if let Some((distance, ..)) =
                 self.obstacles[i].contact_body(&body, &pose, MIN_BODY_SIZE, best)
             {
@@ -776,6 +779,27 @@ mod tests {
             )
             .unwrap(),
         ])
+    }
+
+    #[test]
+    fn point_distance_is_the_distance_to_the_nearest_obstacle_and_zero_inside() {
+        let w = wall();
+        assert!((w.point_distance(&Vec3::new(3.0, 1.0, 1.0), 5.0) - 1.0).abs() < 1e-9);
+        // Past the wall's end the nearest point is its edge.
+        let d = w.point_distance(&Vec3::new(3.0, 3.0, 1.0), 5.0);
+        assert!((d - 2f64.sqrt()).abs() < 1e-9, "{d}");
+        assert_eq!(w.point_distance(&Vec3::new(3.0, 1.0, 1.0), 0.5), 0.5);
+        assert!(w.point_distance(&Vec3::new(4.05, 1.0, 1.0), 1.0) <= 0.0);
+        // A ball of radius ρ at p touches exactly when the distance is <= ρ.
+        let q = Quadrotor {
+            collision: Some(CollisionShape::Sphere(0.3)),
+            ..Quadrotor::default()
+        };
+        for x in [3.65, 3.69, 3.71, 3.75] {
+            let p = Vec3::new(x, 1.0, 1.0);
+            let touches = w.touches(&q, &State::at_rest(p), 0.0);
+            assert_eq!(touches, w.point_distance(&p, 5.0) <= 0.3, "{x}");
+        }
     }
 
     #[test]

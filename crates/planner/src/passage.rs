@@ -57,7 +57,7 @@ use std::collections::{BinaryHeap, VecDeque};
 const MAX_DEPTH: u32 = 16;
 
 /// Root cells along the bounds' longest side.
-const ROOTS_ALONG_LONGEST: f64 = 32.0;
+const ROOTS_ALONG_LONGEST: f64 = 16.0;
 
 /// Safety added to every comparison of the proof, m: far above the
 /// rounding of the distance queries, far below any passage that matters.
@@ -138,7 +138,8 @@ enum Kind {
     Blocked,
     /// Undecided at its size.
     Open,
-    /// Its centre is clear for the guide's ball.
+    /// Its centre is clear for the guide's ball, and the body hovering
+    /// there is valid.
     Good,
 }
 
@@ -309,7 +310,7 @@ impl<'a> Grid<'a> {
                 let clear = d - need.guide_radius - need.rule.required(&p);
                 let kind = if slack < -PROOF_EPS {
                     Kind::Blocked
-                } else if clear >= 0.0 {
+                } else if clear >= 0.0 && self.hover_is_valid(&p) {
                     Kind::Good
                 } else {
                     Kind::Open
@@ -324,6 +325,14 @@ impl<'a> Grid<'a> {
                 }
             })
             .collect()
+    }
+
+    /// Whether the body hovering at `p` (level, the start's yaw) is valid
+    /// for the planner's rule: a collision box is not its ball.
+    fn hover_is_valid(&self, p: &Vec3) -> bool {
+        let mut state = quadplan_core::State::at_rest(*p);
+        state.rotation.z = self.problem.start.rotation.z;
+        self.need.rule.is_valid(self.problem, &state)
     }
 
     /// Splits these leaves into 8 children each.
@@ -414,14 +423,14 @@ impl<'a> Grid<'a> {
         }
     }
 
-    /// Breadth-first search from leaf `from` through leaves `pass`
-    /// accepts (`from` and `to` always pass): the leaves reached, and the
+    /// Breadth-first search from leaf `from` along the steps between
+    /// touching leaves that `pass` accepts: the leaves reached, and the
     /// chain of leaves to `to` when it is reached.
     fn flood(
         &self,
         from: u32,
         to: u32,
-        pass: impl Fn(&Cell) -> bool,
+        pass: impl Fn(u32, u32) -> bool,
     ) -> (Vec<u32>, Option<Vec<u32>>) {
         let mut parent = vec![u32::MAX; self.cells.len()];
         let mut queue = VecDeque::from([from]);
@@ -441,7 +450,7 @@ impl<'a> Grid<'a> {
             }
             self.touching(i, &mut out, &mut stack);
             for &j in &out {
-                if parent[j as usize] == u32::MAX && (j == to || pass(&self.cells[j as usize])) {
+                if parent[j as usize] == u32::MAX && pass(i, j) {
                     parent[j as usize] = i;
                     reached.push(j);
                     queue.push_back(j);
@@ -451,14 +460,14 @@ impl<'a> Grid<'a> {
         (reached, None)
     }
 
-    /// The widest way from leaf `from` to leaf `to` through the leaves
-    /// `pass` accepts (`to` always): the largest, over chains of touching
-    /// leaves, of the least slack along the chain, and that chain.
+    /// The widest way from leaf `from` to leaf `to` along the steps `pass`
+    /// accepts: the largest, over chains of touching leaves, of the least
+    /// `value` along the chain, and that chain.
     fn widest(
         &self,
         from: u32,
         to: u32,
-        pass: impl Fn(&Cell) -> bool,
+        pass: impl Fn(u32, u32) -> bool,
         value: impl Fn(&Cell) -> f64,
     ) -> Option<(f64, Vec<u32>)> {
         let mut best = vec![f64::NEG_INFINITY; self.cells.len()];
@@ -485,11 +494,10 @@ impl<'a> Grid<'a> {
             }
             self.touching(i, &mut out, &mut stack);
             for &j in &out {
-                let c = &self.cells[j as usize];
-                if j != to && !pass(c) {
+                if !pass(i, j) {
                     continue;
                 }
-                let v = w.min(value(c));
+                let v = w.min(value(&self.cells[j as usize]));
                 if v > best[j as usize] {
                     best[j as usize] = v;
                     parent[j as usize] = i;
@@ -508,6 +516,12 @@ impl<'a> Grid<'a> {
         let qhi: [i64; 3] =
             std::array::from_fn(|k| ((p[k] + rho - self.origin[k]) / unit).ceil() as i64 + 1);
         self.leaves_in(qlo, qhi, u32::MAX, out);
+    }
+
+    /// Whether cell `c`'s centre lies within `r` of the start or the goal.
+    fn near_endpoint(&self, c: &Cell, r: f64) -> bool {
+        let p = self.centre(&c.lo, c.depth);
+        self.need.rule.endpoints.iter().any(|e| (p - e).norm() <= r)
     }
 
     fn evaluated(&self) -> usize {
@@ -537,16 +551,31 @@ pub fn analyse(
     let mut near = Vec::new();
     loop {
         let (s, g) = (grid.leaf_at(&start), grid.leaf_at(&goal));
-        let (region, chain) = grid.flood(s, g, |c| c.kind != Kind::Blocked);
+        let open = |_: u32, j: u32| j == g || grid.cells[j as usize].kind != Kind::Blocked;
+        let (region, chain) = grid.flood(s, g, open);
         if chain.is_none() {
             return Passage::Infeasible(proof(&grid, s, g, &region));
         }
-        let (_, good) = grid.flood(s, g, |c| c.kind == Kind::Good);
-        if good.is_some() {
+        // The corridor may leave the start and reach the goal through
+        // undecided cells near them (a start resting on a floor is never in
+        // a cell whose centre keeps the full need).
+        let near_end = |c: &Cell| {
+            c.kind != Kind::Blocked
+                && grid.near_endpoint(c, 2.0 * need.guide_radius + need.rule.margin)
+        };
+        let good_cell = |i: u32| {
+            let c = &grid.cells[i as usize];
+            i == g || near_end(c) || c.kind == Kind::Good
+        };
+        let good = |i: u32, j: u32| good_cell(i) && good_cell(j);
+        let (_, reached) = grid.flood(s, g, good);
+        if reached.is_some() {
             // The way through Good cells whose centres keep the most
             // clearance at its narrowest (a BFS chain hugs corners).
             let (_, chain) = grid
-                .widest(s, g, |c| c.kind == Kind::Good, |c| c.clear)
+                .widest(s, g, good, |c| {
+                    if near_end(c) { f64::INFINITY } else { c.clear }
+                })
                 .expect("the flood reached the goal");
             return Passage::Corridor(corridor(&grid, &chain));
         }
@@ -556,7 +585,7 @@ pub fn analyse(
         };
         // Refine around the undecided cells of the widest way: the
         // narrowest place the start's region reaches the goal through.
-        let Some((_, way)) = grid.widest(s, g, |c| c.kind != Kind::Blocked, |c| c.slack) else {
+        let Some((_, way)) = grid.widest(s, g, open, |c| c.slack) else {
             return unknown();
         };
         let mut refine = vec![false; grid.cells.len()];
@@ -569,7 +598,8 @@ pub fn analyse(
             m
         };
         let can_split = |c: &Cell| c.kind == Kind::Open && c.depth < grid.max_depth && c.child == 0;
-        // The way's narrowest undecided cell: where refining may block it.
+        // The way's narrowest undecided cell: where refining may block it
+        // or open the corridor.
         let narrowest = way
             .iter()
             .copied()
@@ -630,7 +660,7 @@ fn proof(grid: &Grid, s: u32, g: u32, region: &[u32]) -> Proof {
         needed: need.full(),
         widest: need.full()
             + grid
-                .widest(s, g, |_| true, |c| c.slack)
+                .widest(s, g, |_, _| true, |c| c.slack)
                 .map_or(f64::NEG_INFINITY, |w| w.0)
                 .min(0.0),
         finest: grid.side(grid.deepest),
@@ -658,6 +688,19 @@ fn corridor(grid: &Grid, chain: &[u32]) -> Vec<Vec3> {
     let rule = &grid.need.rule;
     let step = 0.5 * grid.side(grid.deepest).min(0.05);
     let valid = |a: &Vec3, b: &Vec3| rule.straight_is_valid(problem, a, b, step);
+    // A step between the centres of two touching cells may cut a corner
+    // (only the centres were judged): bridge it through a point off its
+    // middle that both halves accept.
+    let mut bridged = vec![points[0]];
+    for w in points.windows(2) {
+        if !valid(&w[0], &w[1])
+            && let Some(m) = bridge(grid, &w[0], &w[1], &valid)
+        {
+            bridged.push(m);
+        }
+        bridged.push(w[1]);
+    }
+    let points = bridged;
     let mut tight = vec![points[0]];
     let mut i = 0;
     while i + 1 < points.len() {
@@ -671,6 +714,35 @@ fn corridor(grid: &Grid, chain: &[u32]) -> Vec<Vec3> {
         i = j;
     }
     tight
+}
+
+/// A point near the middle of `a`–`b` (off it by up to 0.2 m, across the
+/// move) through which both straight moves are `valid`, the one farthest
+/// from the obstacles; `None` when there is none.
+fn bridge(grid: &Grid, a: &Vec3, b: &Vec3, valid: &impl Fn(&Vec3, &Vec3) -> bool) -> Option<Vec3> {
+    let d = b - a;
+    let mid = a + d * 0.5;
+    let u = if d.x.abs() < 0.9 * d.norm() {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let e1 = d.cross(&u).normalize();
+    let e2 = d.cross(&e1).normalize();
+    let mut best: Option<(f64, Vec3)> = None;
+    for i in -4i32..=4 {
+        for j in -4i32..=4 {
+            let p = mid + e1 * (0.05 * f64::from(i)) + e2 * (0.05 * f64::from(j));
+            let dist = grid.problem.scene.point_distance(&p, 10.0);
+            if best.is_some_and(|(bd, _)| bd >= dist) {
+                continue;
+            }
+            if valid(a, &p) && valid(&p, b) {
+                best = Some((dist, p));
+            }
+        }
+    }
+    best.map(|(_, p)| p)
 }
 
 #[cfg(test)]

@@ -86,7 +86,7 @@ fn start_equal_to_goal_is_solved_at_once_by_every_planner() {
 }
 
 #[test]
-fn an_enclosed_goal_is_not_found_within_the_time_limit_with_a_reason_by_every_planner() {
+fn an_enclosed_goal_is_proved_or_not_found_within_the_time_limit_with_a_reason_by_every_planner() {
     let problem = sealed();
     for planner in builtin_registry().planners() {
         let t = Instant::now();
@@ -100,9 +100,10 @@ fn an_enclosed_goal_is_not_found_within_the_time_limit_with_a_reason_by_every_pl
         let last = events.last().unwrap();
         assert_eq!(last.kind, StepKind::Finished);
         if planner.name() == "global-local" {
-            assert_eq!(outcome.status, PlanStatus::NotFound);
+            // Its passage analysis proves that no path exists.
+            assert_eq!(outcome.status, PlanStatus::Infeasible);
             assert!(
-                reason.contains("no clear path from start to goal after growing the pool to"),
+                reason.starts_with("no path for the grown body: it needs 0.100 m"),
                 "{reason}"
             );
         } else {

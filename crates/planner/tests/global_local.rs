@@ -97,14 +97,14 @@ fn the_final_plan_joins_all_twelve_variables_and_stays_clear() {
 }
 
 #[test]
-fn sealed_goal_ends_not_found_at_the_time_limit_without_panic() {
+fn sealed_goal_without_the_passage_analysis_ends_not_found_at_the_time_limit_without_panic() {
     let problem = sealed();
     let start = Instant::now();
     let outcome = GlobalLocal
         .solve(
             &problem,
             sim().as_ref(),
-            &ParamValues::default(),
+            &params(&[("passage_analysis", 0.0)]),
             &within(1.0),
             &mut Vec::new(),
         )
@@ -121,6 +121,7 @@ fn sealed_goal_ends_not_found_at_the_time_limit_without_panic() {
 
 #[test]
 fn cancel_returns_promptly_with_cancelled_status() {
+    // Without the passage analysis, which would prove it unreachable first.
     let problem = sealed();
     let cancel = CancelToken::new();
     let c2 = cancel.clone();
@@ -128,7 +129,7 @@ fn cancel_returns_promptly_with_cancelled_status() {
         let out = GlobalLocal.solve(
             &problem,
             sim().as_ref(),
-            &ParamValues::default(),
+            &params(&[("passage_analysis", 0.0)]),
             &Termination::with_time_limit(c2, 600.0),
             &mut Vec::new(),
         );

@@ -76,7 +76,7 @@ fn degenerate_problems_get_answers_in_the_app() {
     assert_eq!(h.state().shown().unwrap().duration_secs(), 0.0);
     h.run_steps(5);
 
-    // An enclosed goal: not found, and the status line says why.
+    // An enclosed goal: proved unreachable, and the status line says why.
     let mut h = harness();
     h.state_mut().edit_problem(|p| {
         let (c, r, t) = ([1.0, 1.0, 1.0], 0.5, 0.1);
@@ -100,7 +100,7 @@ fn degenerate_problems_get_answers_in_the_app() {
     run_to_end(&mut h);
     let status = h.state().run_status().unwrap().to_string();
     assert!(
-        status.starts_with("NotFound") && status.contains("no clear path from start to goal"),
+        status.starts_with("Infeasible") && status.contains("no path for the grown body"),
         "{status}"
     );
 }

@@ -66,6 +66,7 @@ pub(super) fn run(
         first_move: 0,
         corridor: Vec::new(),
         infeasible: None,
+        analysed: false,
     }
     .plan()
 }
@@ -108,10 +109,9 @@ struct Run<'a> {
     corridor: Vec<usize>,
     /// The passage analysis's proof that no path exists, in words.
     infeasible: Option<String>,
+    /// Whether the passage analysis has run.
+    analysed: bool,
 }
-
-/// Longest the passage analysis may take, s (within the run's time).
-pub(super) const PASSAGE_SECS: f64 = 1.0;
 
 /// Duration of a corridor segment (hovering at a corridor point), s.
 const CORRIDOR_SEGMENT: f64 = 0.1;
@@ -125,11 +125,7 @@ impl Run<'_> {
     /// The run: the first pool, the rounds, the end (`Solved` whatever
     /// ended an improving run: its best is exact).
     fn plan(mut self) -> (PlanOutcome, TimeBreakdown) {
-        let corridor = self.passage();
-        if self.infeasible.is_some() {
-            return self.finish(PlanStatus::Infeasible);
-        }
-        self.first_generation(&corridor);
+        self.first_generation();
         let status = self.rounds();
         let status = if self.improving() {
             PlanStatus::Solved
@@ -161,22 +157,22 @@ impl Run<'_> {
         })
     }
 
-    /// The passage analysis ([`crate::passage`]), when asked for: a proof
-    /// that no path exists ends the run (`infeasible`), a corridor comes
-    /// back as its points; its event either way.
-    fn passage(&mut self) -> Vec<Vec3> {
-        if !self.s.passage_analysis {
-            return Vec::new();
-        }
+    /// The passage analysis ([`crate::passage`]), the first time a round
+    /// finds no clear path (an easy problem never pays for it): a proof
+    /// that no path exists ends the run `Infeasible`; a corridor's hover
+    /// segments join the pool (and every later graph, chained in order);
+    /// its event either way.
+    fn passage(&mut self) -> Round {
+        self.analysed = true;
         let t = Instant::now();
         let need = Need::of(self.problem, self.s.clearance_margin);
-        let stop = self.stop.within(PASSAGE_SECS);
-        let problem = self.problem;
+        // Bounded by its cells, not by a clock of its own, so that its
+        // answer (and the plan) does not depend on the machine's speed.
+        let (problem, stop) = (self.problem, &self.stop);
         let verdict = self
             .threads
-            .install(|| analyse(problem, need, &PassageLimits::default(), &stop));
-        self.times.passage += t.elapsed().as_secs_f64();
-        let (text, points, lines) = match verdict {
+            .install(|| analyse(problem, need, &PassageLimits::default(), stop));
+        let (text, lines) = match verdict {
             Passage::Infeasible(proof) => {
                 let why = proof.message();
                 self.infeasible = Some(why.clone());
@@ -189,34 +185,42 @@ impl Run<'_> {
                 });
                 (
                     why,
-                    Vec::new(),
                     Exploration::from_pairs(ExplorationLayer::Path, true, lines),
                 )
             }
-            Passage::Corridor(points) => (
-                format!(
-                    "passage: a corridor of {} points from the start to the goal for the grown body",
-                    points.len()
-                ),
-                points.clone(),
-                Exploration::from_pairs(
-                    ExplorationLayer::Path,
-                    true,
-                    points.windows(2).map(|w| (w[0], w[1])),
-                ),
-            ),
+            Passage::Corridor(points) => {
+                let along = self.corridor_segments(&points);
+                self.corridor = (self.pool.len()..self.pool.len() + along.len()).collect();
+                self.pool.extend(along);
+                (
+                    format!(
+                        "passage: a corridor of {} points from the start to the goal for the grown body; {} hover segments along it join the pool",
+                        points.len(),
+                        self.corridor.len()
+                    ),
+                    Exploration::from_pairs(
+                        ExplorationLayer::Path,
+                        true,
+                        points.windows(2).map(|w| (w[0], w[1])),
+                    ),
+                )
+            }
             Passage::Unknown { cells, finest } => (
                 format!(
-                    "passage: neither a proof nor a corridor within {cells} cells (finest {finest:.4} m); the random pool alone"
+                    "passage: neither a proof nor a corridor within {cells} cells (finest {finest:.4} m); the random pool grows"
                 ),
-                Vec::new(),
                 Exploration::from_pairs(ExplorationLayer::Path, true, std::iter::empty()),
             ),
         };
+        self.times.passage += t.elapsed().as_secs_f64();
         let mut e = StepEvent::note(StepKind::Passage, self.elapsed(), text);
         e.exploration = Some(lines);
         self.events.event(e);
-        points
+        if self.infeasible.is_some() {
+            Round::End(PlanStatus::Infeasible)
+        } else {
+            Round::Next(PlanStatus::NotFound)
+        }
     }
 
     /// Hover segments at the corridor's inner points (at rest, the start's
@@ -239,9 +243,8 @@ impl Run<'_> {
     }
 
     /// The first pool: `segments_per_cubic_metre` of the bounds' volume,
-    /// at most [`MAX_POOL_SEGMENTS`], after the righting move and the
-    /// corridor's segments.
-    fn first_generation(&mut self, corridor: &[Vec3]) {
+    /// at most [`MAX_POOL_SEGMENTS`], after the righting move.
+    fn first_generation(&mut self) {
         let s = self.s;
         let t = Instant::now();
         let wanted = (s.segments_per_cubic_metre * self.problem.bounds.volume()).ceil();
@@ -259,10 +262,6 @@ impl Run<'_> {
         );
         let first_move = self.pool.len();
         self.first_move = first_move;
-        let along = self.corridor_segments(corridor);
-        self.corridor = (first_move..first_move + along.len()).collect();
-        self.pool.extend(along);
-        let guided = self.pool.len();
         self.pool.extend(self.generate(0, count));
         self.generated = count;
         self.times.generation += t.elapsed().as_secs_f64();
@@ -270,17 +269,12 @@ impl Run<'_> {
             StepKind::Generation,
             self.elapsed(),
             format!(
-                "hover at {:.6}; generated {count} segments of {} s, {} stayed clear{}{}",
+                "hover at {:.6}; generated {count} segments of {} s, {} stayed clear{}",
                 self.hover,
                 s.segment_duration,
-                self.pool.len() - guided,
+                self.pool.len() - first_move,
                 if first_move > 0 {
                     format!("; a righting move of {first_move} segments from the start")
-                } else {
-                    String::new()
-                },
-                if guided > first_move {
-                    format!("; {} along the passage corridor", guided - first_move)
                 } else {
                     String::new()
                 }
@@ -341,6 +335,9 @@ impl Run<'_> {
             return Round::End(why.status());
         }
         let Some((path, cost)) = path else {
+            if self.s.passage_analysis && !self.analysed {
+                return self.passage();
+            }
             return self.grow_without_path(&graph);
         };
         let guess = candidate(self.problem, &graph, &self.pool, &path, self.hover, self.s);
