@@ -75,7 +75,7 @@ pub struct PassageLimits {
 impl Default for PassageLimits {
     fn default() -> Self {
         Self {
-            max_cells: 1_500_000,
+            max_cells: 400_000,
             finest: 0.002,
         }
     }
@@ -550,6 +550,7 @@ pub fn analyse(
     let (start, goal) = (problem.start.pos_in_world, problem.goal.pos_in_world);
     let mut near = Vec::new();
     loop {
+        let mut broken = None;
         let (s, g) = (grid.leaf_at(&start), grid.leaf_at(&goal));
         let open = |_: u32, j: u32| j == g || grid.cells[j as usize].kind != Kind::Blocked;
         let (region, chain) = grid.flood(s, g, open);
@@ -577,7 +578,10 @@ pub fn analyse(
                     if near_end(c) { f64::INFINITY } else { c.clear }
                 })
                 .expect("the flood reached the goal");
-            return Passage::Corridor(corridor(&grid, &chain));
+            match corridor(&grid, &chain) {
+                Ok(points) => return Passage::Corridor(points),
+                Err(cells) => broken = Some(cells),
+            }
         }
         let unknown = || Passage::Unknown {
             cells: grid.evaluated(),
@@ -609,7 +613,25 @@ pub fn analyse(
                     .slack
                     .total_cmp(&grid.cells[b as usize].slack)
             });
-        if let Some(i) = narrowest {
+        // A corridor whose step crosses a wall between two coarse cells:
+        // refine those cells first.
+        let targets: Vec<u32> = match broken {
+            Some(cells) => cells
+                .into_iter()
+                .filter(|&i| {
+                    let c = &grid.cells[i as usize];
+                    c.child == 0 && c.depth < grid.max_depth && c.kind != Kind::Blocked
+                })
+                .collect(),
+            None => narrowest.into_iter().collect(),
+        };
+        for &i in &targets {
+            if !refine[i as usize] {
+                refine[i as usize] = true;
+                chosen.push(i);
+            }
+        }
+        for i in targets {
             let c = grid.cells[i as usize];
             let rho = (2.0 * need.full()).max(8.0 * grid.side(c.depth));
             grid.near(&grid.centre(&c.lo, c.depth), rho, &mut near);
@@ -675,8 +697,9 @@ fn proof(grid: &Grid, s: u32, g: u32, region: &[u32]) -> Proof {
 
 /// The corridor of a chain of leaves from the start's to the goal's: the
 /// start, the leaves' centres, the goal, drawn tight where a straight move
-/// between two of them is valid for the rule (at rest and level).
-fn corridor(grid: &Grid, chain: &[u32]) -> Vec<Vec3> {
+/// between two of them is valid for the rule (at rest and level); the
+/// two cells of the first step that is not (and cannot be bridged).
+fn corridor(grid: &Grid, chain: &[u32]) -> Result<Vec<Vec3>, [u32; 2]> {
     let problem = grid.problem;
     let mut points = vec![problem.start.pos_in_world];
     points.extend(
@@ -692,11 +715,11 @@ fn corridor(grid: &Grid, chain: &[u32]) -> Vec<Vec3> {
     // (only the centres were judged): bridge it through a point off its
     // middle that both halves accept.
     let mut bridged = vec![points[0]];
-    for w in points.windows(2) {
-        if !valid(&w[0], &w[1])
-            && let Some(m) = bridge(grid, &w[0], &w[1], &valid)
-        {
-            bridged.push(m);
+    for (k, w) in points.windows(2).enumerate() {
+        if !valid(&w[0], &w[1]) {
+            // Two touching coarse cells on either side of a thin wall
+            // are no corridor: the caller refines them.
+            bridged.push(bridge(grid, &w[0], &w[1], &valid).ok_or([chain[k], chain[k + 1]])?);
         }
         bridged.push(w[1]);
     }
@@ -713,7 +736,7 @@ fn corridor(grid: &Grid, chain: &[u32]) -> Vec<Vec3> {
         tight.push(points[j]);
         i = j;
     }
-    tight
+    Ok(tight)
 }
 
 /// A point near the middle of `a`–`b` (off it by up to 0.2 m, across the

@@ -146,8 +146,10 @@ fn a_door_two_centimetres_too_narrow_ends_infeasible_at_once_with_the_proof_in_w
         reason.starts_with("no path for the grown body: it needs 0.200 m of clearance"),
         "{reason}"
     );
-    // No segment was generated: the proof came first.
-    assert!(!events.iter().any(|e| e.kind == StepKind::Generation));
+    // No local search ran: the first round without a clear path asked
+    // for the proof.
+    assert!(!events.iter().any(|e| e.kind == StepKind::LocalSearch));
+    assert!(events.iter().any(|e| e.kind == StepKind::Passage));
     let last = events.last().unwrap();
     assert_eq!(last.kind, StepKind::Finished);
     assert!(
