@@ -13,17 +13,24 @@ use common::{asset, limit, params, sealed, sim, within};
 
 #[test]
 fn same_seed_gives_the_same_plan_bit_for_bit_on_one_and_two_threads() {
-    // The window: the pool grows several times in parallel before a clear
-    // path exists, then an SQP of some 25 iterations; long enough that a
-    // thread-dependent loop would show.
+    // The window without the passage analysis: the pool grows several
+    // times in parallel before a clear path exists, then an SQP of some 25
+    // iterations; long enough that a thread-dependent loop would show.
+    // With the analysis (its grid is judged in parallel) the corridor
+    // gives a clear path at once; the plan must not depend on the threads
+    // either.
     let problem = asset("window.toml");
-    let run = |threads: f64| {
+    let run = |threads: f64, analysis: f64| {
         let mut events: Vec<StepEvent> = Vec::new();
         let outcome = GlobalLocal
             .solve(
                 &problem,
                 sim().as_ref(),
-                &params(&[("seed", 5.0), ("threads", threads)]),
+                &params(&[
+                    ("seed", 5.0),
+                    ("threads", threads),
+                    ("passage_analysis", analysis),
+                ]),
                 &within(600.0),
                 &mut events,
             )
@@ -35,9 +42,10 @@ fn same_seed_gives_the_same_plan_bit_for_bit_on_one_and_two_threads() {
             .count();
         (outcome.plan.unwrap().to_json(), rounds)
     };
-    let (one, rounds) = run(1.0);
+    let (one, rounds) = run(1.0, 0.0);
     assert!(rounds >= 3, "the pool grew {rounds} times");
-    assert_eq!((one, rounds), run(2.0));
+    assert_eq!((one, rounds), run(2.0, 0.0));
+    assert_eq!(run(1.0, 1.0), run(2.0, 1.0));
 }
 
 #[test]

@@ -219,6 +219,7 @@ fn global_local_parameters_round_trip() {
         "neighbours" => |s, x| s.neighbours = x as usize,
         "nominal_speed" => |s, x| s.nominal_speed = x,
         "clearance_margin" => |s, x| s.clearance_margin = x,
+        "passage_analysis" => |s, x| s.passage_analysis = x == 1.0,
         "added_segments" => |s, x| s.added_segments = x as usize,
         "improve" => |s, x| s.improve = x == 1.0,
         "cost_threshold" => |s, x| s.cost_threshold = x,
