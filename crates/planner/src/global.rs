@@ -469,8 +469,9 @@ impl Graph {
     }
 }
 
+/// An `f64` ordered by `total_cmp`, for heaps.
 #[derive(Clone, Copy, PartialEq)]
-struct OrdF64(f64);
+pub(crate) struct OrdF64(pub(crate) f64);
 impl Eq for OrdF64 {}
 impl PartialOrd for OrdF64 {
     fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {

@@ -6,7 +6,7 @@
 //! **The grid.** The bounds are covered by cubic root cells (32 along the
 //! longest side), each the root of an octree. A cell is judged by one
 //! distance, `d`, from its centre to the nearest obstacle
-//! ([`Scene::point_distance`](quadplan_core::Scene::point_distance): 0 or
+//! (`Scene::point_distance`: 0 or
 //! less inside a solid). Distance is 1-Lipschitz, so every point of a
 //! closed cell of half-diagonal `r` lies between `d − r` and `d + r` from
 //! the obstacles.
@@ -14,9 +14,9 @@
 //! **What the body needs.** A ball of radius `ρ` at a point is clear
 //! exactly when the point's distance exceeds `ρ`. The planners keep the
 //! body, grown by the required clearance of
-//! [`ClearanceRule`](quadplan_core::ClearanceRule) (the margin, ramping
+//! `ClearanceRule` (the margin, ramping
 //! to 0 at the start and the goal) less
-//! [`CONTACT_TOLERANCE`](quadplan_core::validity::CONTACT_TOLERANCE), out
+//! `CONTACT_TOLERANCE`, out
 //! of every obstacle, and its centre inside the bounds. A collision sphere
 //! of radius `R` is such a ball; a collision box, turned any way, contains
 //! the ball of its smallest half side. So a valid centre `p` has distance
@@ -46,6 +46,7 @@
 //! It is only a guide: the segments placed along it are closed by the SQP
 //! and certified like any other.
 
+use crate::global::OrdF64;
 use quadplan_core::math::Vec3;
 use quadplan_core::validity::{CONTACT_TOLERANCE, ENDPOINT_RAMP_SLOPE, RAMP_SMOOTHING};
 use quadplan_core::{Bounds, ClearanceRule, CollisionShape, Problem, Termination};
@@ -476,9 +477,9 @@ impl<'a> Grid<'a> {
         let first = value(&self.cells[from as usize]);
         best[from as usize] = first;
         parent[from as usize] = from;
-        heap.push((Ord64(first), from));
+        heap.push((OrdF64(first), from));
         let (mut out, mut stack) = (Vec::new(), Vec::new());
-        while let Some((Ord64(w), i)) = heap.pop() {
+        while let Some((OrdF64(w), i)) = heap.pop() {
             if i == to {
                 let mut chain = vec![to];
                 let mut k = to;
@@ -501,7 +502,7 @@ impl<'a> Grid<'a> {
                 if v > best[j as usize] {
                     best[j as usize] = v;
                     parent[j as usize] = i;
-                    heap.push((Ord64(v), j));
+                    heap.push((OrdF64(v), j));
                 }
             }
         }
@@ -526,15 +527,6 @@ impl<'a> Grid<'a> {
 
     fn evaluated(&self) -> usize {
         self.cells.len()
-    }
-}
-
-#[derive(Clone, Copy, PartialEq, PartialOrd)]
-struct Ord64(f64);
-impl Eq for Ord64 {}
-impl Ord for Ord64 {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&other.0)
     }
 }
 
