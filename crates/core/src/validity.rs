@@ -47,6 +47,13 @@ pub const ENDPOINT_RAMP_SLOPE: f64 = 0.5;
 /// Smoothing length of the ramp at an endpoint, m.
 pub const RAMP_SMOOTHING: f64 = 0.01;
 
+/// The endpoint ramp at distance `dist` from an endpoint (see the module
+/// docs), and `sqrt(dist² + ε²)`, the root its gradient divides by.
+fn ramp(dist: f64) -> (f64, f64) {
+    let root = (dist * dist + RAMP_SMOOTHING * RAMP_SMOOTHING).sqrt();
+    (ENDPOINT_RAMP_SLOPE * (root - RAMP_SMOOTHING), root)
+}
+
 /// The required clearance of a problem at a margin; see the module docs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClearanceRule {
@@ -79,13 +86,23 @@ impl ClearanceRule {
         let mut best = (self.margin, Vec3::zeros());
         for e in &self.endpoints {
             let d = p - e;
-            let root = (d.norm_squared() + RAMP_SMOOTHING * RAMP_SMOOTHING).sqrt();
-            let value = ENDPOINT_RAMP_SLOPE * (root - RAMP_SMOOTHING);
+            let (value, root) = ramp(d.norm());
             if value < best.0 {
                 best = (value, d * (ENDPOINT_RAMP_SLOPE / root));
             }
         }
         best
+    }
+
+    /// The least clearance required anywhere in the closed ball of radius
+    /// `r` around `p`: the ramp at each endpoint's nearest possible
+    /// distance (the ramp grows with distance). The passage analysis bounds
+    /// a whole grid cell by it.
+    pub fn required_within(&self, p: &Vec3, r: f64) -> f64 {
+        self.endpoints
+            .iter()
+            .map(|e| ramp(((p - e).norm() - r).max(0.0)).0)
+            .fold(self.margin, f64::min)
     }
 
     /// Whether the body at `state`, grown by the required clearance, stays

@@ -3,13 +3,13 @@
 //! **corridor** of cells the body fits through, for the global search to
 //! put segments along.
 //!
-//! **The grid.** The bounds are covered by cubic root cells (32 along the
-//! longest side), each the root of an octree. A cell is judged by one
-//! distance, `d`, from its centre to the nearest obstacle
-//! (`Scene::point_distance`: 0 or
-//! less inside a solid). Distance is 1-Lipschitz, so every point of a
-//! closed cell of half-diagonal `r` lies between `d − r` and `d + r` from
-//! the obstacles.
+//! **The grid.** The bounds are covered by cubic root cells (16 along the
+//! longest side), each the root of an octree. A cell is judged by the part
+//! of it inside the bounds (a valid centre lies there; a cell wholly
+//! outside is blocked) and one distance, `d`, from that part's centre to
+//! the nearest obstacle (`Scene::point_distance`: 0 inside a solid).
+//! Distance is 1-Lipschitz, so every point of a closed box of
+//! half-diagonal `r` lies between `d − r` and `d + r` from the obstacles.
 //!
 //! **What the body needs.** A ball of radius `ρ` at a point is clear
 //! exactly when the point's distance exceeds `ρ`. The planners keep the
@@ -38,17 +38,20 @@
 //! finest cell and a budget of evaluated cells; refining changes what can
 //! be proved, never what a proof says.
 //!
-//! **The corridor.** A cell is *free* when `d − r` reaches the guide's ball
-//! (the sphere's radius, or a box's larger horizontal half side, plus the
-//! margin): every point of it is clear. When the start's and the goal's
-//! cells are joined through free cells, the chain of their centres is the
-//! corridor, drawn tight by straight moves the planner's own rule accepts.
+//! **The corridor.** A cell is *good* when its centre keeps the guide's
+//! ball clear (the sphere's radius, or a box's larger horizontal half
+//! side, plus the required clearance) and the body hovering there (level,
+//! the start's yaw) is valid for the planner's rule. When the start's and
+//! the goal's cells are joined through good cells, the chain whose
+//! narrowest centre keeps the most clearance is the corridor: its straight
+//! moves are checked with the planner's own rule (a move that cuts a
+//! corner is bridged, or its two cells refined) and drawn tight.
 //! It is only a guide: the segments placed along it are closed by the SQP
 //! and certified like any other.
 
 use crate::global::OrdF64;
 use quadplan_core::math::Vec3;
-use quadplan_core::validity::{CONTACT_TOLERANCE, ENDPOINT_RAMP_SLOPE, RAMP_SMOOTHING};
+use quadplan_core::validity::CONTACT_TOLERANCE;
 use quadplan_core::{Bounds, ClearanceRule, CollisionShape, Problem, Termination};
 use rayon::prelude::*;
 use std::collections::{BinaryHeap, VecDeque};
@@ -114,21 +117,6 @@ impl Need {
     /// by the margin, m.
     pub fn full(&self) -> f64 {
         self.proof_radius + self.rule.margin
-    }
-
-    /// The least required clearance over the closed ball of radius `r`
-    /// around `p`: the ramp at each endpoint's nearest possible distance.
-    fn required_lo(&self, p: &Vec3, r: f64) -> f64 {
-        let ramp = |dist: f64| {
-            let dist = dist.max(0.0);
-            ENDPOINT_RAMP_SLOPE
-                * ((dist * dist + RAMP_SMOOTHING * RAMP_SMOOTHING).sqrt() - RAMP_SMOOTHING)
-        };
-        self.rule
-            .endpoints
-            .iter()
-            .map(|e| ramp((p - e).norm() - r))
-            .fold(self.rule.margin, f64::min)
     }
 }
 
@@ -287,6 +275,22 @@ impl<'a> Grid<'a> {
         )
     }
 
+    /// The part of a cell inside the bounds (where a valid centre may
+    /// be): its centre and half-diagonal, or `None` when the cell lies
+    /// wholly outside.
+    fn inside(&self, lo: &[u32; 3], depth: u8) -> Option<(Vec3, f64)> {
+        let (c, h) = (self.centre(lo, depth), 0.5 * self.side(depth));
+        let b = &self.problem.bounds;
+        let lo: [f64; 3] = std::array::from_fn(|k| (c[k] - h).max(b.min[k]));
+        let hi: [f64; 3] = std::array::from_fn(|k| (c[k] + h).min(b.max[k]));
+        if (0..3).any(|k| lo[k] > hi[k]) {
+            return None;
+        }
+        let mid = Vec3::from_fn(|k, _| 0.5 * (lo[k] + hi[k]));
+        let half = Vec3::from_fn(|k, _| 0.5 * (hi[k] - lo[k]));
+        Some((mid, half.norm()))
+    }
+
     fn bounds_of(&self, c: &Cell) -> Bounds {
         let p = self.centre(&c.lo, c.depth);
         let h = 0.5 * self.side(c.depth);
@@ -302,11 +306,20 @@ impl<'a> Grid<'a> {
         let guide = need.guide_radius + need.rule.margin;
         at.par_iter()
             .map(|&(lo, depth)| {
-                let p = self.centre(&lo, depth);
-                let r = 0.5 * self.side(depth) * 3f64.sqrt();
+                let Some((p, r)) = self.inside(&lo, depth) else {
+                    return Cell {
+                        lo,
+                        depth,
+                        kind: Kind::Blocked,
+                        child: 0,
+                        slack: f64::NEG_INFINITY,
+                        clear: f64::NEG_INFINITY,
+                    };
+                };
                 let cap = guide.max(need.full()) + r + 0.01;
                 let d = self.problem.scene.point_distance(&p, cap);
-                let need_lo = need.proof_radius + need.required_lo(&p, r) - CONTACT_TOLERANCE;
+                let need_lo =
+                    need.proof_radius + need.rule.required_within(&p, r) - CONTACT_TOLERANCE;
                 let slack = d + r - need_lo;
                 let clear = d - need.guide_radius - need.rule.required(&p);
                 let kind = if slack < -PROOF_EPS {
@@ -352,7 +365,7 @@ impl<'a> Grid<'a> {
             self.cells[i as usize].child = (self.cells.len() + 8 * n) as u32;
         }
         self.cells.extend(children);
-        if let Some(&i) = leaves.first() {
+        for &i in leaves {
             self.deepest = self.deepest.max(self.cells[i as usize].depth + 1);
         }
     }
@@ -377,17 +390,24 @@ impl<'a> Grid<'a> {
     }
 
     /// The leaves whose closed cells touch leaf `i`'s (itself left out).
-    fn touching(&self, i: u32, out: &mut Vec<u32>, _stack: &mut Vec<u32>) {
+    fn touching(&self, i: u32, out: &mut Vec<u32>, stack: &mut Vec<u32>) {
         let c = &self.cells[i as usize];
         let s = i64::from(Self::units(c.depth));
         let qlo: [i64; 3] = c.lo.map(|v| i64::from(v) - 1);
         let qhi: [i64; 3] = c.lo.map(|v| i64::from(v) + s + 1);
-        self.leaves_in(qlo, qhi, i, out);
+        self.leaves_in(qlo, qhi, i, out, stack);
     }
 
     /// The leaves (but `skip`) that meet the half-open box `qlo..qhi` of
-    /// grid units.
-    fn leaves_in(&self, qlo: [i64; 3], qhi: [i64; 3], skip: u32, out: &mut Vec<u32>) {
+    /// grid units; `stack` is the caller's scratch space.
+    fn leaves_in(
+        &self,
+        qlo: [i64; 3],
+        qhi: [i64; 3],
+        skip: u32,
+        out: &mut Vec<u32>,
+        stack: &mut Vec<u32>,
+    ) {
         out.clear();
         let rs = 1i64 << MAX_DEPTH;
         let range = |k: usize| {
@@ -395,7 +415,7 @@ impl<'a> Grid<'a> {
             let b = ((qhi[k] - 1) / rs).min(i64::from(self.n[k]) - 1);
             a..=b
         };
-        let mut stack = Vec::new();
+        stack.clear();
         for z in range(2) {
             for y in range(1) {
                 for x in range(0) {
@@ -440,14 +460,7 @@ impl<'a> Grid<'a> {
         let (mut out, mut stack) = (Vec::new(), Vec::new());
         while let Some(i) = queue.pop_front() {
             if i == to {
-                let mut chain = vec![to];
-                let mut k = to;
-                while k != from {
-                    k = parent[k as usize];
-                    chain.push(k);
-                }
-                chain.reverse();
-                return (reached, Some(chain));
+                return (reached, Some(chain_back(&parent, from, to)));
             }
             self.touching(i, &mut out, &mut stack);
             for &j in &out {
@@ -481,14 +494,7 @@ impl<'a> Grid<'a> {
         let (mut out, mut stack) = (Vec::new(), Vec::new());
         while let Some((OrdF64(w), i)) = heap.pop() {
             if i == to {
-                let mut chain = vec![to];
-                let mut k = to;
-                while k != from {
-                    k = parent[k as usize];
-                    chain.push(k);
-                }
-                chain.reverse();
-                return Some((w, chain));
+                return Some((w, chain_back(&parent, from, to)));
             }
             if w < best[i as usize] {
                 continue;
@@ -516,7 +522,15 @@ impl<'a> Grid<'a> {
             std::array::from_fn(|k| ((p[k] - rho - self.origin[k]) / unit).floor() as i64);
         let qhi: [i64; 3] =
             std::array::from_fn(|k| ((p[k] + rho - self.origin[k]) / unit).ceil() as i64 + 1);
-        self.leaves_in(qlo, qhi, u32::MAX, out);
+        self.leaves_in(qlo, qhi, u32::MAX, out, &mut Vec::new());
+    }
+
+    /// The point of leaf `i` a corridor passes: the centre of its part
+    /// inside the bounds.
+    fn point(&self, i: u32) -> Vec3 {
+        let c = &self.cells[i as usize];
+        self.inside(&c.lo, c.depth)
+            .map_or_else(|| self.centre(&c.lo, c.depth), |(p, _)| p)
     }
 
     /// Whether cell `c`'s centre lies within `r` of the start or the goal.
@@ -528,6 +542,19 @@ impl<'a> Grid<'a> {
     fn evaluated(&self) -> usize {
         self.cells.len()
     }
+}
+
+/// The chain of leaves from `from` to `to` that a search's `parent` links
+/// (each leaf's predecessor) trace back.
+fn chain_back(parent: &[u32], from: u32, to: u32) -> Vec<u32> {
+    let mut chain = vec![to];
+    let mut k = to;
+    while k != from {
+        k = parent[k as usize];
+        chain.push(k);
+    }
+    chain.reverse();
+    chain
 }
 
 /// Analyses `problem` for a body that needs `need`, within `limits`, until
@@ -579,8 +606,12 @@ pub fn analyse(
             cells: grid.evaluated(),
             finest: grid.side(grid.deepest),
         };
-        // Refine around the undecided cells of the widest way: the
-        // narrowest place the start's region reaches the goal through.
+        // Refine the undecided cells of the widest way (the way through
+        // the start's region whose narrowest place is widest) and those
+        // around them: there refining may block the way or open the
+        // corridor. All of them at once, so the grid grows geometrically
+        // (one place a round took thousands of rounds, each a search over
+        // the whole grid).
         let Some((_, way)) = grid.widest(s, g, open, |c| c.slack) else {
             return unknown();
         };
@@ -594,17 +625,6 @@ pub fn analyse(
             m
         };
         let can_split = |c: &Cell| c.kind == Kind::Open && c.depth < grid.max_depth && c.child == 0;
-        // The way's narrowest undecided cell: where refining may block it
-        // or open the corridor.
-        let narrowest = way
-            .iter()
-            .copied()
-            .filter(|&i| can_split(&grid.cells[i as usize]))
-            .min_by(|&a, &b| {
-                grid.cells[a as usize]
-                    .slack
-                    .total_cmp(&grid.cells[b as usize].slack)
-            });
         // A corridor whose step crosses a wall between two coarse cells:
         // refine those cells first.
         let targets: Vec<u32> = match broken {
@@ -615,7 +635,11 @@ pub fn analyse(
                     c.child == 0 && c.depth < grid.max_depth && c.kind != Kind::Blocked
                 })
                 .collect(),
-            None => narrowest.into_iter().collect(),
+            None => way
+                .iter()
+                .copied()
+                .filter(|&i| can_split(&grid.cells[i as usize]))
+                .collect(),
         };
         for &i in &targets {
             if !refine[i as usize] {
@@ -697,7 +721,7 @@ fn corridor(grid: &Grid, chain: &[u32]) -> Result<Vec<Vec3>, [u32; 2]> {
     points.extend(
         chain[1..chain.len().saturating_sub(1)]
             .iter()
-            .map(|&i| grid.centre(&grid.cells[i as usize].lo, grid.cells[i as usize].depth)),
+            .map(|&i| grid.point(i)),
     );
     points.push(problem.goal.pos_in_world);
     let rule = &grid.need.rule;

@@ -160,9 +160,10 @@ impl Run<'_> {
     /// The passage analysis ([`crate::passage`]), the first time a round
     /// finds no clear path (an easy problem never pays for it): a proof
     /// that no path exists ends the run `Infeasible`; a corridor's hover
-    /// segments join the pool (and every later graph, chained in order);
-    /// its event either way.
-    fn passage(&mut self) -> Round {
+    /// segments join the pool (and every later graph, chained in order),
+    /// and the next round builds its graph with them; neither: `None`, the
+    /// round grows the pool as it would have. Its event in every case.
+    fn passage(&mut self) -> Option<Round> {
         self.analysed = true;
         let t = Instant::now();
         let need = Need::of(self.problem, self.s.clearance_margin);
@@ -217,16 +218,19 @@ impl Run<'_> {
         e.exploration = Some(lines);
         self.events.event(e);
         if self.infeasible.is_some() {
-            Round::End(PlanStatus::Infeasible)
+            Some(Round::End(PlanStatus::Infeasible))
+        } else if self.corridor.is_empty() {
+            None
         } else {
-            Round::Next(PlanStatus::NotFound)
+            Some(Round::Next(PlanStatus::NotFound))
         }
     }
 
     /// Hover segments at the corridor's inner points (at rest, the start's
     /// yaw), those that are clear, in order.
     fn corridor_segments(&self, points: &[Vec3]) -> Vec<PoolSegment> {
-        let inner = &points[1.min(points.len())..points.len().saturating_sub(1)];
+        // A corridor holds the start and the goal at least.
+        let inner = &points[1..points.len() - 1];
         inner
             .iter()
             .filter_map(|p| {
@@ -335,8 +339,11 @@ impl Run<'_> {
             return Round::End(why.status());
         }
         let Some((path, cost)) = path else {
-            if self.s.passage_analysis && !self.analysed {
-                return self.passage();
+            if self.s.passage_analysis
+                && !self.analysed
+                && let Some(round) = self.passage()
+            {
+                return round;
             }
             return self.grow_without_path(&graph);
         };

@@ -8,9 +8,9 @@ use quadplan_core::{
 use std::path::PathBuf;
 
 /// A global-local run on `problem` with the parameters `pairs` until
-/// `stop`, which must end solved: its outcome and events.
+/// `stop`: its outcome and events.
 #[allow(dead_code)]
-pub fn solved_run(
+pub fn global_local_run(
     problem: &Problem,
     pairs: &[(&str, f64)],
     stop: &Termination,
@@ -20,6 +20,17 @@ pub fn solved_run(
     let outcome = quadplan_planner::GlobalLocal
         .solve(problem, sim().as_ref(), &params(pairs), stop, &mut events)
         .unwrap();
+    (outcome, events)
+}
+
+/// [`global_local_run`], which must end solved.
+#[allow(dead_code)]
+pub fn solved_run(
+    problem: &Problem,
+    pairs: &[(&str, f64)],
+    stop: &Termination,
+) -> (quadplan_core::PlanOutcome, Vec<quadplan_core::StepEvent>) {
+    let (outcome, events) = global_local_run(problem, pairs, stop);
     assert!(outcome.status.is_solved(), "{:?}", outcome.reason);
     (outcome, events)
 }
