@@ -568,6 +568,10 @@ pub fn analyse(
     let mut grid = Grid::new(problem, need, limits);
     let (start, goal) = (problem.start.pos_in_world, problem.goal.pos_in_world);
     let mut near = Vec::new();
+    // Whether good cells join only where the move between them is sure to
+    // be clear: from the first corridor that crossed a wall between two
+    // coarse cells on (most problems never need it, and it refines more).
+    let mut strict = false;
     loop {
         let mut broken = None;
         let (s, g) = (grid.leaf_at(&start), grid.leaf_at(&goal));
@@ -587,7 +591,22 @@ pub fn analyse(
             let c = &grid.cells[i as usize];
             i == g || near_end(c) || c.kind == Kind::Good
         };
-        let good = |i: u32, j: u32| good_cell(i) && good_cell(j);
+        // Strict: two good cells join when the straight move between their
+        // points keeps the guide's ball clear: along it the distance falls
+        // at most 1 per metre from either end, so the clearances at the
+        // ends must add up to the move's length (two coarse cells on
+        // either side of a thin wall do not join).
+        let good = |i: u32, j: u32| {
+            let (a, b) = (&grid.cells[i as usize], &grid.cells[j as usize]);
+            good_cell(i)
+                && good_cell(j)
+                && (!strict
+                    || i == g
+                    || j == g
+                    || near_end(a)
+                    || near_end(b)
+                    || a.clear + b.clear >= (grid.point(i) - grid.point(j)).norm())
+        };
         let (_, reached) = grid.flood(s, g, good);
         if reached.is_some() {
             // The way through Good cells whose centres keep the most
@@ -624,9 +643,20 @@ pub fn analyse(
             }
             m
         };
-        let can_split = |c: &Cell| c.kind == Kind::Open && c.depth < grid.max_depth && c.child == 0;
+        // Undecided: an open cell, or (strict) a good one too coarse to be
+        // sure to join its good neighbours (its clearance below its
+        // half-diagonal).
+        let can_split = |c: &Cell| {
+            (c.kind == Kind::Open
+                || strict
+                    && c.kind == Kind::Good
+                    && c.clear < 0.5 * grid.side(c.depth) * 3f64.sqrt())
+                && c.depth < grid.max_depth
+                && c.child == 0
+        };
         // A corridor whose step crosses a wall between two coarse cells:
         // refine those cells first.
+        let was_broken = broken.is_some();
         let targets: Vec<u32> = match broken {
             Some(cells) => cells
                 .into_iter()
@@ -667,6 +697,7 @@ pub fn analyse(
         {
             return unknown();
         }
+        strict |= was_broken;
         grid.refine(&chosen);
     }
 }

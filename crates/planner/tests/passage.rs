@@ -362,3 +362,36 @@ fn a_sealed_goal_is_proved_unreachable_and_the_switch_turns_the_analysis_off() {
     let outcome = run(&[("passage_analysis", 0.0)], 0.5);
     assert_eq!(outcome.status, PlanStatus::NotFound, "{:?}", outcome.reason);
 }
+
+#[test]
+fn a_corridor_through_three_windows_in_thin_walls_keeps_the_ball_clear_at_every_step() {
+    // windows/window-7 (scripts/make_door_problems.py --opening window): a
+    // 0.157 m sphere through three 0.488 m windows at different heights in
+    // 0.2 m walls. Coarse cells on either side of a wall have clear
+    // centres; joining them crossed the wall and the analysis ran out of
+    // cells. The corridor must pass the windows and keep the grown ball
+    // (0.207 m) clear along every move.
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/bench/windows/window-7.toml");
+    let p = quadplan_core::load_problem(&path).unwrap();
+    let Passage::Corridor(points) = passage(&p, 0.05) else {
+        panic!("no corridor through window-7");
+    };
+    let need = 0.1569 + 0.05;
+    for w in points.windows(2) {
+        let n = ((w[1] - w[0]).norm() / 0.005).ceil().max(1.0) as usize;
+        for k in 0..=n {
+            let q = w[0] + (w[1] - w[0]) * (k as f64 / n as f64);
+            // Within 0.5 m of an endpoint the margin ramps down.
+            let near = (q - p.start.pos_in_world)
+                .norm()
+                .min((q - p.goal.pos_in_world).norm());
+            let required = if near < 0.5 { 0.1569 } else { need };
+            let d = p.scene.point_distance(&q, need + 0.01);
+            assert!(
+                d >= required - 1e-3,
+                "the corridor passes {q:?} at {d:.4} m"
+            );
+        }
+    }
+}
