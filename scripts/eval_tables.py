@@ -512,41 +512,79 @@ def table_improve(data):
     return out + ([""] + notes if notes else [])
 
 
+# The narrow-passage families (scripts/make_door_problems.py and
+# make_bugtrap_problems.py): label, data directory under docs/evaluation/,
+# and issue 27's goal: the median under this (s, or None), no run over this
+# (s, or None); every family must also solve every run.
+PASSAGE_FAMILIES = [
+    ("doors, sphere (assets/bench/doors)", "doors", 0.1, 1.0),
+    ("doors, box airframes (assets/bench/doors-box)", "doors-box", 0.3, 2.0),
+    ("doors 5 cm wider, sphere (assets/bench/doors-5cm)", "doors-5cm", None, None),
+    ("windows, sphere (assets/bench/windows)", "windows", 0.3, 2.0),
+    ("windows, box airframes (assets/bench/windows-box)", "windows-box", 0.3, 2.0),
+    ("bugtrap shells, sphere (assets/bench/bugtraps)", "bugtraps", None, 10.0),
+]
+
+
+def global_share(r):
+    """The share of a run's time in the global search (pool generation,
+    graph and passage analysis), or None without timings."""
+    parts = {}
+    for kv in (r.get("timings") or "").split(";"):
+        if "=" in kv:
+            k, v = kv.split("=", 1)
+            parts[k] = float(v)
+    total = parts.get("total", 0.0)
+    if total <= 0:
+        return None
+    return sum(parts.get(k, 0.0) for k in ("generation", "graph", "passage")) / total
+
+
 def table_doors(data):
-    """The door problems (scripts/make_door_problems.py), one row per
-    family: the sphere's (doors/) and the box airframes' (doors-box/, when
-    its data is there): the distribution of the time to a certified plan
-    over every problem and seed, against issue 19's goals (median under
-    0.5 s, no run over 5 s)."""
-    families = [("sphere (assets/bench/doors)", data)]
-    box = data.parent.parent / "doors-box" / "results.csv"
-    if box.is_file():
-        families.append(("box airframes (assets/bench/doors-box)", box))
+    """The narrow-passage families, one row per family whose data is there
+    (doors/ always): the distribution of the time to a certified plan over
+    every problem and seed, the median share of the global search, and
+    issue 27's goal for the family."""
     out = [
         "| family | problems | runs | success | p10 / median / p90 time to a certified plan | worst "
-        "| runs over 5 s or failed | median SQP iterations per local search |",
-        "|---|---|---|---|---|---|---|---|",
+        "| global search share (median) | goal | runs that miss it | median SQP iterations per local search |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     notes = []
-    for name, path in families:
+    for name, folder, goal_median, goal_max in PASSAGE_FAMILIES:
+        path = data.parent.parent / folder / "results.csv"
+        if folder != "doors" and not path.is_file():
+            continue
         rows = [r for r in read_rows(path) if r["planner"] == "global-local"]
         t = times(rows)
-        slow = [r for r in rows if r["ok"] and solved_at(r) is not None and solved_at(r) > 5]
         failed = [r for r in rows if not r["ok"]]
+        slow = [] if goal_max is None else [r for r in rows if r["ok"] and solved_at(r) > goal_max]
+        shares = sorted(x for x in map(global_share, rows) if x is not None)
         its = iterations(rows)
         problems = len({r["problem"] for r in rows})
         q = lambda x: DASH if not t else secs(quantile(t, x))
+        goal = ["all solved"]
+        if goal_median is not None:
+            goal.append(f"median < {goal_median:g} s")
+        if goal_max is not None:
+            goal.append(f"none over {goal_max:g} s")
         out.append(
             f"| {name} | {problems} | {len(rows)} | {len(t)}/{len(rows)} | {q(0.1)} / {q(0.5)} / {q(0.9)} s "
-            f"| {DASH if not t else secs(t[-1]) + ' s'} | {len(slow) + len(failed)} "
+            f"| {DASH if not t else secs(t[-1]) + ' s'} "
+            f"| {DASH if not shares else f'{100 * quantile(shares, 0.5):.0f}%'} "
+            f"| {', '.join(goal)} | {len(slow) + len(failed)} "
             f"| {DASH if not its else f'{median(its):.0f}'} |"
         )
-        if t:
-            m = quantile(t, 0.5)
-            notes.append(f"- *Goals, {name.split(' (')[0]}* (median under 0.5 s, no run over 5 s): median "
-                         f"{secs(m)} s ({'meets' if m < 0.5 else 'misses'} it), {len(slow) + len(failed)} "
-                         f"runs over 5 s or failed.")
-    return out + ([""] + notes if notes else [])
+        m = quantile(t, 0.5) if t else None
+        met = not failed and not slow and (goal_median is None or (m is not None and m < goal_median))
+        detail = f"{len(t)}/{len(rows)} solved"
+        if goal_median is not None and m is not None:
+            detail += f", median {secs(m)} s"
+        if goal_max is not None:
+            detail += f", {len(slow)} solved runs over {goal_max:g} s"
+        notes.append(f"- *Goal, {name.split(' (')[0]}* ({', '.join(goal)}): {detail}: "
+                     f"{'met' if met else 'missed'}.")
+    return out + [""] + notes
 
 
 UNITS = [("velocity", "m/s"), ("speed", "m/s"), ("rate", "rad/s"), ("tilt", "rad")]

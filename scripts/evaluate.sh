@@ -15,10 +15,11 @@
 #              30 s, 2 threads                     -> docs/evaluation/dynobench/
 #   improve    global-local with improve=true on the dynobench problems,
 #              10 seeds, 10 s, 2 threads           -> docs/evaluation/improve/
-#   doors      global-local on assets/bench/doors/*.toml and
-#              assets/bench/doors-box/*.toml (made by
-#              scripts/make_door_problems.py, --body box), 10 seeds, 20 s,
-#              2 threads         -> docs/evaluation/doors/, doors-box/
+#   doors      global-local on the narrow-passage families of
+#              assets/bench/: doors, doors-box, doors-5cm, windows,
+#              windows-box (scripts/make_door_problems.py) and bugtraps
+#              (scripts/make_bugtrap_problems.py), 10 seeds, 20 s,
+#              2 threads               -> docs/evaluation/FAMILY/
 #   limits     scripts/limit-peaks.sh 10           -> docs/evaluation/limits/
 #   overshoot  quadplan-cli bench overshoot, 3 seeds -> docs/evaluation/overshoot/
 #   maps       quadplan-map-bench, seeds 0..2      -> docs/evaluation/maps/
@@ -223,13 +224,12 @@ bench_improve() {
 }
 
 bench_doors() {
-  local w="$1" s="$2"
-  "$cli" bench assets/bench/doors/*.toml --planners global-local --seeds "$s" \
-    --threads 2 --time-limit 20 --out "$w/bench"
-  keep_bench "$w/bench" doors without-plots
-  "$cli" bench assets/bench/doors-box/*.toml --planners global-local --seeds "$s" \
-    --threads 2 --time-limit 20 --out "$w/bench-box"
-  keep_bench "$w/bench-box" doors-box without-plots
+  local w="$1" s="$2" family
+  for family in doors doors-box doors-5cm windows windows-box bugtraps; do
+    "$cli" bench assets/bench/"$family"/*.toml --planners global-local --seeds "$s" \
+      --threads 2 --time-limit 20 --out "$w/$family"
+    keep_bench "$w/$family" "$family" without-plots
+  done
 }
 
 bench_limits() {
