@@ -47,10 +47,11 @@ pub const ENDPOINT_RAMP_SLOPE: f64 = 0.5;
 /// Smoothing length of the ramp at an endpoint, m.
 pub const RAMP_SMOOTHING: f64 = 0.01;
 
-/// The endpoint ramp at distance `dist` from an endpoint (see the module
-/// docs), and `sqrt(dist² + ε²)`, the root its gradient divides by.
-fn ramp(dist: f64) -> (f64, f64) {
-    let root = (dist * dist + RAMP_SMOOTHING * RAMP_SMOOTHING).sqrt();
+/// The endpoint ramp at squared distance `dist_sq` from an endpoint (see
+/// the module docs), and `sqrt(dist² + ε²)`, the root its gradient divides
+/// by.
+fn ramp(dist_sq: f64) -> (f64, f64) {
+    let root = (dist_sq + RAMP_SMOOTHING * RAMP_SMOOTHING).sqrt();
     (ENDPOINT_RAMP_SLOPE * (root - RAMP_SMOOTHING), root)
 }
 
@@ -86,7 +87,7 @@ impl ClearanceRule {
         let mut best = (self.margin, Vec3::zeros());
         for e in &self.endpoints {
             let d = p - e;
-            let (value, root) = ramp(d.norm());
+            let (value, root) = ramp(d.norm_squared());
             if value < best.0 {
                 best = (value, d * (ENDPOINT_RAMP_SLOPE / root));
             }
@@ -101,7 +102,7 @@ impl ClearanceRule {
     pub fn required_within(&self, p: &Vec3, r: f64) -> f64 {
         self.endpoints
             .iter()
-            .map(|e| ramp(((p - e).norm() - r).max(0.0)).0)
+            .map(|e| ramp(((p - e).norm() - r).max(0.0).powi(2)).0)
             .fold(self.margin, f64::min)
     }
 
