@@ -157,7 +157,7 @@ fn plan_answers_start_equal_to_goal_with_exit_0_and_an_enclosed_goal_with_exit_1
     assert!(
         e.contains(
             "Infeasible: no plan: no path for the grown body: it needs 0.100 m of clearance"
-        ),
+        ) && e.contains("every way from the start to the goal passes a place with at most 0.095 m"),
         "{e}"
     );
 }

@@ -328,4 +328,41 @@ mod tests {
         }
         assert!(g[2].abs() > 0.05, "yaw moves the corner: {g:?}");
     }
+
+    #[test]
+    fn required_within_a_ball_is_the_least_required_clearance_in_it() {
+        // The ramp starts at the start (the goal is far from every ball
+        // here). The bound is below every point of the ball (the passage
+        // analysis's proof rests on it), reached at the ball's point
+        // nearest the start, and the margin far from both endpoints.
+        let (start, goal) = (Vec3::new(0.5, 0.5, 1.0), Vec3::new(3.0, 1.0, 1.0));
+        let rule = ClearanceRule::new(&problem(start, goal), 0.05);
+        let mut seed = 7u64;
+        let mut unit = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let c = start + Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * 0.6;
+            let r = unit() * 0.1;
+            let lo = rule.required_within(&c, r);
+            for _ in 0..20 {
+                let d = Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5);
+                let q = c + d * (r * unit() / d.norm().max(1e-9));
+                assert!(
+                    lo <= rule.required(&q) + 1e-12,
+                    "{c:?} r {r}: {lo} above {q:?}"
+                );
+            }
+            let nearest = if (c - start).norm() > r {
+                c - (c - start) * (r / (c - start).norm())
+            } else {
+                start
+            };
+            assert!((lo - rule.required(&nearest)).abs() < 1e-9);
+        }
+        assert_eq!(rule.required_within(&Vec3::new(1.5, 2.0, 2.5), 0.1), 0.05);
+    }
 }

@@ -542,6 +542,72 @@ impl<'a> Grid<'a> {
     fn evaluated(&self) -> usize {
         self.cells.len()
     }
+
+    /// The leaves to split this round: the two cells of a `broken`
+    /// corridor step (a step that crosses a wall between two coarse cells),
+    /// else the undecided cells of the widest `way`; and the undecided
+    /// cells of the start's `region` within `max(2·need, 8·side)` of each.
+    /// Undecided: an open cell, or (`strict`) a good one too coarse to be
+    /// sure to join its good neighbours (its clearance below its
+    /// half-diagonal).
+    fn to_refine(
+        &self,
+        way: &[u32],
+        broken: Option<[u32; 2]>,
+        region: &[u32],
+        strict: bool,
+        near: &mut Vec<u32>,
+    ) -> Vec<u32> {
+        let splits = |c: &Cell| c.depth < self.max_depth && c.child == 0;
+        let can_split = |c: &Cell| {
+            (c.kind == Kind::Open
+                || strict
+                    && c.kind == Kind::Good
+                    && c.clear < 0.5 * self.side(c.depth) * 3f64.sqrt())
+                && splits(c)
+        };
+        let targets: Vec<u32> = match broken {
+            Some(cells) => cells
+                .into_iter()
+                .filter(|&i| {
+                    let c = &self.cells[i as usize];
+                    splits(c) && c.kind != Kind::Blocked
+                })
+                .collect(),
+            None => way
+                .iter()
+                .copied()
+                .filter(|&i| can_split(&self.cells[i as usize]))
+                .collect(),
+        };
+        let mut refine = vec![false; self.cells.len()];
+        let mut in_region = vec![false; self.cells.len()];
+        for &i in region {
+            in_region[i as usize] = true;
+        }
+        let mut chosen = Vec::new();
+        for &i in &targets {
+            if !refine[i as usize] {
+                refine[i as usize] = true;
+                chosen.push(i);
+            }
+        }
+        let rho_of = |c: &Cell| (2.0 * self.need.full()).max(8.0 * self.side(c.depth));
+        for i in targets {
+            let c = self.cells[i as usize];
+            self.near(&self.centre(&c.lo, c.depth), rho_of(&c), near);
+            for &j in near.iter() {
+                if !refine[j as usize]
+                    && in_region[j as usize]
+                    && can_split(&self.cells[j as usize])
+                {
+                    refine[j as usize] = true;
+                    chosen.push(j);
+                }
+            }
+        }
+        chosen
+    }
 }
 
 /// The chain of leaves from `from` to `to` that a search's `parent` links
@@ -634,63 +700,8 @@ pub fn analyse(
         let Some((_, way)) = grid.widest(s, g, open, |c| c.slack) else {
             return unknown();
         };
-        let mut refine = vec![false; grid.cells.len()];
-        let mut chosen = Vec::new();
-        let in_region = {
-            let mut m = vec![false; grid.cells.len()];
-            for &i in &region {
-                m[i as usize] = true;
-            }
-            m
-        };
-        // Undecided: an open cell, or (strict) a good one too coarse to be
-        // sure to join its good neighbours (its clearance below its
-        // half-diagonal).
-        let can_split = |c: &Cell| {
-            (c.kind == Kind::Open
-                || strict
-                    && c.kind == Kind::Good
-                    && c.clear < 0.5 * grid.side(c.depth) * 3f64.sqrt())
-                && c.depth < grid.max_depth
-                && c.child == 0
-        };
-        // A corridor whose step crosses a wall between two coarse cells:
-        // refine those cells first.
         let was_broken = broken.is_some();
-        let targets: Vec<u32> = match broken {
-            Some(cells) => cells
-                .into_iter()
-                .filter(|&i| {
-                    let c = &grid.cells[i as usize];
-                    c.child == 0 && c.depth < grid.max_depth && c.kind != Kind::Blocked
-                })
-                .collect(),
-            None => way
-                .iter()
-                .copied()
-                .filter(|&i| can_split(&grid.cells[i as usize]))
-                .collect(),
-        };
-        for &i in &targets {
-            if !refine[i as usize] {
-                refine[i as usize] = true;
-                chosen.push(i);
-            }
-        }
-        for i in targets {
-            let c = grid.cells[i as usize];
-            let rho = (2.0 * need.full()).max(8.0 * grid.side(c.depth));
-            grid.near(&grid.centre(&c.lo, c.depth), rho, &mut near);
-            for &j in &near {
-                if !refine[j as usize]
-                    && in_region[j as usize]
-                    && can_split(&grid.cells[j as usize])
-                {
-                    refine[j as usize] = true;
-                    chosen.push(j);
-                }
-            }
-        }
+        let chosen = grid.to_refine(&way, broken, &region, strict, &mut near);
         if chosen.is_empty()
             || grid.evaluated() + 8 * chosen.len() > limits.max_cells
             || stop.should_stop()
