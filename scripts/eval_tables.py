@@ -529,15 +529,10 @@ PASSAGE_FAMILIES = [
 def global_share(r):
     """The share of a run's time in the global search (pool generation,
     graph and passage analysis), or None without timings."""
-    parts = {}
-    for kv in (r.get("timings") or "").split(";"):
-        if "=" in kv:
-            k, v = kv.split("=", 1)
-            parts[k] = float(v)
-    total = parts.get("total", 0.0)
+    total = timing(r, "total") or 0.0
     if total <= 0:
         return None
-    return sum(parts.get(k, 0.0) for k in ("generation", "graph", "passage")) / total
+    return sum(timing(r, k) or 0.0 for k in ("generation", "graph", "passage")) / total
 
 
 def table_doors(data):
@@ -584,7 +579,27 @@ def table_doors(data):
             detail += f", {len(slow)} solved runs over {goal_max:g} s"
         notes.append(f"- *Goal, {name.split(' (')[0]}* ({', '.join(goal)}): {detail}: "
                      f"{'met' if met else 'missed'}.")
+        passage = [p for p in map(lambda r: timing(r, "passage"), rows) if p is not None]
+        hard = [r for r in rows if not r["ok"] or solved_at(r) > 2]
+        where = ""
+        if hard:
+            total = sum(timing(r, "total") or 0.0 for r in hard)
+            qp = sum(timing(r, "qp") or 0.0 for r in hard)
+            where = (f"; QP time is {100 * qp / total:.0f}% of the time of its {len(hard)} runs "
+                     f"slower than 2 s or failed" if total > 0 else "")
+        if passage:
+            detail = f"the passage analysis at most {secs(max(passage))} s"
+            notes.append(f"- *Where the time goes, {name.split(' (')[0]}:* {detail}{where}.")
     return out + [""] + notes
+
+
+def timing(r, key):
+    """One entry of a row's `timings` (s), or None."""
+    for kv in (r.get("timings") or "").split(";"):
+        k, _, v = kv.partition("=")
+        if k == key:
+            return float(v)
+    return None
 
 
 UNITS = [("velocity", "m/s"), ("speed", "m/s"), ("rate", "rad/s"), ("tilt", "rad")]

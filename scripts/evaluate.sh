@@ -32,7 +32,7 @@
 #                  look, stamped as such in its table
 #   --tables-only  run no bench: re-make the tables from the data already
 #                  under docs/evaluation/
-# A full run takes about 45 minutes on a 2-core machine (docs/evaluation.md,
+# A full run takes about 80 minutes on a 2-core machine (docs/evaluation.md,
 # "How it was made"). The OMPL peer needs Debian's libompl-dev, cmake and
 # g++ (peers/ompl/README.md); it is built in target/ompl-peer.
 set -euo pipefail
