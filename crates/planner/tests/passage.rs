@@ -281,16 +281,12 @@ fn the_proof_never_calls_a_room_infeasible_where_a_brute_force_search_finds_a_pa
                 corridors += 1;
                 // Every move of the corridor keeps the ball clear (sampled
                 // every 5 mm) and its centre inside the bounds.
-                for w in points.windows(2) {
-                    let n = ((w[1] - w[0]).norm() / 0.005).ceil().max(1.0) as usize;
-                    for k in 0..=n {
-                        let q = w[0] + (w[1] - w[0]) * (k as f64 / n as f64);
-                        let d = p.scene.point_distance(&q, r + 0.01);
-                        assert!(
-                            d >= r - 1e-3 && p.bounds.contains(&q),
-                            "case {case}: the corridor passes {q:?} at {d:.4} m (r = {r:.3})"
-                        );
-                    }
+                for q in samples(&points) {
+                    let d = p.scene.point_distance(&q, r + 0.01);
+                    assert!(
+                        d >= r - 1e-3 && p.bounds.contains(&q),
+                        "case {case}: the corridor passes {q:?} at {d:.4} m (r = {r:.3})"
+                    );
                 }
             }
             Passage::Unknown { .. } => {}
@@ -378,20 +374,28 @@ fn a_corridor_through_three_windows_in_thin_walls_keeps_the_ball_clear_at_every_
         panic!("no corridor through window-7");
     };
     let need = 0.1569 + 0.05;
-    for w in points.windows(2) {
-        let n = ((w[1] - w[0]).norm() / 0.005).ceil().max(1.0) as usize;
-        for k in 0..=n {
-            let q = w[0] + (w[1] - w[0]) * (k as f64 / n as f64);
-            // Within 0.5 m of an endpoint the margin ramps down.
-            let near = (q - p.start.pos_in_world)
-                .norm()
-                .min((q - p.goal.pos_in_world).norm());
-            let required = if near < 0.5 { 0.1569 } else { need };
-            let d = p.scene.point_distance(&q, need + 0.01);
-            assert!(
-                d >= required - 1e-3,
-                "the corridor passes {q:?} at {d:.4} m"
-            );
-        }
+    for q in samples(&points) {
+        // Within 0.5 m of an endpoint the margin ramps down.
+        let near = (q - p.start.pos_in_world)
+            .norm()
+            .min((q - p.goal.pos_in_world).norm());
+        let required = if near < 0.5 { 0.1569 } else { need };
+        let d = p.scene.point_distance(&q, need + 0.01);
+        assert!(
+            d >= required - 1e-3,
+            "the corridor passes {q:?} at {d:.4} m"
+        );
     }
+}
+
+/// Points along a corridor's straight moves, every 5 mm or closer, both
+/// ends of each move included.
+fn samples(points: &[Vec3]) -> Vec<Vec3> {
+    points
+        .windows(2)
+        .flat_map(|w| {
+            let n = ((w[1] - w[0]).norm() / 0.005).ceil().max(1.0) as usize;
+            (0..=n).map(move |k| w[0] + (w[1] - w[0]) * (k as f64 / n as f64))
+        })
+        .collect()
 }
