@@ -781,3 +781,210 @@ fn no_crate_has_a_module_cycle() {
     }
     assert!(found.is_empty(), "module cycles:\n{}", found.join("\n"));
 }
+
+// ---------------------------------------------------------------------------
+// Every crate to the same rules (ARCHITECTURE.md): each published crate
+// carries both licence files and a README, states its licence, README and
+// description in its manifest and warns on missing docs; a library returns
+// its own error types, so `anyhow` is a dependency of applications only;
+// and no crate declares a dependency its code never names.
+
+/// The workspace's members, as the root manifest lists them: (directory,
+/// parsed manifest).
+fn members() -> Vec<(PathBuf, toml::Table)> {
+    let root: toml::Table = std::fs::read_to_string(repo().join("Cargo.toml"))
+        .expect("the root manifest")
+        .parse()
+        .expect("the root manifest parses");
+    root["workspace"]["members"]
+        .as_array()
+        .expect("members")
+        .iter()
+        .map(|m| {
+            let dir = repo().join(m.as_str().expect("a member path"));
+            let manifest = std::fs::read_to_string(dir.join("Cargo.toml"))
+                .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+                .parse()
+                .unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+            (dir, manifest)
+        })
+        .collect()
+}
+
+/// The breaches of the crate rules by the member in `dir`.
+fn crate_rule_breaches(dir: &Path, manifest: &toml::Table) -> Vec<String> {
+    let package = manifest["package"].as_table().expect("[package]");
+    if package.get("publish").and_then(toml::Value::as_bool) == Some(false) {
+        return Vec::new(); // the workspace-level tests: never published
+    }
+    let name = package["name"].as_str().expect("a name");
+    let mut out = Vec::new();
+    for file in ["LICENSE-MIT", "LICENSE-APACHE", "README.md"] {
+        if !dir.join(file).is_file() {
+            out.push(format!("{name}: no {file}"));
+        }
+    }
+    for key in ["description", "license", "readme"] {
+        if !package.contains_key(key) {
+            out.push(format!("{name}: the manifest has no `{key}`"));
+        }
+    }
+    let lib = dir.join("src/lib.rs");
+    if lib.is_file() {
+        let text = std::fs::read_to_string(&lib).expect("readable source");
+        if !text.contains("#![warn(missing_docs)]") && !text.contains("#![deny(missing_docs)]") {
+            out.push(format!("{name}: src/lib.rs does not warn on missing docs"));
+        }
+        let deps = manifest.get("dependencies").and_then(toml::Value::as_table);
+        if deps.is_some_and(|d| d.contains_key("anyhow")) {
+            out.push(format!(
+                "{name}: a library depends on anyhow (return the crate's own error type)"
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn every_published_crate_keeps_the_crate_rules() {
+    let mut breaches = Vec::new();
+    for (dir, manifest) in members() {
+        breaches.extend(crate_rule_breaches(&dir, &manifest));
+    }
+    assert!(breaches.is_empty(), "{}", breaches.join("\n"));
+}
+
+#[test]
+fn the_crate_rules_catch_a_library_on_anyhow_without_docs_or_licences() {
+    let dir = std::env::temp_dir().join(format!("quadplan-crate-rules-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("src")).unwrap();
+    std::fs::write(dir.join("src/lib.rs"), "//! A library.\npub fn f() {}\n").unwrap();
+    std::fs::write(dir.join("README.md"), "# x\n").unwrap();
+    let manifest: toml::Table =
+        "[package]\nname = \"x\"\ndescription = \"x\"\n\n[dependencies]\nanyhow = \"1\"\n"
+            .parse()
+            .unwrap();
+    let breaches = crate_rule_breaches(&dir, &manifest);
+    std::fs::remove_dir_all(&dir).unwrap();
+    for expected in [
+        "x: no LICENSE-MIT",
+        "x: no LICENSE-APACHE",
+        "x: the manifest has no `license`",
+        "x: the manifest has no `readme`",
+        "x: src/lib.rs does not warn on missing docs",
+        "x: a library depends on anyhow (return the crate's own error type)",
+    ] {
+        assert!(
+            breaches.iter().any(|b| b == expected),
+            "{expected}: {breaches:?}"
+        );
+    }
+    assert_eq!(breaches.len(), 6, "{breaches:?}");
+}
+
+/// The dependencies a manifest declares that its code never names, each as
+/// "crate: [section] dependency". `[dependencies]` are looked for in the
+/// crate's sources, build script, examples, benches and tests (a crate may
+/// use them anywhere); dev-dependencies in the tests, benches, examples and
+/// `src/` (unit tests); `[target.'cfg(..)'.…]` tables alike. A dependency is
+/// named when its code says `dep::`, `use dep` or `dep!`.
+fn unused_dependencies(dir: &Path, manifest: &toml::Table) -> Vec<String> {
+    let name = manifest["package"]["name"].as_str().expect("a name");
+    let mut code = String::new();
+    let mut files = Vec::new();
+    for sub in ["src", "tests", "benches", "examples", "bin", "fuzz"] {
+        if dir.join(sub).is_dir() {
+            rust_files(&dir.join(sub), &mut files);
+        }
+    }
+    // The workspace-level tests keep their sources in the crate's root.
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.extension().is_some_and(|x| x == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    for f in files {
+        code.push_str(&strip_comments_and_literals(
+            &std::fs::read_to_string(&f).expect("readable source"),
+        ));
+        code.push('\n');
+    }
+    let mut tables: Vec<(String, &toml::Table)> = Vec::new();
+    for section in ["dependencies", "dev-dependencies", "build-dependencies"] {
+        if let Some(t) = manifest.get(section).and_then(toml::Value::as_table) {
+            tables.push((section.to_string(), t));
+        }
+    }
+    if let Some(targets) = manifest.get("target").and_then(toml::Value::as_table) {
+        for (cfg, t) in targets {
+            for section in ["dependencies", "dev-dependencies"] {
+                if let Some(t) = t.get(section).and_then(toml::Value::as_table) {
+                    tables.push((format!("target.{cfg}.{section}"), t));
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (section, table) in tables {
+        for dep in table.keys() {
+            // Code names a dependency by its key (a renamed package too).
+            let krate = dep.replace('-', "_");
+            let named = [
+                format!("{krate}::"),
+                format!("use {krate}"),
+                format!("{krate}!"),
+            ]
+            .iter()
+            .any(|needle| {
+                code.match_indices(needle.as_str()).any(|(i, _)| {
+                    // Not the tail of a longer name (`my_serde::`).
+                    !code[..i]
+                        .chars()
+                        .next_back()
+                        .is_some_and(|c| c.is_alphanumeric() || c == '_')
+                })
+            });
+            if !named {
+                out.push(format!("{name}: [{section}] {dep}"));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn no_crate_declares_a_dependency_it_never_uses() {
+    let mut unused = Vec::new();
+    for (dir, manifest) in members() {
+        unused.extend(unused_dependencies(&dir, &manifest));
+    }
+    assert!(
+        unused.is_empty(),
+        "declared, never named:\n{}",
+        unused.join("\n")
+    );
+}
+
+#[test]
+fn the_dependency_check_finds_a_dependency_no_code_names() {
+    let dir = std::env::temp_dir().join(format!("quadplan-unused-deps-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("src")).unwrap();
+    std::fs::write(
+        dir.join("src/lib.rs"),
+        "//! Uses serde.\nuse serde::Serialize;\n// my_rayon::join\nfn f() { let s = \"toml::\"; }\n",
+    )
+    .unwrap();
+    let manifest: toml::Table =
+        "[package]\nname = \"x\"\n[dependencies]\nserde = \"1\"\nrayon = \"1\"\ntoml = \"1\"\n"
+            .parse()
+            .unwrap();
+    let unused = unused_dependencies(&dir, &manifest);
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(
+        unused,
+        ["x: [dependencies] rayon", "x: [dependencies] toml"]
+    );
+}

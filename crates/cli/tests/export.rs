@@ -858,3 +858,32 @@ fn dynobench_refuses_a_problem_not_from_dynobench_and_bad_plans_are_named() {
         );
     }
 }
+
+/// The formats `export` takes are the export crate's, named and described
+/// as `quadplan_export::Format` declares them: a format added there reaches
+/// the command line with nothing else to change.
+#[test]
+fn export_offers_every_format_the_export_crate_declares() {
+    let help = cli(&["export", "--help"]);
+    assert!(help.status.success());
+    let help = text(&help.stdout);
+    for f in quadplan_export::Format::ALL {
+        assert!(
+            help.contains(f.name()) && help.contains(f.description()),
+            "`export --help` lacks {} ({}):\n{help}",
+            f.name(),
+            f.description()
+        );
+    }
+    let wrong = cli(&["export", "kml", "plan.json", "problem.toml", "--out", "x"]);
+    assert_eq!(wrong.status.code(), Some(2));
+    let err = text(&wrong.stderr);
+    let names: Vec<&str> = quadplan_export::Format::ALL
+        .iter()
+        .map(|f| f.name())
+        .collect();
+    assert!(
+        err.contains("invalid value 'kml'") && err.contains(&names.join(", ")),
+        "{err}"
+    );
+}

@@ -16,7 +16,7 @@
 //! radians; the world frame is ENU, as Crazyflie's.
 
 use super::flight::{self, FlightSample, Tail};
-use anyhow::{Result, anyhow};
+use crate::error::{ExportError, Result};
 use nalgebra::{DMatrix, DVector};
 use quadplan_core::{Plan, Problem, Simulator};
 use std::fmt::Write as _;
@@ -210,7 +210,9 @@ pub struct Fit {
 pub fn fit(problem: &Problem, sim: &dyn Simulator, plan: &Plan) -> Result<Fit> {
     let samples = flight::sample(problem, sim, plan, 1.0 / RATE_HZ, Tail::End)?;
     if samples.len() < 2 {
-        return Err(anyhow!("the plan has no duration to fly"));
+        return Err(ExportError::NothingToFly(
+            "the plan has no duration to fly".into(),
+        ));
     }
     let track = track(problem, &samples);
     let last = samples.len() - 1;
@@ -246,12 +248,10 @@ pub fn fit(problem: &Problem, sim: &dyn Simulator, plan: &Plan) -> Result<Fit> {
         }
         let (piece, dev) = best;
         if !fits(dev) {
-            return Err(anyhow!(
+            return Err(ExportError::Unsupported(format!(
                 "no polynomial fits the flight between two samples at {} s (deviation {} m, {} rad)",
-                track.times[i],
-                dev.0,
-                dev.1
-            ));
+                track.times[i], dev.0, dev.1
+            )));
         }
         if dev.0 > position.0 {
             position = (dev.0, dev.2);
@@ -262,7 +262,7 @@ pub fn fit(problem: &Problem, sim: &dyn Simulator, plan: &Plan) -> Result<Fit> {
     }
     let total = track.times[last];
     if pieces.len() > MAX_PIECES {
-        return Err(anyhow!(
+        return Err(ExportError::Unsupported(format!(
             "the flight ({total:.2} s) needs {} pieces of 7th-order polynomials to stay within {} m \
              and {} rad at {RATE_HZ} Hz; the Crazyflie's 4 KB trajectory memory holds {MAX_PIECES} \
              (132 bytes a piece). Fly it as {} shorter plans (split at the joins of its segments), \
@@ -271,7 +271,7 @@ pub fn fit(problem: &Problem, sim: &dyn Simulator, plan: &Plan) -> Result<Fit> {
             POSITION_TOL,
             YAW_TOL,
             pieces.len().div_ceil(MAX_PIECES)
-        ));
+        )));
     }
     Ok(Fit {
         pieces,

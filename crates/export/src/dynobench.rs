@@ -23,7 +23,7 @@
 use super::flight::{self, Tail};
 pub mod import;
 
-use anyhow::{Result, anyhow};
+use crate::error::{ExportError, Result};
 use import::Quad3dModel;
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 use quadplan_core::math::world_from_body;
@@ -374,7 +374,9 @@ pub fn export(
     let dt = model.dt;
     let samples = flight::sample(problem, sim, plan, dt, Tail::Hover)?;
     if samples.len() < 2 {
-        return Err(anyhow!("the plan is shorter than one dynobench step"));
+        return Err(ExportError::NothingToFly(
+            "the plan is shorter than one dynobench step".into(),
+        ));
     }
     let hover = problem.quadrotor.hover_actuator();
     let mut states: Vec<[f64; 13]> = samples.iter().map(|s| their_state(&s.state)).collect();

@@ -2,7 +2,7 @@
 //! from its own start state (as `check` does), sampled on one grid of the
 //! plan's time.
 
-use anyhow::{Result, anyhow};
+use crate::error::{ExportError, Result};
 use quadplan_core::math::world_from_body;
 use quadplan_core::{Actuators, Plan, Problem, Segment, Simulator, State};
 
@@ -47,8 +47,10 @@ pub fn sample(
     if tail == Tail::Hover {
         let last = segments
             .last()
-            .ok_or_else(|| anyhow!("the plan has no segments"))?;
-        let end = sim.end_state(quad, last).map_err(|e| anyhow!("{e}"))?;
+            .ok_or_else(|| ExportError::NothingToFly("the plan has no segments".into()))?;
+        let end = sim
+            .end_state(quad, last)
+            .map_err(|e| ExportError::Simulation(e.to_string()))?;
         let n = (total / step_secs - SAME_TIME).ceil().max(0.0);
         let extra = n * step_secs - total;
         if extra > SAME_TIME {
@@ -72,7 +74,9 @@ pub fn sample(
             // No grid point inside this segment (it is shorter than a step);
             // the plan's end is still a sample.
             if last && tail == Tail::End {
-                let end = sim.end_state(quad, seg).map_err(|e| anyhow!("{e}"))?;
+                let end = sim
+                    .end_state(quad, seg)
+                    .map_err(|e| ExportError::Simulation(e.to_string()))?;
                 push(&mut out, t0 + seg.duration, end, seg.actuators);
             }
             t0 += seg.duration;
@@ -83,7 +87,8 @@ pub fn sample(
                 duration: offset,
                 ..*seg
             };
-            sim.end_state(quad, &head).map_err(|e| anyhow!("{e}"))?
+            sim.end_state(quad, &head)
+                .map_err(|e| ExportError::Simulation(e.to_string()))?
         } else {
             seg.start
         };
@@ -110,9 +115,11 @@ pub fn sample(
             }
             push(&mut out, t0 + offset + local, s.state, seg.actuators);
         })
-        .map_err(|e| anyhow!("segment {i}: {e}"))?;
+        .map_err(|e| ExportError::Simulation(format!("segment {i}: {e}")))?;
         if let Some(t) = failed {
-            return Err(anyhow!("segment {i}: the state is not finite at {t} s"));
+            return Err(ExportError::Simulation(format!(
+                "segment {i}: the state is not finite at {t} s"
+            )));
         }
         t0 += seg.duration;
     }

@@ -10,7 +10,7 @@
 //!
 //! ```no_run
 //! use quadplan_export::{Format, Options, export};
-//! # fn run(problem: &quadplan_core::Problem, sim: &dyn quadplan_core::Simulator, plan: &quadplan_core::Plan) -> anyhow::Result<()> {
+//! # fn run(problem: &quadplan_core::Problem, sim: &dyn quadplan_core::Simulator, plan: &quadplan_core::Plan) -> Result<(), Box<dyn std::error::Error>> {
 //! let out = export(Format::Px4, problem, sim, plan, &Options::default())?;
 //! std::fs::write("flight.csv", &out.bytes)?;
 //! for line in &out.report {
@@ -19,13 +19,16 @@
 //! # Ok(()) }
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod crazyflie;
 pub mod dynobench;
+mod error;
 pub mod flight;
 pub mod mcap;
 pub mod px4;
 
-use anyhow::{Result, anyhow};
+pub use error::{ExportError, Result};
 use quadplan_core::{Plan, Problem, Simulator};
 
 /// The formats a plan exports to.
@@ -60,13 +63,29 @@ impl Format {
         }
     }
 
-    /// The file name extension, without the dot.
-    pub fn extension(self) -> &'static str {
+    /// What the format is, in a line (`quadplan-cli export --help`).
+    pub fn description(self) -> &'static str {
         match self {
-            Format::Crazyflie | Format::Px4 => "csv",
-            Format::Mcap => "mcap",
-            Format::Dynobench => "yaml",
+            Format::Crazyflie => "Crazyflie piecewise 7th-order polynomials (Crazyswarm CSV)",
+            Format::Px4 => "PX4 TrajectorySetpoint rows at 50 Hz, local NED (CSV)",
+            Format::Mcap => "MCAP for Foxglove and Lichtblick (JSON messages)",
+            Format::Dynobench => "dynobench's result YAML, for problems imported from dynobench",
         }
+    }
+
+    /// The file name extensions a save dialog offers, without the dot; the
+    /// first is the one a file gets.
+    pub fn extensions(self) -> &'static [&'static str] {
+        match self {
+            Format::Crazyflie | Format::Px4 => &["csv"],
+            Format::Mcap => &["mcap"],
+            Format::Dynobench => &["yaml", "yml"],
+        }
+    }
+
+    /// The file name extension a file gets, without the dot.
+    pub fn extension(self) -> &'static str {
+        self.extensions()[0]
     }
 
     /// The name `quadplan-cli export` takes.
@@ -114,7 +133,7 @@ pub fn export(
     options: &Options,
 ) -> Result<Exported> {
     if plan.segments.is_empty() {
-        return Err(anyhow!("the plan has no segments"));
+        return Err(ExportError::NothingToFly("the plan has no segments".into()));
     }
     Ok(match format {
         Format::Crazyflie => {
@@ -154,7 +173,7 @@ pub fn export(
         }
         Format::Dynobench => {
             dynobench::check_problem(problem, &options.model, "the problem")
-                .map_err(|e| anyhow!(e))?;
+                .map_err(ExportError::Unsupported)?;
             let (text, r) = dynobench::export(problem, sim, plan, &options.model)?;
             Exported {
                 bytes: text.into_bytes(),

@@ -15,7 +15,7 @@
 //!   `plan --log` step log, at the step's elapsed time.
 
 use super::flight::{self, Tail};
-use anyhow::Result;
+use crate::error::Result;
 use nalgebra::{Rotation3, UnitQuaternion};
 use quadplan_core::math::world_from_body;
 use quadplan_core::{ObstacleShape, Plan, Problem, Simulator};

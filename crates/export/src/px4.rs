@@ -10,7 +10,7 @@
 //! (the grid's last point is the first at or after the end).
 
 use super::flight::{self, FlightSample, Tail};
-use anyhow::Result;
+use crate::error::Result;
 use quadplan_core::{Plan, Problem, Simulator};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::fmt::Write as _;

@@ -56,17 +56,8 @@ impl FileRequest {
             ),
             Self::OpenPlan | Self::SavePlan => ("Plan (JSON)", &["json"]),
             Self::ExportCsv => ("CSV", &["csv"]),
-            Self::ExportPlan(f) => (f.label(), extension(f)),
+            Self::ExportPlan(f) => (f.label(), f.extensions()),
         }
-    }
-}
-
-/// `f`'s extension as a dialog filter's list.
-fn extension(f: quadplan_export::Format) -> &'static [&'static str] {
-    match f.extension() {
-        "csv" => &["csv"],
-        "mcap" => &["mcap"],
-        _ => &["yaml"],
     }
 }
 

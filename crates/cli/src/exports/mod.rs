@@ -10,27 +10,23 @@ use quadplan_export::{Options, dynobench};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// The formats of `export`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// Crazyflie piecewise 7th-order polynomials (Crazyswarm CSV).
-    Crazyflie,
-    /// PX4 TrajectorySetpoint rows at 50 Hz, local NED (CSV).
-    Px4,
-    /// MCAP for Foxglove and Lichtblick (JSON messages).
-    Mcap,
-    /// dynobench's result YAML, for problems imported from dynobench.
-    Dynobench,
-}
+/// A format of `export` as clap reads it: the names, the help lines and the
+/// order are [`quadplan_export::Format`]'s, the one declaration of the
+/// formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FormatArg(pub quadplan_export::Format);
 
-impl From<Format> for quadplan_export::Format {
-    fn from(f: Format) -> Self {
-        match f {
-            Format::Crazyflie => Self::Crazyflie,
-            Format::Px4 => Self::Px4,
-            Format::Mcap => Self::Mcap,
-            Format::Dynobench => Self::Dynobench,
-        }
+/// [`quadplan_export::Format::ALL`] wrapped for clap.
+static FORMATS: std::sync::LazyLock<Vec<FormatArg>> =
+    std::sync::LazyLock::new(|| quadplan_export::Format::ALL.map(FormatArg).to_vec());
+
+impl clap::ValueEnum for FormatArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &FORMATS
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()).help(self.0.description()))
     }
 }
 
@@ -39,7 +35,7 @@ impl From<Format> for quadplan_export::Format {
 pub struct ExportArgs {
     /// The format.
     #[arg(value_enum)]
-    pub format: Format,
+    pub format: FormatArg,
     /// Plan file (JSON).
     pub plan: PathBuf,
     /// Problem file (TOML).
@@ -111,7 +107,7 @@ pub fn run(registry: &Registry, a: &ExportArgs) -> Result<ExitCode> {
     if let Some(p) = &a.log {
         options.steps = step_log(p)?;
     }
-    let format = a.format.into();
+    let format = a.format.0;
     if format == quadplan_export::Format::Dynobench {
         // Checked here too, to name the problem file in the message.
         dynobench::check_problem(&problem, &options.model, &a.problem.display().to_string())
