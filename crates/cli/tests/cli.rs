@@ -493,7 +493,7 @@ fn the_step_log_of_the_wall_task_holds_every_sqp_iteration_closing_its_gaps() {
         .map_or(0, |i| i + 1);
     let iterations = &steps[start..end];
     // The candidate, the time steps, the Gauss–Newton steps (a handful:
-    // ARCHITECTURE, "The local search").
+    // docs/design.md, "The local search").
     assert!(iterations.len() >= 4, "{} SQP iterations", iterations.len());
     let gap = |e: &quadplan_core::StepEvent| e.violations.as_ref().unwrap().max();
     assert!(
