@@ -40,6 +40,14 @@ use crate::state::State;
 
 pub use crate::scene::CONTACT_TOLERANCE;
 
+/// Whether a plan whose least clearance over its flight is `min_clearance`
+/// (m; negative: penetration) is clear: it may touch an obstacle by at most
+/// [`CONTACT_TOLERANCE`], the resting contact `check` allows. Every
+/// planner's "is the flight clear" is this predicate.
+pub fn is_clear(min_clearance: f64) -> bool {
+    min_clearance >= -CONTACT_TOLERANCE
+}
+
 /// How fast the required clearance rises with distance from an endpoint,
 /// m per m.
 pub const ENDPOINT_RAMP_SLOPE: f64 = 0.5;

@@ -1,36 +1,17 @@
 //! Global search: random short segments around hover, and the graph whose
 //! cheapest path from start to goal is the candidate.
 //!
-//! **State metric.** Nodes are compared by a weighted Euclidean distance
-//! over the 12 state variables with weights [`METRIC_WEIGHTS`]: 1 per metre
-//! of position, 0.3 per radian of attitude, 0.3 per m/s of velocity, 0.1 per
-//! rad/s of body rate. Position dominates because a position gap costs
-//! flight time, while the local search closes attitude and velocity gaps
-//! almost for free; the other weights keep wildly spinning or fast states
-//! from looking near a resting one. The k-d tree holds the scaled states.
+//! Nodes are compared by [`Metric::GLOBAL`]; the k-d tree holds the scaled
+//! states.
 
 use crate::kdtree::{KdTree, Layout};
+use crate::metric::Metric;
 use crate::rng::Rng;
 use quadplan_core::math::Vec3;
 use quadplan_core::{Actuators, ClearanceRule, Problem, Segment, Simulator, State, Termination};
 use rayon::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-
-/// Weights of the state metric (see the module docs).
-pub const METRIC_WEIGHTS: [f64; 12] = [1.0, 1.0, 1.0, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.1, 0.1, 0.1];
-
-/// A state scaled by [`METRIC_WEIGHTS`].
-pub fn scaled(s: &State) -> [f64; 12] {
-    let a = s.to_array();
-    std::array::from_fn(|i| a[i] * METRIC_WEIGHTS[i])
-}
-
-/// The weighted state distance.
-pub fn distance(a: &State, b: &State) -> f64 {
-    let (a, b) = (scaled(a), scaled(b));
-    (0..12).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
-}
 
 /// A generated segment that stayed clear, with its end state.
 #[derive(Clone, Copy, Debug)]
@@ -321,7 +302,7 @@ pub fn righting(
 /// The graph of SPEC step 3: nodes are the start (0), the goal (1) and each
 /// pool segment's start (`2 + 2j`) and end (`3 + 2j`); a segment is a
 /// directed edge of weight 0; other edges join each node to its `k` nearest
-/// neighbours (both ways), weighted by [`distance`].
+/// neighbours (both ways), weighted by [`Metric::GLOBAL`].
 pub struct Graph {
     nodes: Vec<State>,
     /// Adjacency: `(to, weight, is_segment)`.
@@ -346,14 +327,17 @@ impl Graph {
             nodes.push(p.segment.start);
             nodes.push(p.end);
         }
-        let tree = KdTree::from_points(nodes.iter().map(scaled).collect(), Layout::Cycling);
+        let tree = KdTree::from_points(
+            nodes.iter().map(|n| Metric::GLOBAL.scaled(n)).collect(),
+            Layout::Cycling,
+        );
         let neighbours: Vec<Vec<(usize, f64)>> = nodes
             .par_iter()
             .map(|s| {
                 if stop.should_stop() {
                     Vec::new()
                 } else {
-                    tree.k_nearest(&scaled(s), k + 1)
+                    tree.k_nearest(&Metric::GLOBAL.scaled(s), k + 1)
                 }
             })
             .collect();
@@ -402,10 +386,10 @@ impl Graph {
     }
 
     /// Adds a gap edge between nodes `a` and `b` (both ways), weighted by
-    /// their [`distance`]: the passage corridor's chain, joined whether or
+    /// their [`Metric::GLOBAL`] distance: the passage corridor's chain, joined whether or
     /// not the nodes are each other's nearest neighbours.
     pub fn join(&mut self, a: usize, b: usize) {
-        let w = distance(&self.nodes[a], &self.nodes[b]);
+        let w = Metric::GLOBAL.distance(&self.nodes[a], &self.nodes[b]);
         for (x, y) in [(a, b), (b, a)] {
             if !self.adj[x].iter().any(|e| e.0 == y && !e.2) {
                 self.adj[x].push((y, w, false));

@@ -16,6 +16,7 @@ pub mod global;
 pub mod global_local;
 pub mod kdtree;
 pub mod local;
+pub mod metric;
 mod outcome;
 pub mod passage;
 pub mod rng;

@@ -259,8 +259,8 @@ pub fn sqp_iteration_event(
     e.iterations = Some(it.iteration);
     e.violations = Some(it.violations.clone());
     e.plan_duration_secs = Some(plan.duration_secs());
-    e.within_tolerance = it.largest_gap <= tolerance
-        && it.min_clearance >= -quadplan_core::validity::CONTACT_TOLERANCE;
+    e.within_tolerance =
+        it.largest_gap <= tolerance && quadplan_core::validity::is_clear(it.min_clearance);
     e.min_clearance_m = Some(it.min_clearance);
     e.trust_radius = Some(it.trust_radius);
     e.plan = Some(plan);

@@ -352,7 +352,7 @@ impl Run<'_> {
         let s = self.s;
         let r = self.local_search(guess, &s.local, SearchFrom::Candidate);
         let ok = r.status == LocalStatus::Converged;
-        let score = if r.min_clearance >= -quadplan_core::validity::CONTACT_TOLERANCE {
+        let score = if quadplan_core::validity::is_clear(r.min_clearance) {
             r.violations.max()
         } else {
             f64::INFINITY

@@ -11,7 +11,7 @@ use super::split::split_long;
 use super::{LocalResult, LocalSettings, LocalStatus, SqpIterate, tilt_limits};
 use quadplan_core::check::check_plan_with;
 use quadplan_core::event::Violations;
-use quadplan_core::validity::CONTACT_TOLERANCE;
+use quadplan_core::validity::is_clear;
 use quadplan_core::{
     Actuators, ClearanceRule, Plan, Problem, Segment, Simulator, State, Stop, Termination,
 };
@@ -310,9 +310,7 @@ impl Search<'_> {
     /// iterate looked at again.
     fn verify(&mut self, cur: &Merit) -> Result<Verdict, Exit> {
         if self.iterations < self.time_iterations
-            || !(cur.theta <= self.s.tolerance
-                && cur.min_clearance >= -CONTACT_TOLERANCE
-                && !cur.beyond_limit)
+            || !(cur.theta <= self.s.tolerance && is_clear(cur.min_clearance) && !cur.beyond_limit)
         {
             return Ok(Verdict::NotYet);
         }
@@ -476,7 +474,7 @@ impl Search<'_> {
                 let tm = merit(&trial, &tc, &te, &self.rule, w, RHO);
                 let in_funnel = funnel.is_some_and(|f| {
                     tm.theta <= f
-                        && tm.min_clearance >= -CONTACT_TOLERANCE
+                        && is_clear(tm.min_clearance)
                         && !tm.beyond_limit
                         && Plan::duration_of(&trial) < flight
                 });

@@ -106,7 +106,7 @@ quadplan_core::settings_table! {
             about: "Sampled body rate components are uniform in ± this.",
         },
         /// The metric of [`global`](crate::global)
-        /// ([`METRIC_WEIGHTS`](crate::global::METRIC_WEIGHTS): 0.3, 0.3, 0.1)
+        /// ([`Metric::GLOBAL`](crate::metric::Metric::GLOBAL): 0.3, 0.3, 0.1)
         /// suits a local search that closes velocity and attitude gaps itself;
         /// a tree must reach the goal region in every variable. With those
         /// weights the node of `rrt` nearest the goal of `clear.toml` after

@@ -1,8 +1,10 @@
-//! The state space of the sampling planners: the weighted state distance,
+//! The state space of the sampling planners: the weighted state distance
+//! ([`Metric`] with the planner's weights),
 //! the state sampler, the random controls around hover and the validated
 //! propagation that cuts a segment where it enters the goal region.
 
 use super::SamplingSettings;
+use crate::metric::{Metric, squared_distance};
 use crate::rng::Rng;
 use quadplan_core::check::sample_plan;
 use quadplan_core::math::Vec3;
@@ -15,7 +17,7 @@ pub(crate) struct Space<'a> {
     pub s: &'a SamplingSettings,
     pub hover: f64,
     yaw_range: (f64, f64),
-    weights: [f64; 12],
+    metric: Metric,
     rule: ClearanceRule,
     /// Largest |roll| and |pitch|.
     tilt_limit: [f64; 2],
@@ -46,19 +48,13 @@ impl<'a> Space<'a> {
             s,
             hover,
             yaw_range: (ys.min(yg) - s.sample_tilt, ys.max(yg) + s.sample_tilt),
-            weights: std::array::from_fn(|i| match i {
-                0..3 => 1.0,
-                3..6 => s.attitude_weight,
-                6..9 => s.velocity_weight,
-                _ => s.rate_weight,
-            }),
+            metric: Metric::new(s.attitude_weight, s.velocity_weight, s.rate_weight),
         }
     }
 
     /// A state scaled by the weights of the state distance.
     pub fn scaled(&self, x: &State) -> [f64; 12] {
-        let a = x.to_array();
-        std::array::from_fn(|i| a[i] * self.weights[i])
+        self.metric.scaled(x)
     }
 
     /// The weighted distance from `x` to the goal.
@@ -209,15 +205,4 @@ impl<'a> Space<'a> {
         let (_, d, t) = best?;
         self.propagate(from, d, t)
     }
-}
-
-/// Squared distance between two scaled states.
-#[inline]
-pub(crate) fn squared_distance(a: &[f64; 12], b: &[f64; 12]) -> f64 {
-    let mut d = 0.0;
-    for i in 0..12 {
-        let e = a[i] - b[i];
-        d += e * e;
-    }
-    d
 }
