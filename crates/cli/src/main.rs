@@ -1,7 +1,7 @@
 //! `quadplan-cli`: plan, simulate, check and list from the command line.
 
 use anyhow::{Context, Result, bail};
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use quadplan_core::check::check_plan;
 use quadplan_core::{Actuators, Plan, Registry, Segment, load_problem};
 use std::io::Write;
@@ -207,8 +207,28 @@ enum BenchCommand {
     },
 }
 
+/// `command` and its subcommands with every value-taking option open to a
+/// negative number (`--time-limit -1`), so the number reaches the command's
+/// own validation, which names the option and the rule, rather than clap's
+/// "unexpected argument".
+fn negative_numbers_allowed(command: clap::Command) -> clap::Command {
+    command
+        .mut_args(|a| {
+            if a.get_action().takes_values() {
+                a.allow_negative_numbers(true)
+            } else {
+                a
+            }
+        })
+        .mut_subcommands(negative_numbers_allowed)
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = negative_numbers_allowed(Cli::command()).get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     match run(cli) {
         Ok(code) => code,
         Err(e) => {

@@ -233,6 +233,14 @@ fn a_time_limit_param_points_to_the_time_limit_option() {
     let o = cli(&["plan", &asset("wall.toml"), "--quiet", "--time-limit", "0"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--time-limit 0: must be a positive number"));
+    // A negative number is a value, not an option: it reaches the same rule.
+    let o = cli(&["plan", &asset("wall.toml"), "--quiet", "--time-limit", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--time-limit -1: must be a positive number"),
+        "{e}"
+    );
 }
 
 /// `bench` checks every planner's parameters as its runs will have them
