@@ -51,6 +51,7 @@ use quadplan_core::event::Violations;
 use quadplan_core::{Plan, Problem, Segment, Simulator, Termination};
 
 mod eval;
+mod dense;
 mod hessian;
 mod kkt;
 mod qp;

@@ -16,7 +16,8 @@
 //! to Newton steps and the search converges superlinearly instead of
 //! shortening the flight by a fixed fraction per iteration.
 
-use super::kkt::{Block, NV, SegmentJacobian, inverse, mul};
+use super::dense::{Block, NV, inverse, mul};
+use super::kkt::SegmentJacobian;
 
 /// Smallest `sᵀy / sᵀBs` taken undamped (Powell's constant).
 const DAMPING: f64 = 0.2;

@@ -29,64 +29,7 @@
 //! then leaves it violated is refused), and a dependent warm start is
 //! dropped for a cold one.
 
-/// Variables per segment.
-pub(super) const NV: usize = 17;
-
-/// One segment's 17 × 17 symmetric block (of the Hessian of [`super::hessian`] or its inverse).
-pub(super) type Block = [[f64; NV]; NV];
-
-/// `B v`.
-pub(super) fn mul(b: &Block, v: &[f64]) -> [f64; NV] {
-    std::array::from_fn(|r| b[r].iter().zip(v).map(|(x, y)| x * y).sum())
-}
-
-/// The inverse of a symmetric positive definite block by its Cholesky
-/// factor; `None` when a pivot is not clearly positive.
-pub(super) fn inverse(b: &Block) -> Option<Block> {
-    let mut l = [[0.0; NV]; NV];
-    for j in 0..NV {
-        let mut d = b[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        if !(d.is_finite() && d > 1e-12 * b[j][j].abs().max(f64::MIN_POSITIVE)) {
-            return None;
-        }
-        let d = d.sqrt();
-        l[j][j] = d;
-        for i in j + 1..NV {
-            let mut v = b[i][j];
-            for k in 0..j {
-                v -= l[i][k] * l[j][k];
-            }
-            l[i][j] = v / d;
-        }
-    }
-    let mut inv = [[0.0; NV]; NV];
-    for col in 0..NV {
-        // L Lᵀ x = e_col.
-        let mut x = [0.0; NV];
-        x[col] = 1.0;
-        for i in 0..NV {
-            let mut v = x[i];
-            for k in 0..i {
-                v -= l[i][k] * x[k];
-            }
-            x[i] = v / l[i][i];
-        }
-        for i in (0..NV).rev() {
-            let mut v = x[i];
-            for k in i + 1..NV {
-                v -= l[k][i] * x[k];
-            }
-            x[i] = v / l[i][i];
-        }
-        for (row, xv) in inv.iter_mut().zip(x) {
-            row[col] = xv;
-        }
-    }
-    Some(inv)
-}
+use super::dense::{Block, Mat, NV, mul};
 
 /// Gap equations per block.
 const NE: usize = 12;
@@ -108,88 +51,6 @@ pub(super) struct Inequality {
     pub value: f64,
     /// Largest multiplier.
     pub max_multiplier: f64,
-}
-
-/// A dense row-major matrix.
-#[derive(Clone, Debug)]
-struct Mat {
-    rows: usize,
-    cols: usize,
-    a: Vec<f64>,
-}
-
-impl Mat {
-    fn zeros(rows: usize, cols: usize) -> Self {
-        Self {
-            rows,
-            cols,
-            a: vec![0.0; rows * cols],
-        }
-    }
-    fn at(&self, r: usize, c: usize) -> f64 {
-        self.a[r * self.cols + c]
-    }
-    fn at_mut(&mut self, r: usize, c: usize) -> &mut f64 {
-        &mut self.a[r * self.cols + c]
-    }
-    fn row(&self, r: usize) -> &[f64] {
-        &self.a[r * self.cols..(r + 1) * self.cols]
-    }
-
-    /// In-place Cholesky `M = C Cᵀ` of a symmetric positive definite
-    /// matrix (lower triangle read and written); `None` when a pivot is
-    /// not clearly positive: below 1e-12 of its own diagonal entry, so the
-    /// row is (to about 12 digits) a combination of the rows before it.
-    /// The test is relative to each row's own scale, so rows of very
-    /// different magnitudes (sensitivities of a light airframe) pass.
-    fn cholesky(&mut self) -> Option<()> {
-        let n = self.rows;
-        for j in 0..n {
-            let rj = j * n;
-            let orig = self.a[rj + j];
-            let mut d = orig;
-            for k in 0..j {
-                d -= self.a[rj + k] * self.a[rj + k];
-            }
-            if !(orig.is_finite() && d > 1e-12 * orig) {
-                return None;
-            }
-            let d = d.sqrt();
-            self.a[rj + j] = d;
-            for i in j + 1..n {
-                let ri = i * n;
-                let mut v = self.a[ri + j];
-                for k in 0..j {
-                    v -= self.a[ri + k] * self.a[rj + k];
-                }
-                self.a[ri + j] = v / d;
-            }
-        }
-        Some(())
-    }
-
-    /// Solves `C y = b` in place (self lower triangular).
-    fn forward(&self, b: &mut [f64]) {
-        for i in 0..self.rows {
-            let r = self.row(i);
-            let mut v = b[i];
-            for k in 0..i {
-                v -= r[k] * b[k];
-            }
-            b[i] = v / r[i];
-        }
-    }
-
-    /// Solves `Cᵀ x = b` in place (self lower triangular).
-    fn backward(&self, b: &mut [f64]) {
-        for i in (0..self.rows).rev() {
-            let mut v = b[i];
-            for k in i + 1..self.rows {
-                v -= self.at(k, i) * b[k];
-            }
-            b[i] = v / self.at(i, i);
-        }
-    }
 }
 
 /// Sign of segment `i`'s `x0` in the gap block before it: `+I` in the
@@ -743,6 +604,7 @@ fn without_slack(
 
 #[cfg(test)]
 mod tests {
+    use super::super::dense::inverse;
     use super::*;
 
     /// Diagonal blocks with the entries `h` (17 per segment): the inverse

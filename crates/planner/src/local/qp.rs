@@ -2,9 +2,10 @@
 //! ([`QpLayout`]), its data ([`build_qp`]) and its solution ([`QpSolver`]:
 //! on its structure first, on Clarabel where that cannot).
 
+use super::dense::NV;
 use super::eval::{Eval, LIMIT_ACTIVATION, SegmentSensitivities, row_limit};
 use super::hessian::Hessian;
-use super::kkt::{self, NV};
+use super::kkt;
 use quadplan_core::{ClearanceRule, Problem, Segment, Termination};
 
 use clarabel::algebra::CscMatrix;

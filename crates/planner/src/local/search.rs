@@ -17,7 +17,7 @@ use quadplan_core::{
 };
 use std::time::Instant;
 
-use super::kkt::NV;
+use super::dense::NV;
 
 /// The penalty `ρ` of the gaps and of clearance below the required, in
 /// the merit and the QP.
