@@ -24,6 +24,7 @@ pub mod plot;
 pub mod quadrotor_panel;
 pub mod render3d;
 pub mod sampling;
+pub mod series_plots;
 pub mod table;
 pub mod view3d;
 pub mod worker;

@@ -1,21 +1,34 @@
-//! The plot canvas: what a view emitted as 2D series, one egui_plot per
-//! panel, x axes linked, with the playback cursor; and the convergence
-//! plots of a run's SQP iterations.
+//! What every plot of the app shares: axes labelled on a 1–2–5 grid, the
+//! palette, legends and heights; and the convergence and best-flight plots
+//! of a run. The state plots are [`crate::series_plots`].
 //!
 //! Every axis gets labelled ticks on a 1–2–5 grid at least
 //! [`MIN_TICK_SPACING`] points apart (egui_plot's default power-of-ten
-//! grid left a short plot with only its `0` labelled), labelled by
-//! [`tick_label`] so no two ticks read the same, and legends sit in a row
-//! above each plot, off the data.
+//! grid left a short plot with only its `0` labelled), three of them where
+//! a finer step still leaves [`MIN_FALLBACK_SPACING`] points between
+//! labels, labelled by [`tick_label`] so no two ticks read the same.
+//! Legends sit in one row (never wrapped) above each plot, off the data,
+//! and a plot's data area is at least [`MIN_PLOT_HEIGHT`] high.
 
-use crate::canvas3d::{LayerCache, Series};
 use eframe::egui;
-use egui_plot::{GridInput, GridMark, Line, Plot, PlotPoints, Points, VLine};
+use egui_plot::{GridInput, GridMark, Line, Plot, PlotPoints, Points};
 use quadplan_core::{StepEvent, StepKind};
 
 /// Smallest distance between labelled ticks, points (egui_plot fades y
 /// labels in from 20 to 30 points apart).
 pub const MIN_TICK_SPACING: f64 = 32.0;
+
+/// Smallest distance between labelled ticks where the
+/// [`MIN_TICK_SPACING`] grid would label fewer than three, points.
+pub const MIN_FALLBACK_SPACING: f64 = 24.0;
+
+/// egui_plot draws no tick label closer than this to the next, points
+/// (its y axis's `label_spacing` starts there).
+pub const LABEL_HIDDEN_BELOW: f64 = 20.0;
+
+/// egui_plot's least grid spacing, points: its `GridInput::base_step_size`
+/// is the value of this many points.
+const GRID_SPACING_MIN: f64 = 8.0;
 
 /// Colours of a panel's series, in order.
 pub const PALETTE: [egui::Color32; 6] = [
@@ -40,16 +53,34 @@ pub fn nice_step(x: f64) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
+/// The next smaller step of the 1–2–5 ladder below `step` (one of them).
+fn finer_step(step: f64) -> f64 {
+    let p = 10f64.powf(step.log10().floor());
+    match (step / p).round() as i64 {
+        1 => 0.5 * p,
+        2 => p,
+        _ => 2.0 * p,
+    }
+}
+
 /// Grid marks on a 1–2–5 grid whose finest labelled step is at least
-/// [`MIN_TICK_SPACING`] points; `integer` keeps steps whole (log axes).
+/// [`MIN_TICK_SPACING`] points, or finer (down to [`MIN_FALLBACK_SPACING`])
+/// where that would mark fewer than three values; `integer` keeps steps
+/// whole (log axes).
 pub fn marks(input: GridInput, integer: bool) -> Vec<GridMark> {
-    // base_step_size is the value of egui_plot's minimum grid spacing (8 points).
-    let per_point = input.base_step_size / 8.0;
+    let per_point = input.base_step_size / GRID_SPACING_MIN;
+    let (lo, hi) = input.bounds;
     let mut step = nice_step(per_point * MIN_TICK_SPACING);
+    let count = |s: f64| (hi / s).floor() - (lo / s).ceil() + 1.0;
+    for _ in 0..3 {
+        if count(step) >= 3.0 || finer_step(step) / per_point < MIN_FALLBACK_SPACING {
+            break;
+        }
+        step = finer_step(step);
+    }
     if integer {
         step = step.max(1.0).round();
     }
-    let (lo, hi) = input.bounds;
     if !(lo.is_finite() && hi.is_finite()) || hi <= lo || (hi - lo) / step > 1000.0 {
         return Vec::new();
     }
@@ -94,84 +125,162 @@ pub fn tick_label(mark: GridMark) -> String {
     format!("{v:.*}", decimals as usize)
 }
 
-fn legend_row(ui: &mut egui::Ui, names: &[(&str, egui::Color32)]) {
-    ui.horizontal_wrapped(|ui| {
-        for (name, color) in names {
-            let (rect, _) = ui.allocate_exact_size(egui::vec2(14.0, 3.0), egui::Sense::hover());
-            ui.painter().rect_filled(rect, 0.0, *color);
-            ui.label(egui::RichText::new(*name).small());
-            ui.add_space(6.0);
-        }
-    });
+/// The least height of a plot's data area, points.
+pub const MIN_PLOT_HEIGHT: f32 = 120.0;
+
+/// What a plot's x axis takes below its data area (tick labels and the
+/// axis's name), points, with a little to spare.
+const X_AXIS_ROOM: f32 = 40.0;
+
+/// The height (x axis included) of each of `n` plots sharing `available`
+/// points, each under a header `header` points high: their share, but a
+/// data area of at least [`MIN_PLOT_HEIGHT`] (more plots than fit scroll).
+pub fn plot_height(available: f32, n: usize, header: f32) -> f32 {
+    (available / n.max(1) as f32 - header).max(MIN_PLOT_HEIGHT + X_AXIS_ROOM)
 }
 
-/// Draws every panel of `cache` into the rest of `ui`. Returns a time the
-/// user clicked in a plot (to scrub there).
-pub fn plots_ui(ui: &mut egui::Ui, cache: &LayerCache) -> Option<f64> {
-    let mut panels: Vec<(&str, Vec<&Series>)> = Vec::new();
-    for s in cache.series() {
-        match panels.iter_mut().find(|(p, _)| *p == s.panel) {
-            Some((_, list)) => list.push(s),
-            None => panels.push((&s.panel, vec![s])),
-        }
-    }
-    if panels
+/// How a legend entry's swatch shows its item.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Swatch {
+    /// A line: a series.
+    Line,
+    /// A shaded band edged top and bottom: a limit's allowed band.
+    Band,
+}
+
+/// One entry of a plot's legend.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LegendEntry {
+    /// What it reads.
+    pub name: String,
+    /// Its item's colour.
+    pub color: egui::Color32,
+    /// Line or band.
+    pub swatch: Swatch,
+    /// Shown on hover (a limit's values), if anything.
+    pub hover: Option<String>,
+}
+
+/// The fill of a band in `color` (a limit's allowed band): faint enough
+/// that several overlapping bands still show the lines over them.
+pub fn band_fill(color: egui::Color32) -> egui::Color32 {
+    color.gamma_multiply(0.08)
+}
+
+/// The edges of a band in `color`.
+pub fn band_edge(color: egui::Color32) -> egui::Stroke {
+    egui::Stroke::new(1.0, color.gamma_multiply(0.75))
+}
+
+const SWATCH: egui::Vec2 = egui::vec2(16.0, 10.0);
+/// Between a swatch and its text.
+const SWATCH_GAP: f32 = 4.0;
+
+fn entry_galley(ui: &egui::Ui, name: &str) -> std::sync::Arc<egui::Galley> {
+    let font = egui::TextStyle::Small.resolve(ui.style());
+    ui.painter()
+        .layout_no_wrap(name.to_string(), font, ui.visuals().text_color())
+}
+
+/// The width `legend` takes in one row.
+pub fn legend_width(ui: &egui::Ui, legend: &[LegendEntry]) -> f32 {
+    let gaps = ui.spacing().item_spacing.x * legend.len().saturating_sub(1) as f32;
+    legend
         .iter()
-        .all(|(_, list)| list.iter().all(|s| s.points.is_empty()))
-    {
-        ui.centered_and_justified(|ui| {
-            ui.label("No plan to plot yet: press Start, or Play a step with a plan.");
-        });
-        return None;
-    }
-    let cursor = cache.cursor();
-    let height = (ui.available_height() / panels.len() as f32 - 14.0).max(80.0);
-    let link = ui.scope_id().with("plot-x");
-    let mut clicked = None;
-    egui::ScrollArea::vertical().show(ui, |ui| {
-        for (panel, list) in &panels {
-            ui.add_space(4.0);
-            ui.horizontal(|ui| {
-                ui.label(egui::RichText::new(*panel).strong());
-                ui.add_space(12.0);
-                let names: Vec<(&str, egui::Color32)> = list
-                    .iter()
-                    .enumerate()
-                    .map(|(i, s)| (s.name.as_str(), PALETTE[i % PALETTE.len()]))
-                    .collect();
-                legend_row(ui, &names);
-            });
-            let response = linear_axes(Plot::new(("plot", *panel)), "t (s)")
-                .height(height - 22.0)
-                .link_axis(link, [true, false])
-                .link_cursor(link, [true, false])
-                .y_axis_min_width(36.0)
-                .show(ui, |plot_ui| {
-                    for (i, s) in list.iter().enumerate() {
-                        plot_ui.line(
-                            Line::new(s.name.clone(), s.points.clone())
-                                .color(PALETTE[i % PALETTE.len()]),
-                        );
-                    }
-                    if let Some(t) = cursor {
-                        plot_ui.vline(
-                            VLine::new("now", t)
-                                .color(egui::Color32::from_rgb(250, 200, 60))
-                                .width(1.5),
-                        );
-                    }
-                    if plot_ui.response().clicked() {
-                        plot_ui.pointer_coordinate().map(|p| p.x)
-                    } else {
-                        None
-                    }
-                });
-            clicked = clicked.or(response.inner);
-        }
-    });
-    clicked
+        .map(|e| SWATCH.x + SWATCH_GAP + entry_galley(ui, &e.name).size().x)
+        .sum::<f32>()
+        + gaps
 }
 
+/// Draws `legend` as one row (never wrapped) in the horizontal `ui`;
+/// returns where each entry went. Each entry is one widget labelled by
+/// its name (for screen readers and UI tests).
+fn legend_row(ui: &mut egui::Ui, legend: &[LegendEntry]) -> Vec<egui::Rect> {
+    let mut rects = Vec::with_capacity(legend.len());
+    for e in legend {
+        let galley = entry_galley(ui, &e.name);
+        let size = egui::vec2(
+            SWATCH.x + SWATCH_GAP + galley.size().x,
+            galley.size().y.max(SWATCH.y),
+        );
+        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::hover());
+        let swatch = egui::Rect::from_center_size(
+            egui::pos2(rect.left() + SWATCH.x / 2.0, rect.center().y),
+            match e.swatch {
+                Swatch::Line => egui::vec2(SWATCH.x, 3.0),
+                Swatch::Band => SWATCH,
+            },
+        );
+        let painter = ui.painter();
+        match e.swatch {
+            Swatch::Line => {
+                painter.rect_filled(swatch, 0.0, e.color);
+            }
+            Swatch::Band => {
+                painter.rect_filled(swatch, 0.0, band_fill(e.color));
+                let edge = band_edge(e.color);
+                painter.hline(swatch.x_range(), swatch.top(), edge);
+                painter.hline(swatch.x_range(), swatch.bottom(), edge);
+            }
+        }
+        let text_pos = egui::pos2(
+            swatch.right() + SWATCH_GAP,
+            rect.center().y - galley.size().y / 2.0,
+        );
+        painter.galley(text_pos, galley, ui.visuals().text_color());
+        response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Label, true, &e.name));
+        if let Some(hover) = &e.hover {
+            response.on_hover_text(hover);
+        }
+        rects.push(rect);
+    }
+    rects
+}
+
+/// A plot's header: `title` (drawn by the closure), then `legend` in one
+/// row, beside the title where it fits, else on a row of its own below.
+/// Returns where each legend entry went.
+pub fn header_ui(
+    ui: &mut egui::Ui,
+    title: impl FnOnce(&mut egui::Ui),
+    legend: &[LegendEntry],
+) -> Vec<egui::Rect> {
+    let width = legend_width(ui, legend);
+    let mut rects = Vec::new();
+    ui.horizontal(|ui| {
+        title(ui);
+        ui.add_space(12.0);
+        if width <= ui.available_width() {
+            rects = legend_row(ui, legend);
+        }
+    });
+    if rects.is_empty() && !legend.is_empty() {
+        ui.horizontal(|ui| {
+            ui.add_space(24.0);
+            rects = legend_row(ui, legend);
+        });
+    }
+    rects
+}
+
+/// The tick labels egui_plot writes on a linear axis from `lo` to `hi`
+/// drawn over `points`: the [`marks`] of that axis that are more than
+/// [`LABEL_HIDDEN_BELOW`] points apart, each as [`tick_label`] writes it.
+pub fn labelled_ticks(lo: f64, hi: f64, points: f64) -> Vec<String> {
+    if !(hi > lo && points > 0.0) {
+        return Vec::new();
+    }
+    let per_point = (hi - lo) / points;
+    let input = GridInput {
+        bounds: (lo, hi),
+        base_step_size: per_point * GRID_SPACING_MIN,
+    };
+    marks(input, false)
+        .into_iter()
+        .filter(|m| m.step_size / per_point > LABEL_HIDDEN_BELOW)
+        .map(tick_label)
+        .collect()
+}
 /// One local search's iterations: `(iteration, largest gap, min clearance,
 /// plan duration)`.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -246,73 +355,79 @@ pub fn convergence_ui(ui: &mut egui::Ui, rounds: &[ConvergenceRound]) {
         });
         return;
     }
-    let height = (ui.available_height() / 3.0 - 14.0).max(80.0);
+    let height = plot_height(ui.available_height(), CONVERGENCE_PANELS.len(), 24.0);
     let link = ui.scope_id().with("convergence-x");
-    let names: Vec<String> = rounds
+    let legend: Vec<LegendEntry> = rounds
         .iter()
-        .map(|r| format!("local search {}", r.round))
+        .enumerate()
+        .map(|(i, r)| LegendEntry {
+            name: format!("local search {}", r.round),
+            color: PALETTE[i % PALETTE.len()],
+            swatch: Swatch::Line,
+            hover: None,
+        })
         .collect();
-    for (k, panel) in CONVERGENCE_PANELS.iter().enumerate() {
-        ui.add_space(4.0);
-        ui.horizontal(|ui| {
-            ui.label(egui::RichText::new(*panel).strong());
-            ui.add_space(12.0);
-            let legend: Vec<(&str, egui::Color32)> = names
-                .iter()
-                .enumerate()
-                .map(|(i, n)| (n.as_str(), PALETTE[i % PALETTE.len()]))
-                .collect();
-            legend_row(ui, &legend);
-        });
-        let log = k == 0;
-        let mut plot = Plot::new(("convergence", k))
-            .height(height - 22.0)
-            .link_axis(link, [true, false])
-            .x_grid_spacer(|i| marks(i, true))
-            .y_grid_spacer(move |i| marks(i, log))
-            .x_axis_formatter(|m, _| tick_label(m))
-            .y_axis_formatter(|m, _| tick_label(m))
-            .y_axis_min_width(40.0)
-            .x_axis_label("SQP iteration");
-        if log {
-            plot = plot.y_axis_formatter(|m, _| {
-                if (m.value - m.value.round()).abs() < 1e-9 {
-                    format!("1e{}", m.value.round() as i64)
-                } else {
-                    String::new()
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        for (k, panel) in CONVERGENCE_PANELS.iter().enumerate() {
+            ui.add_space(4.0);
+            header_ui(
+                ui,
+                |ui| {
+                    ui.label(egui::RichText::new(*panel).strong());
+                },
+                &legend,
+            );
+            let log = k == 0;
+            let mut plot = Plot::new(("convergence", k))
+                .height(height)
+                .link_axis(link, [true, false])
+                .allow_scroll(false)
+                .x_grid_spacer(|i| marks(i, true))
+                .y_grid_spacer(move |i| marks(i, log))
+                .x_axis_formatter(|m, _| tick_label(m))
+                .y_axis_formatter(|m, _| tick_label(m))
+                .y_axis_min_width(40.0)
+                .x_axis_label("SQP iteration");
+            if log {
+                plot = plot.y_axis_formatter(|m, _| {
+                    if (m.value - m.value.round()).abs() < 1e-9 {
+                        format!("1e{}", m.value.round() as i64)
+                    } else {
+                        String::new()
+                    }
+                });
+            }
+            plot.show(ui, |plot_ui| {
+                for (r, entry) in rounds.iter().zip(&legend) {
+                    let pts: Vec<[f64; 2]> = r
+                        .points
+                        .iter()
+                        .map(|p| {
+                            let y = match k {
+                                0 => p.largest_gap.max(1e-300).log10(),
+                                1 => p.min_clearance,
+                                _ => p.duration,
+                            };
+                            [p.iteration as f64, y]
+                        })
+                        .filter(|p| p[1].is_finite())
+                        .collect();
+                    let name = entry.name.clone();
+                    plot_ui.line(Line::new(name.clone(), pts.clone()).color(entry.color));
+                    plot_ui.points(
+                        Points::new(name, PlotPoints::from(pts))
+                            .color(entry.color)
+                            .radius(2.5),
+                    );
                 }
             });
         }
-        plot.show(ui, |plot_ui| {
-            for (i, r) in rounds.iter().enumerate() {
-                let pts: Vec<[f64; 2]> = r
-                    .points
-                    .iter()
-                    .map(|p| {
-                        let y = match k {
-                            0 => p.largest_gap.max(1e-300).log10(),
-                            1 => p.min_clearance,
-                            _ => p.duration,
-                        };
-                        [p.iteration as f64, y]
-                    })
-                    .filter(|p| p[1].is_finite())
-                    .collect();
-                let color = PALETTE[i % PALETTE.len()];
-                plot_ui.line(Line::new(names[i].clone(), pts.clone()).color(color));
-                plot_ui.points(
-                    Points::new(names[i].clone(), PlotPoints::from(pts))
-                        .color(color)
-                        .radius(2.5),
-                );
-            }
-        });
-    }
+    });
 }
 
 /// `plot` with linear axes: grid lines at round values, ticks labelled
 /// without repeats ([`marks`], [`tick_label`]), the x axis named `x_label`.
-fn linear_axes<'a>(plot: Plot<'a>, x_label: &str) -> Plot<'a> {
+pub fn linear_axes<'a>(plot: Plot<'a>, x_label: &str) -> Plot<'a> {
     plot.x_grid_spacer(|i| marks(i, false))
         .y_grid_spacer(|i| marks(i, false))
         .x_axis_formatter(|m, _| tick_label(m))
@@ -354,7 +469,7 @@ pub fn best_flight_ui(ui: &mut egui::Ui, points: &[[f64; 2]]) {
         stairs.push(*p);
     }
     linear_axes(Plot::new("best-flight"), "run time (s)")
-        .height((ui.available_height() - 8.0).max(80.0))
+        .height((ui.available_height() - 8.0).max(MIN_PLOT_HEIGHT + X_AXIS_ROOM))
         .y_axis_min_width(40.0)
         .show(ui, |plot_ui| {
             plot_ui.line(Line::new("best flight", stairs).color(PALETTE[0]));
@@ -455,6 +570,24 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_plot_120_points_high_labels_three_ticks_or_more() {
+        // The recovery plan's plots as drawn before: a 0..1 position and a
+        // -3.08..0.78 rad attitude (with egui_plot's margins) labelled
+        // "0", "1" and "0" alone in 42 points; at 126 points the attitude's
+        // 2 rad grid (two ticks) gives way to a 1 rad one.
+        assert_eq!(labelled_ticks(-0.05, 1.05, 126.0), ["0", "0.5", "1"]);
+        assert_eq!(labelled_ticks(-3.27, 0.97, 126.0), ["-3", "-2", "-1", "0"]);
+        assert_eq!(labelled_ticks(-0.005, 0.114, 126.0), ["0", "0.05", "0.1"]);
+        for span in [0.3, 1.0, 2.2, 4.3, 7.7, 13.0, 23.0] {
+            let t = labelled_ticks(-span / 2.0, span / 2.0, f64::from(MIN_PLOT_HEIGHT));
+            assert!(t.len() >= 3, "{span}: {t:?}");
+        }
+        // Where the plot is too short for three labels 24 points apart,
+        // fewer (as before) rather than labels egui_plot would hide.
+        assert_eq!(labelled_ticks(-0.05, 1.05, 42.0), ["0", "1"]);
     }
 
     #[test]

@@ -913,3 +913,126 @@ fn the_best_flight_tab_plots_an_improving_run_shortening_its_flight() {
     );
     h.get_by_label(quadplan_viewer::plot::BEST_FLIGHT_PANEL);
 }
+
+/// The plot view on dynobench's `recovery` (an upside-down start, limits on
+/// the world velocity, the body rates and the diagonal rates), solved.
+fn recovery_plots(mut h: Harness<'static, QuadplanApp>) -> Harness<'static, QuadplanApp> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    h.state_mut()
+        .load_problem_file(&root.join("assets/problems/dynobench/recovery.toml"));
+    h.run_steps(2);
+    plan(&mut h);
+    assert!(h.state().shown().is_some(), "{:?}", h.state().run_status());
+    h.get_by_label("View").click();
+    h.run_steps(2);
+    h.get_by_label("plot").click();
+    h.run_steps(3);
+    h
+}
+
+/// Issue 31's readable plots. Before: six plots with 42-point data areas
+/// in the 800-point window, y axes labelled "0" and "1" or only "0", and
+/// the body-rate legend's 15 entries ("p limit", "-p limit", …) in two
+/// rows. Now each data area is at least 120 points high (the panel
+/// scrolls, to the wheel over a plot too), each y axis labels three ticks
+/// or more, a limit is one band with one legend entry, and every legend is
+/// one row within its plot's width. Read from the app's record of what it
+/// drew, checked against the accessibility tree; no renderer needed. On a
+/// renderer the view is written to `CARGO_TARGET_TMPDIR/plot_view.png`.
+#[test]
+fn the_state_plots_are_tall_with_labelled_axes_and_one_row_legends() {
+    let gpu = gpu_harness();
+    let renders = gpu.is_some();
+    let mut h = recovery_plots(gpu.unwrap_or_else(harness));
+    let drawn = h.state().drawn_plots().to_vec();
+    let panels: Vec<&str> = drawn.iter().map(|d| d.panel.as_str()).collect();
+    assert_eq!(
+        panels,
+        [
+            "position (m)",
+            "attitude (rad)",
+            "body velocity (m/s)",
+            "body rate (rad/s)",
+            "actuators",
+            "world velocity (m/s)"
+        ]
+    );
+    for d in &drawn {
+        let rect = d.rect.expect("every plot shown");
+        assert!(
+            rect.height() >= quadplan_viewer::plot::MIN_PLOT_HEIGHT,
+            "{}: {rect:?}",
+            d.panel
+        );
+        let label = format!("{} plot", d.panel);
+        let node = h.get_by_label(&label);
+        assert!((node.rect().min - rect.min).length() < 1.0, "{}", d.panel);
+        assert!(d.y_ticks.len() >= 3, "{}: {:?}", d.panel, d.y_ticks);
+        let names: Vec<&str> = d.legend.iter().map(|(n, _)| n.as_str()).collect();
+        let mut unique = names.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), names.len(), "{}: {names:?}", d.panel);
+        assert!(!names.iter().any(|n| n.starts_with('-')), "{names:?}");
+        for (name, r) in &d.legend {
+            assert_eq!(r.top(), d.legend[0].1.top(), "{}: one row", d.panel);
+            assert!(r.right() <= rect.right() + 0.5, "{}: {name} fits", d.panel);
+            assert!(
+                h.query_all_by_label(name)
+                    .any(|n| (n.rect().min - r.min).length() < 1.0),
+                "{name} in the accessibility tree"
+            );
+        }
+    }
+    let legend = |panel: &str| -> Vec<String> {
+        let d = drawn.iter().find(|d| d.panel == panel).unwrap();
+        d.legend.iter().map(|(n, _)| n.clone()).collect()
+    };
+    let rates = ["p", "q", "r", "(p+q)/sqrt2", "(p-q)/sqrt2"];
+    let mut expected: Vec<String> = rates.iter().map(|r| r.to_string()).collect();
+    expected.extend(rates.iter().map(|r| format!("{r} limit")));
+    assert_eq!(legend("body rate (rad/s)"), expected);
+    assert_eq!(
+        legend("world velocity (m/s)"),
+        ["vx", "vy", "vz", "vx limit", "vy limit", "vz limit"]
+    );
+    assert_eq!(legend("position (m)"), ["x", "y", "z"]);
+
+    // Unticking a plot's title hides it; the others stay.
+    h.get_by_label("position (m)").click();
+    h.run_steps(3);
+    let hidden = h.state().drawn_plots();
+    assert!(hidden[0].rect.is_none() && hidden[0].legend.is_empty());
+    assert!(hidden[1..].iter().all(|d| d.rect.is_some()));
+    h.get_by_label("position (m)").click();
+    h.run_steps(3);
+    assert!(h.state().drawn_plots()[0].rect.is_some());
+
+    // Six plots do not fit: the panel scrolls, the wheel over a plot
+    // scrolling it (not panning or zooming the plot).
+    let drawn = h.state().drawn_plots().to_vec();
+    let last = drawn.last().unwrap().rect.unwrap();
+    assert!(last.bottom() > SIZE.y, "{last:?}");
+    let before = drawn[2].clone();
+    h.hover_at(before.rect.unwrap().center());
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, -300.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Unknown,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.run_steps(10);
+    let after = h.state().drawn_plots()[2].clone();
+    let (r0, r1) = (before.rect.unwrap(), after.rect.unwrap());
+    assert!(r1.top() < r0.top() - 100.0, "{r0:?} -> {r1:?}");
+    assert_eq!(
+        (r1.height(), &after.y_ticks),
+        (r0.height(), &before.y_ticks)
+    );
+    if renders {
+        let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("plot_view.png");
+        h.render().expect("render").save(&path).unwrap();
+        let _ = writeln!(std::io::stderr(), "plot view: {}", path.display());
+    }
+}

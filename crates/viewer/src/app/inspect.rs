@@ -146,4 +146,10 @@ impl QuadplanApp {
     pub fn plot_tab(&self) -> PlotTab {
         self.view.plot.tab
     }
+
+    /// Where the last frame drew each state plot (its data area, legend
+    /// entries and y ticks; a hidden plot has no area).
+    pub fn drawn_plots(&self) -> &[crate::series_plots::DrawnPlot] {
+        &self.view.plot.series.drawn
+    }
 }

@@ -4,6 +4,7 @@
 
 use super::shared::Shared;
 use crate::canvas3d::LayerCache;
+use crate::series_plots::SeriesPlots;
 use eframe::egui;
 
 /// Label of the plot view's convergence tab.
@@ -28,6 +29,8 @@ pub enum PlotTab {
 pub(crate) struct PlotPanel {
     /// The tab shown.
     pub tab: PlotTab,
+    /// The state plots: which are hidden, where each was drawn.
+    pub series: SeriesPlots,
 }
 
 impl PlotPanel {
@@ -35,6 +38,7 @@ impl PlotPanel {
     pub fn new() -> Self {
         Self {
             tab: PlotTab::State,
+            series: SeriesPlots::default(),
         }
     }
 
@@ -47,7 +51,7 @@ impl PlotPanel {
         });
         match self.tab {
             PlotTab::State => {
-                if let Some(t) = crate::plot::plots_ui(ui, cache) {
+                if let Some(t) = self.series.ui(ui, cache) {
                     let d = shared.shown.duration_secs();
                     shared.shown.playback.seek(t, d);
                 }
