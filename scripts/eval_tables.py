@@ -30,6 +30,16 @@ their data (paths relative to the repository root):
     maps       docs/evaluation/maps/seed-*.txt (quadplan-map-bench under
                /usr/bin/time -v)
 
+Figures that README.md and the readings of docs/evaluation.md quote in
+their sentences sit between inline markers,
+
+    <!-- fig TABLE/KEY -->0.033 s<!-- /fig -->
+
+and `write` puts in each the figure its table's maker computed from the
+same data (every figure is kept in docs/evaluation/figures.json, which
+tests/docs.rs compares each marked figure with), so a sentence cannot
+quote a figure other than its table's.
+
 `stamp` records how a table's data were made (evaluate.sh calls it after
 each bench) in docs/evaluation/stamps.json; a table whose data have no
 record there is stamped with the git commit that last changed its data
@@ -91,6 +101,19 @@ COMMITTED_NOTES = {
     "10 seeds, 30 s, 2 threads, the 2-core machine at load average about 9 (three "
     "other builds beside it)",
 }
+
+FIGURES_JSON = EVAL / "figures.json"
+FIGURE_DOCS = (ROOT / "README.md", ROOT / "docs" / "evaluation.md")
+FIGURE_MARK = re.compile(r"<!-- fig ([a-z0-9_./+-]+) -->(.*?)<!-- /fig -->", re.S)
+# The figures the table makers computed in this run, by "TABLE/KEY".
+FIGURES = {}
+
+
+def figure(table, key, text):
+    """Records `text` as the figure TABLE/KEY and returns it."""
+    FIGURES[f"{table}/{key}"] = text
+    return text
+
 
 MARK_OPEN = "<!-- evaluate.sh: {} -->"
 MARK_CLOSE = "<!-- /evaluate.sh: {} -->"
@@ -277,6 +300,17 @@ def table_results(data):
         none = [p for p, m in med.items() if m is None]
         ok = [r for r in rs if r["ok"]]
         cell = f"{len(ok)}/{len(rs)} ({100 * len(ok) / len(rs):.0f}%)"
+        run = f"{planner}.{simulator}"
+        figure("results", f"{run}.successes", f"{len(ok)}/{len(rs)}")
+        figure("results", f"{run}.success-share", f"{100 * len(ok) / len(rs):.0f}%")
+        if solved:
+            figure("results", f"{run}.medians",
+                   f"{min(solved.values()):.3f}–{max(solved.values()):.3f} s")
+        wall = per.get("wall", [])
+        if quantile(times(wall), 0.5) is not None:
+            figure("results", f"{run}.wall-median", f"{quantile(times(wall), 0.5):.3f} s")
+        if quantile(iterations(wall), 0.5) is not None:
+            figure("results", f"{run}.wall-iterations", f"{quantile(iterations(wall), 0.5):.0f}")
         if none and len(none) > len(solved):
             cell += "; only on " + ", ".join(solved)
         elif none:
@@ -380,6 +414,9 @@ def table_ompl(data):
         return out
     reached = [r for r in om if r["status"] == "GoalRegion"]
     ok = [r for r in om if r["ok"]]
+    figure("ompl", "ompl.goal-region", f"{len(reached)} of {len(om)}")
+    figure("ompl", "global-local.exact", f"{sum(r['ok'] for r in gl)} of {len(gl)}")
+    figure("ompl", "problems", f"{len(problems)}")
     touching = sum(1 for r in reached if not r["ok"] and r["touching_samples"] > 0)
     notes = [
         "",
@@ -860,6 +897,28 @@ def cmd_write(args):
         doc = replace_block(doc, name, "\n".join([stamp_line(name), ""] + table), args.doc)
         print(f"eval_tables: {name}: table written", file=sys.stderr)
     doc_path.write_text(doc)
+    write_figures()
+
+
+def write_figures():
+    """Merges this run's figures into figures.json (a table not remade keeps
+    its own) and puts each in the markers of README.md and evaluation.md."""
+    figures = json.loads(FIGURES_JSON.read_text()) if FIGURES_JSON.exists() else {}
+    figures.update(FIGURES)
+    FIGURES_JSON.write_text(json.dumps(figures, indent=2, sort_keys=True, ensure_ascii=False) + "\n")
+    for path in FIGURE_DOCS:
+        text = path.read_text()
+
+        def put(m):
+            if m.group(1) not in figures:
+                fail(f"{path.relative_to(ROOT)}: no figure {m.group(1)!r}; the figures: "
+                     + ", ".join(sorted(figures)))
+            return f"<!-- fig {m.group(1)} -->{figures[m.group(1)]}<!-- /fig -->"
+
+        new = FIGURE_MARK.sub(put, text)
+        if new != text:
+            path.write_text(new)
+            print(f"eval_tables: {path.relative_to(ROOT)}: figures written", file=sys.stderr)
 
 
 def main():

@@ -109,3 +109,75 @@ fn every_table_in_the_evaluation_is_made_and_stamped_by_evaluate_sh() {
         );
     }
 }
+
+/// The inline figure markers of `doc` (`<!-- fig NAME -->TEXT<!-- /fig -->`),
+/// as (line, name, text).
+fn marked_figures(doc: &str) -> Vec<(usize, String, String)> {
+    let (open, close) = ("<!-- fig ", "<!-- /fig -->");
+    let mut out = Vec::new();
+    let mut rest = doc;
+    let mut offset = 0;
+    while let Some(i) = rest.find(open) {
+        let after = &rest[i + open.len()..];
+        let name_end = after.find(" -->").expect("a marker's name ends with ` -->`");
+        let name = &after[..name_end];
+        let text_start = name_end + " -->".len();
+        let text_end = after[text_start..]
+            .find(close)
+            .expect("every figure marker is closed")
+            + text_start;
+        let line = doc[..offset + i].lines().count().max(1);
+        out.push((line, name.to_string(), after[text_start..text_end].to_string()));
+        let consumed = i + open.len() + text_end + close.len();
+        offset += consumed;
+        rest = &rest[consumed..];
+    }
+    out
+}
+
+/// The marked figures of `doc` that differ from `figures` (or that it does
+/// not have), one line each.
+fn drifted(path: &str, doc: &str, figures: &serde_json::Value) -> Vec<String> {
+    marked_figures(doc)
+        .into_iter()
+        .filter_map(|(line, name, text)| match figures.get(&name) {
+            Some(v) if v.as_str() == Some(text.as_str()) => None,
+            Some(v) => Some(format!("{path}:{line}: {name} says {text:?}, its table {v}")),
+            None => Some(format!("{path}:{line}: {name}: no such figure")),
+        })
+        .collect()
+}
+
+/// A figure that README or the evaluation's readings quote sits between
+/// markers that `scripts/eval_tables.py write` fills from the figures its
+/// tables' makers compute (`docs/evaluation/figures.json`), so the sentence
+/// and the table come from the same data and a hand edit or a stale figure
+/// fails here.
+#[test]
+fn every_marked_figure_is_its_tables() {
+    let figures: serde_json::Value =
+        serde_json::from_str(&repo("docs/evaluation/figures.json")).expect("figures.json parses");
+    let mut wrong = Vec::new();
+    let mut count = 0;
+    for path in ["README.md", "docs/evaluation.md"] {
+        let doc = repo(path);
+        count += marked_figures(&doc).len();
+        wrong.extend(drifted(path, &doc, &figures));
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    assert!(count >= 8, "README's headline figures are marked ({count} markers)");
+}
+
+#[test]
+fn a_figure_that_differs_from_its_table_is_named() {
+    let figures = serde_json::json!({ "results/x.median": "0.033 s" });
+    let doc = "a\nit took <!-- fig results/x.median -->0.030 s<!-- /fig --> and \
+               <!-- fig results/y -->1<!-- /fig -->; <!-- fig results/x.median -->0.033 s<!-- /fig -->\n";
+    assert_eq!(
+        drifted("R.md", doc, &figures),
+        [
+            "R.md:2: results/x.median says \"0.030 s\", its table \"0.033 s\"",
+            "R.md:2: results/y: no such figure",
+        ]
+    );
+}
