@@ -119,7 +119,9 @@ fn marked_figures(doc: &str) -> Vec<(usize, String, String)> {
     let mut offset = 0;
     while let Some(i) = rest.find(open) {
         let after = &rest[i + open.len()..];
-        let name_end = after.find(" -->").expect("a marker's name ends with ` -->`");
+        let name_end = after
+            .find(" -->")
+            .expect("a marker's name ends with ` -->`");
         let name = &after[..name_end];
         let text_start = name_end + " -->".len();
         let text_end = after[text_start..]
@@ -127,7 +129,11 @@ fn marked_figures(doc: &str) -> Vec<(usize, String, String)> {
             .expect("every figure marker is closed")
             + text_start;
         let line = doc[..offset + i].lines().count().max(1);
-        out.push((line, name.to_string(), after[text_start..text_end].to_string()));
+        out.push((
+            line,
+            name.to_string(),
+            after[text_start..text_end].to_string(),
+        ));
         let consumed = i + open.len() + text_end + close.len();
         offset += consumed;
         rest = &rest[consumed..];
@@ -142,7 +148,9 @@ fn drifted(path: &str, doc: &str, figures: &serde_json::Value) -> Vec<String> {
         .into_iter()
         .filter_map(|(line, name, text)| match figures.get(&name) {
             Some(v) if v.as_str() == Some(text.as_str()) => None,
-            Some(v) => Some(format!("{path}:{line}: {name} says {text:?}, its table {v}")),
+            Some(v) => Some(format!(
+                "{path}:{line}: {name} says {text:?}, its table {v}"
+            )),
             None => Some(format!("{path}:{line}: {name}: no such figure")),
         })
         .collect()
@@ -165,7 +173,10 @@ fn every_marked_figure_is_its_tables() {
         wrong.extend(drifted(path, &doc, &figures));
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
-    assert!(count >= 8, "README's headline figures are marked ({count} markers)");
+    assert!(
+        count >= 8,
+        "README's headline figures are marked ({count} markers)"
+    );
 }
 
 #[test]

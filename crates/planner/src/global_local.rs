@@ -2,13 +2,12 @@
 //! random short segments, the cheapest path through their graph as the
 //! candidate, and local search (SQP) that closes the candidate's gaps.
 
-use crate::checked;
 use crate::local::LocalSettings;
 use crate::outcome::{start, start_within_tolerance};
 use quadplan_core::{
-    Capabilities, EventSink, ParamDescriptor, ParamValues, PlanOutcome, Planner, PlannerError,
-    Problem, Simulator, Termination,
+    Capabilities, EventSink, PlanOutcome, PlannerError, Problem, Simulator, Termination,
 };
+use quadplan_core::{CrossCheck, TablePlanner};
 
 mod rounds;
 
@@ -127,13 +126,6 @@ pub struct TimeBreakdown {
 }
 
 impl GlobalLocal {
-    /// The settings of `params`, every error at once (each parameter's
-    /// range, then the local search's `sqp_min_duration ≤
-    /// sqp_max_duration`).
-    pub fn settings(params: &ParamValues) -> Result<GlobalLocalSettings, PlannerError> {
-        checked::settings(params, |s: &GlobalLocalSettings| s.local.cross_check())
-    }
-
     /// Runs with settings until solved, out of rounds or `stop` fires, and
     /// returns where the time went too (for benches).
     pub fn solve_with_breakdown(
@@ -175,17 +167,15 @@ impl GlobalLocal {
     }
 }
 
-impl Planner for GlobalLocal {
+impl TablePlanner for GlobalLocal {
+    type Settings = GlobalLocalSettings;
+
     fn name(&self) -> &str {
         "global-local"
     }
 
     fn description(&self) -> &str {
         "Combined global and local search of Kuřátko and Ratschan: random short segments around hover, the cheapest path through their graph as a candidate, and SQP with exact sensitivities (Clarabel QPs) that joins all 12 state variables at every joint, the start and the goal, keeping clear of obstacles."
-    }
-
-    fn parameters(&self) -> Vec<ParamDescriptor> {
-        GlobalLocalSettings::parameters()
     }
 
     fn capabilities(&self) -> Capabilities {
@@ -197,20 +187,19 @@ impl Planner for GlobalLocal {
         }
     }
 
-    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
-        Self::settings(params).map(drop)
+    fn cross_check(s: &GlobalLocalSettings) -> Vec<CrossCheck> {
+        s.local.cross_check()
     }
 
-    fn solve(
+    fn solve_with(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
-        params: &ParamValues,
+        settings: &GlobalLocalSettings,
         stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        let s = Self::settings(params)?;
-        self.solve_with_breakdown(problem, simulator, &s, stop, events)
+        self.solve_with_breakdown(problem, simulator, settings, stop, events)
             .map(|(o, _)| o)
     }
 }

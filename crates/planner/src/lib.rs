@@ -11,7 +11,6 @@
 
 #![warn(missing_docs)]
 
-mod checked;
 pub mod global;
 pub mod global_local;
 pub mod kdtree;

@@ -46,12 +46,12 @@
 //! `max |∂Φ/∂x0|` exceeds [`LocalSettings::max_sensitivity`], up to
 //! [`LocalSettings::max_segments`] segments.
 
-use crate::checked::{CrossCheck, at_most};
 use quadplan_core::event::Violations;
+use quadplan_core::table_planner::{CrossCheck, at_most};
 use quadplan_core::{Plan, Problem, Segment, Simulator, Termination};
 
-mod eval;
 mod dense;
+mod eval;
 mod hessian;
 mod kkt;
 mod qp;

@@ -45,14 +45,13 @@
 //! from one stream seeded by `seed`: the same seed gives the same tree and
 //! plan, unless the caller's time limit cuts the run short.
 
-use crate::checked;
 use crate::outcome::{Ending, finish, finished_plan, start};
 pub use crate::tree::{GoalRegion, SamplingSettings};
 use crate::tree::{Space, attaching, grow_rrt, start_in_goal_region};
 use quadplan_core::{
-    Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome, Planner,
-    PlannerError, Problem, Simulator, Termination,
+    Capabilities, EventSink, Plan, PlanOutcome, PlannerError, Problem, Simulator, Termination,
 };
+use quadplan_core::{CrossCheck, TablePlanner};
 
 /// How far a plan's end is from the goal, by the goal region's measures.
 pub(crate) fn miss(problem: &Problem, plan: &Plan) -> String {
@@ -76,16 +75,33 @@ pub(crate) fn miss(problem: &Problem, plan: &Plan) -> String {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Rrt;
 
-impl Rrt {
-    /// The settings of `params`, every error at once (each parameter's
-    /// range, then `min_duration ≤ max_duration`).
-    pub fn settings(params: &ParamValues) -> Result<SamplingSettings, PlannerError> {
-        checked::settings(params, SamplingSettings::cross_check)
+impl TablePlanner for Rrt {
+    type Settings = SamplingSettings;
+
+    fn name(&self) -> &str {
+        "rrt"
+    }
+
+    fn description(&self) -> &str {
+        "Kinodynamic RRT in the style of OMPL's control::RRT: sample a state (with a goal bias), take the nearest tree node by the weighted state distance, propagate a random actuator vector around hover for a random duration, keep it when the body stays clear and in bounds; stop when a node reaches the goal region (position radius, velocity and attitude tolerances). Plans join exactly; their goal error is what the region allows."
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            exact_goal: false,
+            approximate_solutions: true,
+            optimizing: false,
+            multithreaded: false,
+        }
+    }
+
+    fn cross_check(s: &SamplingSettings) -> Vec<CrossCheck> {
+        s.cross_check()
     }
 
     /// Runs with settings until a node reaches the goal region, the tree
     /// is full or `stop` fires.
-    pub fn solve_with(
+    fn solve_with(
         &self,
         problem: &Problem,
         sim: &dyn Simulator,
@@ -132,45 +148,6 @@ impl Rrt {
             timings: vec![("nearest", r.nearest_secs), ("total", total)],
         };
         Ok(finish(&mut attaching(events, r.tail), t_start, ending))
-    }
-}
-
-impl Planner for Rrt {
-    fn name(&self) -> &str {
-        "rrt"
-    }
-
-    fn description(&self) -> &str {
-        "Kinodynamic RRT in the style of OMPL's control::RRT: sample a state (with a goal bias), take the nearest tree node by the weighted state distance, propagate a random actuator vector around hover for a random duration, keep it when the body stays clear and in bounds; stop when a node reaches the goal region (position radius, velocity and attitude tolerances). Plans join exactly; their goal error is what the region allows."
-    }
-
-    fn parameters(&self) -> Vec<ParamDescriptor> {
-        SamplingSettings::parameters()
-    }
-
-    fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            exact_goal: false,
-            approximate_solutions: true,
-            optimizing: false,
-            multithreaded: false,
-        }
-    }
-
-    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
-        Self::settings(params).map(drop)
-    }
-
-    fn solve(
-        &self,
-        problem: &Problem,
-        simulator: &dyn Simulator,
-        params: &ParamValues,
-        stop: &Termination,
-        events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
-        let s = Self::settings(params)?;
-        self.solve_with(problem, simulator, &s, stop, events)
     }
 }
 

@@ -18,7 +18,6 @@
 //! region (but not at the exact goal), else `Approximate` (the limit in its
 //! reason).
 
-use crate::checked;
 use crate::local::{
     LocalSettings, LocalStatus, SearchFrom, local_search_observed, sqp_iteration_event,
 };
@@ -26,9 +25,10 @@ use crate::outcome::{Ending, finish, finished_plan, start, start_within_toleranc
 use crate::tree::SamplingSettings;
 use crate::tree::{Space, TreeResult, grow_rrt};
 use quadplan_core::{
-    Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome, PlanStatus, Planner,
-    PlannerError, Problem, Segment, Simulator, StepEvent, StepKind, Termination,
+    Capabilities, EventSink, Plan, PlanOutcome, PlanStatus, PlannerError, Problem, Segment,
+    Simulator, StepEvent, StepKind, Termination,
 };
+use quadplan_core::{CrossCheck, TablePlanner};
 use std::time::Instant;
 
 quadplan_core::settings_table! {
@@ -286,21 +286,35 @@ impl<'a> Rounds<'a> {
     }
 }
 
-impl RrtSqp {
-    /// The settings of `params`, every error at once (each parameter's
-    /// range, then the RRT's `min_duration ≤ max_duration` and the local
-    /// search's `sqp_min_duration ≤ sqp_max_duration`).
-    pub fn settings(params: &ParamValues) -> Result<RrtSqpSettings, PlannerError> {
-        checked::settings(params, |s: &RrtSqpSettings| {
-            let mut failed = s.rrt.cross_check();
-            failed.extend(s.local.cross_check());
-            failed
-        })
+impl TablePlanner for RrtSqp {
+    type Settings = RrtSqpSettings;
+
+    fn name(&self) -> &str {
+        "rrt+sqp"
+    }
+
+    fn description(&self) -> &str {
+        "A kinodynamic RRT plan (as planner rrt; the path to the nearest node when the goal region is not reached in its share of the time) handed to the SQP local search of global-local as its first candidate, every segment a variable, to join all 12 state variables at the exact goal state within the tolerance while keeping clear of obstacles. Falls back to the RRT plan when the local search fails."
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            exact_goal: true,
+            approximate_solutions: true,
+            optimizing: false,
+            multithreaded: true,
+        }
+    }
+
+    fn cross_check(s: &RrtSqpSettings) -> Vec<CrossCheck> {
+        let mut failed = s.rrt.cross_check();
+        failed.extend(s.local.cross_check());
+        failed
     }
 
     /// Runs with settings until a plan is snapped, out of rounds or `stop`
     /// fires: the setup, the rounds, the end.
-    pub fn solve_with(
+    fn solve_with(
         &self,
         problem: &Problem,
         sim: &dyn Simulator,
@@ -326,44 +340,5 @@ impl RrtSqp {
         };
         let (status, solved) = rounds.run(events);
         Ok(rounds.end(status, solved, events))
-    }
-}
-
-impl Planner for RrtSqp {
-    fn name(&self) -> &str {
-        "rrt+sqp"
-    }
-
-    fn description(&self) -> &str {
-        "A kinodynamic RRT plan (as planner rrt; the path to the nearest node when the goal region is not reached in its share of the time) handed to the SQP local search of global-local as its first candidate, every segment a variable, to join all 12 state variables at the exact goal state within the tolerance while keeping clear of obstacles. Falls back to the RRT plan when the local search fails."
-    }
-
-    fn parameters(&self) -> Vec<ParamDescriptor> {
-        RrtSqpSettings::parameters()
-    }
-
-    fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            exact_goal: true,
-            approximate_solutions: true,
-            optimizing: false,
-            multithreaded: true,
-        }
-    }
-
-    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
-        Self::settings(params).map(drop)
-    }
-
-    fn solve(
-        &self,
-        problem: &Problem,
-        simulator: &dyn Simulator,
-        params: &ParamValues,
-        stop: &Termination,
-        events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
-        let s = Self::settings(params)?;
-        self.solve_with(problem, simulator, &s, stop, events)
     }
 }

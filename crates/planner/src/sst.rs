@@ -31,16 +31,16 @@
 //! same seed gives the same plan when `max_iterations`, not the time limit,
 //! ends the run.
 
-use crate::checked;
 use crate::kdtree::{KdTree, Layout};
 use crate::outcome::{Ending, finish, finished_plan, start};
 use crate::rng::Rng;
 use crate::tree::SamplingSettings;
 use crate::tree::{Node, Space, attaching, path_to, start_in_goal_region, tree_lines};
 use quadplan_core::{
-    Capabilities, EventSink, ParamDescriptor, ParamValues, Plan, PlanOutcome, PlanStatus, Planner,
-    PlannerError, Problem, Segment, Simulator, StepEvent, StepKind, Termination,
+    Capabilities, EventSink, Plan, PlanOutcome, PlanStatus, PlannerError, Problem, Segment,
+    Simulator, StepEvent, StepKind, Termination,
 };
+use quadplan_core::{CrossCheck, TablePlanner};
 use std::time::Instant;
 
 quadplan_core::settings_table! {
@@ -378,16 +378,33 @@ impl<'a> SstRun<'a> {
     }
 }
 
-impl Sst {
-    /// The settings of `params`, every error at once (each parameter's
-    /// range, then the sampling settings' `min_duration ≤ max_duration`).
-    pub fn settings(params: &ParamValues) -> Result<SstSettings, PlannerError> {
-        checked::settings(params, |s: &SstSettings| s.sampling.cross_check())
+impl TablePlanner for Sst {
+    type Settings = SstSettings;
+
+    fn name(&self) -> &str {
+        "sst"
+    }
+
+    fn description(&self) -> &str {
+        "Stable Sparse RRT (Li, Littlefield, Bekris, IJRR 2016): best-first selection of the least-cost active node within δ_BN of a sampled state, random actuator vectors around hover for random durations, and witnesses of radius δ_s that keep only the least-cost node near each and prune dominated ones. Keeps shortening the plan's duration until the time limit; reports each better plan. Plans join exactly; their goal error is what the goal region allows."
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            exact_goal: false,
+            approximate_solutions: true,
+            optimizing: true,
+            multithreaded: false,
+        }
+    }
+
+    fn cross_check(s: &SstSettings) -> Vec<CrossCheck> {
+        s.sampling.cross_check()
     }
 
     /// Runs with settings until `stop` fires or a limit is reached: the
     /// setup, the extension loop, the end.
-    pub fn solve_with(
+    fn solve_with(
         &self,
         problem: &Problem,
         sim: &dyn Simulator,
@@ -405,44 +422,5 @@ impl Sst {
         let mut run = SstRun::new(space, s, started.t_start);
         let status = run.grow(stop, events);
         Ok(run.end(status, self.name(), stop, events))
-    }
-}
-
-impl Planner for Sst {
-    fn name(&self) -> &str {
-        "sst"
-    }
-
-    fn description(&self) -> &str {
-        "Stable Sparse RRT (Li, Littlefield, Bekris, IJRR 2016): best-first selection of the least-cost active node within δ_BN of a sampled state, random actuator vectors around hover for random durations, and witnesses of radius δ_s that keep only the least-cost node near each and prune dominated ones. Keeps shortening the plan's duration until the time limit; reports each better plan. Plans join exactly; their goal error is what the goal region allows."
-    }
-
-    fn parameters(&self) -> Vec<ParamDescriptor> {
-        SstSettings::parameters()
-    }
-
-    fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            exact_goal: false,
-            approximate_solutions: true,
-            optimizing: true,
-            multithreaded: false,
-        }
-    }
-
-    fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {
-        Self::settings(params).map(drop)
-    }
-
-    fn solve(
-        &self,
-        problem: &Problem,
-        simulator: &dyn Simulator,
-        params: &ParamValues,
-        stop: &Termination,
-        events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
-        let s = Self::settings(params)?;
-        self.solve_with(problem, simulator, &s, stop, events)
     }
 }

@@ -1,12 +1,13 @@
-//! A planner written outside quadplan: it implements `quadplan_core::Planner`,
-//! is added to the registry next to the built-in planners, is chosen by name
-//! and run like them, and its plan passes the same re-simulation check.
+//! A planner written outside quadplan: it implements
+//! `quadplan_core::TablePlanner` (and so `Planner`), is added to the registry
+//! next to the built-in planners, is chosen by name and run like them, and
+//! its plan passes the same re-simulation check.
 
 use quadplan_core::check::check_plan;
 use quadplan_core::{
-    Actuators, CancelToken, Capabilities, EventSink, ParamDescriptor, ParamValues, Plan,
-    PlanOutcome, PlanStatus, Planner, PlannerError, Problem, Segment, Simulator, State, StepEvent,
-    StepKind, Termination, Violations,
+    Actuators, CancelToken, Capabilities, EventSink, ParamValues, Plan, PlanOutcome, PlanStatus,
+    PlannerError, Problem, Segment, Simulator, State, StepEvent, StepKind, TablePlanner,
+    Termination, Violations,
 };
 use std::path::Path;
 use std::sync::Arc;
@@ -64,17 +65,15 @@ impl BangBangVertical {
     }
 }
 
-impl Planner for BangBangVertical {
+impl TablePlanner for BangBangVertical {
+    type Settings = BangBangSettings;
+
     fn name(&self) -> &str {
         "bang-bang-vertical"
     }
 
     fn description(&self) -> &str {
         "Straight up or down between resting states: full push, then full brake."
-    }
-
-    fn parameters(&self) -> Vec<ParamDescriptor> {
-        BangBangSettings::parameters()
     }
 
     fn capabilities(&self) -> Capabilities {
@@ -84,16 +83,17 @@ impl Planner for BangBangVertical {
         }
     }
 
-    fn solve(
+    // The parameters were read from the table and checked against their
+    // ranges before this is called (`Planner::solve` does it).
+    fn solve_with(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
-        params: &ParamValues,
+        settings: &BangBangSettings,
         stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        let BangBangSettings { push, tolerance } =
-            BangBangSettings::from_params(params).map_err(PlannerError::Params)?;
+        let (push, tolerance) = (settings.push, settings.tolerance);
         let refusals = Self::refusals(problem);
         if !refusals.is_empty() {
             return Err(PlannerError::Problem(refusals));

@@ -2,8 +2,8 @@
 //! its [`GoalRegion`]), declared once, and their check beyond each
 //! parameter's range.
 
-use crate::checked::{CrossCheck, at_most};
 use quadplan_core::State;
+use quadplan_core::table_planner::{CrossCheck, at_most};
 
 quadplan_core::settings_table! {
     /// The goal region: a ball of positions, a ball of body velocities and a
@@ -160,5 +160,44 @@ impl SamplingSettings {
         )
         .into_iter()
         .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadplan_core::table_planner::settings_from;
+    use quadplan_core::{ParamValues, PlannerError};
+
+    fn errors_of(pairs: &[(&str, f64)]) -> Vec<String> {
+        let mut v = ParamValues::default();
+        for (k, x) in pairs {
+            v.set(k, *x);
+        }
+        match settings_from::<SamplingSettings>(&v, SamplingSettings::cross_check) {
+            Ok(_) => Vec::new(),
+            Err(PlannerError::Params(list)) => list.into_iter().map(|e| e.message).collect(),
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn ranges_and_checks_across_fields_are_reported_at_once_without_repeats() {
+        assert!(errors_of(&[("min_duration", 0.2), ("max_duration", 0.3)]).is_empty());
+        let e = errors_of(&[
+            ("min_duration", 2.0),
+            ("max_duration", 1.0),
+            ("goal_bias", 3.0),
+        ]);
+        assert_eq!(
+            e,
+            [
+                "goal_bias = 3 is outside its range [0, 1]",
+                "min_duration = 2 is above max_duration = 1"
+            ]
+        );
+        // A check that read a value already wrong would only repeat it.
+        let e = errors_of(&[("min_duration", 20.0), ("max_duration", 1.0)]);
+        assert_eq!(e, ["min_duration = 20 is outside its range [0.001, 10]"]);
     }
 }
