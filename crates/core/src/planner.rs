@@ -80,6 +80,16 @@ pub struct Capabilities {
     pub multithreaded: bool,
 }
 
+impl Capabilities {
+    /// None of them (the default), for `..Capabilities::NONE` in a constant.
+    pub const NONE: Capabilities = Capabilities {
+        exact_goal: false,
+        approximate_solutions: false,
+        optimizing: false,
+        multithreaded: false,
+    };
+}
+
 /// What a run returns: its status and the best plan it has.
 #[derive(Clone, Debug)]
 pub struct PlanOutcome {

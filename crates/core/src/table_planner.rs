@@ -1,6 +1,6 @@
 //! One way to write a planner whose parameters are one
 //! [`settings_table!`](crate::settings_table): implement [`TablePlanner`]
-//! (its name, description, capabilities, the checks across its settings'
+//! (its name, description and capabilities as constants, the checks across its settings'
 //! fields and `solve_with` on settings already read and checked) and it is
 //! a [`Planner`]: its parameters are the table's, `check_params` reads the
 //! settings with every error at once ([`settings_from`]), and `solve`
@@ -72,11 +72,11 @@ pub trait TablePlanner: Send + Sync {
     type Settings: ParamTable;
 
     /// Registry name, e.g. `"global-local"` ([`Planner::name`]).
-    fn name(&self) -> &str;
+    const NAME: &'static str;
     /// A paragraph for the "?" button ([`Planner::description`]).
-    fn description(&self) -> &str;
+    const DESCRIPTION: &'static str;
     /// What it can do ([`Planner::capabilities`]).
-    fn capabilities(&self) -> Capabilities;
+    const CAPABILITIES: Capabilities;
     /// The checks across the settings' fields that ranges cannot state
     /// (`min_duration ≤ max_duration`); none by default.
     fn cross_check(_settings: &Self::Settings) -> Vec<CrossCheck> {
@@ -101,11 +101,11 @@ pub trait TablePlanner: Send + Sync {
 
 impl<T: TablePlanner> Planner for T {
     fn name(&self) -> &str {
-        TablePlanner::name(self)
+        T::NAME
     }
 
     fn description(&self) -> &str {
-        TablePlanner::description(self)
+        T::DESCRIPTION
     }
 
     fn parameters(&self) -> Vec<ParamDescriptor> {
@@ -115,7 +115,7 @@ impl<T: TablePlanner> Planner for T {
     }
 
     fn capabilities(&self) -> Capabilities {
-        TablePlanner::capabilities(self)
+        T::CAPABILITIES
     }
 
     fn check_params(&self, params: &ParamValues) -> Result<(), PlannerError> {

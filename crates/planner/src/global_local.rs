@@ -137,7 +137,7 @@ impl GlobalLocal {
         events: &mut dyn EventSink,
     ) -> Result<(PlanOutcome, TimeBreakdown), PlannerError> {
         let at_goal =
-            || start_within_tolerance(problem, sim, self.name(), s.seed, s.local.tolerance);
+            || start_within_tolerance(problem, sim, Self::NAME, s.seed, s.local.tolerance);
         let started = match start(problem, sim, events, at_goal)? {
             Ok(started) => started,
             Err(done) => return Ok((done, TimeBreakdown::default())),
@@ -155,7 +155,7 @@ impl GlobalLocal {
                 PlannerError::Problem(vec![format!("cannot start {threads} threads: {e}")])
             })?;
         Ok(rounds::run(
-            self.name(),
+            Self::NAME,
             problem,
             sim,
             s,
@@ -170,22 +170,16 @@ impl GlobalLocal {
 impl TablePlanner for GlobalLocal {
     type Settings = GlobalLocalSettings;
 
-    fn name(&self) -> &str {
-        "global-local"
-    }
+    const NAME: &'static str = "global-local";
 
-    fn description(&self) -> &str {
-        "Combined global and local search of Kuřátko and Ratschan: random short segments around hover, the cheapest path through their graph as a candidate, and SQP with exact sensitivities (Clarabel QPs) that joins all 12 state variables at every joint, the start and the goal, keeping clear of obstacles."
-    }
+    const DESCRIPTION: &'static str = "Combined global and local search of Kuřátko and Ratschan: random short segments around hover, the cheapest path through their graph as a candidate, and SQP with exact sensitivities (Clarabel QPs) that joins all 12 state variables at every joint, the start and the goal, keeping clear of obstacles.";
 
-    fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            exact_goal: true,
-            approximate_solutions: true,
-            optimizing: true,
-            multithreaded: true,
-        }
-    }
+    const CAPABILITIES: Capabilities = Capabilities {
+        exact_goal: true,
+        approximate_solutions: true,
+        optimizing: true,
+        multithreaded: true,
+    };
 
     fn cross_check(s: &GlobalLocalSettings) -> Vec<CrossCheck> {
         s.local.cross_check()

@@ -78,22 +78,16 @@ pub struct Rrt;
 impl TablePlanner for Rrt {
     type Settings = SamplingSettings;
 
-    fn name(&self) -> &str {
-        "rrt"
-    }
+    const NAME: &'static str = "rrt";
 
-    fn description(&self) -> &str {
-        "Kinodynamic RRT in the style of OMPL's control::RRT: sample a state (with a goal bias), take the nearest tree node by the weighted state distance, propagate a random actuator vector around hover for a random duration, keep it when the body stays clear and in bounds; stop when a node reaches the goal region (position radius, velocity and attitude tolerances). Plans join exactly; their goal error is what the region allows."
-    }
+    const DESCRIPTION: &'static str = "Kinodynamic RRT in the style of OMPL's control::RRT: sample a state (with a goal bias), take the nearest tree node by the weighted state distance, propagate a random actuator vector around hover for a random duration, keep it when the body stays clear and in bounds; stop when a node reaches the goal region (position radius, velocity and attitude tolerances). Plans join exactly; their goal error is what the region allows.";
 
-    fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            exact_goal: false,
-            approximate_solutions: true,
-            optimizing: false,
-            multithreaded: false,
-        }
-    }
+    const CAPABILITIES: Capabilities = Capabilities {
+        exact_goal: false,
+        approximate_solutions: true,
+        optimizing: false,
+        multithreaded: false,
+    };
 
     fn cross_check(s: &SamplingSettings) -> Vec<CrossCheck> {
         s.cross_check()
@@ -109,7 +103,7 @@ impl TablePlanner for Rrt {
         stop: &Termination,
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
-        let at_goal = || start_in_goal_region(problem, sim, self.name(), s);
+        let at_goal = || start_in_goal_region(problem, sim, Self::NAME, s);
         let started = match start(problem, sim, events, at_goal)? {
             Ok(started) => started,
             Err(done) => return Ok(done),
@@ -120,7 +114,7 @@ impl TablePlanner for Rrt {
         let total = t_start.elapsed().as_secs_f64();
         let plan = (!r.segments.is_empty())
             // A region plan is not within tolerance of the goal state.
-            .then(|| finished_plan(problem, sim, r.segments, self.name(), s.seed, false, stop));
+            .then(|| finished_plan(problem, sim, r.segments, Self::NAME, s.seed, false, stop));
         let summary = format!(
             " in {total:.3} s after {} iterations, tree of {} nodes{}",
             r.iterations,

@@ -289,22 +289,16 @@ impl<'a> Rounds<'a> {
 impl TablePlanner for RrtSqp {
     type Settings = RrtSqpSettings;
 
-    fn name(&self) -> &str {
-        "rrt+sqp"
-    }
+    const NAME: &'static str = "rrt+sqp";
 
-    fn description(&self) -> &str {
-        "A kinodynamic RRT plan (as planner rrt; the path to the nearest node when the goal region is not reached in its share of the time) handed to the SQP local search of global-local as its first candidate, every segment a variable, to join all 12 state variables at the exact goal state within the tolerance while keeping clear of obstacles. Falls back to the RRT plan when the local search fails."
-    }
+    const DESCRIPTION: &'static str = "A kinodynamic RRT plan (as planner rrt; the path to the nearest node when the goal region is not reached in its share of the time) handed to the SQP local search of global-local as its first candidate, every segment a variable, to join all 12 state variables at the exact goal state within the tolerance while keeping clear of obstacles. Falls back to the RRT plan when the local search fails.";
 
-    fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            exact_goal: true,
-            approximate_solutions: true,
-            optimizing: false,
-            multithreaded: true,
-        }
-    }
+    const CAPABILITIES: Capabilities = Capabilities {
+        exact_goal: true,
+        approximate_solutions: true,
+        optimizing: false,
+        multithreaded: true,
+    };
 
     fn cross_check(s: &RrtSqpSettings) -> Vec<CrossCheck> {
         let mut failed = s.rrt.cross_check();
@@ -323,7 +317,7 @@ impl TablePlanner for RrtSqp {
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
         let (seed, tolerance) = (s.rrt.seed, s.local.tolerance);
-        let at_goal = || start_within_tolerance(problem, sim, self.name(), seed, tolerance);
+        let at_goal = || start_within_tolerance(problem, sim, Self::NAME, seed, tolerance);
         let started = match start(problem, sim, events, at_goal)? {
             Ok(started) => started,
             Err(done) => return Ok(done),
@@ -331,7 +325,7 @@ impl TablePlanner for RrtSqp {
         let mut rounds = Rounds {
             space: Space::new(problem, sim, &s.rrt, started.hover),
             s,
-            planner: self.name(),
+            planner: Self::NAME,
             t_start: started.t_start,
             stop,
             rrt_secs: 0.0,

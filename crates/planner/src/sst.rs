@@ -381,22 +381,16 @@ impl<'a> SstRun<'a> {
 impl TablePlanner for Sst {
     type Settings = SstSettings;
 
-    fn name(&self) -> &str {
-        "sst"
-    }
+    const NAME: &'static str = "sst";
 
-    fn description(&self) -> &str {
-        "Stable Sparse RRT (Li, Littlefield, Bekris, IJRR 2016): best-first selection of the least-cost active node within δ_BN of a sampled state, random actuator vectors around hover for random durations, and witnesses of radius δ_s that keep only the least-cost node near each and prune dominated ones. Keeps shortening the plan's duration until the time limit; reports each better plan. Plans join exactly; their goal error is what the goal region allows."
-    }
+    const DESCRIPTION: &'static str = "Stable Sparse RRT (Li, Littlefield, Bekris, IJRR 2016): best-first selection of the least-cost active node within δ_BN of a sampled state, random actuator vectors around hover for random durations, and witnesses of radius δ_s that keep only the least-cost node near each and prune dominated ones. Keeps shortening the plan's duration until the time limit; reports each better plan. Plans join exactly; their goal error is what the goal region allows.";
 
-    fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            exact_goal: false,
-            approximate_solutions: true,
-            optimizing: true,
-            multithreaded: false,
-        }
-    }
+    const CAPABILITIES: Capabilities = Capabilities {
+        exact_goal: false,
+        approximate_solutions: true,
+        optimizing: true,
+        multithreaded: false,
+    };
 
     fn cross_check(s: &SstSettings) -> Vec<CrossCheck> {
         s.sampling.cross_check()
@@ -413,7 +407,7 @@ impl TablePlanner for Sst {
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
         let ss = &s.sampling;
-        let at_goal = || start_in_goal_region(problem, sim, self.name(), ss);
+        let at_goal = || start_in_goal_region(problem, sim, Self::NAME, ss);
         let started = match start(problem, sim, events, at_goal)? {
             Ok(started) => started,
             Err(done) => return Ok(done),
@@ -421,6 +415,6 @@ impl TablePlanner for Sst {
         let space = Space::new(problem, sim, ss, started.hover);
         let mut run = SstRun::new(space, s, started.t_start);
         let status = run.grow(stop, events);
-        Ok(run.end(status, self.name(), stop, events))
+        Ok(run.end(status, Self::NAME, stop, events))
     }
 }

@@ -68,20 +68,15 @@ impl BangBangVertical {
 impl TablePlanner for BangBangVertical {
     type Settings = BangBangSettings;
 
-    fn name(&self) -> &str {
-        "bang-bang-vertical"
-    }
+    const NAME: &'static str = "bang-bang-vertical";
 
-    fn description(&self) -> &str {
-        "Straight up or down between resting states: full push, then full brake."
-    }
+    const DESCRIPTION: &'static str =
+        "Straight up or down between resting states: full push, then full brake.";
 
-    fn capabilities(&self) -> Capabilities {
-        Capabilities {
-            exact_goal: true,
-            ..Capabilities::default()
-        }
-    }
+    const CAPABILITIES: Capabilities = Capabilities {
+        exact_goal: true,
+        ..Capabilities::NONE
+    };
 
     // The parameters were read from the table and checked against their
     // ranges before this is called (`Planner::solve` does it).
