@@ -845,27 +845,45 @@ fn crate_rule_breaches(dir: &Path, manifest: &toml::Table) -> Vec<String> {
     out
 }
 
+/// What `rule` finds over every member, one line each.
+fn over_members(rule: fn(&Path, &toml::Table) -> Vec<String>) -> Vec<String> {
+    members()
+        .iter()
+        .flat_map(|(dir, manifest)| rule(dir, manifest))
+        .collect()
+}
+
 #[test]
 fn every_published_crate_keeps_the_crate_rules() {
-    let mut breaches = Vec::new();
-    for (dir, manifest) in members() {
-        breaches.extend(crate_rule_breaches(&dir, &manifest));
-    }
+    let breaches = over_members(crate_rule_breaches);
     assert!(breaches.is_empty(), "{}", breaches.join("\n"));
+}
+
+/// What `rule` finds in a scratch crate of `lib_rs` and `manifest` (and a
+/// README), made under the temporary directory and removed after.
+fn on_scratch_crate(
+    name: &str,
+    lib_rs: &str,
+    manifest: &str,
+    rule: fn(&Path, &toml::Table) -> Vec<String>,
+) -> Vec<String> {
+    let dir = std::env::temp_dir().join(format!("quadplan-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("src")).unwrap();
+    std::fs::write(dir.join("src/lib.rs"), lib_rs).unwrap();
+    std::fs::write(dir.join("README.md"), "# x\n").unwrap();
+    let found = rule(&dir, &manifest.parse().unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+    found
 }
 
 #[test]
 fn the_crate_rules_catch_a_library_on_anyhow_without_docs_or_licences() {
-    let dir = std::env::temp_dir().join(format!("quadplan-crate-rules-{}", std::process::id()));
-    std::fs::create_dir_all(dir.join("src")).unwrap();
-    std::fs::write(dir.join("src/lib.rs"), "//! A library.\npub fn f() {}\n").unwrap();
-    std::fs::write(dir.join("README.md"), "# x\n").unwrap();
-    let manifest: toml::Table =
-        "[package]\nname = \"x\"\ndescription = \"x\"\n\n[dependencies]\nanyhow = \"1\"\n"
-            .parse()
-            .unwrap();
-    let breaches = crate_rule_breaches(&dir, &manifest);
-    std::fs::remove_dir_all(&dir).unwrap();
+    let breaches = on_scratch_crate(
+        "crate-rules",
+        "//! A library.\npub fn f() {}\n",
+        "[package]\nname = \"x\"\ndescription = \"x\"\n\n[dependencies]\nanyhow = \"1\"\n",
+        crate_rule_breaches,
+    );
     for expected in [
         "x: no LICENSE-MIT",
         "x: no LICENSE-APACHE",
@@ -957,10 +975,7 @@ fn unused_dependencies(dir: &Path, manifest: &toml::Table) -> Vec<String> {
 
 #[test]
 fn no_crate_declares_a_dependency_it_never_uses() {
-    let mut unused = Vec::new();
-    for (dir, manifest) in members() {
-        unused.extend(unused_dependencies(&dir, &manifest));
-    }
+    let unused = over_members(unused_dependencies);
     assert!(
         unused.is_empty(),
         "declared, never named:\n{}",
@@ -970,19 +985,12 @@ fn no_crate_declares_a_dependency_it_never_uses() {
 
 #[test]
 fn the_dependency_check_finds_a_dependency_no_code_names() {
-    let dir = std::env::temp_dir().join(format!("quadplan-unused-deps-{}", std::process::id()));
-    std::fs::create_dir_all(dir.join("src")).unwrap();
-    std::fs::write(
-        dir.join("src/lib.rs"),
+    let unused = on_scratch_crate(
+        "unused-deps",
         "//! Uses serde.\nuse serde::Serialize;\n// my_rayon::join\nfn f() { let s = \"toml::\"; }\n",
-    )
-    .unwrap();
-    let manifest: toml::Table =
-        "[package]\nname = \"x\"\n[dependencies]\nserde = \"1\"\nrayon = \"1\"\ntoml = \"1\"\n"
-            .parse()
-            .unwrap();
-    let unused = unused_dependencies(&dir, &manifest);
-    std::fs::remove_dir_all(&dir).unwrap();
+        "[package]\nname = \"x\"\n[dependencies]\nserde = \"1\"\nrayon = \"1\"\ntoml = \"1\"\n",
+        unused_dependencies,
+    );
     assert_eq!(
         unused,
         ["x: [dependencies] rayon", "x: [dependencies] toml"]
