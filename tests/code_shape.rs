@@ -996,3 +996,20 @@ fn the_dependency_check_finds_a_dependency_no_code_names() {
         ["x: [dependencies] rayon", "x: [dependencies] toml"]
     );
 }
+
+/// One module layout throughout: a module with children is `x.rs` beside
+/// `x/`, never `x/mod.rs` (integration tests' shared `common/mod.rs` is
+/// cargo's own convention, so no test target is made of it).
+#[test]
+fn no_module_is_a_mod_rs() {
+    let mut found = Vec::new();
+    for krate in std::fs::read_dir(repo().join("crates")).expect("crates/") {
+        let src = krate.expect("an entry").path().join("src");
+        if src.is_dir() {
+            let mut files = Vec::new();
+            rust_files(&src, &mut files);
+            found.extend(files.into_iter().filter(|f| f.ends_with("mod.rs")));
+        }
+    }
+    assert!(found.is_empty(), "mod.rs modules: {found:?}");
+}

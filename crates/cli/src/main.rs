@@ -14,7 +14,7 @@ mod bad_input;
 mod bench;
 mod bench_ompl;
 mod convergence;
-mod export;
+mod export_json;
 mod exports;
 mod ompl_log;
 mod overshoot;
@@ -302,7 +302,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::ExportJson { problem, out } => {
             let p = load_problem(&problem).map_err(|e| bad(e.to_string()))?;
-            let text = export::problem_json(&p).to_string();
+            let text = export_json::problem_json(&p).to_string();
             match out {
                 Some(path) => std::fs::write(&path, text + "\n")
                     .with_context(|| format!("writing {}", path.display()))?,
