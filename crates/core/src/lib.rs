@@ -64,5 +64,5 @@ pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;
 pub use table_planner::{CrossCheck, TablePlanner};
 pub use termination::{CancelToken, DEFAULT_TIME_LIMIT_SECS, Stop, Termination};
-pub use validity::ClearanceRule;
+pub use validity::ValidityRule;
 pub use view::{Canvas, Color, Layer, View, ViewInput, ViewStyle};

@@ -20,7 +20,7 @@
 //! A plan holds a limit when the quantity stays at or below it at every
 //! moment of the flight, not only at samples: [`check`](crate::check)
 //! proves that between its samples (see [`motion`](crate::motion)), the
-//! planners' state validity rule ([`ClearanceRule::is_valid`](crate::ClearanceRule::is_valid))
+//! planners' state validity rule ([`ValidityRule::is_valid`](crate::ValidityRule::is_valid))
 //! rejects states beyond a limit, and the local search constrains every
 //! limited quantity at its samples ([`Limited::row`]).
 

@@ -20,7 +20,7 @@
 //!   `V = |v_a| + |a_a|·h + W·T·h²/2`.
 //! * **Clearance at both ends.** With `c_a`, `c_b` the body's clearance at
 //!   the two samples (signed distance to the nearest obstacle or bounds face,
-//!   less the required clearance of the [rule](ClearanceRule), plus
+//!   less the required clearance of the [rule](ValidityRule), plus
 //!   [`CONTACT_TOLERANCE`]), the body at any time `t` in between is at least
 //!   `max(c_a − S·(t − t_a), c_b − S·(t_b − t))` clear, which is positive
 //!   everywhere when `c_a + c_b > S·h`. Where the rule's margin is positive,
@@ -53,7 +53,7 @@ use crate::quadrotor::Quadrotor;
 use crate::simulator::{SimError, Simulator};
 use crate::state::State;
 use crate::termination::{Stop, Termination};
-use crate::validity::{CONTACT_TOLERANCE, ClearanceRule, ENDPOINT_RAMP_SLOPE, clearance};
+use crate::validity::{CONTACT_TOLERANCE, ENDPOINT_RAMP_SLOPE, ValidityRule, clearance};
 
 /// Time between the samples of [`check_plan`](crate::check::check_plan)
 /// (and the longest between those of
@@ -343,7 +343,7 @@ impl Point {
 pub struct MotionValidator<'a> {
     problem: &'a Problem,
     simulator: &'a dyn Simulator,
-    rule: ClearanceRule,
+    rule: ValidityRule,
 }
 
 impl<'a> MotionValidator<'a> {
@@ -353,12 +353,12 @@ impl<'a> MotionValidator<'a> {
         Self {
             problem,
             simulator,
-            rule: ClearanceRule::new(problem, margin),
+            rule: ValidityRule::new(problem, margin),
         }
     }
 
     /// The state validity rule it applies.
-    pub fn rule(&self) -> &ClearanceRule {
+    pub fn rule(&self) -> &ValidityRule {
         &self.rule
     }
 

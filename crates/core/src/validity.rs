@@ -27,9 +27,9 @@
 //! to a surface beside it. With margin 0 (what [`check`](crate::check) uses)
 //! the rule is exactly "no penetration deeper than [`CONTACT_TOLERANCE`]".
 //!
-//! Planners ask [`ClearanceRule::is_valid`] (a yes/no test with the grown
+//! Planners ask [`ValidityRule::is_valid`] (a yes/no test with the grown
 //! body, conservative at box corners); the local search constrains
-//! [`clearance`] (the exact distance) to at least [`ClearanceRule::required`].
+//! [`clearance`] (the exact distance) to at least [`ValidityRule::required`].
 //! The exact distance is never smaller than the largest margin the yes/no
 //! test accepts, so a plan either of them accepts passes `check`.
 
@@ -63,9 +63,12 @@ fn ramp(dist_sq: f64) -> (f64, f64) {
     (ENDPOINT_RAMP_SLOPE * (root - RAMP_SMOOTHING), root)
 }
 
-/// The required clearance of a problem at a margin; see the module docs.
+/// The state-validity rule of a problem at a clearance margin (OMPL's
+/// state validity checker): the required clearance, the bounds and the
+/// problem's limits; see the module docs. Planners read the limits through
+/// it ([`ValidityRule::limits`]), the one copy they consult.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ClearanceRule {
+pub struct ValidityRule {
     /// Clearance required away from the endpoints, m.
     pub margin: f64,
     /// The endpoints' positions: start, then goal.
@@ -75,7 +78,7 @@ pub struct ClearanceRule {
     pub limits: Limits,
 }
 
-impl ClearanceRule {
+impl ValidityRule {
     /// The rule of `problem` at `margin` (≥ 0; a negative one counts as 0).
     pub fn new(problem: &Problem, margin: f64) -> Self {
         Self {
@@ -184,7 +187,7 @@ impl Nearest {
 /// Clearance of the body at `state` from obstacles (the exact distance,
 /// negative inside) and of its centre from the bounds' faces; nothing
 /// nearer than `cap` reads as `cap`. The local search constrains this to at
-/// least [`ClearanceRule::required`], linearised with the normal and the
+/// least [`ValidityRule::required`], linearised with the normal and the
 /// lever of the body's nearest point (so a turn that swings an arm towards
 /// an obstacle is seen).
 pub fn clearance(problem: &Problem, state: &State, cap: f64) -> Nearest {
@@ -256,7 +259,7 @@ mod tests {
         // Body half height 0.05: centre 1 mm above that rests on the floor.
         let start = Vec3::new(1.0, 1.0, 0.051);
         let p = problem(start, Vec3::new(2.0, 1.0, 1.0));
-        let rule = ClearanceRule::new(&p, 0.05);
+        let rule = ValidityRule::new(&p, 0.05);
         assert_eq!(rule.required(&start), 0.0);
         assert!(rule.is_valid(&p, &p.start));
         // Straight up by 4 cm: the floor is 4.1 cm away, about 1.6 cm
@@ -285,10 +288,10 @@ mod tests {
         // Arms 0.15 m: centre 0.17 m from the wall face is 2 cm from it.
         let start = Vec3::new(3.83, 1.0, 1.0);
         let p = problem(start, Vec3::new(1.0, 1.0, 1.0));
-        let rule = ClearanceRule::new(&p, 0.05);
+        let rule = ValidityRule::new(&p, 0.05);
         assert!(rule.is_valid(&p, &p.start));
         // The same spot as a point in the middle of a plan is not.
-        let far = ClearanceRule {
+        let far = ValidityRule {
             endpoints: [Vec3::new(-1.0, 1.0, 1.0); 2],
             ..rule
         };
@@ -298,8 +301,8 @@ mod tests {
         let into = State::at_rest(Vec3::new(3.851, 1.0, 1.0));
         assert!(!penetrates(&p, &touch));
         assert!(penetrates(&p, &into));
-        assert!(ClearanceRule::new(&p, 0.0).is_clear(&p, &touch));
-        assert!(!ClearanceRule::new(&p, 0.0).is_clear(&p, &into));
+        assert!(ValidityRule::new(&p, 0.0).is_clear(&p, &touch));
+        assert!(!ValidityRule::new(&p, 0.0).is_clear(&p, &into));
     }
 
     #[test]
@@ -344,7 +347,7 @@ mod tests {
         // analysis's proof rests on it), reached at the ball's point
         // nearest the start, and the margin far from both endpoints.
         let (start, goal) = (Vec3::new(0.5, 0.5, 1.0), Vec3::new(3.0, 1.0, 1.0));
-        let rule = ClearanceRule::new(&problem(start, goal), 0.05);
+        let rule = ValidityRule::new(&problem(start, goal), 0.05);
         let mut seed = 7u64;
         let mut unit = || {
             seed = seed

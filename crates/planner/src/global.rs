@@ -15,7 +15,7 @@ pub use righting::{FAR_FROM_HOVER, righting};
 
 use crate::rng::Rng;
 use quadplan_core::math::Vec3;
-use quadplan_core::{Actuators, ClearanceRule, Problem, Segment, Simulator, State, Termination};
+use quadplan_core::{Actuators, Problem, Segment, Simulator, State, Termination, ValidityRule};
 use rayon::prelude::*;
 
 /// A generated segment that stayed clear, with its end state.
@@ -75,7 +75,7 @@ pub fn generate(
     hover: f64,
     variation: f64,
     duration: f64,
-    rule: &ClearanceRule,
+    rule: &ValidityRule,
     seed: u64,
     first: usize,
     count: usize,
@@ -115,7 +115,7 @@ pub fn generate(
 pub(crate) fn clear_segment(
     problem: &Problem,
     sim: &dyn Simulator,
-    rule: &ClearanceRule,
+    rule: &ValidityRule,
     segment: Segment,
 ) -> Option<PoolSegment> {
     let samples = sim

@@ -14,7 +14,7 @@
 //! **What the body needs.** A ball of radius `ρ` at a point is clear
 //! exactly when the point's distance exceeds `ρ`. The planners keep the
 //! body, grown by the required clearance of
-//! `ClearanceRule` (the margin, ramping
+//! `ValidityRule` (the margin, ramping
 //! to 0 at the start and the goal) less
 //! `CONTACT_TOLERANCE`, out
 //! of every obstacle, and its centre inside the bounds. A collision sphere
@@ -52,7 +52,7 @@
 use crate::global::OrdF64;
 use quadplan_core::math::Vec3;
 use quadplan_core::validity::CONTACT_TOLERANCE;
-use quadplan_core::{Bounds, ClearanceRule, CollisionShape, Problem, Termination};
+use quadplan_core::{Bounds, CollisionShape, Problem, Termination, ValidityRule};
 use rayon::prelude::*;
 use std::collections::{BinaryHeap, VecDeque};
 
@@ -95,7 +95,7 @@ pub struct Need {
     /// the box's larger horizontal half side, m.
     pub guide_radius: f64,
     /// The planner's rule: its margin and the endpoints its ramp starts at.
-    pub rule: ClearanceRule,
+    pub rule: ValidityRule,
 }
 
 impl Need {
@@ -109,7 +109,7 @@ impl Need {
         Self {
             proof_radius,
             guide_radius,
-            rule: ClearanceRule::new(problem, margin),
+            rule: ValidityRule::new(problem, margin),
         }
     }
 
@@ -891,7 +891,7 @@ mod tests {
         };
         assert_eq!(points[0], p.start.pos_in_world);
         assert_eq!(*points.last().unwrap(), p.goal.pos_in_world);
-        let rule = ClearanceRule::new(&p, 0.05);
+        let rule = ValidityRule::new(&p, 0.05);
         for w in points.windows(2) {
             assert!(rule.straight_is_valid(&p, &w[0], &w[1], 0.005), "{w:?}");
         }

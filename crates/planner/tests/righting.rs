@@ -2,7 +2,7 @@
 //! start, and the first plan that begins with it.
 
 use quadplan_core::StepKind;
-use quadplan_core::validity::ClearanceRule;
+use quadplan_core::validity::ValidityRule;
 use quadplan_planner::global::righting;
 
 mod common;
@@ -12,7 +12,7 @@ use common::{asset, limit, sim, solved_run};
 /// segment, 0.05 m margin).
 fn move_of(problem: &quadplan_core::Problem) -> Vec<quadplan_planner::global::PoolSegment> {
     let hover = problem.quadrotor.hover_actuator();
-    let rule = ClearanceRule::new(problem, 0.05);
+    let rule = ValidityRule::new(problem, 0.05);
     righting(problem, sim().as_ref(), hover, 1.0, &rule)
 }
 

@@ -2,7 +2,7 @@
 //! and the pitch turned back to level and their rates stopped.
 
 use super::{PoolSegment, clear_segment};
-use quadplan_core::{Actuators, ClearanceRule, Problem, Segment, Simulator, State};
+use quadplan_core::{Actuators, Problem, Segment, Simulator, State, ValidityRule};
 
 /// Roll or pitch (rad) or their rate (rad/s) beyond which a start is far
 /// from hover: the pool's level, resting segments start nowhere near it,
@@ -71,7 +71,7 @@ pub fn righting(
     sim: &dyn Simulator,
     hover: f64,
     max_segment: f64,
-    rule: &ClearanceRule,
+    rule: &ValidityRule,
 ) -> Vec<PoolSegment> {
     let q = &problem.quadrotor;
     let start = problem.start;
@@ -85,11 +85,11 @@ pub fn righting(
     // the other at twice the base (within the rotors' range).
     let base = hover.min(0.5 * q.actuator_limit());
     let inertia = q.inertia();
-    let limit = problem.limits.angular_velocity;
+    let limit = rule.limits.angular_velocity;
     // The diagonal rates (p ± q)/√2 bound one axis turning alone at
     // d·√2, both at once at d/√2 each.
     let both = far(0) && far(1);
-    let diagonal = problem.limits.diagonal_rate.map(|d| {
+    let diagonal = rule.limits.diagonal_rate.map(|d| {
         if both {
             d * std::f64::consts::FRAC_1_SQRT_2
         } else {

@@ -12,7 +12,7 @@ use crate::outcome::{Ending, Started, finish, finished_plan};
 use crate::passage::{Need, Passage, PassageLimits, analyse};
 use quadplan_core::check::{sample_plan, violations};
 use quadplan_core::math::Vec3;
-use quadplan_core::validity::ClearanceRule;
+use quadplan_core::validity::ValidityRule;
 use quadplan_core::{
     Actuators, EventSink, Plan, PlanOutcome, PlanStatus, Problem, Segment, Simulator, State,
     StepEvent, StepKind, Termination,
@@ -55,7 +55,7 @@ pub(super) fn run(
         stop: stop.clone(),
         hover: started.hover,
         times: TimeBreakdown::default(),
-        rule: ClearanceRule::new(problem, s.clearance_margin),
+        rule: ValidityRule::new(problem, s.clearance_margin),
         pool: Vec::new(),
         generated: 0,
         penalties: Vec::new(),
@@ -87,7 +87,7 @@ struct Run<'a> {
     /// The hover actuator value, found by bisection with the simulator.
     hover: f64,
     times: TimeBreakdown,
-    rule: ClearanceRule,
+    rule: ValidityRule,
     /// The clear pool segments.
     pool: Vec<PoolSegment>,
     /// Pool segments generated so far (clear or not): the next one's index.

@@ -5,7 +5,7 @@
 use super::clearance;
 use quadplan_core::event::Violations;
 use quadplan_core::{
-    ClearanceRule, Limits, Problem, Quadrotor, Segment, Sensitivities, Simulator, State,
+    Limits, Problem, Quadrotor, Segment, Sensitivities, Simulator, State, ValidityRule,
 };
 use rayon::prelude::*;
 
@@ -16,13 +16,14 @@ pub(super) type SegmentSensitivities = (Sensitivities, Vec<Option<Sensitivities>
 /// [`evaluate`] for every segment, in parallel; `None` when any fails.
 pub(super) fn evaluate_all(
     problem: &Problem,
+    rule: &ValidityRule,
     sim: &dyn Simulator,
     segs: &[Segment],
     m: usize,
     cap: f64,
 ) -> Option<Vec<Eval>> {
     segs.par_iter()
-        .map(|g| evaluate(problem, sim, g, m, cap))
+        .map(|g| evaluate(problem, rule, sim, g, m, cap))
         .collect()
 }
 
@@ -86,6 +87,7 @@ fn near_a_limit(limits: &Limits, x: &State) -> bool {
 /// gradient in position and attitude; `None` when the simulation fails.
 pub(super) fn evaluate(
     problem: &Problem,
+    rule: &ValidityRule,
     sim: &dyn Simulator,
     seg: &Segment,
     m: usize,
@@ -101,7 +103,7 @@ pub(super) fn evaluate(
         let r = c.rotation_gradient(&s.state.rotation);
         let grad = [c.normal.x, c.normal.y, c.normal.z, r[0], r[1], r[2]];
         out.push((j as f64 / m as f64, s.state, c.distance, grad));
-        needs_rows.push(c.distance < cap || near_a_limit(&problem.limits, &s.state));
+        needs_rows.push(c.distance < cap || near_a_limit(&rule.limits, &s.state));
     }
     Some(Eval {
         end,
@@ -155,7 +157,7 @@ pub(super) fn merit(
     segs: &[Segment],
     c: &[[f64; 12]],
     evals: &[Eval],
-    rule: &ClearanceRule,
+    rule: &ValidityRule,
     w: f64,
     rho: f64,
 ) -> Merit {

@@ -6,7 +6,7 @@ use super::dense::NV;
 use super::eval::{Eval, LIMIT_ACTIVATION, SegmentSensitivities, row_limit};
 use super::hessian::Hessian;
 use super::kkt;
-use quadplan_core::{ClearanceRule, Problem, Segment, Termination};
+use quadplan_core::{Problem, Segment, Termination, ValidityRule};
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -136,7 +136,7 @@ pub(super) struct Qp<'a> {
 /// `rho`, the clearance capped at `cap` and the step bounded by `limits`.
 pub(super) fn build_qp<'a>(
     problem: &Problem,
-    rule: &ClearanceRule,
+    rule: &ValidityRule,
     segs: &[Segment],
     evals: &[Eval],
     sens: &[SegmentSensitivities],
@@ -220,7 +220,7 @@ fn in_segment_variables(
 /// [`LIMIT_MARGIN`](super::eval::LIMIT_MARGIN)); (segment, gradient in its
 /// variables, value). A limit row far from its limit is constant.
 fn sample_rows(
-    rule: &ClearanceRule,
+    rule: &ValidityRule,
     evals: &[Eval],
     sens: &[SegmentSensitivities],
     layout: QpLayout,

@@ -13,7 +13,7 @@ use quadplan_core::check::check_plan_with;
 use quadplan_core::event::Violations;
 use quadplan_core::validity::is_clear;
 use quadplan_core::{
-    Actuators, ClearanceRule, Plan, Problem, Segment, Simulator, State, Stop, Termination,
+    Actuators, Plan, Problem, Segment, Simulator, State, Stop, Termination, ValidityRule,
 };
 use std::time::Instant;
 
@@ -128,7 +128,7 @@ struct Search<'a> {
     problem: &'a Problem,
     sim: &'a dyn Simulator,
     s: &'a LocalSettings,
-    rule: ClearanceRule,
+    rule: ValidityRule,
     /// One stop condition for the iterations, the line search, the QP
     /// solver and the final certified check.
     stop: Termination,
@@ -204,7 +204,8 @@ pub fn local_search_observed(
         return result(problem, segs, &[], exit, 0, 0.0, 0.0);
     }
     split_long(problem, sim, &mut segs, None, s);
-    let Some(evals) = evaluate_all(problem, sim, &segs, m, cap) else {
+    let rule = ValidityRule::new(problem, clearance_margin);
+    let Some(evals) = evaluate_all(problem, &rule, sim, &segs, m, cap) else {
         return result(problem, segs, &[], Exit::simulation_failed(), 0, 0.0, 0.0);
     };
     let stop = stop.clone();
@@ -217,7 +218,7 @@ pub fn local_search_observed(
         problem,
         sim,
         s,
-        rule: ClearanceRule::new(problem, clearance_margin),
+        rule,
         qp: QpSolver::new(stop.clone()),
         stop,
         cap,
@@ -327,9 +328,15 @@ impl Search<'_> {
             _ if self.samples < MAX_SAMPLES => {
                 self.samples *= 2;
                 self.qp.forget_clarabel();
-                self.evals =
-                    evaluate_all(self.problem, self.sim, &self.segs, self.samples, self.cap)
-                        .ok_or_else(Exit::simulation_failed)?;
+                self.evals = evaluate_all(
+                    self.problem,
+                    &self.rule,
+                    self.sim,
+                    &self.segs,
+                    self.samples,
+                    self.cap,
+                )
+                .ok_or_else(Exit::simulation_failed)?;
                 Ok(Verdict::Refined)
             }
             _ => Ok(Verdict::NotYet),
@@ -396,7 +403,7 @@ impl Search<'_> {
         let layout = QpLayout {
             segments: self.segs.len(),
             samples: self.samples,
-            limits: self.problem.limits.count(),
+            limits: self.rule.limits.count(),
         };
         let limits = StepLimits {
             trust: self.trust,
@@ -469,7 +476,14 @@ impl Search<'_> {
                 return None;
             }
             let trial = self.trial(delta, alpha);
-            if let Some(te) = evaluate_all(self.problem, self.sim, &trial, self.samples, self.cap) {
+            if let Some(te) = evaluate_all(
+                self.problem,
+                &self.rule,
+                self.sim,
+                &trial,
+                self.samples,
+                self.cap,
+            ) {
                 let tc = gaps(self.problem, &trial, &te);
                 let tm = merit(&trial, &tc, &te, &self.rule, w, RHO);
                 let in_funnel = funnel.is_some_and(|f| {
@@ -530,8 +544,15 @@ impl Search<'_> {
                 self.segs.len(),
                 &initial_diagonal(self.s.duration_weight, self.hover),
             );
-            self.evals = evaluate_all(self.problem, self.sim, &self.segs, self.samples, self.cap)
-                .ok_or_else(Exit::simulation_failed)?;
+            self.evals = evaluate_all(
+                self.problem,
+                &self.rule,
+                self.sim,
+                &self.segs,
+                self.samples,
+                self.cap,
+            )
+            .ok_or_else(Exit::simulation_failed)?;
         }
         Ok(())
     }

@@ -8,7 +8,7 @@ use crate::metric::{Metric, squared_distance};
 use crate::rng::Rng;
 use quadplan_core::check::sample_plan;
 use quadplan_core::math::Vec3;
-use quadplan_core::{Actuators, ClearanceRule, Plan, Problem, Segment, Simulator, State};
+use quadplan_core::{Actuators, Plan, Problem, Segment, Simulator, State, ValidityRule};
 
 /// What the sampling planners need of a problem, computed once.
 pub(crate) struct Space<'a> {
@@ -18,7 +18,7 @@ pub(crate) struct Space<'a> {
     pub hover: f64,
     yaw_range: (f64, f64),
     metric: Metric,
-    rule: ClearanceRule,
+    rule: ValidityRule,
     /// Largest |roll| and |pitch|.
     tilt_limit: [f64; 2],
 }
@@ -41,7 +41,7 @@ impl<'a> Space<'a> {
     ) -> Self {
         let (ys, yg) = (problem.start.rotation.z, problem.goal.rotation.z);
         Self {
-            rule: ClearanceRule::new(problem, s.clearance_margin),
+            rule: ValidityRule::new(problem, s.clearance_margin),
             tilt_limit: crate::local::tilt_limits(problem, s.max_tilt),
             problem,
             sim,
