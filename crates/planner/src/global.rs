@@ -1,7 +1,7 @@
 //! Global search: random short segments around hover (the pool, here),
-//! the righting move from a start far from hover ([`righting`]), and the
+//! the righting move from a start far from hover ([`righting()`]), and the
 //! graph whose cheapest path from start to goal is the candidate
-//! ([`graph`]).
+//! ([`Graph`]).
 //!
 //! Nodes are compared by [`Metric::GLOBAL`](crate::metric::Metric::GLOBAL);
 //! the k-d tree holds the scaled states.

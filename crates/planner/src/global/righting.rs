@@ -64,7 +64,7 @@ fn turn_phases(x: f64, v0: f64, alpha: f64, vmax: f64) -> [f64; 3] {
 /// segment that is not clear; empty for a start near hover. Its segments
 /// join the pool like any other (their nodes are the chain's states), and
 /// global-local makes every candidate begin with its first
-/// ([`Graph::begin_with_segment`]) instead of a straight connector the
+/// ([`Graph::begin_with_segment`](super::Graph::begin_with_segment)) instead of a straight connector the
 /// local search would have to bend into a turn.
 pub fn righting(
     problem: &Problem,
