@@ -243,6 +243,18 @@ pub fn local_search_observed(
 }
 
 impl Search<'_> {
+    /// `segs` evaluated at the search's samples and cap, under its rule.
+    fn evaluate(&self, segs: &[Segment]) -> Option<Vec<Eval>> {
+        evaluate_all(
+            self.problem,
+            &self.rule,
+            self.sim,
+            segs,
+            self.samples,
+            self.cap,
+        )
+    }
+
     /// The time term's weight at largest gap `theta`: `duration_weight`,
     /// divided by `θ²` while the largest gap `θ` is above 1 (far from
     /// joined, as a candidate from an upside-down start is, the time term
@@ -328,15 +340,9 @@ impl Search<'_> {
             _ if self.samples < MAX_SAMPLES => {
                 self.samples *= 2;
                 self.qp.forget_clarabel();
-                self.evals = evaluate_all(
-                    self.problem,
-                    &self.rule,
-                    self.sim,
-                    &self.segs,
-                    self.samples,
-                    self.cap,
-                )
-                .ok_or_else(Exit::simulation_failed)?;
+                self.evals = self
+                    .evaluate(&self.segs)
+                    .ok_or_else(Exit::simulation_failed)?;
                 Ok(Verdict::Refined)
             }
             _ => Ok(Verdict::NotYet),
@@ -476,14 +482,7 @@ impl Search<'_> {
                 return None;
             }
             let trial = self.trial(delta, alpha);
-            if let Some(te) = evaluate_all(
-                self.problem,
-                &self.rule,
-                self.sim,
-                &trial,
-                self.samples,
-                self.cap,
-            ) {
+            if let Some(te) = self.evaluate(&trial) {
                 let tc = gaps(self.problem, &trial, &te);
                 let tm = merit(&trial, &tc, &te, &self.rule, w, RHO);
                 let in_funnel = funnel.is_some_and(|f| {
@@ -544,15 +543,9 @@ impl Search<'_> {
                 self.segs.len(),
                 &initial_diagonal(self.s.duration_weight, self.hover),
             );
-            self.evals = evaluate_all(
-                self.problem,
-                &self.rule,
-                self.sim,
-                &self.segs,
-                self.samples,
-                self.cap,
-            )
-            .ok_or_else(Exit::simulation_failed)?;
+            self.evals = self
+                .evaluate(&self.segs)
+                .ok_or_else(Exit::simulation_failed)?;
         }
         Ok(())
     }
