@@ -527,6 +527,10 @@ def table_improve(data):
         its = iterations(rs)
         all_its += its
         idb = IDBASTAR.get(problem)
+        if t:
+            figure("improve", f"{problem}.first-median", secs(quantile(t, 0.5)))
+        if d:
+            figure("improve", f"{problem}.flight-median", secs(quantile(d, 0.5)))
         out.append(f"| {problem} | {len(t)}/{len(rs)} | {p3(t)} | {idb[0] if idb else DASH} | {p3(d)} "
                    f"| {idb[3] if idb else DASH} | {DASH if not its else f'{median(its):.0f}'} |")
         if idb and t:
@@ -537,6 +541,10 @@ def table_improve(data):
             m = quantile(d, 0.5)
             verdicts_d.append(f"{problem} {secs(m)} ≤ {idb[3]}" if m <= idb[3]
                               else f"{problem} {secs(m)} > {idb[3]} (+{secs(m - idb[3])} s)")
+    firsts = [quantile(times(rs), 0.5) for rs in groups(rows, lambda r: r["problem"]).values()
+              if times(rs)]
+    if firsts:
+        figure("improve", "first-medians", f"{secs(min(firsts))}–{secs(max(firsts))} s")
     notes = []
     if verdicts_t:
         notes.append("- *First plan against iDb-A*'s median first solution (s):* " + ", ".join(verdicts_t) + ".")
@@ -695,6 +703,7 @@ def table_overshoot(data):
             worst = (p99, cells[0], cells[1])
     out = list(lines)
     if worst:
+        figure("overshoot", "worst-p99", f"{worst[0]:.1f} ms")
         out += ["", f"The largest 99th percentile: {worst[0]:.1f} ms ({worst[1]} at a limit of "
                 f"{worst[2]} s); the issue asks 50 ms."]
     return out
