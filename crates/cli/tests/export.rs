@@ -875,7 +875,14 @@ fn export_offers_every_format_the_export_crate_declares() {
             f.description()
         );
     }
-    let wrong = cli(&["export", "kml", "plan.json", "problem.toml", "--out", "x"]);
+    let wrong = cli(&[
+        "export",
+        "no-such-format",
+        "plan.json",
+        "problem.toml",
+        "--out",
+        "x",
+    ]);
     assert_eq!(wrong.status.code(), Some(2));
     let err = text(&wrong.stderr);
     let names: Vec<&str> = quadplan_export::Format::ALL
@@ -883,7 +890,7 @@ fn export_offers_every_format_the_export_crate_declares() {
         .map(|f| f.name())
         .collect();
     assert!(
-        err.contains("invalid value 'kml'") && err.contains(&names.join(", ")),
+        err.contains("invalid value 'no-such-format'") && err.contains(&names.join(", ")),
         "{err}"
     );
 }
