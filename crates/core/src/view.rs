@@ -598,6 +598,11 @@ fn limit_panel(q: Limited) -> (&'static str, &'static str) {
     }
 }
 
+/// How the plot view names a limit's line: `"{quantity} limit"`, and
+/// `"-{quantity} limit"` for the negative side of a signed quantity (the
+/// app draws each pair as one band).
+pub const LIMIT_SUFFIX: &str = " limit";
+
 /// For a problem with limits: the limited quantities that are not state
 /// variables (world velocity, speed, tilt) as series of their own, and
 /// each limit as a horizontal line (both signs for a signed quantity) on
@@ -641,9 +646,9 @@ fn draw_limits(input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
         let (panel, name) = limit_panel(q);
         let signed = !matches!(q, Limited::Speed | Limited::Tilt);
         let mut line = |v: f64, label: String| canvas.series(panel, &label, &[[t0, v], [t1, v]]);
-        line(limit, format!("{name} limit"));
+        line(limit, format!("{name}{LIMIT_SUFFIX}"));
         if signed {
-            line(-limit, format!("-{name} limit"));
+            line(-limit, format!("-{name}{LIMIT_SUFFIX}"));
         }
     }
 }

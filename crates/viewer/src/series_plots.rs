@@ -15,11 +15,8 @@ use crate::plot::{self, LegendEntry, PALETTE, Swatch};
 use eframe::egui;
 use eframe::egui::accesskit::Role;
 use egui_plot::{FilledArea, Line, Plot, VLine};
+use quadplan_core::view::LIMIT_SUFFIX;
 use std::collections::BTreeSet;
-
-/// How the view names a limit's lines: `"{quantity} limit"`, and
-/// `"-{quantity} limit"` for the negative side of a signed quantity.
-const LIMIT_SUFFIX: &str = " limit";
 
 /// A limit on a plotted quantity as one band: the values it may take.
 #[derive(Clone, Debug, PartialEq)]
