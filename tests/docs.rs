@@ -128,7 +128,7 @@ fn marked_figures(doc: &str) -> Vec<(usize, String, String)> {
             .find(close)
             .expect("every figure marker is closed")
             + text_start;
-        let line = doc[..offset + i].lines().count().max(1);
+        let line = doc[..offset + i].matches('\n').count() + 1;
         out.push((
             line,
             name.to_string(),
@@ -183,12 +183,14 @@ fn every_marked_figure_is_its_tables() {
 fn a_figure_that_differs_from_its_table_is_named() {
     let figures = serde_json::json!({ "results/x.median": "0.033 s" });
     let doc = "a\nit took <!-- fig results/x.median -->0.030 s<!-- /fig --> and \
-               <!-- fig results/y -->1<!-- /fig -->; <!-- fig results/x.median -->0.033 s<!-- /fig -->\n";
+               <!-- fig results/y -->1<!-- /fig -->; <!-- fig results/x.median -->0.033 s<!-- /fig -->\n\
+               <!-- fig results/z -->2<!-- /fig -->\n";
     assert_eq!(
         drifted("R.md", doc, &figures),
         [
             "R.md:2: results/x.median says \"0.030 s\", its table \"0.033 s\"",
             "R.md:2: results/y: no such figure",
+            "R.md:3: results/z: no such figure",
         ]
     );
 }
