@@ -34,6 +34,7 @@ pub mod limits;
 pub mod maps;
 pub mod math;
 pub mod motion;
+pub mod outcome;
 pub mod params;
 pub mod plan;
 pub mod planner;

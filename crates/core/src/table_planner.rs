@@ -1,13 +1,19 @@
 //! One way to write a planner whose parameters are one
 //! [`settings_table!`](crate::settings_table): implement [`TablePlanner`]
-//! (its name, description and capabilities as constants, the checks across its settings'
-//! fields and `solve_with` on settings already read and checked) and it is
+//! (its name, description and capabilities as constants, the checks across
+//! its settings' fields, its answer when the start already counts as the
+//! goal, and `solve_with` on settings already read and checked) and it is
 //! a [`Planner`]: its parameters are the table's, `check_params` reads the
 //! settings with every error at once ([`settings_from`]), and `solve`
-//! reads them the same way before it hands them to `solve_with`. Every
-//! built-in planner is written so, and a third-party one can be
+//! reads them the same way, begins the run through
+//! [`outcome::start`](crate::outcome::start) (the problem checked, the
+//! clock started, the hover value found, `at_goal` asked), hands it to
+//! `solve_with` and ends it through [`outcome::finish`](crate::outcome::finish)
+//! (the statuses' rule and the one `Finished` event). Every built-in
+//! planner is written so, and a third-party one can be
 //! (`examples/third-party-planner`).
 
+use crate::outcome::{Ending, Started, finish, start};
 use crate::params::{ParamDescriptor, ParamError, ParamTable, ParamValues};
 use crate::planner::{Capabilities, EventSink, PlanOutcome, Planner, PlannerError};
 use crate::problem::Problem;
@@ -82,16 +88,33 @@ pub trait TablePlanner: Send + Sync {
     fn cross_check(_settings: &Self::Settings) -> Vec<CrossCheck> {
         Vec::new()
     }
-    /// Plans with settings already read and checked ([`Planner::solve`]
-    /// after its parameters).
+    /// The run's answer when the start already counts as the goal, asked
+    /// once the problem is checked and the hover value found; `None`: plan.
+    /// [`outcome::start_within_tolerance`](crate::outcome::start_within_tolerance)
+    /// answers for a planner with an exact goal,
+    /// [`outcome::already_at_goal`](crate::outcome::already_at_goal) for a
+    /// goal region.
+    fn at_goal(
+        &self,
+        problem: &Problem,
+        simulator: &dyn Simulator,
+        settings: &Self::Settings,
+    ) -> Option<Ending>;
+
+    /// Plans with settings already read and checked, in a run already
+    /// `started` (its clock and hover value), and says how it ended;
+    /// [`Planner::solve`] then ends it through
+    /// [`outcome::finish`](crate::outcome::finish). An `Err` is a problem
+    /// or settings this planner refuses.
     fn solve_with(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
         settings: &Self::Settings,
+        started: Started,
         stop: &Termination,
         events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError>;
+    ) -> Result<Ending, PlannerError>;
 
     /// The settings from `params`, every error at once.
     fn settings(params: &ParamValues) -> Result<Self::Settings, PlannerError> {
@@ -131,6 +154,12 @@ impl<T: TablePlanner> Planner for T {
         events: &mut dyn EventSink,
     ) -> Result<PlanOutcome, PlannerError> {
         let settings = T::settings(params)?;
-        self.solve_with(problem, simulator, &settings, stop, events)
+        let at_goal = || self.at_goal(problem, simulator, &settings);
+        let started = match start(problem, simulator, events, at_goal)? {
+            Ok(started) => started,
+            Err(done) => return Ok(done),
+        };
+        let ending = self.solve_with(problem, simulator, &settings, started, stop, events)?;
+        Ok(finish(events, started.t_start, ending))
     }
 }

@@ -3,10 +3,8 @@
 //! candidate, and local search (SQP) that closes the candidate's gaps.
 
 use crate::local::LocalSettings;
-use crate::outcome::{start, start_within_tolerance};
-use quadplan_core::{
-    Capabilities, EventSink, PlanOutcome, PlannerError, Problem, Simulator, Termination,
-};
+use quadplan_core::outcome::{Ending, Started, start_within_tolerance};
+use quadplan_core::{Capabilities, EventSink, PlannerError, Problem, Simulator, Termination};
 use quadplan_core::{CrossCheck, TablePlanner};
 
 mod rounds;
@@ -107,41 +105,61 @@ quadplan_core::settings_table! {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GlobalLocal;
 
-/// Where a run's time went, s.
+/// Where a run's time went, s (the `Finished` event's timings).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TimeBreakdown {
+pub(crate) struct TimeBreakdown {
     /// The passage analysis (the proof or the corridor).
-    pub passage: f64,
+    pub(crate) passage: f64,
     /// Generating segments.
-    pub generation: f64,
+    pub(crate) generation: f64,
     /// Building graphs, shortest paths and checking their edges.
-    pub graph: f64,
+    pub(crate) graph: f64,
     /// Simulating with sensitivities in the local search.
-    pub sensitivities: f64,
+    pub(crate) sensitivities: f64,
     /// QP solves in the local search (the structured solve, Clarabel
     /// where it refuses).
-    pub qp: f64,
+    pub(crate) qp: f64,
     /// Everything.
-    pub total: f64,
+    pub(crate) total: f64,
 }
 
-impl GlobalLocal {
-    /// Runs with settings until solved, out of rounds or `stop` fires, and
-    /// returns where the time went too (for benches).
-    pub fn solve_with_breakdown(
+impl TablePlanner for GlobalLocal {
+    type Settings = GlobalLocalSettings;
+
+    const NAME: &'static str = "global-local";
+
+    const DESCRIPTION: &'static str = "Combined global and local search of Kuřátko and Ratschan: random short segments around hover, the cheapest path through their graph as a candidate, and SQP with exact sensitivities (Clarabel QPs) that joins all 12 state variables at every joint, the start and the goal, keeping clear of obstacles.";
+
+    const CAPABILITIES: Capabilities = Capabilities {
+        exact_goal: true,
+        approximate_solutions: true,
+        optimizing: true,
+        multithreaded: true,
+    };
+
+    fn cross_check(s: &GlobalLocalSettings) -> Vec<CrossCheck> {
+        s.local.cross_check()
+    }
+
+    fn at_goal(
         &self,
         problem: &Problem,
         sim: &dyn Simulator,
         s: &GlobalLocalSettings,
+    ) -> Option<Ending> {
+        start_within_tolerance(problem, sim, Self::NAME, s.seed, s.local.tolerance)
+    }
+
+    /// Runs with settings until solved, out of rounds or `stop` fires.
+    fn solve_with(
+        &self,
+        problem: &Problem,
+        sim: &dyn Simulator,
+        s: &GlobalLocalSettings,
+        started: Started,
         stop: &Termination,
         events: &mut dyn EventSink,
-    ) -> Result<(PlanOutcome, TimeBreakdown), PlannerError> {
-        let at_goal =
-            || start_within_tolerance(problem, sim, Self::NAME, s.seed, s.local.tolerance);
-        let started = match start(problem, sim, events, at_goal)? {
-            Ok(started) => started,
-            Err(done) => return Ok((done, TimeBreakdown::default())),
-        };
+    ) -> Result<Ending, PlannerError> {
         let threads = if s.threads == 0 {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         } else {
@@ -164,36 +182,5 @@ impl GlobalLocal {
             events,
             &workers,
         ))
-    }
-}
-
-impl TablePlanner for GlobalLocal {
-    type Settings = GlobalLocalSettings;
-
-    const NAME: &'static str = "global-local";
-
-    const DESCRIPTION: &'static str = "Combined global and local search of Kuřátko and Ratschan: random short segments around hover, the cheapest path through their graph as a candidate, and SQP with exact sensitivities (Clarabel QPs) that joins all 12 state variables at every joint, the start and the goal, keeping clear of obstacles.";
-
-    const CAPABILITIES: Capabilities = Capabilities {
-        exact_goal: true,
-        approximate_solutions: true,
-        optimizing: true,
-        multithreaded: true,
-    };
-
-    fn cross_check(s: &GlobalLocalSettings) -> Vec<CrossCheck> {
-        s.local.cross_check()
-    }
-
-    fn solve_with(
-        &self,
-        problem: &Problem,
-        simulator: &dyn Simulator,
-        settings: &GlobalLocalSettings,
-        stop: &Termination,
-        events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
-        self.solve_with_breakdown(problem, simulator, settings, stop, events)
-            .map(|(o, _)| o)
     }
 }

@@ -16,7 +16,6 @@ pub mod global_local;
 pub mod kdtree;
 pub mod local;
 pub mod metric;
-mod outcome;
 pub mod passage;
 pub mod rng;
 pub mod rrt;
@@ -24,7 +23,7 @@ pub mod rrt_sqp;
 pub mod sst;
 mod tree;
 
-pub use global_local::{GlobalLocal, GlobalLocalSettings, TimeBreakdown};
+pub use global_local::{GlobalLocal, GlobalLocalSettings};
 pub use rrt::{GoalRegion, Rrt, SamplingSettings};
 pub use rrt_sqp::{RrtSqp, RrtSqpSettings};
 pub use sst::{Sst, SstSettings};

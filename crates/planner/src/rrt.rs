@@ -45,12 +45,10 @@
 //! from one stream seeded by `seed`: the same seed gives the same tree and
 //! plan, unless the caller's time limit cuts the run short.
 
-use crate::outcome::{Ending, finish, finished_plan, start};
 pub use crate::tree::{GoalRegion, SamplingSettings};
-use crate::tree::{Space, attaching, grow_rrt, start_in_goal_region};
-use quadplan_core::{
-    Capabilities, EventSink, Plan, PlanOutcome, PlannerError, Problem, Simulator, Termination,
-};
+use crate::tree::{Space, grow_rrt, start_in_goal_region};
+use quadplan_core::outcome::{Ending, Started, finished_plan};
+use quadplan_core::{Capabilities, EventSink, Plan, PlannerError, Problem, Simulator, Termination};
 use quadplan_core::{CrossCheck, TablePlanner};
 
 /// How far a plan's end is from the goal, by the goal region's measures.
@@ -93,6 +91,15 @@ impl TablePlanner for Rrt {
         s.cross_check()
     }
 
+    fn at_goal(
+        &self,
+        problem: &Problem,
+        sim: &dyn Simulator,
+        s: &SamplingSettings,
+    ) -> Option<Ending> {
+        start_in_goal_region(problem, sim, Self::NAME, s)
+    }
+
     /// Runs with settings until a node reaches the goal region, the tree
     /// is full or `stop` fires.
     fn solve_with(
@@ -100,14 +107,10 @@ impl TablePlanner for Rrt {
         problem: &Problem,
         sim: &dyn Simulator,
         s: &SamplingSettings,
+        started: Started,
         stop: &Termination,
         events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
-        let at_goal = || start_in_goal_region(problem, sim, Self::NAME, s);
-        let started = match start(problem, sim, events, at_goal)? {
-            Ok(started) => started,
-            Err(done) => return Ok(done),
-        };
+    ) -> Result<Ending, PlannerError> {
         let t_start = started.t_start;
         let space = Space::new(problem, sim, s, started.hover);
         let r = grow_rrt(&space, 0, stop, t_start, events);
@@ -134,14 +137,14 @@ impl TablePlanner for Rrt {
                 }
             )),
         );
-        let ending = Ending {
+        Ok(Ending {
             status: r.status,
             plan,
             reason: None,
             summary,
             timings: vec![("nearest", r.nearest_secs), ("total", total)],
-        };
-        Ok(finish(&mut attaching(events, r.tail), t_start, ending))
+            exploration: Some(r.tail),
+        })
     }
 }
 

@@ -21,12 +21,12 @@
 use crate::local::{
     LocalSettings, LocalStatus, SearchFrom, local_search_observed, sqp_iteration_event,
 };
-use crate::outcome::{Ending, finish, finished_plan, start, start_within_tolerance};
 use crate::tree::SamplingSettings;
 use crate::tree::{Space, TreeResult, grow_rrt};
+use quadplan_core::outcome::{Ending, Started, finished_plan, start_within_tolerance};
 use quadplan_core::{
-    Capabilities, EventSink, Plan, PlanOutcome, PlanStatus, PlannerError, Problem, Segment,
-    Simulator, StepEvent, StepKind, Termination,
+    Capabilities, EventSink, Plan, PlanStatus, PlannerError, Problem, Segment, Simulator,
+    StepEvent, StepKind, Termination,
 };
 use quadplan_core::{CrossCheck, TablePlanner};
 use std::time::Instant;
@@ -239,14 +239,8 @@ impl<'a> Rounds<'a> {
     }
 
     /// The end: the snapped plan, else the fallback (status `GoalRegion`
-    /// when it is in the goal region and a limit ended the run), through
-    /// the shared [`finish`].
-    fn end(
-        self,
-        status: PlanStatus,
-        solved: Option<Plan>,
-        events: &mut dyn EventSink,
-    ) -> PlanOutcome {
+    /// when it is in the goal region and a limit ended the run).
+    fn end(self, status: PlanStatus, solved: Option<Plan>) -> Ending {
         let (rrt_secs, local_secs) = (self.rrt_secs, self.local_secs);
         let timings = [
             ("rrt", rrt_secs),
@@ -275,14 +269,14 @@ impl<'a> Rounds<'a> {
             " in {:.3} s (rrt {rrt_secs:.3} s, local search {local_secs:.3} s); {what}",
             self.t_start.elapsed().as_secs_f64()
         );
-        let ending = Ending {
+        Ending {
             status,
             plan,
             reason: None,
             summary,
             timings: timings.to_vec(),
-        };
-        finish(events, self.t_start, ending)
+            exploration: None,
+        }
     }
 }
 
@@ -306,6 +300,15 @@ impl TablePlanner for RrtSqp {
         failed
     }
 
+    fn at_goal(
+        &self,
+        problem: &Problem,
+        sim: &dyn Simulator,
+        s: &RrtSqpSettings,
+    ) -> Option<Ending> {
+        start_within_tolerance(problem, sim, Self::NAME, s.rrt.seed, s.local.tolerance)
+    }
+
     /// Runs with settings until a plan is snapped, out of rounds or `stop`
     /// fires: the setup, the rounds, the end.
     fn solve_with(
@@ -313,15 +316,10 @@ impl TablePlanner for RrtSqp {
         problem: &Problem,
         sim: &dyn Simulator,
         s: &RrtSqpSettings,
+        started: Started,
         stop: &Termination,
         events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
-        let (seed, tolerance) = (s.rrt.seed, s.local.tolerance);
-        let at_goal = || start_within_tolerance(problem, sim, Self::NAME, seed, tolerance);
-        let started = match start(problem, sim, events, at_goal)? {
-            Ok(started) => started,
-            Err(done) => return Ok(done),
-        };
+    ) -> Result<Ending, PlannerError> {
         let mut rounds = Rounds {
             space: Space::new(problem, sim, &s.rrt, started.hover),
             s,
@@ -333,6 +331,6 @@ impl TablePlanner for RrtSqp {
             fallback: None,
         };
         let (status, solved) = rounds.run(events);
-        Ok(rounds.end(status, solved, events))
+        Ok(rounds.end(status, solved))
     }
 }

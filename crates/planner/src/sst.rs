@@ -32,13 +32,13 @@
 //! ends the run.
 
 use crate::kdtree::{KdTree, Layout};
-use crate::outcome::{Ending, finish, finished_plan, start};
 use crate::rng::Rng;
 use crate::tree::SamplingSettings;
-use crate::tree::{Node, Space, attaching, path_to, start_in_goal_region, tree_lines};
+use crate::tree::{Node, Space, path_to, start_in_goal_region, tree_lines};
+use quadplan_core::outcome::{Ending, Started, finished_plan};
 use quadplan_core::{
-    Capabilities, EventSink, Plan, PlanOutcome, PlanStatus, PlannerError, Problem, Segment,
-    Simulator, StepEvent, StepKind, Termination,
+    Capabilities, EventSink, Plan, PlanStatus, PlannerError, Problem, Segment, Simulator,
+    StepEvent, StepKind, Termination,
 };
 use quadplan_core::{CrossCheck, TablePlanner};
 use std::time::Instant;
@@ -331,15 +331,8 @@ impl<'a> SstRun<'a> {
     }
 
     /// The end: the best plan (in the goal region, whatever stopped the
-    /// run), else the path to the node nearest the goal, through
-    /// [`finish`].
-    fn end(
-        self,
-        status: PlanStatus,
-        planner: &str,
-        stop: &Termination,
-        events: &mut dyn EventSink,
-    ) -> PlanOutcome {
+    /// run), else the path to the node nearest the goal.
+    fn end(self, status: PlanStatus, planner: &str, stop: &Termination) -> Ending {
         let total = self.elapsed();
         let (problem, sim, seed) = (self.space.problem, self.space.sim, self.s.sampling.seed);
         let (status, segments) = match self.best {
@@ -363,18 +356,14 @@ impl<'a> SstRun<'a> {
                 p.metrics.goal_gap.unwrap_or(f64::NAN)
             )),
         );
-        let ending = Ending {
+        Ending {
             status,
             plan,
             reason: None,
             summary,
             timings: vec![("total", total)],
-        };
-        finish(
-            &mut attaching(events, tree_lines(&self.f.nodes, self.sent)),
-            self.t_start,
-            ending,
-        )
+            exploration: Some(tree_lines(&self.f.nodes, self.sent)),
+        }
     }
 }
 
@@ -396,6 +385,10 @@ impl TablePlanner for Sst {
         s.sampling.cross_check()
     }
 
+    fn at_goal(&self, problem: &Problem, sim: &dyn Simulator, s: &SstSettings) -> Option<Ending> {
+        start_in_goal_region(problem, sim, Self::NAME, &s.sampling)
+    }
+
     /// Runs with settings until `stop` fires or a limit is reached: the
     /// setup, the extension loop, the end.
     fn solve_with(
@@ -403,18 +396,13 @@ impl TablePlanner for Sst {
         problem: &Problem,
         sim: &dyn Simulator,
         s: &SstSettings,
+        started: Started,
         stop: &Termination,
         events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
-        let ss = &s.sampling;
-        let at_goal = || start_in_goal_region(problem, sim, Self::NAME, ss);
-        let started = match start(problem, sim, events, at_goal)? {
-            Ok(started) => started,
-            Err(done) => return Ok(done),
-        };
-        let space = Space::new(problem, sim, ss, started.hover);
+    ) -> Result<Ending, PlannerError> {
+        let space = Space::new(problem, sim, &s.sampling, started.hover);
         let mut run = SstRun::new(space, s, started.t_start);
         let status = run.grow(stop, events);
-        Ok(run.end(status, Self::NAME, stop, events))
+        Ok(run.end(status, Self::NAME, stop))
     }
 }

@@ -3,7 +3,7 @@
 //! ([`Space`]: distance, sampler, validated propagation), the tree's
 //! [`Node`]s and the path from the root, the RRT loop ([`grow_rrt`]), and
 //! what a sampling run adds to the shared beginning and end
-//! ([`start`](crate::outcome::start), [`finish`](crate::outcome::finish)):
+//! ([`start`](quadplan_core::outcome::start), [`finish`](quadplan_core::outcome::finish)):
 //! the start already in the goal region, the tree's last lines.
 //!
 //! **Invariant.** Node 0 is the root at the problem's start; every other
@@ -15,7 +15,7 @@ mod end;
 mod settings;
 mod space;
 
-pub(crate) use end::{attaching, start_in_goal_region};
+pub(crate) use end::start_in_goal_region;
 pub use settings::{GoalRegion, SamplingSettings};
 pub(crate) use space::Space;
 

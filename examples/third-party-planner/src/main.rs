@@ -4,14 +4,13 @@
 //! its plan passes the same re-simulation check.
 
 use quadplan_core::check::check_plan;
+use quadplan_core::outcome::{Ending, Started, finished_plan, start_within_tolerance};
 use quadplan_core::{
-    Actuators, CancelToken, Capabilities, EventSink, ParamValues, Plan, PlanOutcome, PlanStatus,
-    PlannerError, Problem, Segment, Simulator, State, StepEvent, StepKind, TablePlanner,
-    Termination, Violations,
+    Actuators, CancelToken, Capabilities, EventSink, ParamValues, PlanStatus, PlannerError,
+    Problem, Segment, Simulator, State, StepEvent, TablePlanner, Termination,
 };
 use std::path::Path;
 use std::sync::Arc;
-use std::time::Instant;
 
 /// Flies straight up (or down) from rest to a goal at rest right above (or
 /// below) the start: all four rotors pushed by a fraction of hover thrust for
@@ -78,24 +77,36 @@ impl TablePlanner for BangBangVertical {
         ..Capabilities::NONE
     };
 
-    // The parameters were read from the table and checked against their
-    // ranges before this is called (`Planner::solve` does it).
+    /// A start already within the tolerance of the goal is answered at
+    /// once with a plan of one zero-length segment.
+    fn at_goal(
+        &self,
+        problem: &Problem,
+        simulator: &dyn Simulator,
+        settings: &BangBangSettings,
+    ) -> Option<Ending> {
+        start_within_tolerance(problem, simulator, Self::NAME, 0, settings.tolerance)
+    }
+
+    // Before this is called, `Planner::solve` has read the parameters from
+    // the table and checked them against their ranges, checked the problem,
+    // started the clock and found the hover value; it ends the run with
+    // `outcome::finish` (the one `Finished` event) on what this returns.
     fn solve_with(
         &self,
         problem: &Problem,
         simulator: &dyn Simulator,
         settings: &BangBangSettings,
+        started: Started,
         stop: &Termination,
-        events: &mut dyn EventSink,
-    ) -> Result<PlanOutcome, PlannerError> {
+        _events: &mut dyn EventSink,
+    ) -> Result<Ending, PlannerError> {
         let (push, tolerance) = (settings.push, settings.tolerance);
         let refusals = Self::refusals(problem);
         if !refusals.is_empty() {
             return Err(PlannerError::Problem(refusals));
         }
-        let clock = Instant::now();
         let quad = &problem.quadrotor;
-        let hover = quad.hover_actuator();
         let climb = problem.goal.pos_in_world.z - problem.start.pos_in_world.z;
         let up = climb.signum();
         // Thrust (1 ± push)·hover accelerates by ± push·g; two halves of
@@ -104,21 +115,18 @@ impl TablePlanner for BangBangVertical {
 
         // The caller's time limit and cancel, together.
         if let Some(why) = stop.stop() {
-            return Ok(PlanOutcome {
-                status: why.status(),
-                plan: None,
-                reason: Some(format!("stopped before planning ({why:?})")),
-            });
+            let reason = format!("stopped before planning ({why:?})");
+            return Ok(Ending::without_plan(why.status(), reason));
         }
         let first = Segment {
             start: problem.start,
-            actuators: Actuators::uniform(hover * (1.0 + up * push)),
+            actuators: Actuators::uniform(started.hover * (1.0 + up * push)),
             duration: half,
         };
         let ends = simulator.end_state(quad, &first).and_then(|middle| {
             let second = Segment {
                 start: middle,
-                actuators: Actuators::uniform(hover * (1.0 - up * push)),
+                actuators: Actuators::uniform(started.hover * (1.0 - up * push)),
                 duration: half,
             };
             Ok((second, simulator.end_state(quad, &second)?))
@@ -126,49 +134,33 @@ impl TablePlanner for BangBangVertical {
         let (second, end) = match ends {
             Ok(e) => e,
             Err(e) => {
-                let elapsed = clock.elapsed().as_secs_f64();
-                events.event(StepEvent::note(
-                    StepKind::Finished,
-                    elapsed,
-                    format!("simulation failed: {e}"),
-                ));
-                return Ok(PlanOutcome {
-                    status: PlanStatus::NotFound,
-                    plan: None,
-                    reason: Some(format!("simulation failed: {e}")),
-                });
+                let reason = format!("simulation failed: {e}");
+                return Ok(Ending::without_plan(PlanStatus::NotFound, reason));
             }
         };
-        let plan = Plan::from_segments(vec![first, second]);
-        let violations = Violations {
-            start: 0.0,
-            joints: vec![0.0],
-            goal: end.max_abs_diff(&problem.goal),
-        };
-        let within = violations.max() <= tolerance;
-        let mut event = StepEvent::note(
-            StepKind::Finished,
-            clock.elapsed().as_secs_f64(),
-            format!("push for {half:.3} s, brake for {half:.3} s"),
+        let goal_error = end.max_abs_diff(&problem.goal);
+        let within = goal_error <= tolerance;
+        // Re-simulated and certified for its metrics, as every planner's.
+        let plan = finished_plan(
+            problem,
+            simulator,
+            vec![first, second],
+            Self::NAME,
+            0,
+            within,
+            stop,
         );
-        event.violations = Some(violations);
-        event.plan_duration_secs = Some(plan.duration_secs());
-        event.within_tolerance = within;
-        event.plan = Some(plan.clone());
-        events.event(event);
-        Ok(PlanOutcome {
+        Ok(Ending {
             status: if within {
                 PlanStatus::Solved
             } else {
                 PlanStatus::Approximate
             },
             plan: Some(plan),
-            reason: (!within).then(|| {
-                format!(
-                    "the goal is missed by {:.3e}",
-                    end.max_abs_diff(&problem.goal)
-                )
-            }),
+            reason: (!within).then(|| format!("the goal is missed by {goal_error:.3e}")),
+            summary: format!(": push for {half:.3} s, brake for {half:.3} s"),
+            timings: Vec::new(),
+            exploration: None,
         })
     }
 }

@@ -8,14 +8,14 @@ use crate::local::{
     LocalResult, LocalSettings, LocalStatus, SearchFrom, SqpIterate, local_search_observed,
     sqp_iteration_event,
 };
-use crate::outcome::{Ending, Started, finish, finished_plan};
 use crate::passage::{Need, Passage, PassageLimits, analyse};
 use quadplan_core::check::{sample_plan, violations};
 use quadplan_core::math::Vec3;
+use quadplan_core::outcome::{Ending, Started, finished_plan};
 use quadplan_core::validity::ValidityRule;
 use quadplan_core::{
-    Actuators, EventSink, Plan, PlanOutcome, PlanStatus, Problem, Segment, Simulator, State,
-    StepEvent, StepKind, Termination,
+    Actuators, EventSink, Plan, PlanStatus, Problem, Segment, Simulator, State, StepEvent,
+    StepKind, Termination,
 };
 use quadplan_core::{Exploration, ExplorationLayer};
 use std::time::Instant;
@@ -30,7 +30,7 @@ enum Round {
     End(PlanStatus),
 }
 
-/// A run of `planner` (SPEC's algorithm) that [`start`](crate::outcome::start)
+/// A run of `planner` (SPEC's algorithm) that [`start`](quadplan_core::outcome::start)
 /// let go on (the problem is valid, hover found, the start not at the
 /// goal): the rounds of [`Run`], until solved, out of rounds or `stop`
 /// fires.
@@ -43,7 +43,7 @@ pub(super) fn run(
     stop: &Termination,
     events: &mut dyn EventSink,
     threads: &rayon::ThreadPool,
-) -> (PlanOutcome, TimeBreakdown) {
+) -> Ending {
     Run {
         planner,
         problem,
@@ -124,7 +124,7 @@ impl Run<'_> {
 
     /// The run: the first pool, the rounds, the end (`Solved` whatever
     /// ended an improving run: its best is exact).
-    fn plan(mut self) -> (PlanOutcome, TimeBreakdown) {
+    fn plan(mut self) -> Ending {
         self.first_generation();
         let status = self.rounds();
         let status = if self.improving() {
@@ -594,11 +594,11 @@ impl Run<'_> {
         }
     }
 
-    /// The end: the best candidate checked as the plan, and the shared
-    /// [`finish`] (the statuses' rule: a candidate stopped by a limit is
-    /// approximate, the limit in its reason; the `finished` event with
-    /// where the time went).
-    fn finish(mut self, status: PlanStatus) -> (PlanOutcome, TimeBreakdown) {
+    /// The end: the best candidate checked as the plan, with where the
+    /// time went (the shared [`finish`](quadplan_core::outcome::finish)
+    /// then applies the statuses' rule: a candidate stopped by a limit is
+    /// approximate, the limit in its reason).
+    fn finish(mut self, status: PlanStatus) -> Ending {
         self.times.total = self.elapsed();
         let (status, reason) = self.ending(status);
         let plan = self.best.take().map(|(_, segs)| {
@@ -623,7 +623,7 @@ impl Run<'_> {
             times.sensitivities,
             times.qp
         );
-        let ending = Ending {
+        Ending {
             status,
             plan,
             reason,
@@ -636,8 +636,8 @@ impl Run<'_> {
                 ("qp", times.qp),
                 ("total", times.total),
             ],
-        };
-        (finish(self.events, self.t_start, ending), times)
+            exploration: None,
+        }
     }
 }
 

@@ -1,26 +1,10 @@
-//! What a sampling planner adds to the shared beginning and end of a run
-//! ([`start`](crate::outcome::start), [`finish`](crate::outcome::finish)):
-//! the start already in the goal region, and the tree's last lines riding
-//! on the `Finished` event.
+//! What a sampling planner adds to the shared beginning of a run
+//! ([`start`](quadplan_core::outcome::start)): the start already in the
+//! goal region.
 
 use super::SamplingSettings;
-use crate::outcome::{Ending, already_at_goal};
-use quadplan_core::{EventSink, Exploration, PlanStatus, Problem, Simulator, StepEvent};
-
-/// `events`, with `exploration` attached to the first event that has none
-/// (the last lines of a tree ride on the event that follows it).
-pub(crate) fn attaching(
-    events: &mut dyn EventSink,
-    exploration: Exploration,
-) -> impl FnMut(StepEvent) + '_ {
-    let mut pending = Some(exploration);
-    move |mut e: StepEvent| {
-        if e.exploration.is_none() {
-            e.exploration = pending.take();
-        }
-        events.event(e);
-    }
-}
+use quadplan_core::outcome::{Ending, already_at_goal};
+use quadplan_core::{PlanStatus, Problem, Simulator};
 
 /// Largest gap between start and goal at which a start in the goal region
 /// counts as the exact goal state (the default tolerance of the exact-goal

@@ -1,23 +1,30 @@
-//! How every planner of this crate begins and ends: [`start`] (the problem
+//! How every planner's run begins and ends: [`start`] (the problem
 //! checked, the hover value found, the answer when the start is already
 //! the goal) and [`finish`] (the statuses' rule applied and the one
 //! `Finished` event, with the run's time), the finished plan checked and
 //! certified for its metrics ([`finished_plan`]).
+//!
+//! A [`TablePlanner`](crate::TablePlanner) goes through [`start`] and
+//! [`finish`] without calling them: its `solve` does, around its
+//! `solve_with`. A planner that implements [`Planner`](crate::Planner) by
+//! hand calls them itself.
 
-use quadplan_core::plan::PlanMetrics;
-use quadplan_core::{
-    Actuators, EventSink, Plan, PlanOutcome, PlanStatus, PlannerError, Problem, Segment, Simulator,
-    StepEvent, StepKind, Termination, Violations,
-};
+use crate::event::{Exploration, StepEvent, StepKind, Violations};
+use crate::plan::{Plan, PlanMetrics, Segment};
+use crate::planner::{EventSink, PlanOutcome, PlanStatus, PlannerError};
+use crate::problem::Problem;
+use crate::quadrotor::Actuators;
+use crate::simulator::Simulator;
+use crate::termination::Termination;
 use std::time::Instant;
 
 /// Least time the final check of a plan gets after the run's deadline, s.
-pub(crate) const FINISH_CHECK_SECS: f64 = 0.01;
+pub const FINISH_CHECK_SECS: f64 = 0.01;
 
 /// A run that [`start`] let go on: its clock (every event's elapsed time
 /// counts from it) and the hover actuator value.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Started {
+pub struct Started {
     /// When the run began.
     pub t_start: Instant,
     /// The hover actuator value, found by bisection with the simulator.
@@ -26,7 +33,7 @@ pub(crate) struct Started {
 
 /// How a run ends, before [`finish`] applies the statuses' rule.
 #[derive(Clone, Debug)]
-pub(crate) struct Ending {
+pub struct Ending {
     /// The status the run ended with (a limit, `Solved`, ...).
     pub status: PlanStatus,
     /// Its best plan, if any.
@@ -40,6 +47,24 @@ pub(crate) struct Ending {
     pub summary: String,
     /// Where the run's time went, s, by name.
     pub timings: Vec<(&'static str, f64)>,
+    /// What the run explored (a tree's edges), sent with the `Finished`
+    /// event; `None`: nothing to show.
+    pub exploration: Option<Exploration>,
+}
+
+impl Ending {
+    /// A run that ended with `status` and no plan, for `reason` (also the
+    /// `Finished` event's summary).
+    pub fn without_plan(status: PlanStatus, reason: String) -> Self {
+        Ending {
+            status,
+            plan: None,
+            summary: format!("; {reason}"),
+            reason: Some(reason),
+            timings: Vec::new(),
+            exploration: None,
+        }
+    }
 }
 
 /// How every planner's run begins: the problem is checked (its errors are
@@ -48,7 +73,7 @@ pub(crate) struct Ending {
 /// already counts as the goal. `Ok(Ok(started))`: the run goes on;
 /// `Ok(Err(outcome))`: it has ended through [`finish`] (`NotFound` without
 /// a hover value, or `at_goal`'s answer).
-pub(crate) fn start(
+pub fn start(
     problem: &Problem,
     sim: &dyn Simulator,
     events: &mut dyn EventSink,
@@ -59,16 +84,13 @@ pub(crate) fn start(
         return Err(PlannerError::Problem(errors));
     }
     let t_start = Instant::now();
-    let hover = match quadplan_core::hover_actuator_by_bisection(sim, &problem.quadrotor) {
+    let hover = match crate::hover::hover_actuator_by_bisection(sim, &problem.quadrotor) {
         Ok(h) => h,
         Err(e) => {
-            let ending = Ending {
-                status: PlanStatus::NotFound,
-                plan: None,
-                reason: Some(format!("no hover actuator value: {e}")),
-                summary: format!("; no hover actuator value: {e}"),
-                timings: Vec::new(),
-            };
+            let ending = Ending::without_plan(
+                PlanStatus::NotFound,
+                format!("no hover actuator value: {e}"),
+            );
             return Ok(Err(finish(events, t_start, ending)));
         }
     };
@@ -82,13 +104,14 @@ pub(crate) fn start(
 /// [`PlanOutcome::normalised`]'s rule, and the one `Finished` event that
 /// says so (both statuses where they differ: "finished: Approximate
 /// (TimeLimit) in ..."), with the time since `t_start` and the timings.
-pub(crate) fn finish(events: &mut dyn EventSink, t_start: Instant, ending: Ending) -> PlanOutcome {
+pub fn finish(events: &mut dyn EventSink, t_start: Instant, ending: Ending) -> PlanOutcome {
     let Ending {
         status,
         plan,
         reason,
         summary,
         timings,
+        exploration,
     } = ending;
     let reason = reason.or_else(|| (!status.is_solved()).then(|| format!("{status:?}{summary}")));
     let outcome = PlanOutcome {
@@ -112,13 +135,14 @@ pub(crate) fn finish(events: &mut dyn EventSink, t_start: Instant, ending: Endin
     e.within_tolerance = outcome.status.is_solved();
     e.plan = outcome.plan.clone();
     e.timings = timings.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+    e.exploration = exploration;
     events.event(e);
     outcome
 }
 
 /// [`already_at_goal`] for the planners with an exact goal: the start lies
 /// within `tolerance` of the goal state.
-pub(crate) fn start_within_tolerance(
+pub fn start_within_tolerance(
     problem: &Problem,
     sim: &dyn Simulator,
     planner: &str,
@@ -142,8 +166,8 @@ pub(crate) fn start_within_tolerance(
 /// the reason `why`): a plan of one zero-length segment at hover from the
 /// start (it ends where it starts, so its goal error is the start's),
 /// ending the run at once with `status`; `None` otherwise. Every planner
-/// of this crate asks this first (through [`start`]).
-pub(crate) fn already_at_goal(
+/// asks this first (through [`start`]).
+pub fn already_at_goal(
     problem: &Problem,
     sim: &dyn Simulator,
     planner: &str,
@@ -179,15 +203,16 @@ pub(crate) fn already_at_goal(
             problem.start.max_abs_diff(&problem.goal)
         ),
         timings: Vec::new(),
+        exploration: None,
     })
 }
 
 /// The final plan of a run: `segments` with the planner's name, the seed,
 /// the problem's name and whether it is within tolerance; re-simulated by
-/// [`check_plan`](quadplan_core::check::check_plan) for its metrics (gaps,
+/// [`check_plan`](crate::check::check_plan) for its metrics (gaps,
 /// goal error, touching samples), with samples for display at about 50 per
-/// second. Shared by every planner of this crate.
-pub(crate) fn finished_plan(
+/// second. Shared by every planner.
+pub fn finished_plan(
     problem: &Problem,
     sim: &dyn Simulator,
     segments: Vec<Segment>,
@@ -209,20 +234,19 @@ pub(crate) fn finished_plan(
     plan.problem = Some(problem.name.clone());
     plan.within_tolerance = Some(solved);
     // Keep the samples for display at about 50 per second.
-    let every = ((0.02 / quadplan_core::check::CHECK_STEP_SECS) as usize).max(1);
+    let every = ((0.02 / crate::check::CHECK_STEP_SECS) as usize).max(1);
     let mut shown = Vec::new();
     let mut count = 0usize;
     let mut last = None;
-    let checked =
-        quadplan_core::check::check_plan_with(problem, sim, &plan, &check_stop, &mut |s| {
-            if count.is_multiple_of(every) || s.time_secs == 0.0 {
-                shown.push(*s);
-                last = None;
-            } else {
-                last = Some(*s);
-            }
-            count += 1;
-        });
+    let checked = crate::check::check_plan_with(problem, sim, &plan, &check_stop, &mut |s| {
+        if count.is_multiple_of(every) || s.time_secs == 0.0 {
+            shown.push(*s);
+            last = None;
+        } else {
+            last = Some(*s);
+        }
+        count += 1;
+    });
     if let Ok(check) = checked
         && check.certificate.stopped.is_none()
     {
@@ -241,7 +265,7 @@ pub(crate) fn finished_plan(
 
 /// The violations a finished plan's metrics report (the joints as one
 /// entry, the largest), for the `Finished` event.
-pub(crate) fn metrics_violations(p: &Plan) -> Option<Violations> {
+fn metrics_violations(p: &Plan) -> Option<Violations> {
     Some(Violations {
         start: p.metrics.start_gap?,
         joints: vec![p.metrics.max_joint_gap?],
