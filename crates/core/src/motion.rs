@@ -343,7 +343,7 @@ impl Point {
 pub struct MotionValidator<'a> {
     problem: &'a Problem,
     simulator: &'a dyn Simulator,
-    rule: ValidityRule,
+    rule: ValidityRule<'a>,
 }
 
 impl<'a> MotionValidator<'a> {
@@ -358,7 +358,7 @@ impl<'a> MotionValidator<'a> {
     }
 
     /// The state validity rule it applies.
-    pub fn rule(&self) -> &ValidityRule {
+    pub fn rule(&self) -> &ValidityRule<'a> {
         &self.rule
     }
 

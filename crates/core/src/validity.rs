@@ -65,26 +65,27 @@ fn ramp(dist_sq: f64) -> (f64, f64) {
 
 /// The state-validity rule of a problem at a clearance margin (OMPL's
 /// state validity checker): the required clearance, the bounds and the
-/// problem's limits; see the module docs. Planners read the limits through
-/// it ([`ValidityRule::limits`]), the one copy they consult.
+/// problem's limits; see the module docs. It borrows the problem's limits
+/// (the one copy: [`ValidityRule::limits`] is `problem.limits`, not a
+/// copy that could part from it).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ValidityRule {
+pub struct ValidityRule<'p> {
     /// Clearance required away from the endpoints, m.
     pub margin: f64,
     /// The endpoints' positions: start, then goal.
     pub endpoints: [Vec3; 2],
     /// The problem's limits, which a valid state holds (see
     /// [`limits`](crate::limits)).
-    pub limits: Limits,
+    pub limits: &'p Limits,
 }
 
-impl ValidityRule {
+impl<'p> ValidityRule<'p> {
     /// The rule of `problem` at `margin` (≥ 0; a negative one counts as 0).
-    pub fn new(problem: &Problem, margin: f64) -> Self {
+    pub fn new(problem: &'p Problem, margin: f64) -> Self {
         Self {
             margin: margin.max(0.0),
             endpoints: [problem.start.pos_in_world, problem.goal.pos_in_world],
-            limits: problem.limits,
+            limits: &problem.limits,
         }
     }
 
@@ -347,7 +348,8 @@ mod tests {
         // analysis's proof rests on it), reached at the ball's point
         // nearest the start, and the margin far from both endpoints.
         let (start, goal) = (Vec3::new(0.5, 0.5, 1.0), Vec3::new(3.0, 1.0, 1.0));
-        let rule = ValidityRule::new(&problem(start, goal), 0.05);
+        let p = problem(start, goal);
+        let rule = ValidityRule::new(&p, 0.05);
         let mut seed = 7u64;
         let mut unit = || {
             seed = seed

@@ -87,7 +87,7 @@ impl Default for PassageLimits {
 
 /// What the body needs of a point's distance to the obstacles.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Need {
+pub struct Need<'p> {
     /// Radius of the ball the body always contains: the collision sphere's
     /// radius or the collision box's smallest half side, m.
     pub proof_radius: f64,
@@ -95,13 +95,13 @@ pub struct Need {
     /// the box's larger horizontal half side, m.
     pub guide_radius: f64,
     /// The planner's rule: its margin and the endpoints its ramp starts at.
-    pub rule: ValidityRule,
+    pub rule: ValidityRule<'p>,
 }
 
-impl Need {
+impl<'p> Need<'p> {
     /// What `problem`'s body needs at clearance `margin` (the planner's
     /// `clearance_margin`).
-    pub fn of(problem: &Problem, margin: f64) -> Self {
+    pub fn of(problem: &'p Problem, margin: f64) -> Self {
         let (proof_radius, guide_radius) = match problem.quadrotor.collision_shape() {
             CollisionShape::Sphere(r) => (r, r),
             CollisionShape::Box(s) => (0.5 * s[0].min(s[1]).min(s[2]), 0.5 * s[0].max(s[1])),
@@ -212,7 +212,7 @@ impl Proof {
 /// The adaptive grid.
 struct Grid<'a> {
     problem: &'a Problem,
-    need: Need,
+    need: Need<'a>,
     origin: Vec3,
     /// Side of a root cell, m.
     root: f64,
@@ -226,7 +226,7 @@ struct Grid<'a> {
 }
 
 impl<'a> Grid<'a> {
-    fn new(problem: &'a Problem, need: Need, limits: &PassageLimits) -> Self {
+    fn new(problem: &'a Problem, need: Need<'a>, limits: &PassageLimits) -> Self {
         let b = problem.bounds;
         let ext: [f64; 3] = std::array::from_fn(|k| (b.max[k] - b.min[k]).max(1e-6));
         let root = ext.iter().copied().fold(0.0, f64::max) / ROOTS_ALONG_LONGEST;
@@ -625,9 +625,9 @@ fn chain_back(parent: &[u32], from: u32, to: u32) -> Vec<u32> {
 
 /// Analyses `problem` for a body that needs `need`, within `limits`, until
 /// `stop` fires: a proof that no path exists, a corridor, or neither.
-pub fn analyse(
-    problem: &Problem,
-    need: Need,
+pub fn analyse<'p>(
+    problem: &'p Problem,
+    need: Need<'p>,
     limits: &PassageLimits,
     stop: &Termination,
 ) -> Passage {

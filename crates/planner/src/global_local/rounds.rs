@@ -87,7 +87,7 @@ struct Run<'a> {
     /// The hover actuator value, found by bisection with the simulator.
     hover: f64,
     times: TimeBreakdown,
-    rule: ValidityRule,
+    rule: ValidityRule<'a>,
     /// The clear pool segments.
     pool: Vec<PoolSegment>,
     /// Pool segments generated so far (clear or not): the next one's index.

@@ -128,7 +128,7 @@ struct Search<'a> {
     problem: &'a Problem,
     sim: &'a dyn Simulator,
     s: &'a LocalSettings,
-    rule: ValidityRule,
+    rule: ValidityRule<'a>,
     /// One stop condition for the iterations, the line search, the QP
     /// solver and the final certified check.
     stop: Termination,

@@ -18,7 +18,7 @@ pub(crate) struct Space<'a> {
     pub hover: f64,
     yaw_range: (f64, f64),
     metric: Metric,
-    rule: ValidityRule,
+    rule: ValidityRule<'a>,
     /// Largest |roll| and |pitch|.
     tilt_limit: [f64; 2],
 }
