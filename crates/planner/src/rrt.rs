@@ -81,10 +81,8 @@ impl TablePlanner for Rrt {
     const DESCRIPTION: &'static str = "Kinodynamic RRT in the style of OMPL's control::RRT: sample a state (with a goal bias), take the nearest tree node by the weighted state distance, propagate a random actuator vector around hover for a random duration, keep it when the body stays clear and in bounds; stop when a node reaches the goal region (position radius, velocity and attitude tolerances). Plans join exactly; their goal error is what the region allows.";
 
     const CAPABILITIES: Capabilities = Capabilities {
-        exact_goal: false,
         approximate_solutions: true,
-        optimizing: false,
-        multithreaded: false,
+        ..Capabilities::NONE
     };
 
     fn cross_check(s: &SamplingSettings) -> Vec<CrossCheck> {

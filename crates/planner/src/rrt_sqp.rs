@@ -290,8 +290,8 @@ impl TablePlanner for RrtSqp {
     const CAPABILITIES: Capabilities = Capabilities {
         exact_goal: true,
         approximate_solutions: true,
-        optimizing: false,
         multithreaded: true,
+        ..Capabilities::NONE
     };
 
     fn cross_check(s: &RrtSqpSettings) -> Vec<CrossCheck> {

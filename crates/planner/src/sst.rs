@@ -375,10 +375,9 @@ impl TablePlanner for Sst {
     const DESCRIPTION: &'static str = "Stable Sparse RRT (Li, Littlefield, Bekris, IJRR 2016): best-first selection of the least-cost active node within δ_BN of a sampled state, random actuator vectors around hover for random durations, and witnesses of radius δ_s that keep only the least-cost node near each and prune dominated ones. Keeps shortening the plan's duration until the time limit; reports each better plan. Plans join exactly; their goal error is what the goal region allows.";
 
     const CAPABILITIES: Capabilities = Capabilities {
-        exact_goal: false,
         approximate_solutions: true,
         optimizing: true,
-        multithreaded: false,
+        ..Capabilities::NONE
     };
 
     fn cross_check(s: &SstSettings) -> Vec<CrossCheck> {
