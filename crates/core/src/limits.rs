@@ -80,9 +80,26 @@ fn one_or_three<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 3
     }
 }
 
-/// One limited quantity of the state (see the module docs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Limited {
+/// Declares [`Limited`] and [`Limited::ALL`] from one list, so no variant
+/// can be left out of `ALL` and `ALL`'s order is the declaration's.
+macro_rules! limited_quantities {
+    ($($(#[$doc:meta])* $variant:ident,)+) => {
+        /// One limited quantity of the state (see the module docs).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum Limited {
+            $($(#[$doc])* $variant,)+
+        }
+
+        impl Limited {
+            /// Every limited quantity, in the order of their declaration,
+            /// which [`Limits::active`] lists them in and `q as usize`
+            /// indexes by.
+            pub const ALL: [Limited; [$(Limited::$variant),+].len()] = [$(Limited::$variant),+];
+        }
+    };
+}
+
+limited_quantities! {
     /// `|ẋ|`, m/s.
     VelocityX,
     /// `|ẏ|`, m/s.
@@ -120,20 +137,6 @@ pub enum RateKind {
 }
 
 impl Limited {
-    /// Every limited quantity, in the order [`Limits::active`] lists them.
-    pub const ALL: [Limited; 10] = [
-        Limited::VelocityX,
-        Limited::VelocityY,
-        Limited::VelocityZ,
-        Limited::Speed,
-        Limited::RollRate,
-        Limited::PitchRate,
-        Limited::YawRate,
-        Limited::Tilt,
-        Limited::DiagonalRatePlus,
-        Limited::DiagonalRateMinus,
-    ];
-
     /// The quantity's name, as messages, `check` and the app print it
     /// (ASCII only, so whatever font the app has draws it).
     pub fn name(self) -> &'static str {
@@ -403,6 +406,17 @@ mod tests {
 
     fn state(a: [f64; 12]) -> State {
         State::from_array(a)
+    }
+
+    #[test]
+    fn all_lists_every_quantity_once_in_declaration_order() {
+        // `q as usize` indexes per-quantity arrays (the certificate's
+        // slack) by ALL's position; the names tell the quantities apart.
+        for (i, q) in Limited::ALL.into_iter().enumerate() {
+            assert_eq!(q as usize, i, "{q:?}");
+        }
+        let names: std::collections::HashSet<_> = Limited::ALL.map(Limited::name).into();
+        assert_eq!(names.len(), Limited::ALL.len());
     }
 
     #[test]
