@@ -1,6 +1,6 @@
 //! `quadplan-cli export FORMAT PLAN.json PROBLEM.toml --out FILE`: a plan
 //! for other tools, written by the `quadplan-export` crate (Crazyflie,
-//! PX4, MCAP, dynobench): this module reads the files and the options and
+//! PX4, MCAP, rosbag2, dynobench): this module reads the files and the options and
 //! prints what the exporter reports.
 
 use crate::bad_input::{bad, build_simulator};
@@ -53,6 +53,10 @@ pub struct ExportArgs {
     /// mcap: a step log of `plan --log` to add as the /steps channel.
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// ros2: the bag's first stamp, ROS time in seconds; the plan starts a
+    /// second later, after the PX4 heartbeat's lead-in.
+    #[arg(long, value_name = "SECS", default_value_t = 0.0)]
+    pub start_time: f64,
 }
 
 fn read(path: &Path) -> Result<String> {
@@ -107,6 +111,13 @@ pub fn run(registry: &Registry, a: &ExportArgs) -> Result<ExitCode> {
     if let Some(p) = &a.log {
         options.steps = step_log(p)?;
     }
+    if !(a.start_time.is_finite() && a.start_time >= 0.0) {
+        return Err(bad(format!(
+            "--start-time {}: not a time of at least 0 s",
+            a.start_time
+        )));
+    }
+    options.start_time_secs = a.start_time;
     let format = a.format.0;
     if format == quadplan_export::Format::Dynobench {
         // Checked here too, to name the problem file in the message.

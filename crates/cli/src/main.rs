@@ -102,7 +102,7 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Writes a plan for other tools: Crazyflie polynomials, PX4 setpoints,
-    /// MCAP for Foxglove, dynobench results.
+    /// MCAP for Foxglove, rosbag2 for ROS 2 and PX4, dynobench results.
     Export(exports::ExportArgs),
 }
 

@@ -1,8 +1,9 @@
 //! `quadplan-cli export`: each format read back with code of its own (a
 //! polynomial evaluator from the Crazyswarm CSV's definition, NED frames
 //! against an independent re-simulation, the `mcap` crate's reader,
-//! dynobench's grid, layout, quaternions, action scaling and Euler step)
-//! on the wall task and the six dynobench problems.
+//! `rosbags` (PyPI) deserialising the rosbag2 bags by their embedded
+//! schemas, dynobench's grid, layout, quaternions, action scaling and Euler
+//! step) on the wall task and the six dynobench problems.
 //!
 //! The plans in `tests/data/plans/` were written by `quadplan-cli plan
 //! PROBLEM --seed 0` (segments only kept); see that folder's README.
@@ -841,7 +842,7 @@ fn dynobench_refuses_a_problem_not_from_dynobench_and_bad_plans_are_named() {
     );
     let bad = tmp("bad.json");
     std::fs::write(&bad, "{\"segments\": [{\"start\": [0, 0]}]}").unwrap();
-    for format in ["crazyflie", "px4", "mcap"] {
+    for format in ["crazyflie", "px4", "mcap", "ros2"] {
         let o = cli(&[
             "export",
             format,
@@ -893,4 +894,694 @@ fn export_offers_every_format_the_export_crate_declares() {
         err.contains("invalid value 'no-such-format'") && err.contains(&names.join(", ")),
         "{err}"
     );
+}
+
+// ---------------------------------------------------------------------------
+// `export ros2`: rosbag2 in MCAP, read back by `rosbags` (PyPI).
+
+/// The plan's time 0 in the bag, after the PX4 lead-in, s.
+const LEAD_IN: f64 = 1.0;
+
+/// `rosbags`, pinned as `.ci/run` installs it.
+const ROSBAGS: &str = "rosbags==0.11.9";
+
+/// The seven bags of the read-back test: (plan, problem, --start-time).
+fn ros2_cases() -> Vec<(String, String, f64)> {
+    let mut cases = vec![(plan_path("wall.json"), problem_path("wall.toml"), 1000.25)];
+    for name in [
+        "empty_0_easy",
+        "empty_1_easy",
+        "quad_one_obs",
+        "recovery",
+        "recovery_with_obs",
+        "window",
+    ] {
+        cases.push((
+            plan_path(&format!("dynobench_{name}.json")),
+            problem_path(&format!("dynobench/{name}.toml")),
+            0.0,
+        ));
+    }
+    cases
+}
+
+/// Runs `export ros2 PLAN PROBLEM --out OUT --start-time START`.
+fn export_ros2(plan: &str, problem: &str, out: &Path, start: f64) -> String {
+    let o = cli(&[
+        "export",
+        "ros2",
+        plan,
+        problem,
+        "--out",
+        &out.to_string_lossy(),
+        "--start-time",
+        &start.to_string(),
+    ]);
+    assert!(
+        o.status.success(),
+        "export ros2 {plan}: {}",
+        text(&o.stderr)
+    );
+    text(&o.stdout)
+}
+
+/// Whether python3 with `rosbags` is here; why not if not.
+fn rosbags_missing() -> Option<String> {
+    match Command::new("python3")
+        .args(["-c", "import rosbags"])
+        .output()
+    {
+        Err(e) => Some(format!("python3 does not run ({e})")),
+        Ok(o) if !o.status.success() => Some(format!(
+            "python3 has no rosbags ({})",
+            text(&o.stderr).lines().last().unwrap_or("")
+        )),
+        Ok(_) => None,
+    }
+}
+
+/// `bags` as `crates/cli/tests/read_rosbag2.py` reads them with rosbags, or
+/// `None` (the test skips, saying so in one line) where python3 or rosbags
+/// is missing and the variable CI is not set; with CI set that fails.
+fn read_with_rosbags(bags: &[PathBuf]) -> Option<Vec<serde_json::Value>> {
+    if let Some(why) = rosbags_missing() {
+        let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty());
+        assert!(
+            !ci,
+            "CI is set but {why}: `python3 -m pip install {ROSBAGS}` (.ci/run does)"
+        );
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "quadplan-cli export test: SKIPPING the rosbags read-back of `export ros2`: {why}; `python3 -m pip install {ROSBAGS}` (with CI set this fails)"
+        );
+        return None;
+    }
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/read_rosbag2.py");
+    let o = Command::new("python3")
+        .arg(&script)
+        .args(bags)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        o.status.success(),
+        "{}: {}",
+        script.display(),
+        text(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("the script's JSON");
+    Some(v.as_array().unwrap().clone())
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn f3(v: &serde_json::Value) -> [f64; 3] {
+    match v {
+        serde_json::Value::Array(a) => [f(&a[0]), f(&a[1]), f(&a[2])],
+        o => [f(&o["x"]), f(&o["y"]), f(&o["z"])],
+    }
+}
+
+fn quat_matrix(q: &serde_json::Value) -> [[f64; 3]; 3] {
+    qmatrix([f(&q["x"]), f(&q["y"]), f(&q["z"]), f(&q["w"])])
+}
+
+/// Nanoseconds of a `builtin_interfaces` Time or Duration.
+fn stamp_ns(t: &serde_json::Value) -> u64 {
+    t["sec"].as_u64().unwrap() * 1_000_000_000 + t["nanosec"].as_u64().unwrap()
+}
+
+fn near3(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
+    (0..3).all(|i| (a[i] - b[i]).abs() < tol)
+}
+
+/// The angle from `a` to `b` wrapped to [0, π].
+fn angle_between(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    d.min(std::f64::consts::TAU - d)
+}
+
+impl Flight {
+    /// The world-frame angular velocity `R·ω` at `t`.
+    fn world_rates(&self, t: f64) -> [f64; 3] {
+        let (s, _) = self.at(t);
+        let w = world_from_body(&s.rotation) * s.ang_vel_in_body;
+        [w.x, w.y, w.z]
+    }
+
+    /// The times at which the actuators switch.
+    fn joins(&self) -> Vec<f64> {
+        self.plan
+            .segments
+            .iter()
+            .scan(0.0, |t0, s| {
+                *t0 += s.duration;
+                Some(*t0)
+            })
+            .collect()
+    }
+
+    /// The central difference of `g` at `t` where no join is near (`None`
+    /// near one or at 0).
+    fn rate_of(&self, t: f64, g: impl Fn(f64) -> [f64; 3]) -> Option<[f64; 3]> {
+        let h = 1e-4;
+        let clear = t > 2.0 * h && self.joins().iter().all(|j| (j - t).abs() > 2.0 * h);
+        clear.then(|| {
+            let (a, b) = (g(t + h), g(t - h));
+            std::array::from_fn(|i| (a[i] - b[i]) / (2.0 * h))
+        })
+    }
+}
+
+/// A bag's messages on `topic` as (index in the bag's order, log time, data).
+fn on_topic<'a>(
+    bag: &'a serde_json::Value,
+    topic: &str,
+) -> Vec<(usize, u64, &'a serde_json::Value)> {
+    bag["messages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| m["topic"] == topic)
+        .map(|(i, m)| (i, m["time"].as_u64().unwrap(), &m["data"]))
+        .collect()
+}
+
+/// The channels: types, CDR, QoS as rosbag2 offers them, and every ROS 2
+/// type of every schema equal to ROS 2 Jazzy's and Humble's.
+fn check_ros2_connections(bag: &serde_json::Value, name: &str) {
+    let mut seen = Vec::new();
+    for c in bag["connections"].as_array().unwrap() {
+        let topic = c["topic"].as_str().unwrap();
+        let latched = topic == "/quadplan/path"
+            || topic == "/quadplan/trajectory"
+            || topic == "/quadplan/obstacles";
+        seen.push((topic.to_string(), c["type"].as_str().unwrap().to_string()));
+        assert_eq!(c["serialization"], "cdr", "{name} {topic}");
+        let qos = c["qos"].as_array().unwrap();
+        assert_eq!(qos.len(), 1, "{name} {topic}");
+        assert_eq!(qos[0]["reliability"], "RELIABLE");
+        assert_eq!(qos[0]["history"], "KEEP_LAST");
+        assert_eq!(qos[0]["liveliness"], "AUTOMATIC");
+        let durability = if latched {
+            "TRANSIENT_LOCAL"
+        } else {
+            "VOLATILE"
+        };
+        assert_eq!(qos[0]["durability"], durability, "{name} {topic}");
+        for ty in c["types"].as_array().unwrap() {
+            let ty = ty.as_str().unwrap();
+            if ty.starts_with("px4_msgs/") {
+                continue;
+            }
+            for distro in ["jazzy", "humble"] {
+                let key = format!("{distro}:{ty}");
+                assert!(
+                    c["same_as_ros"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .any(|s| *s == *key),
+                    "{name} {topic}: {ty} not checked against ROS 2 {distro}"
+                );
+            }
+        }
+    }
+    seen.sort();
+    let expected = [
+        (
+            "/fmu/in/offboard_control_mode",
+            "px4_msgs/msg/OffboardControlMode",
+        ),
+        (
+            "/fmu/in/trajectory_setpoint",
+            "px4_msgs/msg/TrajectorySetpoint",
+        ),
+        ("/quadplan/obstacles", "visualization_msgs/msg/MarkerArray"),
+        ("/quadplan/path", "nav_msgs/msg/Path"),
+        (
+            "/quadplan/trajectory",
+            "trajectory_msgs/msg/MultiDOFJointTrajectory",
+        ),
+        ("/tf", "tf2_msgs/msg/TFMessage"),
+    ];
+    let expected: Vec<(String, String)> = expected
+        .iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+    assert_eq!(seen, expected, "{name}");
+}
+
+/// The PX4 topics: a heartbeat before each setpoint at the same time,
+/// every 20 ms from the start; the lead-in at the start pose; then the
+/// re-simulated flight in NED (float32: 1e-4).
+fn check_px4_topics(bag: &serde_json::Value, flight: &Flight, start: u64, name: &str) {
+    let beats = on_topic(bag, "/fmu/in/offboard_control_mode");
+    let setpoints = on_topic(bag, "/fmu/in/trajectory_setpoint");
+    let lead = (LEAD_IN * 50.0) as usize;
+    let n = (flight.duration() / 0.02 - 1e-9).ceil() as usize + 1;
+    assert_eq!(setpoints.len(), lead + n, "{name}: setpoints");
+    assert_eq!(beats.len(), setpoints.len(), "{name}: heartbeats");
+    let (s0, _) = flight.at(0.0);
+    let p0 = s0.pos_in_world;
+    let r0 = world_from_body(&s0.rotation);
+    let heading0 = r0[(0, 0)].atan2(r0[(1, 0)]);
+    for (k, ((bi, bt, b), (si, st, s))) in beats.iter().zip(&setpoints).enumerate() {
+        assert_eq!(
+            *st,
+            start + k as u64 * 20_000_000,
+            "{name}: setpoint {k} at 50 Hz"
+        );
+        assert!(
+            bt == st && bi < si,
+            "{name}: heartbeat {k} before its setpoint"
+        );
+        for key in ["position", "velocity", "acceleration"] {
+            assert_eq!(b[key], true, "{name}: {key} on");
+        }
+        for key in [
+            "attitude",
+            "body_rate",
+            "thrust_and_torque",
+            "direct_actuator",
+        ] {
+            assert_eq!(b[key], false, "{name}: {key} off");
+        }
+        assert_eq!(s["timestamp"], 0);
+        assert_eq!(b["timestamp"], 0);
+        assert!(s["jerk"].as_array().unwrap().iter().all(|j| j == "nan"));
+        let (p, v, a) = (
+            f3(&s["position"]),
+            f3(&s["velocity"]),
+            f3(&s["acceleration"]),
+        );
+        let (yaw, yawspeed) = (f(&s["yaw"]), f(&s["yawspeed"]));
+        if k < lead {
+            assert!(near3(p, [p0.y, p0.x, -p0.z], 1e-4), "{name}: lead-in {k}");
+            assert!(v == [0.0; 3] && a == [0.0; 3] && yawspeed == 0.0);
+            assert!(angle_between(yaw, heading0) < 1e-4, "{name}: lead-in yaw");
+            continue;
+        }
+        let t = (k - lead) as f64 * 0.02;
+        let (st_, _) = flight.at(t);
+        let q = st_.pos_in_world;
+        assert!(
+            near3(p, [q.y, q.x, -q.z], 1e-4),
+            "{name}: setpoint {k} {p:?}"
+        );
+        let w = flight.world_velocity(t);
+        assert!(near3(v, [w[1], w[0], -w[2]], 1e-4), "{name}: velocity {k}");
+        let r = world_from_body(&st_.rotation);
+        assert!(
+            angle_between(yaw, r[(0, 0)].atan2(r[(1, 0)])) < 1e-4,
+            "{name}: yaw {k}"
+        );
+        if let Some(d) = flight.rate_of(t, |t| flight.world_velocity(t)) {
+            assert!(
+                near3(a, [d[1], d[0], -d[2]], 1e-3),
+                "{name}: acceleration {k}"
+            );
+        }
+        let psi = |t: f64| [flight.at(t).0.rotation.z; 3];
+        if let Some(d) = flight.rate_of(t, psi) {
+            assert!((yawspeed + d[0]).abs() < 1e-3, "{name}: yawspeed {k}");
+        }
+    }
+}
+
+/// A `geometry_msgs` pose or transform against the flight at `t` (1e-6).
+fn check_pose(
+    position: [f64; 3],
+    rotation: &serde_json::Value,
+    flight: &Flight,
+    t: f64,
+    what: &str,
+) {
+    let (s, _) = flight.at(t);
+    let p = s.pos_in_world;
+    assert!(
+        near3(position, [p.x, p.y, p.z], SIM_TOL),
+        "{what}: {position:?}"
+    );
+    let r = quat_matrix(rotation);
+    let ours = world_from_body(&s.rotation);
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!((r[i][j] - ours[(i, j)]).abs() < SIM_TOL, "{what}: rotation");
+        }
+    }
+}
+
+/// `/tf` every 10 ms from the start (the start pose in the lead-in), map
+/// to base_link, stamped at its log time.
+fn check_tf(bag: &serde_json::Value, flight: &Flight, start: u64, name: &str) {
+    let tf = on_topic(bag, "/tf");
+    let lead = (LEAD_IN * 100.0) as usize;
+    let n = (flight.duration() / 0.01 - 1e-9).ceil() as usize + 1;
+    assert_eq!(tf.len(), lead + n, "{name}: transforms");
+    for (k, (_, time, m)) in tf.iter().enumerate() {
+        assert_eq!(
+            *time,
+            start + k as u64 * 10_000_000,
+            "{name}: tf {k} at 100 Hz"
+        );
+        let ts = m["transforms"].as_array().unwrap();
+        assert_eq!(ts.len(), 1);
+        let tr = &ts[0];
+        assert_eq!(tr["header"]["frame_id"], "map");
+        assert_eq!(tr["child_frame_id"], "base_link");
+        assert_eq!(stamp_ns(&tr["header"]["stamp"]), *time);
+        let t = if k < lead {
+            0.0
+        } else {
+            (k - lead) as f64 * 0.01
+        };
+        let what = format!("{name}: tf {k}");
+        check_pose(
+            f3(&tr["transform"]["translation"]),
+            &tr["transform"]["rotation"],
+            flight,
+            t,
+            &what,
+        );
+    }
+}
+
+/// `/quadplan/path` and `/quadplan/trajectory`: once at the start, every
+/// 10 ms of the flight and its end.
+fn check_plan_topics(bag: &serde_json::Value, flight: &Flight, start: u64, name: &str) {
+    let flight_start = start + (LEAD_IN * 1e9) as u64;
+    let path = on_topic(bag, "/quadplan/path");
+    let traj = on_topic(bag, "/quadplan/trajectory");
+    assert!(path.len() == 1 && traj.len() == 1, "{name}: once");
+    let (path, traj) = (path[0], traj[0]);
+    assert!(path.1 == start && traj.1 == start);
+    assert_eq!(path.2["header"]["frame_id"], "map");
+    assert_eq!(stamp_ns(&path.2["header"]["stamp"]), start);
+    assert_eq!(traj.2["header"]["frame_id"], "map");
+    assert_eq!(stamp_ns(&traj.2["header"]["stamp"]), flight_start);
+    assert_eq!(traj.2["joint_names"], serde_json::json!(["base_link"]));
+    let poses = path.2["poses"].as_array().unwrap();
+    let points = traj.2["points"].as_array().unwrap();
+    let n = (flight.duration() / 0.01 - 1e-9).ceil() as usize;
+    assert_eq!(poses.len(), n + 1, "{name}: poses");
+    assert_eq!(points.len(), poses.len());
+    let end = (flight.duration() * 1e9).round() as u64;
+    for (k, (pose, point)) in poses.iter().zip(points).enumerate() {
+        let t_ns = if k < n { k as u64 * 10_000_000 } else { end };
+        let t = t_ns as f64 * 1e-9;
+        assert_eq!(
+            stamp_ns(&pose["header"]["stamp"]),
+            flight_start + t_ns,
+            "{name}: pose {k}"
+        );
+        assert_eq!(
+            stamp_ns(&point["time_from_start"]),
+            t_ns,
+            "{name}: point {k}"
+        );
+        let what = format!("{name}: pose {k}");
+        check_pose(
+            f3(&pose["pose"]["position"]),
+            &pose["pose"]["orientation"],
+            flight,
+            t,
+            &what,
+        );
+        let tr = &point["transforms"][0];
+        check_pose(f3(&tr["translation"]), &tr["rotation"], flight, t, &what);
+        let (v, a) = (&point["velocities"][0], &point["accelerations"][0]);
+        assert!(
+            near3(f3(&v["linear"]), flight.world_velocity(t), SIM_TOL),
+            "{what}: velocity"
+        );
+        assert!(
+            near3(f3(&v["angular"]), flight.world_rates(t), SIM_TOL),
+            "{what}: rates"
+        );
+        if k < n {
+            if let Some(d) = flight.rate_of(t, |t| flight.world_velocity(t)) {
+                assert!(near3(f3(&a["linear"]), d, 1e-4), "{what}: acceleration");
+            }
+            if let Some(d) = flight.rate_of(t, |t| flight.world_rates(t)) {
+                assert!(
+                    near3(f3(&a["angular"]), d, 1e-3),
+                    "{what}: angular acceleration"
+                );
+            }
+        }
+    }
+    let g = flight.problem.goal.pos_in_world;
+    let last = f3(&poses.last().unwrap()["pose"]["position"]);
+    assert!(
+        near3(last, [g.x, g.y, g.z], 1e-3),
+        "{name}: ends at the goal"
+    );
+}
+
+/// `/quadplan/obstacles`: once at the start, a CUBE per box of the problem.
+fn check_box_markers(bag: &serde_json::Value, flight: &Flight, start: u64, name: &str) {
+    let m = on_topic(bag, "/quadplan/obstacles");
+    assert!(m.len() == 1 && m[0].1 == start, "{name}: once at the start");
+    let markers = m[0].2["markers"].as_array().unwrap();
+    let boxes: Vec<&quadplan_core::Bounds> = flight
+        .problem
+        .scene
+        .obstacles()
+        .iter()
+        .filter_map(|o| match &o.shape {
+            quadplan_core::ObstacleShape::Box(b) => Some(b),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(markers.len(), boxes.len(), "{name}: markers");
+    for (m, b) in markers.iter().zip(boxes) {
+        assert_eq!(m["type"], 1, "{name}: CUBE");
+        assert_eq!(m["header"]["frame_id"], "map");
+        assert_eq!(stamp_ns(&m["header"]["stamp"]), start);
+        let c: [f64; 3] = std::array::from_fn(|i| (b.min[i] + b.max[i]) / 2.0);
+        let s: [f64; 3] = std::array::from_fn(|i| b.max[i] - b.min[i]);
+        assert!(near3(f3(&m["pose"]["position"]), c, 1e-12));
+        assert!(near3(f3(&m["scale"]), s, 1e-12));
+    }
+}
+
+#[test]
+fn ros2_bags_of_the_wall_task_and_the_six_dynobench_problems_read_back_with_rosbags() {
+    let cases = ros2_cases();
+    let mut bags = Vec::new();
+    for (plan, problem, start) in &cases {
+        let stem = Path::new(problem)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let out = tmp(&format!("{stem}-ros2.mcap"));
+        let report = export_ros2(plan, problem, &out, *start);
+        assert!(report.contains("px4_msgs v1.17.0"), "{report}");
+        bags.push(out);
+    }
+    let Some(read) = read_with_rosbags(&bags) else {
+        return;
+    };
+    for ((plan, problem, start), bag) in cases.iter().zip(&read) {
+        let name = Path::new(problem)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let flight = Flight::new(plan, problem);
+        let start = (start * 1e9).round() as u64;
+        assert_eq!(bag["start_time"].as_u64(), Some(start), "{name}");
+        assert_eq!(
+            bag["message_count"].as_u64(),
+            Some(bag["messages"].as_array().unwrap().len() as u64),
+            "{name}: every message read"
+        );
+        check_ros2_connections(bag, &name);
+        check_px4_topics(bag, &flight, start, &name);
+        check_tf(bag, &flight, start, &name);
+        check_plan_topics(bag, &flight, start, &name);
+        check_box_markers(bag, &flight, start, &name);
+    }
+}
+
+/// A plan hovering at the start of `problem` for 0.2 s, written to a file.
+fn hover_plan(problem: &str, name: &str) -> PathBuf {
+    let p = load_problem(Path::new(problem)).unwrap();
+    let hover = Plan::from_segments(vec![Segment {
+        start: p.start,
+        actuators: Actuators::uniform(p.quadrotor.hover_actuator()),
+        duration: 0.2,
+    }]);
+    let plan = tmp(name);
+    std::fs::write(&plan, hover.to_json()).unwrap();
+    plan
+}
+
+#[test]
+fn ros2_draws_a_mesh_as_a_triangle_list_a_cloud_as_points_and_octomap_leaves_as_cube_lists() {
+    let problems = ["room.toml", "scanned_room.toml", "pillars_octomap.toml"];
+    let mut bags = Vec::new();
+    for name in problems {
+        let problem = problem_path(name);
+        let plan = hover_plan(&problem, &format!("{name}-hover.json"));
+        let out = tmp(&format!("{name}-ros2.mcap"));
+        export_ros2(&plan.to_string_lossy(), &problem, &out, 0.0);
+        bags.push(out);
+    }
+    let Some(read) = read_with_rosbags(&bags) else {
+        return;
+    };
+    for (name, bag) in problems.iter().zip(&read) {
+        let p = load_problem(Path::new(&problem_path(name))).unwrap();
+        let m = on_topic(bag, "/quadplan/obstacles");
+        let markers = m[0].2["markers"].as_array().unwrap();
+        let of = |kind: i64| -> Vec<&serde_json::Value> {
+            markers.iter().filter(|m| m["type"] == kind).collect()
+        };
+        let points_of = |kind: i64| -> usize {
+            of(kind)
+                .iter()
+                .map(|m| m["points"].as_array().unwrap().len())
+                .sum()
+        };
+        let (mut triangles, mut leaves, mut clouds) = (0, 0, 0);
+        for o in p.scene.obstacles() {
+            match &o.shape {
+                quadplan_core::ObstacleShape::Mesh { triangles: t, .. } => triangles += t.len(),
+                quadplan_core::ObstacleShape::Balls {
+                    centres, radius, ..
+                } => {
+                    clouds += 1;
+                    let points = of(8);
+                    let kept = points[0]["points"].as_array().unwrap();
+                    assert_eq!(kept.len(), centres.len().min(100_000), "{name}");
+                    assert!(near3(f3(&kept[0]), centres[0], 1e-12));
+                    assert_eq!(f(&points[0]["scale"]["x"]), 2.0 * radius);
+                }
+                quadplan_core::ObstacleShape::Leaves { boxes, .. } => {
+                    leaves += boxes.len();
+                    for l in of(6) {
+                        let s = f(&l["scale"]["x"]);
+                        assert!(
+                            boxes
+                                .iter()
+                                .any(|b| (b.max[0] - b.min[0] - s).abs() < 1e-12)
+                        );
+                    }
+                }
+                quadplan_core::ObstacleShape::Box(_) => {}
+            }
+        }
+        assert_eq!(points_of(11), 3 * triangles, "{name}: every triangle");
+        assert_eq!(points_of(6), leaves, "{name}: every leaf");
+        assert_eq!(of(8).len(), clouds, "{name}: a POINTS marker per cloud");
+        assert!(triangles + leaves + clouds > 0, "{name}");
+        assert!(!markers.is_empty(), "{name}");
+    }
+}
+
+/// What rosbag2's MCAP storage needs of the file, read with the `mcap`
+/// crate (no Python): the ros2 profile, ros2msg schemas, CDR channels with
+/// rosbag2's QoS YAML, and message and chunk indexes (rosbag2 reads in time
+/// order through them and finds no message in a file without).
+#[test]
+fn ros2_bags_have_the_profile_schemas_qos_and_indexes_rosbag2_reads() {
+    let out = tmp("wall-structure-ros2.mcap");
+    export_ros2(
+        &plan_path("wall.json"),
+        &problem_path("wall.toml"),
+        &out,
+        0.0,
+    );
+    let bytes = std::fs::read(&out).unwrap();
+    let header = mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .find_map(|r| match r.unwrap() {
+            mcap::records::Record::Header(h) => Some(h),
+            _ => None,
+        })
+        .expect("a header");
+    assert_eq!(header.profile, "ros2");
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    assert!(!summary.chunk_indexes.is_empty());
+    let mut indexed = std::collections::BTreeSet::new();
+    for c in &summary.chunk_indexes {
+        assert_eq!(c.compression, "");
+        indexed.extend(c.message_index_offsets.keys().copied());
+    }
+    assert_eq!(
+        indexed.len(),
+        summary.channels.len(),
+        "every channel indexed"
+    );
+    let keys = [
+        "history",
+        "depth",
+        "reliability",
+        "durability",
+        "deadline",
+        "lifespan",
+        "liveliness",
+        "liveliness_lease_duration",
+        "avoid_ros_namespace_conventions",
+    ];
+    for c in summary.channels.values() {
+        let s = c.schema.as_ref().unwrap();
+        assert_eq!(c.message_encoding, "cdr");
+        assert_eq!(s.encoding, "ros2msg");
+        assert!(s.name.contains("/msg/"), "{}", s.name);
+        assert_eq!(
+            c.metadata.keys().collect::<Vec<_>>(),
+            ["offered_qos_profiles"]
+        );
+        let yaml = &c.metadata["offered_qos_profiles"];
+        let doc = yaml_rust2::YamlLoader::load_from_str(yaml)
+            .unwrap()
+            .remove(0);
+        let offer = doc[0].as_hash().expect("a list of one offer");
+        let order: Vec<&str> = offer.keys().map(|k| k.as_str().unwrap()).collect();
+        assert_eq!(order, keys, "{}", c.topic);
+        assert_eq!(doc[0]["deadline"]["sec"].as_i64(), Some(9_223_372_036));
+        assert_eq!(doc[0]["deadline"]["nsec"].as_i64(), Some(854_775_807));
+        let text = std::str::from_utf8(&s.data).unwrap();
+        if s.name == "px4_msgs/msg/TrajectorySetpoint" {
+            assert_eq!(c.topic, "/fmu/in/trajectory_setpoint");
+            assert!(text.starts_with("uint32 MESSAGE_VERSION = 0\n"));
+            assert!(!text.contains("MSG: "), "no dependencies");
+        }
+        if s.name == "nav_msgs/msg/Path" {
+            let sep = "=".repeat(80);
+            assert!(
+                text.starts_with(&format!(
+                    "std_msgs/Header header\ngeometry_msgs/PoseStamped[] poses\n\n{sep}\nMSG: geometry_msgs/PoseStamped\n"
+                )),
+                "{text}"
+            );
+        }
+    }
+    let stats = summary.stats.unwrap();
+    assert_eq!(stats.message_start_time, 0);
+    for bad in ["-1", "NaN"] {
+        let o = cli(&[
+            "export",
+            "ros2",
+            &plan_path("wall.json"),
+            &problem_path("wall.toml"),
+            "--out",
+            &out.to_string_lossy(),
+            "--start-time",
+            bad,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "--start-time {bad}");
+        assert!(
+            text(&o.stderr).contains("--start-time"),
+            "{}",
+            text(&o.stderr)
+        );
+    }
 }

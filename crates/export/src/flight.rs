@@ -165,3 +165,20 @@ pub fn yaw_rate(s: &State) -> f64 {
     let w = &s.ang_vel_in_body;
     (phi.sin() * w.y + phi.cos() * w.z) / theta.cos()
 }
+
+/// The body angular acceleration the model gives `s` under `d`, rad/s²:
+/// `ω̇ = J⁻¹(τ − ω × Jω)` with `τ = (l·k1·(d4 − d2), l·k1·(d3 − d1),
+/// k2·(d1 − d2 + d3 − d4))` (SPEC's rotor layout: 1 front, 2 right, 3
+/// back, 4 left).
+pub fn body_angular_acceleration(problem: &Problem, s: &State, d: &Actuators) -> [f64; 3] {
+    let q = &problem.quadrotor;
+    let [jx, jy, jz] = q.inertia();
+    let l_k1 = q.arm_length * q.k1;
+    let [d1, d2, d3, d4] = d.0;
+    let w = &s.ang_vel_in_body;
+    [
+        (l_k1 * (d4 - d2) + (jy - jz) * w.y * w.z) / jx,
+        (l_k1 * (d3 - d1) + (jz - jx) * w.z * w.x) / jy,
+        (q.k2 * (d1 - d2 + d3 - d4) + (jx - jy) * w.x * w.y) / jz,
+    ]
+}

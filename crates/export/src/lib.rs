@@ -1,9 +1,9 @@
 //! quadplan-export: a plan for the tools a real drone and its users run,
 //! each format written from the re-simulated flight ([`flight`]):
 //! Crazyflie polynomial trajectories ([`crazyflie`]), PX4 setpoints
-//! ([`px4`]), MCAP for Foxglove and Lichtblick ([`mcap`]) and dynobench
-//! results ([`dynobench`], which also reads dynobench's problems and model
-//! files). The world frame is ENU (x east, y north, z up, REP 103).
+//! ([`px4`]), MCAP for Foxglove and Lichtblick ([`mcap`]), rosbag2 for
+//! ROS 2, PX4 and RViz ([`ros2`]) and dynobench results ([`dynobench`],
+//! which also reads dynobench's problems and model files). The world frame is ENU (x east, y north, z up, REP 103).
 //!
 //! [`export`] writes any of them and says what it did in a few lines;
 //! `quadplan-cli export` and the app's "Save plan as…" both call it.
@@ -27,6 +27,7 @@ mod error;
 pub mod flight;
 pub mod mcap;
 pub mod px4;
+pub mod ros2;
 
 pub use error::{ExportError, Result};
 use quadplan_core::{Plan, Problem, Simulator};
@@ -40,16 +41,20 @@ pub enum Format {
     Px4,
     /// MCAP for Foxglove and Lichtblick (JSON messages).
     Mcap,
+    /// rosbag2 in MCAP (CDR messages) for `ros2 bag play`: PX4 offboard
+    /// setpoints and heartbeat, path, trajectory, tf and obstacle markers.
+    Ros2,
     /// dynobench's result YAML, for problems imported from dynobench.
     Dynobench,
 }
 
 impl Format {
     /// Every format, in menu order.
-    pub const ALL: [Format; 4] = [
+    pub const ALL: [Format; 5] = [
         Format::Crazyflie,
         Format::Px4,
         Format::Mcap,
+        Format::Ros2,
         Format::Dynobench,
     ];
 
@@ -59,6 +64,7 @@ impl Format {
             Format::Crazyflie => "Crazyflie trajectory (CSV)",
             Format::Px4 => "PX4 setpoints (CSV)",
             Format::Mcap => "MCAP for Foxglove",
+            Format::Ros2 => "rosbag2 for ROS 2, PX4 and RViz (MCAP)",
             Format::Dynobench => "dynobench result (YAML)",
         }
     }
@@ -69,6 +75,9 @@ impl Format {
             Format::Crazyflie => "Crazyflie piecewise 7th-order polynomials (Crazyswarm CSV)",
             Format::Px4 => "PX4 TrajectorySetpoint rows at 50 Hz, local NED (CSV)",
             Format::Mcap => "MCAP for Foxglove and Lichtblick (JSON messages)",
+            Format::Ros2 => {
+                "rosbag2 (MCAP, CDR) for ros2 bag play: PX4 offboard setpoints and heartbeat at 50 Hz, path, trajectory, tf, obstacle markers"
+            }
             Format::Dynobench => "dynobench's result YAML, for problems imported from dynobench",
         }
     }
@@ -78,7 +87,7 @@ impl Format {
     pub fn extensions(self) -> &'static [&'static str] {
         match self {
             Format::Crazyflie | Format::Px4 => &["csv"],
-            Format::Mcap => &["mcap"],
+            Format::Mcap | Format::Ros2 => &["mcap"],
             Format::Dynobench => &["yaml", "yml"],
         }
     }
@@ -94,6 +103,7 @@ impl Format {
             Format::Crazyflie => "crazyflie",
             Format::Px4 => "px4",
             Format::Mcap => "mcap",
+            Format::Ros2 => "ros2",
             Format::Dynobench => "dynobench",
         }
     }
@@ -108,6 +118,9 @@ pub struct Options {
     /// mcap: a step log of `plan --log` as (elapsed seconds, event), for
     /// the `/steps` channel.
     pub steps: Vec<(f64, serde_json::Value)>,
+    /// ros2: the bag's first stamp, ROS time in seconds (default 0); the
+    /// plan starts [`ros2::LEAD_IN_SECS`] later.
+    pub start_time_secs: f64,
 }
 
 /// An export: the file's bytes, and a few lines saying what was written
@@ -170,6 +183,10 @@ pub fn export(
                 bytes,
                 report: vec![format!("mcap: {n} messages")],
             }
+        }
+        Format::Ros2 => {
+            let (bytes, report) = ros2::export(problem, sim, plan, options.start_time_secs)?;
+            Exported { bytes, report }
         }
         Format::Dynobench => {
             dynobench::check_problem(problem, &options.model, "the problem")

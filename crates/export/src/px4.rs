@@ -36,31 +36,62 @@ pub fn ned_yaw(yaw: f64) -> f64 {
     y
 }
 
+/// One setpoint in local NED: what a CSV row and a `TrajectorySetpoint`
+/// carry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Setpoint {
+    /// Position, m.
+    pub position: [f64; 3],
+    /// Velocity, m/s.
+    pub velocity: [f64; 3],
+    /// Acceleration (the model's), m/s².
+    pub acceleration: [f64; 3],
+    /// Yaw, rad, in (−π, π].
+    pub yaw: f64,
+    /// Yaw rate about NED z, rad/s.
+    pub yawspeed: f64,
+}
+
+/// The setpoint of `s`.
+pub fn setpoint(problem: &Problem, s: &FlightSample) -> Setpoint {
+    Setpoint {
+        position: ned([
+            s.state.pos_in_world.x,
+            s.state.pos_in_world.y,
+            s.state.pos_in_world.z,
+        ]),
+        velocity: ned(flight::world_velocity(&s.state)),
+        acceleration: ned(flight::world_acceleration(problem, &s.state, &s.actuators)),
+        yaw: ned_yaw(s.state.rotation.z),
+        yawspeed: -flight::yaw_rate(&s.state),
+    }
+}
+
 /// One CSV row of `s`.
 fn row(problem: &Problem, s: &FlightSample) -> String {
-    let p = ned([
-        s.state.pos_in_world.x,
-        s.state.pos_in_world.y,
-        s.state.pos_in_world.z,
-    ]);
-    let v = ned(flight::world_velocity(&s.state));
-    let a = ned(flight::world_acceleration(problem, &s.state, &s.actuators));
+    let sp = setpoint(problem, s);
     let mut line = format!("{}", (s.time_secs * 1e6).round() as u64);
-    for x in p.iter().chain(&v).chain(&a) {
+    for x in sp
+        .position
+        .iter()
+        .chain(&sp.velocity)
+        .chain(&sp.acceleration)
+    {
         let _ = write!(line, ",{x:?}");
     }
-    let _ = write!(
-        line,
-        ",{:?},{:?}",
-        ned_yaw(s.state.rotation.z),
-        -flight::yaw_rate(&s.state)
-    );
+    let _ = write!(line, ",{:?},{:?}", sp.yaw, sp.yawspeed);
     line
+}
+
+/// The 50 Hz grid of the flight: the points before the end, then the first
+/// at or after it (hovering from the end state after the end).
+pub fn samples(problem: &Problem, sim: &dyn Simulator, plan: &Plan) -> Result<Vec<FlightSample>> {
+    flight::sample(problem, sim, plan, 1.0 / RATE_HZ, Tail::Hover)
 }
 
 /// The CSV text and its row count.
 pub fn export(problem: &Problem, sim: &dyn Simulator, plan: &Plan) -> Result<(String, usize)> {
-    let samples = flight::sample(problem, sim, plan, 1.0 / RATE_HZ, Tail::Hover)?;
+    let samples = samples(problem, sim, plan)?;
     let mut out = String::from(HEADER);
     out.push('\n');
     for s in &samples {
