@@ -1488,7 +1488,7 @@ fn ros2_draws_a_mesh_as_a_triangle_list_a_cloud_as_points_and_octomap_leaves_as_
 /// What rosbag2's MCAP storage needs of the file, read with the `mcap`
 /// crate (no Python): the ros2 profile, ros2msg schemas, CDR channels with
 /// rosbag2's QoS YAML, and message and chunk indexes (rosbag2 reads in time
-/// order through them and finds no message in a file without).
+/// order through them; Humble's MCAP storage finds no message without).
 #[test]
 fn ros2_bags_have_the_profile_schemas_qos_and_indexes_rosbag2_reads() {
     let out = tmp("wall-structure-ros2.mcap");
