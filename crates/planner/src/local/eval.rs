@@ -103,7 +103,7 @@ pub(super) fn evaluate(
         let r = c.rotation_gradient(&s.state.rotation);
         let grad = [c.normal.x, c.normal.y, c.normal.z, r[0], r[1], r[2]];
         out.push((j as f64 / m as f64, s.state, c.distance, grad));
-        needs_rows.push(c.distance < cap || near_a_limit(&rule.limits, &s.state));
+        needs_rows.push(c.distance < cap || near_a_limit(rule.limits, &s.state));
     }
     Some(Eval {
         end,
