@@ -32,9 +32,25 @@ pub mod ros2;
 pub use error::{ExportError, Result};
 use quadplan_core::{Plan, Problem, Simulator};
 
-/// The formats a plan exports to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Format {
+/// Declares [`Format`] and [`Format::ALL`] from one list, so no format
+/// can be left out of `ALL` (and so out of the CLI's values and the app's
+/// menu); `ALL`'s order, the menu's, is the declaration's.
+macro_rules! formats {
+    ($($(#[$doc:meta])* $variant:ident,)+) => {
+        /// The formats a plan exports to.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum Format {
+            $($(#[$doc])* $variant,)+
+        }
+
+        impl Format {
+            /// Every format, in menu order.
+            pub const ALL: [Format; [$(Format::$variant),+].len()] = [$(Format::$variant),+];
+        }
+    };
+}
+
+formats! {
     /// Crazyflie piecewise 7th-order polynomials (Crazyswarm CSV).
     Crazyflie,
     /// PX4 `TrajectorySetpoint` rows at 50 Hz, local NED (CSV).
@@ -49,15 +65,6 @@ pub enum Format {
 }
 
 impl Format {
-    /// Every format, in menu order.
-    pub const ALL: [Format; 5] = [
-        Format::Crazyflie,
-        Format::Px4,
-        Format::Mcap,
-        Format::Ros2,
-        Format::Dynobench,
-    ];
-
     /// What a menu calls it.
     pub fn label(self) -> &'static str {
         match self {
