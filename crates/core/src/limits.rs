@@ -217,6 +217,21 @@ impl Limited {
         }
     }
 
+    /// The axis (0, 1, 2 for x, y, z) of a velocity component or a body
+    /// rate, which [`Limited::row`] indexes the state by; 0 for the others.
+    /// (Not `self as usize`: the variants' order is `Limited::ALL`'s.)
+    fn axis(self) -> usize {
+        match self {
+            Limited::VelocityX | Limited::RollRate => 0,
+            Limited::VelocityY | Limited::PitchRate => 1,
+            Limited::VelocityZ | Limited::YawRate => 2,
+            Limited::Speed
+            | Limited::Tilt
+            | Limited::DiagonalRatePlus
+            | Limited::DiagonalRateMinus => 0,
+        }
+    }
+
     /// A smooth margin `m(s)` that is positive exactly where the quantity
     /// is below `limit`, in the quantity's units near the limit, and its
     /// gradient in the 12 state variables: what the local search
@@ -229,7 +244,7 @@ impl Limited {
         let v = s.vel_in_body;
         let value = match self {
             Limited::VelocityX | Limited::VelocityY | Limited::VelocityZ => {
-                let k = self as usize;
+                let k = self.axis();
                 let r = world_from_body(&s.rotation);
                 let vk = (r * v)[k];
                 let sign = if vk < 0.0 { -1.0 } else { 1.0 };
@@ -247,7 +262,7 @@ impl Limited {
                 (limit * limit - v.norm_squared()) / (2.0 * limit)
             }
             Limited::RollRate | Limited::PitchRate | Limited::YawRate => {
-                let k = self as usize - Limited::RollRate as usize;
+                let k = self.axis();
                 let w = s.ang_vel_in_body[k];
                 let sign = if w < 0.0 { -1.0 } else { 1.0 };
                 grad[9 + k] = -sign;
