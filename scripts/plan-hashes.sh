@@ -25,7 +25,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 if [[ "${1:-}" == "--update" ]]; then
   cd "$root"
-  QUADPLAN_UPDATE_PLAN_HASHES=1 exec cargo test --locked -p quadplan-tests --test golden_plans
+  QUADPLAN_UPDATE_PLAN_HASHES=1 exec cargo test --locked --workspace --test golden_plans
 fi
 cli=${1:?usage: scripts/plan-hashes.sh --update | PATH/TO/quadplan-cli}
 out=$(mktemp -d)

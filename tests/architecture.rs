@@ -1,8 +1,9 @@
 //! ARCHITECTURE.md stays short and true: at most [`MAX_LINES`] lines, every
 //! path it writes in backticks (or links to) exists in the repository, and
 //! every code name it writes in backticks (a type, trait, module, function,
-//! constant, macro, field or variant, alone or as a `::` path) is defined
-//! somewhere in `crates/*/src`. A rename that leaves the document behind
+//! constant, macro, field or variant, alone or as a `::` path; a test's
+//! name) is defined somewhere in `crates/*/src`, `crates/*/tests` or
+//! `tests/`. A rename that leaves the document behind
 //! fails here, naming the line.
 //!
 //! What counts as what, for a span between backticks:
@@ -188,12 +189,15 @@ impl Definitions {
         }
     }
 
-    /// Every definition under `crates/*/src`, and the crates' names.
+    /// Every definition under `crates/*/src`, `crates/*/tests` and
+    /// `tests/`, and the crates' names.
     fn of_repository(root: &Path) -> Self {
         let mut defs = Self::default();
         for krate in read_dir(&root.join("crates")) {
             defs.add_tree(&krate.join("src"));
+            defs.add_tree(&krate.join("tests"));
         }
+        defs.add_tree(&root.join("tests"));
         for name in package_names(root) {
             defs.0.insert(name.replace('-', "_"));
         }
@@ -201,6 +205,9 @@ impl Definitions {
     }
 
     fn add_tree(&mut self, dir: &Path) {
+        if !dir.is_dir() {
+            return;
+        }
         for path in read_dir(dir) {
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
             if path.is_dir() {
@@ -272,7 +279,7 @@ fn problems(doc: &str, root: &Path, defs: &Definitions, crates: &BTreeSet<String
             Kind::Name(parts) => {
                 for part in parts.iter().filter(|p| !defs.defines(p)) {
                     out.push(format!(
-                        "line {line}: `{span}`: {part} is defined nowhere in crates/*/src"
+                        "line {line}: `{span}`: {part} is defined nowhere in the crates or tests"
                     ));
                 }
             }
@@ -309,8 +316,8 @@ fn the_checker_refuses_a_made_up_name_path_crate_and_link_and_too_many_lines() {
     assert_eq!(
         found,
         [
-            "line 6: `NoSuchTypeAnywhere`: NoSuchTypeAnywhere is defined nowhere in crates/*/src",
-            "line 6: `quadplan_core::NotATrait`: NotATrait is defined nowhere in crates/*/src",
+            "line 6: `NoSuchTypeAnywhere`: NoSuchTypeAnywhere is defined nowhere in the crates or tests",
+            "line 6: `quadplan_core::NotATrait`: NotATrait is defined nowhere in the crates or tests",
             "line 6: `crates/nowhere/x.rs`: no such path crates/nowhere/x.rs",
             "line 7: `quadplan-nothing`: no package or binary quadplan-nothing",
             "line 7: link to docs/nowhere.md, which does not exist",
