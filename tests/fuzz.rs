@@ -1,7 +1,7 @@
 //! Fuzz targets for every input a user hands quadplan: problem files
 //! (TOML), scene meshes (OBJ), plan files (JSON), planner or simulator
 //! parameters (`--param NAME=VALUE`), and map files (STL, PLY, PCD, XYZ,
-//! OctoMap `.bt`, glTF/GLB). Shared by the property tests
+//! OctoMap `.bt`, glTF/GLB, Collada `.dae`). Shared by the property tests
 //! (`tests/fuzz_inputs.rs`, run by `cargo test`) and the long-running
 //! driver (`cargo run --release -p quadplan-tests --bin quadplan-fuzz`,
 //! see docs/fuzzing.md).
@@ -55,6 +55,8 @@ pub enum Target {
     Octomap,
     /// A glTF (JSON) or GLB (binary) model.
     Gltf,
+    /// A Collada (`.dae`, XML) scene.
+    Collada,
 }
 
 /// The directory of the repository's assets.
@@ -97,7 +99,7 @@ fn read_all(files: &[PathBuf]) -> Vec<Vec<u8>> {
 
 impl Target {
     /// Every target.
-    pub const ALL: [Target; 10] = [
+    pub const ALL: [Target; 11] = [
         Target::Problem,
         Target::Obj,
         Target::Plan,
@@ -108,16 +110,18 @@ impl Target {
         Target::Xyz,
         Target::Octomap,
         Target::Gltf,
+        Target::Collada,
     ];
 
     /// The map-file targets.
-    pub const MAPS: [Target; 6] = [
+    pub const MAPS: [Target; 7] = [
         Target::Stl,
         Target::Ply,
         Target::Pcd,
         Target::Xyz,
         Target::Octomap,
         Target::Gltf,
+        Target::Collada,
     ];
 
     /// Its name on the driver's command line.
@@ -133,6 +137,7 @@ impl Target {
             Target::Xyz => "xyz",
             Target::Octomap => "octomap",
             Target::Gltf => "gltf",
+            Target::Collada => "collada",
         }
     }
 
@@ -145,6 +150,7 @@ impl Target {
             Target::Xyz => &["xyz"],
             Target::Octomap => &["bt"],
             Target::Gltf => &["gltf", "glb"],
+            Target::Collada => &["dae"],
             _ => &[],
         }
     }
@@ -179,7 +185,8 @@ impl Target {
             | Target::Pcd
             | Target::Xyz
             | Target::Octomap
-            | Target::Gltf => {
+            | Target::Gltf
+            | Target::Collada => {
                 let mut files = Vec::new();
                 for ext in self.extensions() {
                     files.extend(read_dir_sorted(&maps_dir(), ext));
@@ -227,6 +234,10 @@ impl Target {
                 "file = \"rooms.obj\"\n",
                 "file = \"missing.obj\"\n",
                 "file = \".\"\n",
+                "file = \"building.glb\"\n",
+                "transform = { scale = 0.0 }\n",
+                "transform = { scale = [1e300, 1.0, 1e-300], rotation = [0.0, 0.0, 1.0] }\n",
+                "transform = { scale = -1, translation = [1e6, 0.0, 0.0] }\n",
                 "collision = { sphere = 0.25 }\n",
                 "collision = { box = [0.3, 0.3, 0.1] }\n",
                 "collision = { box = [1e300, 1e-300, 0.1] }\n",
@@ -407,7 +418,42 @@ impl Target {
                 "\"uri\":\"missing.bin\"",
                 "\"uri\":\"data:;base64,AAAA\"",
                 "\"sparse\":{}",
+                "\"sparse\":{\"count\":1,\"indices\":{\"bufferView\":0,\"componentType\":5121},\"values\":{\"bufferView\":0}}",
+                "\"componentType\":5122",
+                "\"componentType\":5120",
+                "\"normalized\":true",
+                "\"extensionsRequired\":[\"EXT_meshopt_compression\"]",
+                "\"scene\":1",
                 "glTF",
+            ],
+            Target::Collada => &[
+                "<node>",
+                "</node>",
+                "<node id=\"n\"><instance_node url=\"#n\"/></node>",
+                "<instance_node url=\"#half-node\"/>",
+                "<instance_geometry url=\"#missing\"/>",
+                "<matrix>0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0</matrix>",
+                "<rotate>0 0 0 90</rotate>",
+                "<scale>1e308 1e308 1e308</scale>",
+                "<unit meter=\"0\"/>",
+                "<unit name=\"furlong\"/>",
+                "<unit meter=\"1e-300\"/>",
+                "<up_axis>X_UP</up_axis>",
+                "<up_axis>Y_UP</up_axis>",
+                "<vcount>3 0 1 99</vcount>",
+                "<p>0 1 2 4294967295</p>",
+                "<polygons count=\"1\"><input semantic=\"VERTEX\" source=\"#half-positions-vertices\" offset=\"0\"/><ph><p>0 1 2</p><h>3 4 5</h></ph></polygons>",
+                "<tristrips><input semantic=\"VERTEX\" source=\"#wall-positions-vertices\" offset=\"0\"/><p>0 1 2 3</p></tristrips>",
+                "count=\"4294967295\"",
+                "stride=\"0\"",
+                "offset=\"1023\"",
+                "NaN",
+                "1.#QNAN",
+                "<![CDATA[1 2 3]]>",
+                "&amp;",
+                "<!DOCTYPE c [<!ENTITY a \"0 0 0 \">]>",
+                "&a;",
+                "\u{ef}\u{bb}\u{bf}",
             ],
             Target::Params => &[
                 "=",
@@ -707,7 +753,7 @@ fn check_map(target: Target, input: &[u8]) -> Result<String, String> {
             .map(|o| vec![o])
     };
     match target {
-        Target::Stl | Target::Gltf => results.push(as_mesh(input)),
+        Target::Stl | Target::Gltf | Target::Collada => results.push(as_mesh(input)),
         Target::Ply => {
             results.push(as_mesh(input));
             results.push(as_cloud(input));

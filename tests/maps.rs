@@ -1,6 +1,8 @@
 //! Real maps as scenes: every format reads what an independent writer
 //! wrote (`scripts/make_map_data.py`: trimesh, plyfile, pypcd4, OctoMap's
-//! own library; the writers' numbers are in `tests/data/maps/expected.json`),
+//! own library, pycollada, pygltflib; the writers' numbers are in
+//! `tests/data/maps/expected.json`, in each file's own frame and unit, so
+//! that the tests here turn them to quadplan's Z up in metres themselves),
 //! global-local plans through a wall given in each format, and the plan is
 //! checked against the map itself (every ball, leaf or triangle, by brute
 //! force, not through the scene's hierarchy).
@@ -55,9 +57,103 @@ fn meshes_read_what_trimesh_and_plyfile_wrote() {
         let min = std::array::from_fn(|k| all.iter().map(|v| v[k]).fold(f64::INFINITY, f64::min));
         let max =
             std::array::from_fn(|k| all.iter().map(|v| v[k]).fold(f64::NEG_INFINITY, f64::max));
+        let (mut want_min, mut want_max) = (triple(&e["min"]), triple(&e["max"]));
+        if ext.starts_with("gl") {
+            // trimesh's bounds are glTF's, Y up: quadplan's (x, y, z) is
+            // glTF's (x, −z, y).
+            let (lo, hi) = (want_min, want_max);
+            want_min = [lo[0], -hi[2], lo[1]];
+            want_max = [hi[0], -lo[2], hi[1]];
+        }
         // f32 data: a few ulps of 2 m.
-        assert!(close(min, triple(&e["min"]), 1e-6), "{name}: {min:?}");
-        assert!(close(max, triple(&e["max"]), 1e-6), "{name}: {max:?}");
+        assert!(close(min, want_min, 1e-6), "{name}: {min:?}");
+        assert!(close(max, want_max, 1e-6), "{name}: {max:?}");
+    }
+}
+
+/// A point of a file's frame and unit in quadplan's (Z up, metres): the
+/// COLLADA specification's axes (`X_UP`: right −Y, up +X, in +Z; `Y_UP`:
+/// right +X, up +Y, in +Z; `Z_UP`: right +X, up +Z, in −Y), glTF's Y up.
+fn to_quadplan(p: [f64; 3], up: &str, meter: f64) -> [f64; 3] {
+    let [x, y, z] = p.map(|v| v * meter);
+    match up {
+        "Z_UP" => [x, y, z],
+        "Y_UP" => [x, -z, y],
+        "X_UP" => [-y, -z, x],
+        other => panic!("{other}"),
+    }
+}
+
+/// Whether two triangles have the same corners (in any order) within
+/// `tol`.
+fn same_triangle(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3], tol: f64) -> bool {
+    let within = |x: &[[f64; 3]; 3], y: &[[f64; 3]; 3]| {
+        x.iter().all(|p| y.iter().any(|q| close(*p, *q, tol)))
+    };
+    within(a, b) && within(b, a)
+}
+
+/// The corners expected.json gives for `name` (the writer's own reading,
+/// in the file's frame), in quadplan's frame.
+fn written_triangles(name: &str) -> Vec<[[f64; 3]; 3]> {
+    let e = expected(name);
+    let (up, meter) = match e["up_axis"].as_str() {
+        Some(up) => (up, e["meter"].as_f64().unwrap()),
+        None => ("Y_UP", 1.0), // glTF
+    };
+    e["triangles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| std::array::from_fn(|k| to_quadplan(triple(&t[k]), up, meter)))
+        .collect()
+}
+
+#[test]
+fn collada_and_quantized_gltf_read_what_pycollada_and_pygltflib_wrote() {
+    // Z up without <unit>; Y up in inches with a <matrix>; X up in
+    // decimetres, a <polylist> under nested nodes and <instance_node>s;
+    // SHORT, UNSIGNED_BYTE and sparse glTF positions, the default of two
+    // scenes.
+    for name in [
+        "wall_zup.dae",
+        "wall_yup_inch.dae",
+        "wall_nodes.dae",
+        "wall_quantized.glb",
+    ] {
+        let ext = Path::new(name).extension().unwrap().to_str().unwrap();
+        let bytes = std::fs::read(data(name)).unwrap();
+        let meshes = maps::parse_mesh(&bytes, &data(name), ext).unwrap_or_else(|m| panic!("{m}"));
+        let read: Vec<[[f64; 3]; 3]> = meshes
+            .iter()
+            .flat_map(|m| {
+                m.triangles
+                    .iter()
+                    .map(|t| t.map(|i| m.vertices[i as usize]))
+            })
+            .collect();
+        let want = written_triangles(name);
+        assert_eq!(read.len(), want.len(), "{name}");
+        // Each written triangle read once (pycollada's corners are f32:
+        // within a micrometre).
+        let mut used = vec![false; read.len()];
+        for w in &want {
+            let found = (0..read.len()).find(|&i| !used[i] && same_triangle(&read[i], w, 1e-6));
+            let i = found.unwrap_or_else(|| panic!("{name}: {w:?} not read"));
+            used[i] = true;
+        }
+        // The wall, x 2.0..2.2, y and z 0..2, in every one of them.
+        let all = read.iter().flatten();
+        let min = all.clone().fold([f64::INFINITY; 3], |m, p| {
+            std::array::from_fn(|k| m[k].min(p[k]))
+        });
+        let max = all.fold([f64::NEG_INFINITY; 3], |m, p| {
+            std::array::from_fn(|k| m[k].max(p[k]))
+        });
+        assert!(
+            close(min, [2.0, 0.0, 0.0], 1e-6) && close(max, [2.2, 2.0, 2.0], 1e-6),
+            "{name}: {min:?} {max:?}"
+        );
     }
 }
 
@@ -230,7 +326,13 @@ fn global_local_plans_past_an_octomap_wall_and_clears_every_leaf() {
 
 #[test]
 fn global_local_plans_past_a_mesh_wall_and_clears_every_triangle() {
-    for name in ["wall_binary.stl", "wall_mesh.ply", "wall.glb"] {
+    for name in [
+        "wall_binary.stl",
+        "wall_mesh.ply",
+        "wall.glb",
+        "wall_yup_inch.dae",
+        "wall_quantized.glb",
+    ] {
         let p = wall_problem(&format!("file = \"{name}\""));
         let plan = plan(&p);
         goes_past_the_wall(&plan, &p);
@@ -241,10 +343,24 @@ fn global_local_plans_past_a_mesh_wall_and_clears_every_triangle() {
                 parts.push((Box::new(Triangle::new(v[0], v[1], v[2])), Pose::IDENTITY));
             }
         }
-        assert_eq!(
-            parts.len(),
-            expected(name)["triangles"].as_u64().unwrap() as usize
-        );
+        let written = &expected(name)["triangles"];
+        let count = written
+            .as_u64()
+            .unwrap_or_else(|| written.as_array().unwrap().len() as u64);
+        assert_eq!(parts.len(), count as usize, "{name}");
+        if written.is_array() {
+            // Checked against the writer's own corners, not the scene's.
+            parts = written_triangles(name)
+                .into_iter()
+                .map(|t| {
+                    let v = t.map(|c| Vector::new(c[0], c[1], c[2]));
+                    (
+                        Box::new(Triangle::new(v[0], v[1], v[2])) as Box<dyn Shape>,
+                        Pose::IDENTITY,
+                    )
+                })
+                .collect();
+        }
         let d = min_distance(&p, &plan, &parts);
         assert!(d > -1e-5, "{name}: the body comes {d} m into a triangle");
     }
@@ -265,6 +381,43 @@ fn a_transform_moves_every_kind_of_map() {
             .unwrap();
         assert!((shifted.min[0] - plain.min[0] - 0.5).abs() < 1e-9, "{keys}");
         assert!((shifted.max[1] - plain.max[1]).abs() < 1e-9, "{keys}");
+    }
+    // A scale comes before the rotation and translation: halved about the
+    // file's origin, then moved 0.5 in x, the wall (x 2.0..2.2, y and z
+    // 0..2) is at x 1.5..1.6, y 0..1, z 0.1..1.1; [1, 2, 1] doubles y only.
+    let scaled = "transform = { scale = 0.5, translation = [0.5, 0.0, 0.1] }";
+    let stretched = "transform = { scale = [1.0, 2.0, 1.0] }";
+    for keys in [
+        "file = \"wall_ascii.stl\"",
+        "file = \"wall_zup.dae\"",
+        "points = { file = \"wall.xyz\", radius = 0.05 }",
+        "octomap = \"wall.bt\"",
+    ] {
+        let pad = if keys.starts_with("points") {
+            0.05
+        } else {
+            0.0
+        };
+        let b = wall_problem(&format!("{keys}\n{scaled}"))
+            .scene
+            .bounds()
+            .unwrap();
+        let (lo, hi) = (
+            [1.5 - pad, -pad, 0.1 - pad],
+            [1.6 + pad, 1.0 + pad, 1.1 + pad],
+        );
+        assert!(
+            close(b.min, lo, 1e-6) && close(b.max, hi, 1e-6),
+            "{keys}: {b:?}"
+        );
+        let b = wall_problem(&format!("{keys}\n{stretched}"))
+            .scene
+            .bounds()
+            .unwrap();
+        assert!(
+            close(b.max, [2.2 + pad, 4.0 + pad, 2.0 + pad], 1e-6),
+            "{keys}: {b:?}"
+        );
     }
     // A quarter turn in yaw about the origin takes the wall (x 2.0..2.2,
     // y 0..2) to x -2..0, y 2.0..2.2.
@@ -323,6 +476,13 @@ fn a_bad_map_names_the_key_file_and_place() {
             "byte 300",
         ),
         ("cut.glb", "file = \"cut.glb\"", "wall.glb", 700, "cut.glb"),
+        (
+            "cut.dae",
+            "file = \"cut.dae\"",
+            "wall_nodes.dae",
+            1500,
+            "not Collada XML",
+        ),
         (
             "cut.ply",
             "points = { file = \"cut.ply\", radius = 0.05 }",

@@ -1,11 +1,18 @@
-//! Readers for real maps: meshes (STL, PLY with faces, glTF/GLB), point
-//! clouds (PCD, PLY vertices, XYZ) and OctoMap binary trees (`.bt`).
+//! Readers for real maps: meshes (STL, PLY with faces, glTF/GLB, Collada),
+//! point clouds (PCD, PLY vertices, XYZ) and OctoMap binary trees (`.bt`).
 //!
-//! Every reader is written by hand over bytes already in memory, and every
-//! error names the file and the place in it (`file:LINE: …` for text,
-//! `file: byte N: …` for binary data). None of them panics on any input
-//! (the fuzz targets in `tests/fuzz.rs` check that).
+//! Every reader is written by hand over bytes already in memory (Collada's
+//! XML is parsed by `roxmltree`), and every error names the file and the
+//! place in it (`file:LINE: …` for text, `file:LINE:COLUMN: <element>: …`
+//! for Collada, `file: byte N: …` for binary data). None of them panics on
+//! any input (the fuzz targets in `tests/fuzz.rs` check that).
+//!
+//! A file's own unit and up axis are applied by its reader, so that every
+//! mesh comes out in metres with Z up: glTF is Y up by definition (turned
+//! (x, y, z) → (x, −z, y)), Collada says both in `<asset>`. The scene's
+//! `transform` (scale, rotation, translation) applies after that.
 
+pub mod collada;
 pub mod gltf;
 pub mod obj;
 pub mod octomap;
@@ -17,9 +24,9 @@ pub mod xyz;
 use crate::scene::{Obstacle, ObstacleShape, Transform};
 use std::path::Path;
 
-/// The obstacles of a mesh file (`.obj`, `.stl`, `.ply`, `.gltf`, `.glb`),
-/// moved by `transform`: one per OBJ object or glTF primitive, one for an
-/// STL or PLY file.
+/// The obstacles of a mesh file (`.obj`, `.stl`, `.ply`, `.gltf`, `.glb`,
+/// `.dae`), moved by `transform`: one per OBJ object, glTF primitive or
+/// placed Collada geometry, one for an STL or PLY file.
 pub fn mesh_obstacles(path: &Path, transform: &Transform) -> Result<Vec<Obstacle>, String> {
     if extension(path) == "obj" {
         let list = obj::load_obj(path)?;
@@ -130,7 +137,7 @@ pub(crate) fn extension(path: &Path) -> String {
 }
 
 /// Reads a mesh file by its extension: `.stl`, `.ply` (with faces),
-/// `.gltf` or `.glb`. (OBJ files go through [`obj::load_obj`].)
+/// `.gltf`, `.glb` or `.dae`. (OBJ files go through [`obj::load_obj`].)
 pub fn load_mesh(path: &Path) -> Result<Vec<MeshData>, String> {
     let ext = extension(path);
     let bytes = read(path, "mesh")?;
@@ -156,9 +163,10 @@ pub fn parse_mesh(bytes: &[u8], path: &Path, ext: &str) -> Result<Vec<MeshData>,
             }]
         }
         "gltf" | "glb" => gltf::parse(bytes, path)?,
+        "dae" => collada::parse(bytes, path)?,
         other => {
             return Err(format!(
-                "{}: unknown mesh format `.{other}` (known: .obj, .stl, .ply, .gltf, .glb)",
+                "{}: unknown mesh format `.{other}` (known: .obj, .stl, .ply, .gltf, .glb, .dae)",
                 path.display()
             ));
         }

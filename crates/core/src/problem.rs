@@ -12,11 +12,11 @@
 //! [goal]
 //! position = [1.0, 1.0, 1.0]
 //! [scene]
-//! file = "room.obj"                   # relative to this file: .obj, .stl, .ply, .gltf, .glb
+//! file = "room.obj"                   # relative to this file: .obj, .stl, .ply, .gltf, .glb, .dae
 //! files = ["hall.stl", "shelf.glb"]   # several meshes
 //! points = { file = "scan.pcd", radius = 0.05 }  # .pcd, .ply, .xyz: a ball per point
 //! octomap = "map.bt"                  # OctoMap binary tree: a box per occupied leaf
-//! transform = { translation = [0.0, 0.0, 0.0], rotation = [0.0, 0.0, 0.0] }  # files' frame to this one
+//! transform = { scale = 1.0, translation = [0.0, 0.0, 0.0], rotation = [0.0, 0.0, 0.0] }  # files' frame to this one
 //! boxes = [ { min = [4.0, 0.0, 0.0], max = [4.1, 2.0, 2.0] } ]
 //! bounds = { min = [-1.0, -3.0, 0.0], max = [7.0, 7.0, 3.0] }
 //! ```
@@ -25,7 +25,7 @@ use crate::limits::Limits;
 use crate::math::Vec3;
 use crate::params::nearest;
 use crate::quadrotor::Quadrotor;
-use crate::scene::{Bounds, Obstacle, Scene, Transform};
+use crate::scene::{Bounds, Obstacle, Scale, Scene, Transform, scale_error};
 use crate::state::State;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -230,10 +230,43 @@ struct RawScene {
     files: Vec<Spanned<String>>,
     points: Option<Spanned<PointsSource>>,
     octomap: Option<Spanned<String>>,
-    transform: Option<Spanned<Transform>>,
+    transform: Option<Spanned<RawTransform>>,
     #[serde(default)]
     boxes: Vec<Spanned<Bounds>>,
     bounds: Option<Spanned<Bounds>>,
+}
+
+/// `[scene] transform` as written, each key with its place.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTransform {
+    scale: Option<Spanned<Scale>>,
+    translation: Option<[f64; 3]>,
+    rotation: Option<[f64; 3]>,
+}
+
+impl RawTransform {
+    fn transform(&self) -> Transform {
+        let d = Transform::default();
+        Transform {
+            scale: self.scale.as_ref().map_or(d.scale, |s| s.get_ref().0),
+            translation: self.translation.unwrap_or(d.translation),
+            rotation: self.rotation.unwrap_or(d.rotation),
+        }
+    }
+}
+
+/// Where the key whose value starts at `value` begins (`key = value`, the
+/// key `key`), or `value` itself when it is not written just before.
+fn key_before(text: &str, value: usize, key: &str) -> usize {
+    let before = &text[..value.min(text.len())];
+    let Some(eq) = before.trim_end().strip_suffix('=') else {
+        return value;
+    };
+    match eq.trim_end().strip_suffix(key) {
+        Some(rest) => rest.len(),
+        None => value,
+    }
 }
 
 /// Line and column (from 1) of a byte offset.
@@ -708,12 +741,19 @@ fn read_map_keys(
         .collect();
     source.octomap = scene.octomap.as_ref().map(|f| PathBuf::from(f.get_ref()));
     source.points = scene.points.as_ref().map(|p| p.get_ref().clone());
-    source.transform = scene.transform.as_ref().map(|t| *t.get_ref());
-    if let Some(t) = &scene.transform
-        && let Some(e) = t.get_ref().error()
-    {
-        errors.push((place(t.span()), e));
-        return errors;
+    source.transform = scene.transform.as_ref().map(|t| t.get_ref().transform());
+    if let Some(t) = &scene.transform {
+        if let Some(s) = &t.get_ref().scale
+            && let Some(e) = scale_error(&s.get_ref().0)
+        {
+            let at = key_before(text, s.span().start, "scale");
+            errors.push((place(at..at), e));
+            return errors;
+        }
+        if let Some(e) = t.get_ref().transform().error() {
+            errors.push((place(t.span()), e));
+            return errors;
+        }
     }
     let (mut list, failures) = source.load_maps();
     obstacles.append(&mut list);
@@ -780,6 +820,60 @@ position = [0.0, 0.0, 2.0]
             parse("[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n")
                 .unwrap();
         assert_eq!(plain.quadrotor, Quadrotor::default());
+    }
+
+    #[test]
+    fn a_transform_scale_is_one_number_or_three_and_positive() {
+        let base =
+            "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n[scene]\n";
+        let p = parse(&format!("{base}transform = {{ scale = 2 }}\n")).unwrap();
+        assert_eq!(p.source.transform.unwrap().scale, [2.0; 3]);
+        let p = parse(&format!(
+            "{base}transform = {{ scale = [1.0, 2.0, 0.5], rotation = [0.0, 0.0, 1.0] }}\n"
+        ))
+        .unwrap();
+        let t = p.source.transform.unwrap();
+        assert_eq!(t.scale, [1.0, 2.0, 0.5]);
+        // Scaled first, then turned a radian in yaw.
+        let w = t.apply([1.0, 1.0, 0.0]);
+        let (c, s) = (1.0f64.cos(), 1.0f64.sin());
+        assert!((w[0] - (c - 2.0 * s)).abs() < 1e-12 && (w[1] - (s + 2.0 * c)).abs() < 1e-12);
+        assert_eq!(parse(&p.to_toml()).unwrap().source, p.source);
+        let uniform = parse(&format!("{base}transform = {{ scale = 0.0254 }}\n")).unwrap();
+        assert!(
+            uniform.to_toml().contains("scale = 0.0254"),
+            "{}",
+            uniform.to_toml()
+        );
+        let line = "transform = { translation = [1.0, 0.0, 0.0], scale = -1.0 }";
+        let e = parse(&format!("{base}{line}\n")).unwrap_err().to_string();
+        let column = line.find("scale").unwrap() + 1;
+        assert!(
+            e.contains(&format!(
+                "quad.toml:6:{column}: scene.transform.scale [-1.0, -1.0, -1.0] must hold positive finite numbers"
+            )),
+            "{e}"
+        );
+        let e = parse(&format!(
+            "{base}[scene.transform]\nscale = [1.0, nan, 1.0]\n"
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("quad.toml:7:1: scene.transform.scale [1.0, NaN, 1.0]"),
+            "{e}"
+        );
+        let e = parse(&format!("{base}transform = {{ scale = [1.0, 2.0] }}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("quad.toml:6:") && e.contains("a number or a list of three numbers"),
+            "{e}"
+        );
+        let e = parse(&format!("{base}transform = {{ scal = 2.0 }}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean `scale`"), "{e}");
     }
 
     #[test]

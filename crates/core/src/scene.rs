@@ -29,12 +29,23 @@ use std::sync::Arc;
 /// sizes and distances stay finite.
 pub const MAX_COORDINATE: f64 = 1e6;
 
-/// A rigid transform from a map file's frame to the problem's: first the
-/// rotation (roll about x, pitch about y, yaw about z, rad, applied as the
-/// body's attitude is: `Rz(yaw) Ry(pitch) Rx(roll)`), then the translation.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// A transform from a map file's frame to the problem's: first the scale
+/// (per axis), then the rotation (roll about x, pitch about y, yaw about z,
+/// rad, applied as the body's attitude is: `Rz(yaw) Ry(pitch) Rx(roll)`),
+/// then the translation. A file's own unit and up axis (glTF, Collada)
+/// are applied by its reader, before this.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Transform {
+    /// Scale along the file's x, y and z; written as one number when
+    /// uniform.
+    #[serde(
+        default = "unit_scale",
+        skip_serializing_if = "is_unit_scale",
+        serialize_with = "write_scale",
+        deserialize_with = "read_scale"
+    )]
+    pub scale: [f64; 3],
     /// Translation, m.
     #[serde(default)]
     pub translation: [f64; 3],
@@ -43,14 +54,97 @@ pub struct Transform {
     pub rotation: [f64; 3],
 }
 
+impl Default for Transform {
+    fn default() -> Self {
+        Self {
+            scale: unit_scale(),
+            translation: [0.0; 3],
+            rotation: [0.0; 3],
+        }
+    }
+}
+
+fn unit_scale() -> [f64; 3] {
+    [1.0; 3]
+}
+
+fn is_unit_scale(s: &[f64; 3]) -> bool {
+    *s == [1.0; 3]
+}
+
+fn write_scale<S: serde::Serializer>(s: &[f64; 3], out: S) -> Result<S::Ok, S::Error> {
+    if s[0] == s[1] && s[1] == s[2] {
+        out.serialize_f64(s[0])
+    } else {
+        s.serialize(out)
+    }
+}
+
+fn read_scale<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    Ok(Scale::deserialize(d)?.0)
+}
+
+/// A scale as written: one number for every axis, or `[sx, sy, sz]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scale(pub [f64; 3]);
+
+impl<'de> Deserialize<'de> for Scale {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Scale;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or a list of three numbers [sx, sy, sz]")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Scale, E> {
+                Ok(Scale([v; 3]))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Scale, E> {
+                Ok(Scale([v as f64; 3]))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Scale, E> {
+                Ok(Scale([v as f64; 3]))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Scale, A::Error> {
+                let mut out = [0.0; 3];
+                for (k, slot) in out.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element::<f64>()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(k, &self))?;
+                }
+                if seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    return Err(serde::de::Error::invalid_length(4, &self));
+                }
+                Ok(Scale(out))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
+}
+
+/// What is wrong with a scale, if anything: each factor must be positive
+/// and finite (a negative one would mirror the map and turn its meshes
+/// inside out).
+pub fn scale_error(s: &[f64; 3]) -> Option<String> {
+    s.iter()
+        .any(|v| !(v.is_finite() && *v > 0.0))
+        .then(|| format!("scene.transform.scale {s:?} must hold positive finite numbers"))
+}
+
 impl Transform {
     /// Whether it moves nothing.
     pub fn is_identity(&self) -> bool {
-        self.translation == [0.0; 3] && self.rotation == [0.0; 3]
+        self.translation == [0.0; 3] && self.rotation == [0.0; 3] && is_unit_scale(&self.scale)
     }
 
     /// What is wrong with it, if anything.
     pub fn error(&self) -> Option<String> {
+        if let Some(e) = scale_error(&self.scale) {
+            return Some(e);
+        }
         (self.translation.iter().chain(&self.rotation).any(|v| !v.is_finite())
             || self.translation.iter().any(|v| v.abs() > MAX_COORDINATE))
         .then(|| {
@@ -63,7 +157,8 @@ impl Transform {
         })
     }
 
-    /// As a parry pose.
+    /// The rotation and translation as a parry pose (the scale comes
+    /// before it: see [`Transform::apply`]).
     pub fn pose(&self) -> Pose {
         let r = self.rotation;
         Pose::from_parts(
@@ -76,12 +171,16 @@ impl Transform {
         )
     }
 
-    /// A point of the file's frame in the problem's.
+    /// A point of the file's frame in the problem's: scaled, turned,
+    /// moved.
     pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
         if self.is_identity() {
             return p;
         }
-        let w = self.pose().transform_point(Vector::new(p[0], p[1], p[2]));
+        let s = self.scale;
+        let w = self
+            .pose()
+            .transform_point(Vector::new(p[0] * s[0], p[1] * s[1], p[2] * s[2]));
         [w.x, w.y, w.z]
     }
 }
@@ -162,7 +261,7 @@ pub enum ObstacleShape {
     },
     /// Boxes in a frame of their own, as an OctoMap's occupied leaves.
     Leaves {
-        /// The boxes, in the map's frame.
+        /// The boxes, in the map's frame (before the transform's scale).
         boxes: Vec<Bounds>,
         /// From the map's frame to the problem's.
         transform: Transform,
@@ -367,8 +466,11 @@ impl Obstacle {
                     b.min, b.max
                 ));
             }
-            centres.push(std::array::from_fn(|k| (b.min[k] + b.max[k]) / 2.0));
-            halves.push(std::array::from_fn(|k| (b.max[k] - b.min[k]) / 2.0));
+            // The scale (positive: checked above) sizes each box; the
+            // pose turns and moves them all.
+            let s = transform.scale;
+            centres.push(std::array::from_fn(|k| (b.min[k] + b.max[k]) / 2.0 * s[k]));
+            halves.push(std::array::from_fn(|k| (b.max[k] - b.min[k]) / 2.0 * s[k]));
         }
         let set = PrimitiveSet::boxes(centres, halves, transform.pose());
         Ok(Self {

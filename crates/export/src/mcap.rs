@@ -253,20 +253,23 @@ fn scene_update(problem: &Problem, path: &[[f64; 3]]) -> Value {
             })),
             ObstacleShape::Leaves { boxes, transform } => {
                 // Each leaf is axis-aligned in the map's frame: its centre
-                // moved by the transform, its cube turned with it.
+                // and size scaled, its centre moved by the transform, its
+                // cube turned with it.
                 let r = quadplan_core::math::Vec3::from(transform.rotation);
                 let turn = world_from_body(&r);
                 let shift = quadplan_core::math::Vec3::from(transform.translation);
+                let s = transform.scale;
                 for b in boxes {
                     let c = quadplan_core::math::Vec3::new(
-                        (b.min[0] + b.max[0]) / 2.0,
-                        (b.min[1] + b.max[1]) / 2.0,
-                        (b.min[2] + b.max[2]) / 2.0,
+                        (b.min[0] + b.max[0]) / 2.0 * s[0],
+                        (b.min[1] + b.max[1]) / 2.0 * s[1],
+                        (b.min[2] + b.max[2]) / 2.0 * s[2],
                     );
                     let w = turn * c + shift;
+                    let size = |k: usize| (b.max[k] - b.min[k]) * s[k];
                     cubes.push(json!({
                         "pose": {"position": v3(w.x, w.y, w.z), "orientation": quat(&r)},
-                        "size": v3(b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]),
+                        "size": v3(size(0), size(1), size(2)),
                         "color": grey,
                     }));
                 }

@@ -52,7 +52,9 @@ impl FileRequest {
             Self::OpenProblem | Self::SaveProblemAs => ("Problem (TOML)", &["toml"]),
             Self::ChooseScene => (
                 "Map (mesh, point cloud, OctoMap)",
-                &["obj", "stl", "ply", "gltf", "glb", "pcd", "xyz", "bt"],
+                &[
+                    "obj", "stl", "ply", "gltf", "glb", "dae", "pcd", "xyz", "bt",
+                ],
             ),
             Self::OpenPlan | Self::SavePlan => ("Plan (JSON)", &["json"]),
             Self::ExportCsv => ("CSV", &["csv"]),

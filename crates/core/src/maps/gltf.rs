@@ -2,14 +2,32 @@
 //! URIs, base64) and `.glb` (binary: a 12-byte header, a JSON chunk and a
 //! BIN chunk).
 //!
-//! The default scene's nodes (or, with no scene, every node no other node
-//! holds) are walked with their transforms (`matrix`, or `translation`,
-//! `rotation`, `scale`) applied, and each mesh primitive drawn as
-//! triangles (mode 4, the default; strips and fans are split) becomes one
-//! mesh. Positions must be `FLOAT` `VEC3`; indices `UNSIGNED_BYTE`,
-//! `UNSIGNED_SHORT` or `UNSIGNED_INT`, or none. glTF's own frame has +Y up:
-//! a scene's `transform.rotation = [1.5707963, 0.0, 0.0]` turns it to
-//! quadplan's +Z up.
+//! The default scene's nodes (`scene`, else the first of `scenes`; with no
+//! scene, every node no other node holds) are walked with their
+//! transforms (`matrix`, or `translation`, `rotation`, `scale`) applied,
+//! and each mesh primitive drawn as triangles (mode 4, the default; strips
+//! and fans are split) becomes one mesh. Positions are `VEC3` of `FLOAT`,
+//! or, as `KHR_mesh_quantization` allows, `BYTE`, `UNSIGNED_BYTE`, `SHORT`
+//! or `UNSIGNED_SHORT`, normalized or not (the node's scale and
+//! translation dequantize them); indices `UNSIGNED_BYTE`, `UNSIGNED_SHORT`
+//! or `UNSIGNED_INT`, or none. Accessors may be interleaved (`byteStride`)
+//! and sparse (and a sparse accessor may have no `bufferView`: zeros
+//! under its substitutions). Compressed geometry (`EXT_meshopt_compression`,
+//! `KHR_draco_mesh_compression`) is refused with the extension named,
+//! unless the file carries the uncompressed fallback.
+//!
+//! glTF's own frame has +Y up, in metres: the scene is turned to quadplan's
+//! +Z up ((x, y, z) → (x, −z, y), exactly), so a Blender export needs no
+//! `transform`.
+//!
+//! Why not the `gltf` crate (gltf-rs 1.4.1): its `Reader::read_positions`
+//! yields `[f32; 3]` read from the raw bytes whatever the component type,
+//! so quantized positions come out as garbage, and its validation refuses
+//! any file that requires `KHR_mesh_quantization` (not among its
+//! supported extensions); its accessor iterators compute `count - 1`
+//! unchecked, and its default `import` feature brings in image decoders
+//! a planner does not need. Reading the accessors here is ~200 lines, and
+//! every error names the JSON path (`accessors[3].sparse.indices`).
 
 use super::{Bytes, MeshData, file_name};
 use nalgebra::{Matrix4, Quaternion, UnitQuaternion, Vector3};
@@ -32,6 +50,15 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<MeshData>, String> {
             e.column()
         )
     })?;
+    for name in array(&doc, "extensionsRequired") {
+        if let Some(what) = name.as_str().and_then(compression) {
+            return Err(format!(
+                "{}: extensionsRequired names `{}` ({what}), which is not read: write the file without it (gltfpack without -c/-cc, Blender without Draco)",
+                path.display(),
+                name.as_str().unwrap_or_default()
+            ));
+        }
+    }
     let g = Gltf::new(&doc, path, bin)?;
     let mut meshes = Vec::new();
     let roots: Vec<usize> = match doc.get("scenes").and_then(Value::as_array) {
@@ -58,11 +85,15 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<MeshData>, String> {
             (0..n).filter(|&i| !held[i]).collect()
         }
     };
-    let mut stack: Vec<(usize, Matrix4<f64>)> = roots
-        .into_iter()
-        .rev()
-        .map(|i| (i, Matrix4::identity()))
-        .collect();
+    // glTF's Y up to quadplan's Z up, exactly: (x, y, z) → (x, −z, y).
+    let z_up = Matrix4::new(
+        1.0, 0.0, 0.0, 0.0, //
+        0.0, 0.0, -1.0, 0.0, //
+        0.0, 1.0, 0.0, 0.0, //
+        0.0, 0.0, 0.0, 1.0,
+    );
+    let mut stack: Vec<(usize, Matrix4<f64>)> =
+        roots.into_iter().rev().map(|i| (i, z_up)).collect();
     let mut seen = vec![false; g.nodes.len()];
     while let Some((i, parent)) = stack.pop() {
         let node = g
@@ -110,6 +141,17 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Vec<MeshData>, String> {
     }
     meshes.retain(|m| !m.triangles.is_empty());
     Ok(meshes)
+}
+
+/// What a compression extension compresses, if `name` is one.
+fn compression(name: &str) -> Option<&'static str> {
+    match name {
+        "EXT_meshopt_compression" | "KHR_meshopt_compression" => {
+            Some("meshopt-compressed buffer views")
+        }
+        "KHR_draco_mesh_compression" => Some("Draco-compressed meshes"),
+        _ => None,
+    }
 }
 
 /// The JSON and BIN chunks of a GLB file.
@@ -167,6 +209,8 @@ struct Gltf<'a> {
     accessors: Vec<Value>,
     views: Vec<Value>,
     buffers: Vec<Vec<u8>>,
+    /// Buffers that are `EXT_meshopt_compression` fallbacks: no data.
+    fallback: Vec<bool>,
 }
 
 fn array(doc: &Value, key: &str) -> Vec<Value> {
@@ -243,8 +287,18 @@ impl<'a> Gltf<'a> {
             accessors: array(doc, "accessors"),
             views: array(doc, "bufferViews"),
             buffers: Vec::new(),
+            fallback: Vec::new(),
         };
         for (i, b) in array(doc, "buffers").iter().enumerate() {
+            let fallback = b
+                .pointer("/extensions/EXT_meshopt_compression/fallback")
+                .and_then(Value::as_bool)
+                == Some(true);
+            g.fallback.push(fallback);
+            if fallback && b.get("uri").is_none() {
+                g.buffers.push(Vec::new());
+                continue;
+            }
             let len = b
                 .get("byteLength")
                 .and_then(Value::as_u64)
@@ -318,6 +372,17 @@ impl<'a> Gltf<'a> {
                 .and_then(Value::as_u64)
                 .ok_or_else(|| self.err(format!("{what} has no POSITION attribute")))?
                 as usize;
+            if p.pointer("/extensions/KHR_draco_mesh_compression")
+                .is_some()
+                && self
+                    .accessors
+                    .get(pos)
+                    .is_some_and(|a| a.get("bufferView").is_none() && a.get("sparse").is_none())
+            {
+                return Err(self.err(format!(
+                    "{what} is compressed with `KHR_draco_mesh_compression`, which is not read, and carries no uncompressed positions"
+                )));
+            }
             let vertices = self.positions(pos)?;
             let indices: Vec<u32> = match p.get("indices") {
                 Some(v) => {
@@ -361,17 +426,53 @@ impl<'a> Gltf<'a> {
         Ok(out)
     }
 
-    /// The bytes of accessor `a`'s elements: (data, stride, count,
-    /// component type, components).
-    fn accessor(&self, a: usize) -> Result<(&[u8], usize, usize, u64, usize), String> {
+    /// The bytes of bufferView `v` and its stride, if it sets one.
+    fn view(&self, v: usize, what: &str) -> Result<(&[u8], Option<usize>), String> {
+        let view = self
+            .views
+            .get(v)
+            .ok_or_else(|| self.err(format!("{what}: bufferView {v} does not exist")))?;
+        let buffer = view
+            .get("buffer")
+            .and_then(Value::as_u64)
+            .unwrap_or(u64::MAX) as usize;
+        let data = self
+            .buffers
+            .get(buffer)
+            .ok_or_else(|| self.err(format!("bufferViews[{v}]: buffer {buffer} does not exist")))?;
+        if self.fallback[buffer] {
+            return Err(self.err(format!(
+                "bufferViews[{v}] is compressed with `EXT_meshopt_compression`, which is not read (buffer {buffer} is its fallback and holds no data)"
+            )));
+        }
+        let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0);
+        let length = view
+            .get("byteLength")
+            .and_then(Value::as_u64)
+            .ok_or_else(|| self.err(format!("bufferViews[{v}] has no byteLength")))?;
+        if offset.saturating_add(length) > data.len() as u64 {
+            return Err(self.err(format!(
+                "bufferViews[{v}] reaches byte {} of a buffer of {}",
+                offset.saturating_add(length),
+                data.len()
+            )));
+        }
+        let stride = view
+            .get("byteStride")
+            .and_then(Value::as_u64)
+            .map(|s| s as usize);
+        Ok((&data[offset as usize..(offset + length) as usize], stride))
+    }
+
+    /// Accessor `a`'s elements, each component as f64 (normalized
+    /// integers mapped to [−1, 1] or [0, 1]), sparse substitutions
+    /// applied: (values, components per element, component type).
+    fn decode(&self, a: usize) -> Result<(Vec<f64>, usize, u64), String> {
         let what = format!("accessors[{a}]");
         let acc = self
             .accessors
             .get(a)
             .ok_or_else(|| self.err(format!("accessor {a} does not exist")))?;
-        if acc.get("sparse").is_some() {
-            return Err(self.err(format!("{what}: sparse accessors are not read")));
-        }
         let count = acc
             .get("count")
             .and_then(Value::as_u64)
@@ -390,105 +491,217 @@ impl<'a> Gltf<'a> {
                 )));
             }
         };
-        let size = match ctype {
-            5121 => 1,
-            5123 => 2,
-            5125 | 5126 => 4,
-            t => return Err(self.err(format!("{what}: component type {t} is not read here"))),
-        };
-        let view_index =
-            acc.get("bufferView")
-                .and_then(Value::as_u64)
-                .ok_or_else(|| self.err(format!("{what} has no bufferView")))? as usize;
-        let view = self
-            .views
-            .get(view_index)
-            .ok_or_else(|| self.err(format!("{what}: bufferView {view_index} does not exist")))?;
-        let buffer = view
-            .get("buffer")
-            .and_then(Value::as_u64)
-            .unwrap_or(u64::MAX) as usize;
-        let data = self.buffers.get(buffer).ok_or_else(|| {
-            self.err(format!(
-                "bufferViews[{view_index}]: buffer {buffer} does not exist"
-            ))
-        })?;
-        let view_offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0);
-        let view_length = view
-            .get("byteLength")
-            .and_then(Value::as_u64)
-            .ok_or_else(|| self.err(format!("bufferViews[{view_index}] has no byteLength")))?;
-        if view_offset.saturating_add(view_length) > data.len() as u64 {
-            return Err(self.err(format!(
-                "bufferViews[{view_index}] reaches byte {} of a buffer of {}",
-                view_offset.saturating_add(view_length),
-                data.len()
-            )));
-        }
-        let view_data = &data[view_offset as usize..(view_offset + view_length) as usize];
+        let size = component_size(ctype)
+            .ok_or_else(|| self.err(format!("{what}: component type {ctype} is not read here")))?;
+        let normalized = acc.get("normalized").and_then(Value::as_bool) == Some(true);
         let element = size * components;
-        let stride = view
-            .get("byteStride")
-            .and_then(Value::as_u64)
-            .map_or(element, |s| s as usize);
-        if stride < element {
-            return Err(self.err(format!(
-                "bufferViews[{view_index}]: byteStride {stride} is less than an element's {element} bytes"
-            )));
-        }
-        let offset = acc.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
-        let needed = if count == 0 {
-            0
-        } else {
-            offset as u64 + (count as u64 - 1) * stride as u64 + element as u64
+        let mut values = match acc.get("bufferView") {
+            Some(v) => {
+                let v = v
+                    .as_u64()
+                    .ok_or_else(|| self.err(format!("{what}.bufferView is not an index")))?
+                    as usize;
+                let (data, stride) = self.view(v, &what)?;
+                let stride = stride.unwrap_or(element);
+                if stride < element {
+                    return Err(self.err(format!(
+                        "bufferViews[{v}]: byteStride {stride} is less than an element's {element} bytes"
+                    )));
+                }
+                let offset = acc.get("byteOffset").and_then(Value::as_u64).unwrap_or(0);
+                let needed = if count == 0 {
+                    0
+                } else {
+                    offset + (count as u64 - 1) * stride as u64 + element as u64
+                };
+                if needed > data.len() as u64 {
+                    return Err(self.err(format!(
+                        "{what}: {count} elements need {needed} bytes of bufferView {v}, which has {}",
+                        data.len()
+                    )));
+                }
+                let data = &data[offset as usize..];
+                let mut values = Vec::with_capacity(count * components);
+                for i in 0..count {
+                    for c in 0..components {
+                        let at = i * stride + c * size;
+                        values.push(component(&data[at..at + size], ctype, normalized));
+                    }
+                }
+                values
+            }
+            None => {
+                // Zeros, as the specification says, under the sparse
+                // substitutions (without them, a count of zeros).
+                if acc.get("sparse").is_none() {
+                    return Err(
+                        self.err(format!("{what} has no bufferView (and no sparse values)"))
+                    );
+                }
+                if count > MAX_ZEROS {
+                    return Err(self.err(format!(
+                        "{what}: {count} elements with no bufferView (more than {MAX_ZEROS})"
+                    )));
+                }
+                vec![0.0; count * components]
+            }
         };
-        if needed > view_data.len() as u64 {
+        if let Some(sparse) = acc.get("sparse") {
+            let layout = Layout {
+                count,
+                components,
+                size,
+                ctype,
+                normalized,
+            };
+            self.substitute(sparse, &format!("{what}.sparse"), layout, &mut values)?;
+        }
+        Ok((values, components, ctype))
+    }
+
+    /// Applies a sparse accessor's substitutions to `values`.
+    fn substitute(
+        &self,
+        sparse: &Value,
+        what: &str,
+        layout: Layout,
+        values: &mut [f64],
+    ) -> Result<(), String> {
+        let Layout {
+            count,
+            components,
+            size,
+            ctype,
+            normalized,
+        } = layout;
+        let element = size * components;
+        let n = sparse
+            .get("count")
+            .and_then(Value::as_u64)
+            .filter(|&n| n >= 1 && n <= count as u64)
+            .ok_or_else(|| self.err(format!("{what}.count is not a count from 1 to {count}")))?
+            as usize;
+        let part = |key: &str| -> Result<(&[u8], u64), String> {
+            let p = sparse
+                .get(key)
+                .ok_or_else(|| self.err(format!("{what} has no {key}")))?;
+            let v = p
+                .get("bufferView")
+                .and_then(Value::as_u64)
+                .ok_or_else(|| self.err(format!("{what}.{key} has no bufferView")))?
+                as usize;
+            let (data, _) = self.view(v, &format!("{what}.{key}"))?;
+            let offset = p.get("byteOffset").and_then(Value::as_u64).unwrap_or(0);
+            let data = data
+                .get(offset.min(data.len() as u64) as usize..)
+                .unwrap_or(&[]);
+            Ok((
+                data,
+                p.get("componentType").and_then(Value::as_u64).unwrap_or(0),
+            ))
+        };
+        let (index_data, index_type) = part("indices")?;
+        let index_size = match index_type {
+            5121 | 5123 | 5125 => component_size(index_type).unwrap_or(4),
+            t => {
+                return Err(self.err(format!(
+                    "{what}.indices: component type {t} (UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT expected)"
+                )));
+            }
+        };
+        let (value_data, _) = part("values")?;
+        if index_data.len() < n * index_size || value_data.len() < n * element {
             return Err(self.err(format!(
-                "{what}: {count} elements need {needed} bytes of bufferView {view_index}, which has {}",
-                view_data.len()
+                "{what}: {n} substitutions need {} bytes of indices and {} of values, the views hold {} and {}",
+                n * index_size,
+                n * element,
+                index_data.len(),
+                value_data.len()
             )));
         }
-        Ok((
-            &view_data[offset.min(view_data.len())..],
-            stride,
-            count,
-            ctype,
-            components,
-        ))
+        for k in 0..n {
+            let i = component(
+                &index_data[k * index_size..(k + 1) * index_size],
+                index_type,
+                false,
+            ) as usize;
+            if i >= count {
+                return Err(self.err(format!(
+                    "{what}.indices: index {i} is past the accessor's {count} elements"
+                )));
+            }
+            for c in 0..components {
+                let at = k * element + c * size;
+                values[i * components + c] =
+                    component(&value_data[at..at + size], ctype, normalized);
+            }
+        }
+        Ok(())
     }
 
     fn positions(&self, a: usize) -> Result<Vec<[f64; 3]>, String> {
-        let (data, stride, count, ctype, components) = self.accessor(a)?;
-        if ctype != 5126 || components != 3 {
-            return Err(self.err(format!("accessors[{a}]: POSITION must be FLOAT VEC3")));
+        let (values, components, ctype) = self.decode(a)?;
+        if components != 3 || ctype == 5125 {
+            return Err(self.err(format!(
+                "accessors[{a}]: POSITION must be VEC3 of FLOAT (or, with KHR_mesh_quantization, BYTE, UNSIGNED_BYTE, SHORT or UNSIGNED_SHORT)"
+            )));
         }
-        let f = |b: &[u8]| f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]]));
-        Ok((0..count)
-            .map(|i| {
-                let e = &data[i * stride..];
-                [f(&e[0..4]), f(&e[4..8]), f(&e[8..12])]
-            })
-            .collect())
+        Ok(values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
     }
 
     fn indices(&self, a: usize) -> Result<Vec<u32>, String> {
-        let (data, stride, count, ctype, components) = self.accessor(a)?;
-        if components != 1 || ctype == 5126 {
+        let (values, components, ctype) = self.decode(a)?;
+        let normalized = self.accessors[a].get("normalized").and_then(Value::as_bool) == Some(true);
+        if components != 1 || !matches!(ctype, 5121 | 5123 | 5125) || normalized {
             return Err(self.err(format!(
                 "accessors[{a}]: indices must be unsigned integer SCALARs"
             )));
         }
-        Ok((0..count)
-            .map(|i| {
-                let e = &data[i * stride..];
-                match ctype {
-                    5121 => u32::from(e[0]),
-                    5123 => u32::from(u16::from_le_bytes([e[0], e[1]])),
-                    _ => u32::from_le_bytes([e[0], e[1], e[2], e[3]]),
-                }
-            })
-            .collect())
+        // Whole numbers below 2³², exact in f64.
+        Ok(values.into_iter().map(|v| v as u32).collect())
     }
+}
+
+/// How an accessor's elements are laid out.
+#[derive(Clone, Copy)]
+struct Layout {
+    count: usize,
+    components: usize,
+    size: usize,
+    ctype: u64,
+    normalized: bool,
+}
+
+/// Most elements an accessor with no bufferView (zeros under sparse
+/// substitutions) may have.
+const MAX_ZEROS: usize = 1 << 24;
+
+/// Bytes of a component type.
+fn component_size(ctype: u64) -> Option<usize> {
+    match ctype {
+        5120 | 5121 => Some(1),
+        5122 | 5123 => Some(2),
+        5125 | 5126 => Some(4),
+        _ => None,
+    }
+}
+
+/// One component (little-endian, exactly its size in bytes) as f64;
+/// normalized integers as glTF maps them (signed: max(c / max, −1),
+/// unsigned: c / max).
+fn component(b: &[u8], ctype: u64, normalized: bool) -> f64 {
+    let (v, max) = match ctype {
+        5120 => (f64::from(b[0] as i8), 127.0),
+        5121 => (f64::from(b[0]), 255.0),
+        5122 => (f64::from(i16::from_le_bytes([b[0], b[1]])), 32767.0),
+        5123 => (f64::from(u16::from_le_bytes([b[0], b[1]])), 65535.0),
+        5125 => (
+            f64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            4294967295.0,
+        ),
+        _ => return f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+    };
+    if normalized { (v / max).max(-1.0) } else { v }
 }
 
 /// `%20`-style escapes in a relative URI.
@@ -550,23 +763,25 @@ mod tests {
         assert_eq!(base64("aG!s"), Err(2));
     }
 
+    fn to_base64(bin: &[u8]) -> String {
+        const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        bin.chunks(3)
+            .flat_map(|c| {
+                let n = (u32::from(c[0]) << 16)
+                    | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+                    | u32::from(*c.get(2).unwrap_or(&0));
+                (0..=c.len()).map(move |k| T[((n >> (18 - 6 * k)) & 63) as usize] as char)
+            })
+            .collect()
+    }
+
     /// One triangle in a data URI, under a node moved by +10 in x.
     fn doc(translation: &str) -> String {
         let mut bin = Vec::new();
         for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
             bin.extend(v.to_le_bytes());
         }
-        let b64: String = {
-            const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-            bin.chunks(3)
-                .flat_map(|c| {
-                    let n = (u32::from(c[0]) << 16)
-                        | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
-                        | u32::from(*c.get(2).unwrap_or(&0));
-                    (0..=c.len()).map(move |k| T[((n >> (18 - 6 * k)) & 63) as usize] as char)
-                })
-                .collect()
-        };
+        let b64 = to_base64(&bin);
         format!(
             r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],
             "nodes":[{{"translation":{translation},"children":[1]}},{{"mesh":0,"scale":[2,2,2]}}],
@@ -581,14 +796,155 @@ mod tests {
     fn node_transforms_compose() {
         let m = parse(doc("[10,0,0]").as_bytes(), Path::new("t.gltf")).unwrap();
         assert_eq!(m.len(), 1);
+        // glTF's y (up) is quadplan's z.
         assert_eq!(
             m[0].vertices,
-            vec![[10.0, 0.0, 0.0], [12.0, 0.0, 0.0], [10.0, 2.0, 0.0]]
+            vec![[10.0, 0.0, 0.0], [12.0, 0.0, 0.0], [10.0, 0.0, 2.0]]
         );
         assert_eq!(m[0].triangles, vec![[0, 1, 2]]);
         let e = parse(doc("[10,0]").as_bytes(), Path::new("t.gltf")).unwrap_err();
         assert_eq!(e, "t.gltf: nodes[0].translation is not a list of 3 numbers");
         let e = parse(&doc("[1,0,0]").as_bytes()[..40], Path::new("t.gltf")).unwrap_err();
         assert!(e.starts_with("t.gltf:1:40: not glTF JSON: EOF"), "{e}");
+    }
+
+    /// One triangle whose positions are `accessor` (JSON, over bufferView
+    /// 0 = `bin`), with `extra` top-level keys.
+    fn quantized(
+        accessor: &str,
+        view: &str,
+        bin: &[u8],
+        extra: &str,
+    ) -> Result<Vec<MeshData>, String> {
+        let text = format!(
+            r#"{{"asset":{{"version":"2.0"}}{extra},"scenes":[{{"nodes":[0]}}],
+            "nodes":[{{"mesh":0}}],
+            "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+            "accessors":[{accessor}],
+            "bufferViews":[{view}],
+            "buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{}"}}]}}"#,
+            bin.len(),
+            to_base64(bin)
+        );
+        parse(text.as_bytes(), Path::new("q.gltf"))
+    }
+
+    #[test]
+    fn quantized_interleaved_and_sparse_positions_are_read() {
+        // SHORT normalized positions at stride 8, each followed by a
+        // 2-byte field another attribute would use.
+        let mut bin = Vec::new();
+        for p in [[0i16, 0, 0], [32767, 0, 0], [0, -32768, 16384]] {
+            for c in p {
+                bin.extend(c.to_le_bytes());
+            }
+            bin.extend([0xAA, 0xBB]);
+        }
+        let m = quantized(
+            r#"{"bufferView":0,"componentType":5122,"normalized":true,"count":3,"type":"VEC3"}"#,
+            r#"{"buffer":0,"byteLength":24,"byteStride":8}"#,
+            &bin,
+            r#","extensionsUsed":["KHR_mesh_quantization"],"extensionsRequired":["KHR_mesh_quantization"]"#,
+        )
+        .unwrap();
+        // (x, y, z) in glTF is (x, -z, y) here; -32768 clamps to -1.
+        let v = &m[0].vertices;
+        assert_eq!(v[1], [1.0, 0.0, 0.0]);
+        assert!(
+            v[2][0] == 0.0 && (v[2][1] + 16384.0 / 32767.0).abs() < 1e-15 && v[2][2] == -1.0,
+            "{v:?}"
+        );
+        // UNSIGNED_BYTE, not normalized: the integers themselves.
+        let m = quantized(
+            r#"{"bufferView":0,"componentType":5121,"count":3,"type":"VEC3"}"#,
+            r#"{"buffer":0,"byteLength":12,"byteStride":4}"#,
+            &[0, 0, 0, 0, 200, 0, 0, 0, 0, 7, 0, 0],
+            "",
+        )
+        .unwrap();
+        assert_eq!(m[0].vertices[1], [200.0, 0.0, 0.0]);
+        assert_eq!(m[0].vertices[2], [0.0, 0.0, 7.0]);
+        // Sparse with no bufferView: zeros, vertex 2 set to (0, 3, 0) by
+        // one substitution (index UNSIGNED_BYTE at 0, value FLOAT at 4).
+        let mut bin = vec![2, 0, 0, 0];
+        for v in [0.0f32, 3.0, 0.0] {
+            bin.extend(v.to_le_bytes());
+        }
+        let m = quantized(
+            r#"{"componentType":5126,"count":3,"type":"VEC3","sparse":{"count":1,
+                "indices":{"bufferView":0,"componentType":5121},
+                "values":{"bufferView":0,"byteOffset":4}}}"#,
+            r#"{"buffer":0,"byteLength":16}"#,
+            &bin,
+            "",
+        )
+        .unwrap();
+        assert_eq!(m[0].vertices, vec![[0.0; 3], [0.0; 3], [0.0, 0.0, 3.0]]);
+        let e = quantized(
+            r#"{"componentType":5126,"count":3,"type":"VEC3","sparse":{"count":1,
+                "indices":{"bufferView":0,"componentType":5121},
+                "values":{"bufferView":0,"byteOffset":4}}}"#,
+            r#"{"buffer":0,"byteLength":16}"#,
+            &[9, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0],
+            "",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e,
+            "q.gltf: accessors[0].sparse.indices: index 9 is past the accessor's 3 elements"
+        );
+    }
+
+    #[test]
+    fn compressed_files_name_the_extension() {
+        let plain = r#"{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}"#;
+        let view = r#"{"buffer":0,"byteLength":36}"#;
+        for ext in ["EXT_meshopt_compression", "KHR_draco_mesh_compression"] {
+            let e = quantized(
+                plain,
+                view,
+                &[0; 36],
+                &format!(r#","extensionsUsed":["{ext}"],"extensionsRequired":["{ext}"]"#),
+            )
+            .unwrap_err();
+            assert!(
+                e.starts_with(&format!("q.gltf: extensionsRequired names `{ext}` (")),
+                "{e}"
+            );
+            assert!(e.contains("which is not read"), "{e}");
+        }
+        // A meshopt view whose buffer is the (empty) fallback.
+        let text = r#"{"asset":{"version":"2.0"},"extensionsUsed":["EXT_meshopt_compression"],
+            "nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+            "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}],
+            "bufferViews":[{"buffer":0,"byteLength":36,"extensions":{"EXT_meshopt_compression":{"buffer":1}}}],
+            "buffers":[{"byteLength":36,"extensions":{"EXT_meshopt_compression":{"fallback":true}}},
+                       {"byteLength":4,"uri":"data:application/octet-stream;base64,AAAAAA=="}]}"#;
+        let e = parse(text.as_bytes(), Path::new("m.gltf")).unwrap_err();
+        assert!(
+            e.contains("bufferViews[0] is compressed with `EXT_meshopt_compression`"),
+            "{e}"
+        );
+        // A Draco primitive without uncompressed positions.
+        let text = r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],
+            "nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0},
+              "extensions":{"KHR_draco_mesh_compression":{"bufferView":0,"attributes":{"POSITION":0}}}}]}],
+            "accessors":[{"componentType":5126,"count":3,"type":"VEC3"}]}"#;
+        let e = parse(text.as_bytes(), Path::new("d.gltf")).unwrap_err();
+        assert_eq!(
+            e,
+            "d.gltf: meshes[0].primitives[0] is compressed with `KHR_draco_mesh_compression`, which is not read, and carries no uncompressed positions"
+        );
+    }
+
+    #[test]
+    fn the_default_scene_is_read() {
+        // Scene 1 is the default; scene 0's node would move the triangle.
+        let text = doc("[10,0,0]").replace(
+            r#""scene":0,"scenes":[{"nodes":[0]}]"#,
+            r#""scene":1,"scenes":[{"nodes":[0]},{"nodes":[1]}]"#,
+        );
+        let m = parse(text.as_bytes(), Path::new("t.gltf")).unwrap();
+        assert_eq!(m[0].vertices[1], [2.0, 0.0, 0.0]);
     }
 }
