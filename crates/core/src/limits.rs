@@ -80,48 +80,35 @@ fn one_or_three<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 3
     }
 }
 
-/// Declares [`Limited`] and [`Limited::ALL`] from one list, so no variant
-/// can be left out of `ALL` and `ALL`'s order is the declaration's.
-macro_rules! limited_quantities {
-    ($($(#[$doc:meta])* $variant:ident,)+) => {
-        /// One limited quantity of the state (see the module docs).
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-        pub enum Limited {
-            $($(#[$doc])* $variant,)+
-        }
-
-        impl Limited {
-            /// Every limited quantity, in the order of their declaration,
-            /// which [`Limits::active`] lists them in and `q as usize`
-            /// indexes by.
-            pub const ALL: [Limited; [$(Limited::$variant),+].len()] = [$(Limited::$variant),+];
-        }
-    };
-}
-
-limited_quantities! {
-    /// `|ẋ|`, m/s.
-    VelocityX,
-    /// `|ẏ|`, m/s.
-    VelocityY,
-    /// `|ż|`, m/s.
-    VelocityZ,
-    /// The world-frame velocity's norm, m/s.
-    Speed,
-    /// `|p|`, rad/s.
-    RollRate,
-    /// `|q|`, rad/s.
-    PitchRate,
-    /// `|r|`, rad/s.
-    YawRate,
-    /// The angle between the body's z axis and the world's, rad.
-    Tilt,
-    /// `|p + q|/√2`, rad/s: the rate about the diagonal between the front
-    /// and the left rotor.
-    DiagonalRatePlus,
-    /// `|p − q|/√2`, rad/s: the rate about the diagonal between the front
-    /// and the right rotor.
-    DiagonalRateMinus,
+crate::enum_with_all! {
+    /// One limited quantity of the state (see the module docs). `ALL`
+    /// lists them in the order [`Limits::active`] does, and `q as usize`
+    /// indexes per-quantity arrays by it.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Limited {
+        /// `|ẋ|`, m/s.
+        VelocityX,
+        /// `|ẏ|`, m/s.
+        VelocityY,
+        /// `|ż|`, m/s.
+        VelocityZ,
+        /// The world-frame velocity's norm, m/s.
+        Speed,
+        /// `|p|`, rad/s.
+        RollRate,
+        /// `|q|`, rad/s.
+        PitchRate,
+        /// `|r|`, rad/s.
+        YawRate,
+        /// The angle between the body's z axis and the world's, rad.
+        Tilt,
+        /// `|p + q|/√2`, rad/s: the rate about the diagonal between the front
+        /// and the left rotor.
+        DiagonalRatePlus,
+        /// `|p − q|/√2`, rad/s: the rate about the diagonal between the front
+        /// and the right rotor.
+        DiagonalRateMinus,
+    }
 }
 
 /// What the certificate bounds a limited quantity's rate of change by;

@@ -60,6 +60,20 @@ pub fn from_parry(v: parry3d_f64::math::Vector) -> Vec3 {
     Vec3::new(v.x, v.y, v.z)
 }
 
+/// A pseudo-random stream of numbers in [0, 1) from `seed` (a 64-bit
+/// LCG, Knuth's MMIX constants), for tests that want many reproducible
+/// cases without a dependency.
+#[cfg(test)]
+pub(crate) fn test_unit_stream(seed: u64) -> impl FnMut() -> f64 {
+    let mut x = seed;
+    move || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -445,6 +445,44 @@ impl<T: ParamTable + Default> Nested<T> {
     }
 }
 
+/// Declares a field-less enum and its `ALL` constant (every variant, in
+/// the order of declaration) from one list, so that no variant can be left
+/// out of `ALL`. [`Limited`](crate::Limited) and quadplan-export's `Format`
+/// are declared so.
+///
+/// ```
+/// quadplan_core::enum_with_all! {
+///     /// Colours.
+///     #[derive(Clone, Copy, Debug, PartialEq)]
+///     pub enum Colour {
+///         /// Red.
+///         Red,
+///         /// Green.
+///         Green,
+///     }
+/// }
+/// assert_eq!(Colour::ALL, [Colour::Red, Colour::Green]);
+/// ```
+#[macro_export]
+macro_rules! enum_with_all {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident {
+            $($(#[$doc:meta])* $variant:ident,)+
+        }
+    ) => {
+        $(#[$meta])*
+        $vis enum $name {
+            $($(#[$doc])* $variant,)+
+        }
+
+        impl $name {
+            /// Every variant, in the order of declaration.
+            pub const ALL: [$name; [$($name::$variant),+].len()] = [$($name::$variant),+];
+        }
+    };
+}
+
 /// Declares a settings struct and its parameters in one table: each field
 /// once, with its default, range, unit and description.
 ///

@@ -368,13 +368,7 @@ mod tests {
     #[test]
     fn nearest_and_touches_match_brute_force() {
         // A pseudo-random cloud; a turned box body at several places.
-        let mut x = 12345u64;
-        let mut rnd = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::math::test_unit_stream(12345);
         let centres: Vec<[f64; 3]> = (0..2000)
             .map(|_| [rnd() * 4.0, rnd() * 4.0, rnd() * 2.0])
             .collect();

@@ -350,13 +350,7 @@ mod tests {
         let (start, goal) = (Vec3::new(0.5, 0.5, 1.0), Vec3::new(3.0, 1.0, 1.0));
         let p = problem(start, goal);
         let rule = ValidityRule::new(&p, 0.05);
-        let mut seed = 7u64;
-        let mut unit = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut unit = crate::math::test_unit_stream(7);
         for _ in 0..200 {
             let c = start + Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * 0.6;
             let r = unit() * 0.1;

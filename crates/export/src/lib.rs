@@ -32,36 +32,23 @@ pub mod ros2;
 pub use error::{ExportError, Result};
 use quadplan_core::{Plan, Problem, Simulator};
 
-/// Declares [`Format`] and [`Format::ALL`] from one list, so no format
-/// can be left out of `ALL` (and so out of the CLI's values and the app's
-/// menu); `ALL`'s order, the menu's, is the declaration's.
-macro_rules! formats {
-    ($($(#[$doc:meta])* $variant:ident,)+) => {
-        /// The formats a plan exports to.
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-        pub enum Format {
-            $($(#[$doc])* $variant,)+
-        }
-
-        impl Format {
-            /// Every format, in menu order.
-            pub const ALL: [Format; [$(Format::$variant),+].len()] = [$(Format::$variant),+];
-        }
-    };
-}
-
-formats! {
-    /// Crazyflie piecewise 7th-order polynomials (Crazyswarm CSV).
-    Crazyflie,
-    /// PX4 `TrajectorySetpoint` rows at 50 Hz, local NED (CSV).
-    Px4,
-    /// MCAP for Foxglove and Lichtblick (JSON messages).
-    Mcap,
-    /// rosbag2 in MCAP (CDR messages) for `ros2 bag play`: PX4 offboard
-    /// setpoints and heartbeat, path, trajectory, tf and obstacle markers.
-    Ros2,
-    /// dynobench's result YAML, for problems imported from dynobench.
-    Dynobench,
+quadplan_core::enum_with_all! {
+    /// The formats a plan exports to; `ALL` in menu order (the CLI's values
+    /// and the app's save filters read it).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+    pub enum Format {
+        /// Crazyflie piecewise 7th-order polynomials (Crazyswarm CSV).
+        Crazyflie,
+        /// PX4 `TrajectorySetpoint` rows at 50 Hz, local NED (CSV).
+        Px4,
+        /// MCAP for Foxglove and Lichtblick (JSON messages).
+        Mcap,
+        /// rosbag2 in MCAP (CDR messages) for `ros2 bag play`: PX4 offboard
+        /// setpoints and heartbeat, path, trajectory, tf and obstacle markers.
+        Ros2,
+        /// dynobench's result YAML, for problems imported from dynobench.
+        Dynobench,
+    }
 }
 
 impl Format {
