@@ -689,6 +689,18 @@ fn the_plot_view_shows_the_convergence_of_the_sqp_iterations() {
     assert!(last.points.len() >= 4, "{} iterates", last.points.len());
     assert!(last.points[0].largest_gap > 1e-3);
     assert!(last.points.last().unwrap().largest_gap < 1e-6);
+    // README's caption of docs/convergence.png quotes this run's figures.
+    let (first, end) = (last.points[0], *last.points.last().unwrap());
+    let caption = format!(
+        "in {} iterations the largest gap falls from {:.1} to {:.0e} and the flight from {:.1} s to {:.1} s",
+        end.iteration, first.largest_gap, end.largest_gap, first.duration, end.duration
+    );
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"))
+        .expect("README.md");
+    assert!(
+        readme.contains(&caption),
+        "README's convergence caption should say: {caption}"
+    );
     if docs {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         h.render()
