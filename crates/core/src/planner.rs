@@ -88,6 +88,14 @@ impl Capabilities {
         optimizing: false,
         multithreaded: false,
     };
+
+    /// All of them.
+    pub const ALL: Capabilities = Capabilities {
+        exact_goal: true,
+        approximate_solutions: true,
+        optimizing: true,
+        multithreaded: true,
+    };
 }
 
 /// What a run returns: its status and the best plan it has.

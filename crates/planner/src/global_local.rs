@@ -130,12 +130,8 @@ impl TablePlanner for GlobalLocal {
 
     const DESCRIPTION: &'static str = "Combined global and local search of Kuřátko and Ratschan: random short segments around hover, the cheapest path through their graph as a candidate, and SQP with exact sensitivities (Clarabel QPs) that joins all 12 state variables at every joint, the start and the goal, keeping clear of obstacles.";
 
-    const CAPABILITIES: Capabilities = Capabilities {
-        exact_goal: true,
-        approximate_solutions: true,
-        optimizing: true,
-        multithreaded: true,
-    };
+    // An exact goal, approximate plans, anytime improvement, threads.
+    const CAPABILITIES: Capabilities = Capabilities::ALL;
 
     fn cross_check(s: &GlobalLocalSettings) -> Vec<CrossCheck> {
         s.local.cross_check()
