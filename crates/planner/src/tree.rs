@@ -2,9 +2,10 @@
 //! [`sst`](crate::sst) and [`rrt+sqp`](crate::rrt_sqp): the state space
 //! ([`Space`]: distance, sampler, validated propagation), the tree's
 //! [`Node`]s and the path from the root, the RRT loop ([`grow_rrt`]), and
-//! what a sampling run adds to the shared beginning and end
-//! ([`start`](quadplan_core::outcome::start), [`finish`](quadplan_core::outcome::finish)):
-//! the start already in the goal region, the tree's last lines.
+//! what a sampling run adds to the shared beginning
+//! ([`start`](quadplan_core::outcome::start)): the start already in the
+//! goal region. (The tree's last lines ride on the `Ending` the planners
+//! return.)
 //!
 //! **Invariant.** Node 0 is the root at the problem's start; every other
 //! node's state is the last sample of its segment's simulation from its
