@@ -4,7 +4,8 @@
 
 use crate::event::Violations;
 use crate::limits::Limited;
-use crate::motion::{Certificate, MotionValidator};
+use crate::motion::{Certificate, MotionValidator, Unproved, UnprovedInterval};
+use crate::moving::goal_hover_conflict;
 use crate::plan::{Plan, PlanSample};
 use crate::problem::Problem;
 use crate::simulator::{SAMPLE_CHUNK, SimError, Simulator};
@@ -194,7 +195,11 @@ pub fn check_plan_with(
         let mut last = seg.start;
         let cert = validator.certify_with(seg, i, t0, termination, &mut |s| {
             samples_checked += 1;
-            touching_samples += usize::from(crate::validity::penetrates(problem, &s.state));
+            touching_samples += usize::from(crate::validity::penetrates_at(
+                problem,
+                &s.state,
+                t0 + s.time_secs,
+            ));
             outside_samples += usize::from(!problem.bounds.contains(&s.state.pos_in_world));
             limit_samples += usize::from(!problem.limits.holds(&s.state));
             for peak in &mut limit_peaks {
@@ -220,6 +225,20 @@ pub fn check_plan_with(
             last
         });
         t0 += seg.duration;
+    }
+    let moving = problem.scene.moving();
+    if !moving.is_empty()
+        && certificate.stopped.is_none()
+        && segment_ends.len() == plan.segments.len()
+        && let Some((obstacle, at)) =
+            goal_hover_conflict(&problem.quadrotor, &problem.goal, moving, t0)
+    {
+        certificate.add_unproved(UnprovedInterval {
+            segment: plan.segments.len().saturating_sub(1),
+            from_secs: t0,
+            to_secs: at,
+            why: Unproved::GoalHit { obstacle },
+        });
     }
     let limit = problem.quadrotor.actuator_limit();
     let slack = ACTUATOR_TOLERANCE * limit;

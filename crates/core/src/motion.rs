@@ -26,6 +26,13 @@
 //!   everywhere when `c_a + c_b > S·h`. Where the rule's margin is positive,
 //!   the required clearance itself changes by at most
 //!   [`ENDPOINT_RAMP_SLOPE`]`·V` per second, added to `S`.
+//! * **Moving obstacles.** The clearance at a time is taken with the
+//!   [moving obstacles](crate::moving) where they are then; over the
+//!   interval the distance to one can close at most as fast as the body's
+//!   speed plus the obstacle's, whose velocity is piecewise constant and
+//!   known exactly, so the largest obstacle speed over the interval
+//!   ([`Scene::moving_speed_over`](crate::Scene::moving_speed_over)) is
+//!   added to `S`.
 //! * **Bisection.** An interval that fails is split at its midpoint (the
 //!   state there re-simulated from `t_a`), down to [`MIN_INTERVAL_SECS`];
 //!   what is still unproved there is reported with its times. A sample that
@@ -53,7 +60,7 @@ use crate::quadrotor::Quadrotor;
 use crate::simulator::{SimError, Simulator};
 use crate::state::State;
 use crate::termination::{Stop, Termination};
-use crate::validity::{CONTACT_TOLERANCE, ENDPOINT_RAMP_SLOPE, ValidityRule, clearance};
+use crate::validity::{CONTACT_TOLERANCE, ENDPOINT_RAMP_SLOPE, ValidityRule, clearance_at};
 
 /// Time between the samples of [`check_plan`](crate::check::check_plan)
 /// (and the longest between those of
@@ -93,6 +100,14 @@ pub enum Unproved {
     Unbounded,
     /// [`MAX_INTERVALS_PER_SEGMENT`] was reached in this segment.
     TooManyIntervals,
+    /// Hovering at the goal after the plan's end (the interval starts at
+    /// the arrival), the body is hit by moving obstacle `obstacle`
+    /// (`scene.moving[obstacle]`) at the interval's end (see
+    /// [`moving`](crate::moving)).
+    GoalHit {
+        /// Index in [`Scene::moving`](crate::Scene::moving).
+        obstacle: usize,
+    },
     /// At a sample in the interval or at its end, `quantity` is beyond its
     /// limit.
     BeyondLimit {
@@ -135,6 +150,10 @@ impl std::fmt::Display for UnprovedInterval {
             Unproved::Penetrates { depth } => write!(
                 f,
                 "the body comes {depth:.3e} m closer than allowed to an obstacle or a bounds face"
+            ),
+            Unproved::GoalHit { obstacle } => write!(
+                f,
+                "hovering at the goal after arriving, the body is hit by the moving obstacle scene.moving[{obstacle}]"
             ),
             Unproved::TooClose => write!(
                 f,
@@ -191,6 +210,11 @@ impl Certificate {
         if self.listed.len() < MAX_LISTED {
             self.listed.push(interval);
         }
+    }
+
+    /// Records an interval that is not proved (see [`Unproved`]).
+    pub fn add_unproved(&mut self, interval: UnprovedInterval) {
+        self.unproved(interval);
     }
 
     /// Adds another segment's verdict.
@@ -377,14 +401,22 @@ impl<'a> MotionValidator<'a> {
         self.rule.is_valid(self.problem, state)
     }
 
-    /// The clearance slack of `state`: signed clearance from obstacles and
-    /// bounds, less the required clearance, plus the contact tolerance.
-    fn slack(&self, state: &State) -> f64 {
-        let n = clearance(self.problem, state, CLEARANCE_CAP);
+    /// [`Self::is_valid`] at plan time `t`: the moving obstacles where
+    /// they are then, too.
+    pub fn is_valid_at(&self, state: &State, t: f64) -> bool {
+        self.rule.is_valid_at(self.problem, state, t)
+    }
+
+    /// The clearance slack of `state` at plan time `t`: signed clearance
+    /// from obstacles (the moving ones where they are at `t`) and bounds,
+    /// less the required clearance, plus the contact tolerance.
+    fn slack(&self, state: &State, t: f64) -> f64 {
+        let n = clearance_at(self.problem, state, t, CLEARANCE_CAP);
         n.distance - self.rule.required(&state.pos_in_world) + CONTACT_TOLERANCE
     }
 
-    fn point(&self, t: f64, state: State) -> Point {
+    /// The point at time `t` of the segment that starts at plan time `t0`.
+    fn point(&self, t0: f64, t: f64, state: State) -> Point {
         let mut limit_slack = [f64::INFINITY; Limited::ALL.len()];
         for (q, limit) in self.problem.limits.active() {
             limit_slack[q as usize] = limit * (1.0 + LIMIT_TOLERANCE) - q.value(&state);
@@ -392,7 +424,7 @@ impl<'a> MotionValidator<'a> {
         Point {
             t,
             state,
-            slack: self.slack(&state),
+            slack: self.slack(&state, t0 + t),
             limit_slack,
         }
     }
@@ -415,7 +447,7 @@ impl<'a> MotionValidator<'a> {
                 run.cert.stopped = Some(stop);
                 break;
             }
-            run.push(self.point(t, state), termination)?;
+            run.push(self.point(t0, t, state), termination)?;
         }
         Ok(run.cert)
     }
@@ -458,7 +490,7 @@ impl<'a> MotionValidator<'a> {
                     return;
                 }
                 on_sample(s);
-                if let Err(e) = run.push(self.point(s.time_secs, s.state), termination) {
+                if let Err(e) = run.push(self.point(t0, s.time_secs, s.state), termination) {
                     failure = Some(e);
                 }
             },
@@ -511,6 +543,17 @@ impl<'v, 'a> SegmentRun<'v, 'a> {
         });
     }
 
+    /// The largest speed of a moving obstacle over `[a, b]` (segment
+    /// time): what it adds to the rate at which the clearance can close.
+    fn moving_speed(&self, a: f64, b: f64) -> f64 {
+        let scene = &self.validator.problem.scene;
+        if scene.moving().is_empty() {
+            0.0
+        } else {
+            scene.moving_speed_over(self.t0 + a, self.t0 + b)
+        }
+    }
+
     /// Why the sample `p` itself fails (penetration first, then a limit).
     fn sample_fails(&self, p: &Point) -> Option<Unproved> {
         if p.slack < 0.0 {
@@ -555,8 +598,10 @@ impl<'v, 'a> SegmentRun<'v, 'a> {
             }
             let h = b.t - a.t;
             let bound = self.bound.over(&a.state, h);
-            let clear =
-                bound.is_some_and(|o| a.slack + b.slack > (o.body + self.ramp * o.centre) * h);
+            let obstacles = self.moving_speed(a.t, b.t);
+            let clear = bound.is_some_and(|o| {
+                a.slack + b.slack > (o.body + obstacles + self.ramp * o.centre) * h
+            });
             let limit = bound.and_then(|o| self.unproved_limit(&a, &b, &o));
             if clear && limit.is_none() {
                 self.cert.proved += 1;
@@ -584,7 +629,7 @@ impl<'v, 'a> SegmentRun<'v, 'a> {
             };
             let quad = &self.validator.problem.quadrotor;
             let mid_state = self.validator.simulator.end_state(quad, &half)?;
-            let mid = self.validator.point(a.t + h / 2.0, mid_state);
+            let mid = self.validator.point(self.t0, a.t + h / 2.0, mid_state);
             if let Some(why) = self.sample_fails(&mid) {
                 self.report(a.t, b.t, why);
                 continue;

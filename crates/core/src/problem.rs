@@ -27,6 +27,7 @@ use crate::limits::Limits;
 use crate::maps;
 pub use crate::maps::bag::{BagTopic, Messages};
 use crate::math::Vec3;
+use crate::moving::{MovingObstacle, MovingShape, Repeat, Waypoint};
 use crate::params::nearest;
 use crate::quadrotor::Quadrotor;
 use crate::scene::{Bounds, Obstacle, Scale, Scene, Transform, scale_error};
@@ -123,6 +124,9 @@ pub struct SceneSource {
     pub boxes: Vec<Bounds>,
     /// Bounds as written, if they were.
     pub bounds: Option<Bounds>,
+    /// Obstacles moving on known paths (`[[scene.moving]]`; see
+    /// [`moving`](crate::moving)); the scene holds the same.
+    pub moving: Vec<MovingObstacle>,
 }
 
 #[derive(Deserialize)]
@@ -401,6 +405,112 @@ struct RawScene {
     #[serde(default)]
     boxes: Vec<Spanned<Bounds>>,
     bounds: Option<Spanned<Bounds>>,
+    #[serde(default)]
+    moving: Vec<Spanned<RawMoving>>,
+}
+
+/// One `[[scene.moving]]` as written, each key with its place.
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawMoving {
+    #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
+    box_shape: Option<Spanned<RawMovingBox>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sphere: Option<Spanned<f64>>,
+    path: Spanned<Vec<Spanned<Waypoint>>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    repeat: Option<Spanned<Repeat>>,
+}
+
+/// `box = { size = [x, y, z] }` of a moving obstacle.
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct RawMovingBox {
+    size: [f64; 3],
+}
+
+impl RawMoving {
+    /// As written, for saving.
+    fn from_obstacle(o: &MovingObstacle) -> Self {
+        let (box_shape, sphere) = match o.shape {
+            MovingShape::Box { size } => (Some(Spanned::new(0..0, RawMovingBox { size })), None),
+            MovingShape::Sphere { radius } => (None, Some(Spanned::new(0..0, radius))),
+        };
+        Self {
+            box_shape,
+            sphere,
+            path: Spanned::new(
+                0..0,
+                o.path.iter().map(|w| Spanned::new(0..0, *w)).collect(),
+            ),
+            repeat: (o.repeat != Repeat::Hold).then(|| Spanned::new(0..0, o.repeat)),
+        }
+    }
+
+    /// The obstacle it describes (named `name`), or each problem with the
+    /// place of the value it is about.
+    fn obstacle(
+        &self,
+        name: String,
+        whole: Range<usize>,
+    ) -> Result<MovingObstacle, Vec<(Range<usize>, String)>> {
+        let shape = match (&self.box_shape, &self.sphere) {
+            (Some(b), None) => MovingShape::Box {
+                size: b.get_ref().size,
+            },
+            (None, Some(r)) => MovingShape::Sphere {
+                radius: *r.get_ref(),
+            },
+            (Some(_), Some(_)) => {
+                return Err(vec![(
+                    whole,
+                    format!("{name}: give either box or sphere, not both"),
+                )]);
+            }
+            (None, None) => {
+                return Err(vec![(
+                    whole,
+                    format!(
+                        "{name}: give its shape: box = {{ size = [x, y, z] }} or sphere = radius"
+                    ),
+                )]);
+            }
+        };
+        let path = self.path.get_ref().iter().map(|w| *w.get_ref()).collect();
+        let repeat = self.repeat.as_ref().map_or(Repeat::Hold, |r| *r.get_ref());
+        MovingObstacle::new(name.clone(), shape, path, repeat).map_err(|errors| {
+            errors
+                .into_iter()
+                .map(|m| (self.span_of(&m, &whole), format!("{name}.{m}")))
+                .collect()
+        })
+    }
+
+    /// Where the value an error message of [`MovingObstacle::errors`] is
+    /// about was written (its message starts with the key).
+    fn span_of(&self, message: &str, whole: &Range<usize>) -> Range<usize> {
+        let waypoint = |i: usize| self.path.get_ref().get(i).map(Spanned::span);
+        let index = |m: &str| -> Option<usize> { m.split(']').next()?.parse().ok() };
+        let found = if message.starts_with("box") {
+            self.box_shape.as_ref().map(Spanned::span)
+        } else if message.starts_with("sphere") {
+            self.sphere.as_ref().map(Spanned::span)
+        } else if message.starts_with("repeat") {
+            self.repeat.as_ref().map(Spanned::span)
+        } else if let Some(rest) = message.strip_prefix("path[") {
+            // "path[i] to path[j]" is about the later waypoint.
+            let i = match rest.find("to path[") {
+                Some(k) => index(&rest[k + "to path[".len()..]),
+                None => index(rest),
+            };
+            i.and_then(waypoint)
+        } else if message.starts_with("path") {
+            Some(self.path.span())
+        } else {
+            None
+        };
+        found.unwrap_or_else(|| whole.clone())
+    }
 }
 
 /// `[scene] transform` as written, each key with its place.
@@ -626,6 +736,7 @@ impl Problem {
         source: SceneSource,
         limits: Limits,
     ) -> Self {
+        let scene = scene.with_moving(source.moving.clone());
         let bounds = source.bounds.unwrap_or_else(|| {
             let ends = Bounds::point(&start.pos_in_world).union(&Bounds::point(&goal.pos_in_world));
             scene
@@ -698,7 +809,60 @@ impl Problem {
                 p.x, p.y, p.z
             ));
         }
+        if self.quadrotor.validate().is_ok() {
+            errors.extend(self.moving_errors(which, s));
+        }
         errors
+    }
+
+    /// Where a moving obstacle makes the start or the goal impossible: the
+    /// start overlapping one at t = 0, a goal that no arrival time leaves
+    /// clear (one sits on it for ever after its last waypoint, or passes
+    /// through it in every period; see [`crate::moving`]).
+    fn moving_errors(&self, which: &str, s: &State) -> Vec<String> {
+        let moving = self.scene.moving();
+        if moving.is_empty() {
+            return Vec::new();
+        }
+        let p = s.pos_in_world;
+        if which == "start" {
+            let Some(c) = self.scene.clearance_at(&self.quadrotor, s, 0.0, 0.0, 0.0) else {
+                return Vec::new();
+            };
+            let Some(o) = c.obstacle.checked_sub(self.scene.obstacles().len()) else {
+                return Vec::new();
+            };
+            if c.distance >= -crate::scene::CONTACT_TOLERANCE {
+                return Vec::new();
+            }
+            return vec![format!(
+                "start at [{}, {}, {}]: the body overlaps the moving obstacle {} at t = 0 by {:.4} m (its centre is then at {:?})",
+                p.x,
+                p.y,
+                p.z,
+                moving[o].name,
+                -c.distance,
+                moving[o].position_at(0.0).as_slice()
+            )];
+        }
+        let latest = moving
+            .iter()
+            .filter_map(|o| o.path.last().map(|w| w.t))
+            .fold(0.0, f64::max);
+        match crate::moving::goal_hover_conflict(&self.quadrotor, s, moving, latest) {
+            Some((o, t)) => vec![format!(
+                "goal at [{}, {}, {}]: the moving obstacle {} comes onto it at t = {t:.3} s and again in every {}, so no arrival leaves the hover there clear",
+                p.x,
+                p.y,
+                p.z,
+                moving[o].name,
+                match moving[o].period() {
+                    Some(period) => format!("period of {period:.3} s"),
+                    None => "moment after (it holds its last position)".into(),
+                }
+            )],
+            None => Vec::new(),
+        }
     }
 
     /// Parses a problem from TOML text. `file` names it in errors;
@@ -728,6 +892,12 @@ impl Problem {
                     Err(message) => errors.push((place(b.span()), message)),
                 }
                 source.boxes.push(*b.get_ref());
+            }
+            for (i, m) in scene.moving.iter().enumerate() {
+                match m.get_ref().obstacle(format!("scene.moving[{i}]"), m.span()) {
+                    Ok(o) => source.moving.push(o),
+                    Err(list) => errors.extend(list.into_iter().map(|(at, e)| (place(at), e))),
+                }
             }
             if let Some(b) = &scene.bounds {
                 let v = b.get_ref();
@@ -809,6 +979,8 @@ impl Problem {
             boxes: &'a [Bounds],
             #[serde(skip_serializing_if = "Option::is_none")]
             bounds: Option<Bounds>,
+            #[serde(skip_serializing_if = "Vec::is_empty")]
+            moving: Vec<RawMoving>,
         }
         #[derive(Serialize)]
         struct Out<'a> {
@@ -838,6 +1010,12 @@ impl Problem {
                 transform: self.source.transform,
                 boxes: &self.source.boxes,
                 bounds: self.source.bounds,
+                moving: self
+                    .source
+                    .moving
+                    .iter()
+                    .map(RawMoving::from_obstacle)
+                    .collect(),
             },
         };
         toml::to_string(&out).expect("a problem always serialises")

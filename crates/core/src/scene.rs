@@ -12,6 +12,7 @@
 //! ([`crate::primitive_set::PrimitiveSet`]).
 
 use crate::math::{Vec3, from_parry, to_parry};
+use crate::moving::MovingObstacle;
 use crate::primitive_set::PrimitiveSet;
 use crate::quadrotor::{CollisionShape, Quadrotor};
 use crate::state::State;
@@ -714,6 +715,7 @@ pub struct RayHit {
 pub struct Scene {
     obstacles: Vec<Obstacle>,
     bvh: Bvh,
+    moving: Vec<MovingObstacle>,
 }
 
 impl Default for Scene {
@@ -727,7 +729,97 @@ impl Scene {
     pub fn new(obstacles: Vec<Obstacle>) -> Self {
         let aabbs: Vec<Aabb> = obstacles.iter().map(Obstacle::aabb).collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &aabbs);
-        Self { obstacles, bvh }
+        Self {
+            obstacles,
+            bvh,
+            moving: Vec::new(),
+        }
+    }
+
+    /// This scene with these obstacles moving through it (see
+    /// [`moving`](crate::moving)).
+    pub fn with_moving(mut self, moving: Vec<MovingObstacle>) -> Self {
+        self.moving = moving;
+        self
+    }
+
+    /// The moving obstacles. The queries without a time ([`Self::touches`],
+    /// [`Self::clearance`]…) are about the obstacles that stand still; the
+    /// ones with `_at` add these where they are at that time.
+    pub fn moving(&self) -> &[MovingObstacle] {
+        &self.moving
+    }
+
+    /// The largest speed of any moving obstacle at any time in
+    /// `[from, to]`, m/s (0 without moving obstacles).
+    pub fn moving_speed_over(&self, from: f64, to: f64) -> f64 {
+        self.moving
+            .iter()
+            .map(|o| o.max_speed_over(from, to))
+            .fold(0.0, f64::max)
+    }
+
+    /// [`Self::touches`] with the moving obstacles where they are at plan
+    /// time `t`.
+    pub fn touches_at(&self, quad: &Quadrotor, state: &State, margin: f64, t: f64) -> bool {
+        if self.touches(quad, state, margin) {
+            return true;
+        }
+        if self.moving.is_empty() {
+            return false;
+        }
+        let (body, pose) = body_shape(quad, state, margin);
+        self.moving.iter().any(|o| {
+            let at = Pose::from_translation(to_parry(&o.position_at(t)));
+            query::intersection_test(&pose, body.shape(), &at, o.parry_shape().shape())
+                .map_or(true, |r| r.intersecting)
+        })
+    }
+
+    /// [`Self::penetrates`] with the moving obstacles where they are at plan
+    /// time `t`.
+    pub fn penetrates_at(&self, quad: &Quadrotor, state: &State, t: f64) -> bool {
+        self.touches_at(quad, state, -CONTACT_TOLERANCE, t)
+    }
+
+    /// [`Self::clearance`] with the moving obstacles where they are at plan
+    /// time `t`; a moving obstacle's [`Clearance::obstacle`] is
+    /// `obstacles().len()` plus its index in [`Self::moving`].
+    pub fn clearance_at(
+        &self,
+        quad: &Quadrotor,
+        state: &State,
+        margin: f64,
+        max_distance: f64,
+        t: f64,
+    ) -> Option<Clearance> {
+        let mut best = self.clearance(quad, state, margin, max_distance);
+        if self.moving.is_empty() {
+            return best;
+        }
+        let (body, pose) = body_shape(quad, state, margin);
+        for (i, o) in self.moving.iter().enumerate() {
+            let at = Pose::from_translation(to_parry(&o.position_at(t)));
+            let Ok(Some(c)) = query::contact(
+                &pose,
+                body.shape(),
+                &at,
+                o.parry_shape().shape(),
+                max_distance,
+            ) else {
+                continue;
+            };
+            if best.is_none_or(|b| c.dist < b.distance) {
+                best = Some(Clearance {
+                    distance: c.dist,
+                    normal: -from_parry(c.normal1),
+                    point_on_body: from_parry(c.point1),
+                    point_on_obstacle: from_parry(c.point2),
+                    obstacle: self.obstacles.len() + i,
+                });
+            }
+        }
+        best
     }
 
     /// The obstacles.
@@ -752,11 +844,13 @@ impl Scene {
             .collect()
     }
 
-    /// The bounding box of all obstacles, if there are any.
+    /// The bounding box of all obstacles (the moving ones over their whole
+    /// paths), if there are any.
     pub fn bounds(&self) -> Option<Bounds> {
         self.obstacles
             .iter()
             .map(Obstacle::bounds)
+            .chain(self.moving.iter().map(MovingObstacle::swept_bounds))
             .reduce(|a, b| a.union(&b))
     }
 

@@ -127,11 +127,27 @@ impl<'p> ValidityRule<'p> {
     }
 
     /// Whether `state` is valid: inside the bounds, within every limit of
-    /// the problem's `[limits]`, and clear.
+    /// the problem's `[limits]`, and clear of the obstacles that stand
+    /// still ([`Self::is_valid_at`] adds the moving ones).
     pub fn is_valid(&self, problem: &Problem, state: &State) -> bool {
         problem.bounds.contains(&state.pos_in_world)
             && self.limits.holds(state)
             && self.is_clear(problem, state)
+    }
+
+    /// [`Self::is_clear`] at plan time `t`, the moving obstacles where they
+    /// are then included.
+    pub fn is_clear_at(&self, problem: &Problem, state: &State, t: f64) -> bool {
+        let grow = self.required(&state.pos_in_world) - CONTACT_TOLERANCE;
+        !problem.scene.touches_at(&problem.quadrotor, state, grow, t)
+    }
+
+    /// [`Self::is_valid`] at plan time `t`, the moving obstacles where they
+    /// are then included.
+    pub fn is_valid_at(&self, problem: &Problem, state: &State, t: f64) -> bool {
+        problem.bounds.contains(&state.pos_in_world)
+            && self.limits.holds(state)
+            && self.is_clear_at(problem, state, t)
     }
 
     /// Whether the straight move of the body from `a` to `b` (at rest and
@@ -155,6 +171,12 @@ impl<'p> ValidityRule<'p> {
 /// validation apply it.
 pub fn penetrates(problem: &Problem, state: &State) -> bool {
     problem.scene.penetrates(&problem.quadrotor, state)
+}
+
+/// [`penetrates`] at plan time `t`, the moving obstacles where they are
+/// then included.
+pub fn penetrates_at(problem: &Problem, state: &State, t: f64) -> bool {
+    problem.scene.penetrates_at(&problem.quadrotor, state, t)
 }
 
 /// What [`clearance`] finds: the nearest obstacle or bounds face.
@@ -191,7 +213,19 @@ impl Nearest {
 /// least [`ValidityRule::required`], linearised with the normal and the
 /// lever of the body's nearest point (so a turn that swings an arm towards
 /// an obstacle is seen).
+///
+/// Moving obstacles are not looked at; [`clearance_at`] adds them.
 pub fn clearance(problem: &Problem, state: &State, cap: f64) -> Nearest {
+    nearest(problem, state, cap, None)
+}
+
+/// [`clearance`] at plan time `t`: the moving obstacles (see
+/// [`moving`](crate::moving)) where they are then, as well.
+pub fn clearance_at(problem: &Problem, state: &State, t: f64, cap: f64) -> Nearest {
+    nearest(problem, state, cap, Some(t))
+}
+
+fn nearest(problem: &Problem, state: &State, cap: f64, t: Option<f64>) -> Nearest {
     let p = state.pos_in_world;
     let b = &problem.bounds;
     let mut best = Nearest {
@@ -212,7 +246,12 @@ pub fn clearance(problem: &Problem, state: &State, cap: f64) -> Nearest {
             }
         }
     }
-    if let Some(c) = problem.scene.clearance(&problem.quadrotor, state, 0.0, cap)
+    let scene = &problem.scene;
+    let found = match t {
+        Some(t) => scene.clearance_at(&problem.quadrotor, state, 0.0, cap, t),
+        None => scene.clearance(&problem.quadrotor, state, 0.0, cap),
+    };
+    if let Some(c) = found
         && c.distance < best.distance
     {
         best = Nearest {
