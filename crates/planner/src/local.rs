@@ -325,7 +325,7 @@ mod tests {
         };
         let m = 6;
         let rule = quadplan_core::ValidityRule::new(&problem, 0.05);
-        let e = evaluate(&problem, &rule, &sim, &g, m, 1.0).expect("simulates");
+        let e = evaluate(&problem, &rule, &sim, &g, 0.0, m, 1.0).expect("simulates");
         let (end, inner) = segment_sensitivities(&sim, &quad, &g, &e).expect("simulates");
         let (_, direct_end) = sim
             .end_state_with_sensitivities(&quad, &g)

@@ -2,8 +2,8 @@
 //! samples, the gaps between the segments, the merit, and the
 //! sensitivities the QP is linearised with.
 
-use super::clearance;
 use quadplan_core::event::Violations;
+use quadplan_core::validity::clearance_at;
 use quadplan_core::{
     Limits, Problem, Quadrotor, Segment, Sensitivities, Simulator, State, ValidityRule,
 };
@@ -22,9 +22,40 @@ pub(super) fn evaluate_all(
     m: usize,
     cap: f64,
 ) -> Option<Vec<Eval>> {
+    let starts = start_times(segs);
     segs.par_iter()
-        .map(|g| evaluate(problem, rule, sim, g, m, cap))
+        .zip(starts.par_iter())
+        .map(|(g, &t0)| evaluate(problem, rule, sim, g, t0, m, cap))
         .collect()
+}
+
+/// Each segment's start in plan time: the durations before it summed.
+pub(super) fn start_times(segs: &[Segment]) -> Vec<f64> {
+    let mut t = 0.0;
+    segs.iter()
+        .map(|g| {
+            let t0 = t;
+            t += g.duration;
+            t0
+        })
+        .collect()
+}
+
+/// Half the interval over which the clearance's rate of change with plan
+/// time is differenced (the obstacles' motion is piecewise linear), s.
+const TIME_STEP: f64 = 1e-4;
+
+/// How fast the clearance of the body at `x` changes with plan time at
+/// `t` while the body stays where it is: what the moving obstacles do to
+/// it (0 without them), by a central difference over the obstacles'
+/// piecewise linear motion.
+fn clearance_time_rate(problem: &Problem, x: &State, t: f64, cap: f64) -> f64 {
+    if problem.scene.moving().is_empty() {
+        return 0.0;
+    }
+    let before = clearance_at(problem, x, (t - TIME_STEP).max(0.0), cap).distance;
+    let after = clearance_at(problem, x, t + TIME_STEP, cap).distance;
+    (after - before) / (t + TIME_STEP - (t - TIME_STEP).max(0.0))
 }
 
 /// [`segment_sensitivities`] for every segment, in parallel; `None` when
@@ -52,6 +83,9 @@ pub(super) struct Eval {
     /// below the cap, or a limited quantity within
     /// [`LIMIT_ACTIVATION`] of its limit).
     pub(super) needs_rows: Vec<bool>,
+    /// Per sample: how fast its clearance changes with plan time where
+    /// the body is (the moving obstacles' doing; 0 without them), m/s.
+    pub(super) time_rates: Vec<f64>,
 }
 
 /// The local search keeps each limited quantity this fraction below its
@@ -82,14 +116,17 @@ fn near_a_limit(limits: &Limits, x: &State) -> bool {
         .any(|(q, l)| q.row(x, row_limit(l, false)).0 < LIMIT_ACTIVATION * l)
 }
 
-/// Simulates `seg` and takes `m` clearance samples along it (from its
-/// start, evenly in time), each with the clearance capped at `cap` and its
-/// gradient in position and attitude; `None` when the simulation fails.
+/// Simulates `seg` (starting at plan time `t0`) and takes `m` clearance
+/// samples along it (from its start, evenly in time), each with the
+/// clearance capped at `cap` (the moving obstacles where they are at the
+/// sample's time) and its gradient in position and attitude; `None` when
+/// the simulation fails.
 pub(super) fn evaluate(
     problem: &Problem,
     rule: &ValidityRule,
     sim: &dyn Simulator,
     seg: &Segment,
+    t0: f64,
     m: usize,
     cap: f64,
 ) -> Option<Eval> {
@@ -98,8 +135,15 @@ pub(super) fn evaluate(
     let end = samples.last()?.state;
     let mut out = Vec::with_capacity(m);
     let mut needs_rows = Vec::with_capacity(m);
+    let mut time_rates = Vec::with_capacity(m);
     for (j, s) in samples.iter().take(m).enumerate() {
-        let c = clearance(problem, &s.state, cap);
+        let t = t0 + seg.duration * j as f64 / m as f64;
+        let c = clearance_at(problem, &s.state, t, cap);
+        time_rates.push(if c.distance < cap {
+            clearance_time_rate(problem, &s.state, t, cap)
+        } else {
+            0.0
+        });
         let r = c.rotation_gradient(&s.state.rotation);
         let grad = [c.normal.x, c.normal.y, c.normal.z, r[0], r[1], r[2]];
         out.push((j as f64 / m as f64, s.state, c.distance, grad));
@@ -109,6 +153,7 @@ pub(super) fn evaluate(
         end,
         samples: out,
         needs_rows,
+        time_rates,
     })
 }
 

@@ -34,6 +34,10 @@ pub(super) struct QpLayout {
     pub(super) samples: usize,
     /// Limited quantities (rows per sample besides the clearance row).
     pub(super) limits: usize,
+    /// Whether the scene has moving obstacles: then each clearance row
+    /// also depends on every earlier segment's duration (they decide when
+    /// its sample is flown), and the general form holds those entries.
+    pub(super) timed: bool,
 }
 
 impl QpLayout {
@@ -125,6 +129,11 @@ pub(super) struct Qp<'a> {
     /// (segment, the row's gradient in the segment's variables, its value:
     /// clearance less required, or the quantity's margin below its limit).
     clear_rows: Vec<(usize, [f64; NV], f64)>,
+    /// Per row of `clear_rows`: its gradient in the duration of each
+    /// segment before its own (how fast its clearance changes with plan
+    /// time, the moving obstacles' doing; 0 for limit rows and without
+    /// moving obstacles).
+    time_rates: Vec<f64>,
     /// The step's box per Δz variable: the variable bounds ∩ trust region.
     boxes: Vec<(f64, f64)>,
     /// The penalty `ρ` of every slack.
@@ -150,13 +159,15 @@ pub(super) fn build_qp<'a>(
     cap: f64,
     limits: &StepLimits,
 ) -> Qp<'a> {
+    let (clear_rows, time_rates) = sample_rows(rule, evals, sens, layout, cap);
     Qp {
         layout,
         hess,
         lin: time_gradient(segs, w),
         jac,
         gaps,
-        clear_rows: sample_rows(rule, evals, sens, layout, cap),
+        clear_rows,
+        time_rates,
         boxes: step_boxes(problem, segs, limits),
         rho,
     }
@@ -219,15 +230,20 @@ fn in_segment_variables(
 /// limited quantity's smooth margin below its limit
 /// ([`Limited::row`](quadplan_core::Limited::row), at the limit less
 /// [`LIMIT_MARGIN`](super::eval::LIMIT_MARGIN)); (segment, gradient in its
-/// variables, value). A limit row far from its limit is constant.
+/// variables, value). A limit row far from its limit is constant. With
+/// moving obstacles a clearance row's sample is flown at plan time
+/// `T_i + frac·t_i`, so its clearance's rate `r` with time enters its own
+/// duration as `frac·r` and every earlier duration as `r` (the second
+/// list, per row).
 fn sample_rows(
     rule: &ValidityRule,
     evals: &[Eval],
     sens: &[SegmentSensitivities],
     layout: QpLayout,
     cap: f64,
-) -> Vec<(usize, [f64; NV], f64)> {
+) -> (Vec<(usize, [f64; NV], f64)>, Vec<f64>) {
     let mut rows = Vec::with_capacity(layout.clearance_rows());
+    let mut rates = Vec::with_capacity(layout.clearance_rows());
     for i in 0..layout.segments {
         for j in 0..layout.samples {
             let (frac, x, d, nrm) = evals[i].samples[j];
@@ -240,8 +256,17 @@ fn sample_rows(
             let g: [f64; 6] =
                 std::array::from_fn(|r| nrm[r] - if r < 3 { req_grad[r] } else { 0.0 });
             let se = sens[i].1[j].as_ref();
-            rows.push((i, in_segment_variables(&g, frac, se), d.min(cap) - req));
+            let mut row = in_segment_variables(&g, frac, se);
+            let rate = if d < cap && (frac == 0.0 || se.is_some()) {
+                evals[i].time_rates[j]
+            } else {
+                0.0
+            };
+            row[16] += frac * rate;
+            rows.push((i, row, d.min(cap) - req));
+            rates.push(rate);
             for (q, l) in rule.limits.active() {
+                rates.push(0.0);
                 let (m, g) = q.row(&x, row_limit(l, i == 0 && j == 0));
                 if m >= LIMIT_ACTIVATION * l {
                     rows.push((i, [0.0; NV], LIMIT_ACTIVATION * l));
@@ -251,7 +276,7 @@ fn sample_rows(
             }
         }
     }
-    rows
+    (rows, rates)
 }
 
 /// The step's box `lo ≤ Δ ≤ hi` per Δz variable: the variable bounds
@@ -289,6 +314,17 @@ fn step_boxes(problem: &Problem, segs: &[Segment], limits: &StepLimits) -> Vec<(
 }
 
 impl Qp<'_> {
+    /// Whether a row depends on an earlier segment's duration (a clearance
+    /// row near a moving obstacle, after the first segment).
+    fn couples_segments(&self) -> bool {
+        self.layout.timed
+            && self
+                .clear_rows
+                .iter()
+                .zip(&self.time_rates)
+                .any(|((i, ..), r)| *i > 0 && *r != 0.0)
+    }
+
     /// The rows the structured solver holds as inequalities `aᵀΔz + b ≥ 0`:
     /// the clearance rows (their multipliers below `ρ`, else slack is
     /// cheaper), then each finite side of each step's box.
@@ -386,6 +422,13 @@ impl Qp<'_> {
         }
         // clearance: −gᵀSΔ − σ ≤ d − required
         for (r, (i, grad, rhs)) in self.clear_rows.iter().enumerate() {
+            if l.timed {
+                // Every earlier duration, zero or not, so the pattern
+                // depends on the layout alone.
+                for before in 0..*i {
+                    a.push(row, l.step(before, 16), -self.time_rates[r]);
+                }
+            }
             for (col, gv) in grad.iter().enumerate() {
                 a.push(row, l.step(*i, col), -gv);
             }
@@ -535,6 +578,12 @@ impl QpSolver {
     /// refuses (dependent rows it cannot resolve, or a working set that
     /// does not settle).
     pub(super) fn solve(&mut self, qp: &Qp<'_>) -> Result<Option<QpStep>, SetupFailed> {
+        if qp.couples_segments() {
+            // Rows in earlier segments' durations: not the block-banded
+            // structure the structured solvers need.
+            self.solves.clarabel += 1;
+            return self.clarabel(qp);
+        }
         if let Some(delta) = self.structured(qp) {
             return Ok(Some(delta));
         }

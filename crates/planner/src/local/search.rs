@@ -424,6 +424,7 @@ impl Search<'_> {
             segments: self.segs.len(),
             samples: self.samples,
             limits: self.rule.limits.count(),
+            timed: !self.problem.scene.moving().is_empty(),
         };
         let limits = StepLimits {
             trust: self.trust,
