@@ -762,9 +762,13 @@ impl Scene {
     /// [`Self::touches`] with the moving obstacles where they are at plan
     /// time `t`.
     pub fn touches_at(&self, quad: &Quadrotor, state: &State, margin: f64, t: f64) -> bool {
-        if self.touches(quad, state, margin) {
-            return true;
-        }
+        self.touches(quad, state, margin) || self.touches_moving_at(quad, state, margin, t)
+    }
+
+    /// Whether the body at `state`, grown by `margin`, touches a moving
+    /// obstacle where it is at plan time `t` (the ones that stand still
+    /// are not looked at).
+    pub fn touches_moving_at(&self, quad: &Quadrotor, state: &State, margin: f64, t: f64) -> bool {
         if self.moving.is_empty() {
             return false;
         }

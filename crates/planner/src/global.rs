@@ -8,10 +8,12 @@
 
 mod graph;
 mod righting;
+mod waits;
 
 pub(crate) use graph::OrdF64;
 pub use graph::{Graph, PathStep};
 pub use righting::{FAR_FROM_HOVER, righting};
+pub use waits::{WAITS, with_waits};
 
 use crate::rng::Rng;
 use quadplan_core::math::Vec3;

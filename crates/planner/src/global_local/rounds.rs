@@ -3,7 +3,7 @@
 //! end that checks the best candidate.
 
 use super::{GlobalLocalSettings, MAX_GROWTH_POOL, MAX_POOL_SEGMENTS, TimeBreakdown};
-use crate::global::{Graph, PathStep, PoolSegment, clear_segment, generate, righting};
+use crate::global::{Graph, PathStep, PoolSegment, clear_segment, generate, righting, with_waits};
 use crate::local::{
     LocalResult, LocalSettings, LocalStatus, SearchFrom, SqpIterate, local_search_observed,
     sqp_iteration_event,
@@ -348,7 +348,14 @@ impl Run<'_> {
             return self.grow_without_path(&graph);
         };
         let guess = candidate(self.problem, &graph, &self.pool, &path, self.hover, self.s);
-        self.candidate_event(&graph, &path, cost, removed, &guess);
+        let (guess, waited) = with_waits(
+            self.problem,
+            guess,
+            self.hover,
+            self.s.clearance_margin,
+            self.s.local.max_segment_duration,
+        );
+        self.candidate_event(&graph, (&path, cost, removed), &guess, waited);
         let s = self.s;
         let r = self.local_search(guess, &s.local, SearchFrom::Candidate);
         let ok = r.status == LocalStatus::Converged;
@@ -470,11 +477,15 @@ impl Run<'_> {
     fn candidate_event(
         &mut self,
         graph: &Graph,
-        path: &[PathStep],
-        cost: f64,
-        removed: usize,
+        (path, cost, removed): (&[PathStep], f64, usize),
         guess: &[Segment],
+        waited: f64,
     ) {
+        let waits = if waited > 0.0 {
+            format!(", waiting {waited:.2} s for moving obstacles")
+        } else {
+            String::new()
+        };
         let guess_plan = Plan::from_segments(guess.to_vec());
         let guess_viol = sample_plan(self.problem, self.sim, &guess_plan)
             .map(|(_, ends)| violations(self.problem, &guess_plan, &ends))
@@ -483,7 +494,7 @@ impl Run<'_> {
             kind: StepKind::ShortestPath,
             elapsed_secs: self.elapsed(),
             description: format!(
-                "round {}: graph of {} nodes, {} edges; cheapest clear path costs {cost:.3} with {} pool segments ({removed} edges through obstacles dropped); candidate of {} segments",
+                "round {}: graph of {} nodes, {} edges; cheapest clear path costs {cost:.3} with {} pool segments ({removed} edges through obstacles dropped); candidate of {} segments{waits}",
                 self.round + 1,
                 graph.node_count(),
                 graph.edge_count(),
