@@ -3,7 +3,7 @@
 //! for planners outside Rust (`peers/ompl/`) that should not re-implement
 //! the problem file's rules.
 
-use quadplan_core::{CollisionShape, ObstacleShape, Problem};
+use quadplan_core::{CollisionShape, MovingShape, ObstacleShape, Problem};
 use serde_json::{Value, json};
 
 /// The problem as one JSON object: `name`, `start` and `goal` (12 numbers
@@ -12,8 +12,9 @@ use serde_json::{Value, json};
 /// `actuator_limit`, `collision`: `{"box": [x, y, z]}` side lengths or
 /// `{"sphere": r}`), `boxes` (axis-aligned, `min` and `max`) and
 /// `triangles` (three vertices each, from the meshes), and `spheres`
-/// (`centre`, `radius`: a point cloud's balls). OctoMap leaves are boxes
-/// when the scene's transform does not turn them, else triangles.
+/// (`centre`, `radius`: a point cloud's balls), and `moving` (see
+/// [`moving_json`]). OctoMap leaves are boxes when the scene's transform
+/// does not turn them, else triangles.
 pub fn problem_json(problem: &Problem) -> Value {
     let q = &problem.quadrotor;
     let collision = match q.collision_shape() {
@@ -64,7 +65,31 @@ pub fn problem_json(problem: &Problem) -> Value {
         "boxes": boxes,
         "triangles": triangles,
         "spheres": spheres,
+        "moving": moving_json(problem),
     })
+}
+
+/// The moving obstacles as written (`docs/file-formats.md` states how they
+/// move): `name`, `box` (side lengths) or `sphere` (radius), `path`
+/// (`t`, `position`), `repeat`.
+fn moving_json(problem: &Problem) -> Vec<Value> {
+    problem
+        .scene
+        .moving()
+        .iter()
+        .map(|o| {
+            let mut v = json!({
+                "name": o.name,
+                "path": o.path.iter().map(|w| json!({ "t": w.t, "position": w.position })).collect::<Vec<_>>(),
+                "repeat": o.repeat.name(),
+            });
+            match o.shape {
+                MovingShape::Box { size } => v["box"] = json!(size),
+                MovingShape::Sphere { radius } => v["sphere"] = json!(radius),
+            }
+            v
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -89,6 +114,23 @@ mod tests {
         assert!((q["hover_actuator"].as_f64().unwrap() - 2.20725).abs() < 1e-12);
         assert!((q["actuator_limit"].as_f64().unwrap() - 4.4145).abs() < 1e-12);
         assert_eq!(q["collision"]["box"], json!([0.3, 0.3, 0.1]));
+    }
+
+    /// The sliding door's panel is exported with its path and repeat, so a
+    /// planner outside Rust sees it move; a static scene exports none.
+    #[test]
+    fn moving_obstacles_are_exported_as_written() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/problems");
+        let door = quadplan_core::load_problem(&dir.join("moving/sliding_door.toml")).unwrap();
+        let v = problem_json(&door);
+        let m = &v["moving"][0];
+        assert_eq!(m["name"], "scene.moving[0]");
+        assert_eq!(m["box"], json!([0.1, 1.2, 2.2]));
+        assert_eq!(m["path"][2]["t"], 6.0);
+        assert_eq!(m["path"][2]["position"], json!([2.85, 1.3, 1.1]));
+        assert_eq!(m["repeat"], "hold");
+        let wall = quadplan_core::load_problem(&dir.join("wall.toml")).unwrap();
+        assert_eq!(problem_json(&wall)["moving"], json!([]));
     }
 
     /// A mesh scene's triangles are exported, three vertices each.
