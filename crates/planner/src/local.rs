@@ -88,6 +88,10 @@ quadplan_core::settings_table! {
             default: 20.0, range: [0.0, 1e3],
             about: "Weight of the time objective ½Σt² in the local search.",
         },
+        pub moving_duration_weight: f64 {
+            default: 2.0, range: [0.0, 1e3],
+            about: "Weight of the time objective ½Σt² in the local search where the scene has moving obstacles (lower, so the waits a candidate was given hold while the plan is found; improve shortens the flight after).",
+        },
         pub polish_below: f64 {
             default: 0.05, range: [0.0, 1.0],
             about: "Below this largest gap the local search drops the time term (Gauss–Newton steps).",
@@ -129,6 +133,16 @@ quadplan_core::settings_table! {
 }
 
 impl LocalSettings {
+    /// The time objective's weight for `problem`: `duration_weight`, or
+    /// `moving_duration_weight` where its scene has moving obstacles.
+    pub(crate) fn time_weight(&self, problem: &Problem) -> f64 {
+        if problem.scene.moving().is_empty() {
+            self.duration_weight
+        } else {
+            self.moving_duration_weight
+        }
+    }
+
     /// Checks that go beyond each parameter's range
     /// (`sqp_min_duration ≤ sqp_max_duration`), every failed one.
     pub(crate) fn cross_check(&self) -> Vec<CrossCheck> {

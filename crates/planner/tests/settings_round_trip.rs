@@ -133,6 +133,7 @@ fn local_fields<T: 'static>(
         "sqp_max_iterations" => |s, x| s.max_iterations = x as usize,
         "max_segment_duration" => |s, x| s.max_segment_duration = x,
         "duration_weight" => |s, x| s.duration_weight = x,
+        "moving_duration_weight" => |s, x| s.moving_duration_weight = x,
         "polish_below" => |s, x| s.polish_below = x,
         "max_sensitivity" => |s, x| s.max_sensitivity = x,
         "max_segments" => |s, x| s.max_segments = x as usize,

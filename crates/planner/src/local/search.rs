@@ -225,7 +225,7 @@ pub fn local_search_observed(
     let quad = problem.quadrotor;
     let hessian = Hessian::initial(
         segs.len(),
-        &initial_diagonal(s.duration_weight, quad.hover_actuator()),
+        &initial_diagonal(s.time_weight(problem), quad.hover_actuator()),
     );
     Search {
         problem,
@@ -268,7 +268,8 @@ impl Search<'_> {
         )
     }
 
-    /// The time term's weight at largest gap `theta`: `duration_weight`,
+    /// The time term's weight at largest gap `theta`: `duration_weight`
+    /// (`moving_duration_weight` with moving obstacles),
     /// divided by `θ²` while the largest gap `θ` is above 1 (far from
     /// joined, as a candidate from an upside-down start is, the time term
     /// would shorten the flight the manoeuvre needs before the gaps close);
@@ -276,7 +277,7 @@ impl Search<'_> {
     /// the last steps are Gauss–Newton steps.
     fn weight(&self, theta: f64) -> f64 {
         if theta > self.s.polish_below || self.iterations < self.time_iterations {
-            self.s.duration_weight / theta.max(1.0).powi(2)
+            self.s.time_weight(self.problem) / theta.max(1.0).powi(2)
         } else {
             0.0
         }
@@ -556,7 +557,7 @@ impl Search<'_> {
             self.last_step = None;
             self.hessian = Hessian::initial(
                 self.segs.len(),
-                &initial_diagonal(self.s.duration_weight, self.hover),
+                &initial_diagonal(self.s.time_weight(self.problem), self.hover),
             );
             self.evals = self
                 .evaluate(&self.segs)
