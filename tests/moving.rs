@@ -7,8 +7,10 @@
 
 use quadplan_core::check::check_plan;
 use quadplan_core::motion::Unproved;
+use quadplan_core::validity::penetrates_at;
 use quadplan_core::{
-    Actuators, CancelToken, ParamValues, Plan, Problem, Segment, Termination, load_problem,
+    Actuators, CancelToken, ParamValues, Plan, Problem, Segment, Simulator, Termination,
+    load_problem,
 };
 use quadplan_sim::Rk45Simulator;
 use std::path::{Path, PathBuf};
@@ -245,7 +247,26 @@ fn solve(problem: &Problem, seed: u64) -> Plan {
     let plan = outcome.plan.unwrap();
     let check = check_plan(problem, sim.as_ref(), &plan).unwrap();
     assert!(check.passes(1e-6), "{:?}", check.certificate.listed);
+    assert_eq!(contacts_at_10_khz(problem, &plan), 0);
     plan
+}
+
+/// Samples of `plan` re-simulated every 0.1 ms (10 kHz) in which the body
+/// penetrates an obstacle, the moving ones where they are then: an
+/// independent look at what the certificate proves.
+fn contacts_at_10_khz(problem: &Problem, plan: &Plan) -> usize {
+    let sim = Rk45Simulator::default();
+    let mut t0 = 0.0;
+    let mut contacts = 0;
+    for seg in &plan.segments {
+        let samples = sim.sample(&problem.quadrotor, seg, 1e-4).unwrap();
+        contacts += samples
+            .iter()
+            .filter(|s| penetrates_at(problem, &s.state, t0 + s.time_secs))
+            .count();
+        t0 += seg.duration;
+    }
+    contacts
 }
 
 #[test]
