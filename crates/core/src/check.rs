@@ -5,9 +5,9 @@
 use crate::event::Violations;
 use crate::limits::Limited;
 use crate::motion::{Certificate, MotionValidator, Unproved, UnprovedInterval};
-use crate::moving::goal_hover_conflict;
 use crate::plan::{Plan, PlanSample};
 use crate::problem::Problem;
+use crate::scene::moving::goal_hover_conflict;
 use crate::simulator::{SAMPLE_CHUNK, SimError, Simulator};
 use crate::state::State;
 use crate::termination::Termination;

@@ -34,7 +34,6 @@ pub mod limits;
 pub mod maps;
 pub mod math;
 pub mod motion;
-pub mod moving;
 pub mod outcome;
 pub mod params;
 pub mod plan;
@@ -62,6 +61,8 @@ pub use planner::{Capabilities, EventSink, PlanOutcome, PlanStatus, Planner, Pla
 pub use problem::{LoadError, Problem, load_problem};
 pub use quadrotor::{Actuators, CollisionShape, Quadrotor};
 pub use registry::{ModuleInfo, Registry};
+/// Obstacles that move on known paths (a part of [`scene`]).
+pub use scene::moving;
 pub use scene::{Bounds, Clearance, Obstacle, ObstacleShape, Scene, Transform};
 pub use simulator::{Sensitivities, SimError, Simulator};
 pub use state::State;

@@ -27,7 +27,7 @@
 //!   the required clearance itself changes by at most
 //!   [`ENDPOINT_RAMP_SLOPE`]`·V` per second, added to `S`.
 //! * **Moving obstacles.** The clearance at a time is taken with the
-//!   [moving obstacles](crate::moving) where they are then; over the
+//!   [moving obstacles](crate::scene::moving) where they are then; over the
 //!   interval the distance to one can close at most as fast as the body's
 //!   speed plus the obstacle's, whose velocity is piecewise constant and
 //!   known exactly, so the largest obstacle speed over the interval
@@ -103,7 +103,7 @@ pub enum Unproved {
     /// Hovering at the goal after the plan's end (the interval starts at
     /// the arrival), the body is hit by moving obstacle `obstacle`
     /// (`scene.moving[obstacle]`) at the interval's end (see
-    /// [`moving`](crate::moving)).
+    /// [`moving`](crate::scene::moving)).
     GoalHit {
         /// Index in [`Scene::moving`](crate::Scene::moving).
         obstacle: usize,

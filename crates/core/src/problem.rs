@@ -27,9 +27,9 @@ use crate::limits::Limits;
 use crate::maps;
 pub use crate::maps::bag::{BagTopic, Messages};
 use crate::math::Vec3;
-use crate::moving::{MovingObstacle, MovingShape, Repeat, Waypoint};
 use crate::params::nearest;
 use crate::quadrotor::Quadrotor;
+use crate::scene::moving::{MovingObstacle, MovingShape, Repeat, Waypoint};
 use crate::scene::{Bounds, Obstacle, Scale, Scene, Transform, scale_error};
 use crate::state::State;
 use serde::{Deserialize, Serialize};
@@ -125,7 +125,7 @@ pub struct SceneSource {
     /// Bounds as written, if they were.
     pub bounds: Option<Bounds>,
     /// Obstacles moving on known paths (`[[scene.moving]]`; see
-    /// [`moving`](crate::moving)); the scene holds the same.
+    /// [`moving`](crate::scene::moving)); the scene holds the same.
     pub moving: Vec<MovingObstacle>,
 }
 
@@ -849,7 +849,7 @@ impl Problem {
             .iter()
             .filter_map(|o| o.path.last().map(|w| w.t))
             .fold(0.0, f64::max);
-        match crate::moving::goal_hover_conflict(&self.quadrotor, s, moving, latest) {
+        match crate::scene::moving::goal_hover_conflict(&self.quadrotor, s, moving, latest) {
             Some((o, t)) => vec![format!(
                 "goal at [{}, {}, {}]: the moving obstacle {} comes onto it at t = {t:.3} s and again in every {}, so no arrival leaves the hover there clear",
                 p.x,

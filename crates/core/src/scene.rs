@@ -11,11 +11,13 @@
 //! hierarchy inside, and so do clouds and leaves
 //! ([`crate::primitive_set::PrimitiveSet`]).
 
+pub mod moving;
+
 use crate::math::{Vec3, from_parry, to_parry};
-use crate::moving::MovingObstacle;
 use crate::primitive_set::PrimitiveSet;
 use crate::quadrotor::{CollisionShape, Quadrotor};
 use crate::state::State;
+use moving::MovingObstacle;
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::glamx::{DQuat, EulerRot};
 use parry3d_f64::math::{Pose, Vector};
@@ -737,7 +739,7 @@ impl Scene {
     }
 
     /// This scene with these obstacles moving through it (see
-    /// [`moving`](crate::moving)).
+    /// [`moving`](crate::scene::moving)).
     pub fn with_moving(mut self, moving: Vec<MovingObstacle>) -> Self {
         self.moving = moving;
         self

@@ -220,7 +220,7 @@ pub fn clearance(problem: &Problem, state: &State, cap: f64) -> Nearest {
 }
 
 /// [`clearance`] at plan time `t`: the moving obstacles (see
-/// [`moving`](crate::moving)) where they are then, as well.
+/// [`moving`](crate::scene::moving)) where they are then, as well.
 pub fn clearance_at(problem: &Problem, state: &State, t: f64, cap: f64) -> Nearest {
     nearest(problem, state, cap, Some(t))
 }

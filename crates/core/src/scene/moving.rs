@@ -26,9 +26,9 @@
 //! [`goal_hover_conflict`] decides this exactly (up to parry's tolerance)
 //! by casting the obstacle's shape along each linear piece.
 
+use super::{Bounds, CONTACT_TOLERANCE, MAX_COORDINATE, body_shape};
 use crate::math::{Vec3, to_parry};
 use crate::quadrotor::Quadrotor;
-use crate::scene::{Bounds, CONTACT_TOLERANCE, MAX_COORDINATE, body_shape};
 use crate::state::State;
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query::{self, ShapeCastOptions};
