@@ -3,11 +3,17 @@
 //! with wgpu and egui_plot; a test with a recorder).
 //!
 //! Two views are built in: [`Scene3dView`] (scene, poses, trajectory, gaps,
-//! the quadrotor at the playback time) and [`PlotView`] (state variables and
-//! actuators against time).
+//! the quadrotor and the moving obstacles at the playback time) and
+//! [`PlotView`] (state variables, actuators and the clearance to the
+//! nearest obstacle against time).
+//!
+//! **Time.** The playback time is plan time (s from the plan's start), the
+//! time [`MovingObstacle::position_at`] takes; without a plan's samples
+//! (nothing shown yet) a view shows the moving obstacles at 0.
 
 use crate::limits::Limited;
 use crate::math::{Vec3, world_from_body};
+use crate::moving::{MovingObstacle, MovingShape};
 use crate::params::ParamDescriptor;
 use crate::plan::{Plan, PlanSample};
 use crate::problem::Problem;
@@ -39,6 +45,13 @@ impl Color {
     pub const GRID: Color = Color([0.7, 0.7, 0.7, 1.0]);
     /// The collision body's edges: yellow.
     pub const COLLISION_BODY: Color = Color([1.0, 0.85, 0.1, 1.0]);
+    /// Obstacles on known paths (`[[scene.moving]]`), where they are at
+    /// the playback time: purple, told apart from the static obstacles'
+    /// grey-blue, the goal's blue and the trajectory's magenta.
+    pub const MOVING_OBSTACLE: Color = Color([0.55, 0.25, 0.75, 1.0]);
+    /// A moving obstacle's path (its centre's polyline through the
+    /// waypoints): pale purple, faint beside the obstacle itself.
+    pub const MOVING_PATH: Color = Color([0.8, 0.7, 0.88, 1.0]);
 }
 
 /// What a part of a drawing depends on, so that a canvas can keep it between
@@ -50,8 +63,8 @@ pub enum Layer {
     Problem,
     /// Depends on the problem and the plan shown (trajectory, gaps).
     Plan,
-    /// Depends on the playback time too (the quadrotor now). A drawing
-    /// starts in this layer.
+    /// Depends on the playback time too (the quadrotor and the moving
+    /// obstacles now). A drawing starts in this layer.
     Moment,
 }
 
@@ -413,8 +426,9 @@ pub fn quadrotor_lines(quad: &Quadrotor, state: &State) -> Vec<(Vec3, Vec3)> {
 }
 
 /// The 3D view: obstacles, a ground grid and axes, start and goal poses,
-/// the trajectory, red dashed gaps between segments, and the quadrotor at
-/// the playback time.
+/// the trajectory, red dashed gaps between segments, and the quadrotor and
+/// the moving obstacles at the playback time ([`moving_time`]), each moving
+/// obstacle's path a faint polyline.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Scene3dView;
 
@@ -424,7 +438,7 @@ impl View for Scene3dView {
     }
 
     fn description(&self) -> &str {
-        "The scene in 3D: obstacles, start (green) and goal (blue) poses (red where the problem's validation refuses them), the plan's trajectory (magenta, or coloured by speed), gaps between its segments (red dashes) and the quadrotor (orange, drawn at the chosen scale) at the playback time, its rotors shaded by their actuator values (white at hover, blue below, red above), and the collision body (yellow) on request."
+        "The scene in 3D: obstacles (those on known paths purple, where they are at the playback time, their paths faint), start (green) and goal (blue) poses (red where the problem's validation refuses them), the plan's trajectory (magenta, or coloured by speed), gaps between its segments (red dashes) and the quadrotor (orange, drawn at the chosen scale) at the playback time, its rotors shaded by their actuator values (white at hover, blue below, red above), and the collision body (yellow) on request."
     }
 
     fn draw(&self, input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
@@ -459,6 +473,7 @@ impl View for Scene3dView {
             }
         }
         canvas.layer(Layer::Moment);
+        draw_moving(p.scene.moving(), moving_time(input), &style, canvas);
         if let Some(s) = sample_at(input.samples, input.time_secs) {
             canvas.quadrotor(&shown, &s.state, Color::QUADROTOR);
             shaded_rotors(
@@ -477,8 +492,83 @@ impl View for Scene3dView {
     }
 }
 
+/// The plan time at which a view shows the moving obstacles: the playback
+/// time while a plan's samples are shown (clamped to the samples' span, as
+/// the quadrotor is), 0 (the plan's start) without any.
+pub fn moving_time(input: &ViewInput<'_>) -> f64 {
+    match (input.samples.first(), input.samples.last()) {
+        (Some(first), Some(last)) if input.time_secs.is_finite() => input
+            .time_secs
+            .clamp(first.time_secs.min(0.0), last.time_secs.max(0.0)),
+        _ => 0.0,
+    }
+}
+
+/// Rings (pole to pole) and segments (around) of a drawn sphere.
+const SPHERE_RINGS: usize = 12;
+const SPHERE_SEGMENTS: usize = 24;
+
+/// The triangles of a sphere of `radius` at `centre` (a UV sphere of
+/// [`SPHERE_RINGS`] × [`SPHERE_SEGMENTS`], every vertex on the sphere).
+fn sphere_triangles(centre: Vec3, radius: f64) -> Vec<[[f64; 3]; 3]> {
+    let p = |i: usize, j: usize| -> [f64; 3] {
+        let theta = std::f64::consts::PI * i as f64 / SPHERE_RINGS as f64;
+        let phi = std::f64::consts::TAU * j as f64 / SPHERE_SEGMENTS as f64;
+        let v = centre
+            + Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                theta.cos(),
+            ) * radius;
+        v.into()
+    };
+    let mut out = Vec::with_capacity(2 * SPHERE_RINGS * SPHERE_SEGMENTS);
+    for i in 0..SPHERE_RINGS {
+        for j in 0..SPHERE_SEGMENTS {
+            let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+            if i > 0 {
+                out.push([a, b, d]);
+            }
+            if i + 1 < SPHERE_RINGS {
+                out.push([b, c, d]);
+            }
+        }
+    }
+    out
+}
+
+/// The triangles of moving obstacle `o` where it is at plan time `t`: its
+/// box ([`MovingObstacle::bounds_at`]) or its sphere around
+/// [`MovingObstacle::position_at`].
+pub fn moving_triangles(o: &MovingObstacle, t: f64) -> Vec<[[f64; 3]; 3]> {
+    match o.shape {
+        MovingShape::Box { .. } => box_triangles(&o.bounds_at(t)),
+        MovingShape::Sphere { radius } => sphere_triangles(o.position_at(t), radius),
+    }
+}
+
+/// The path of `o`'s centre: the polyline through its waypoints (a loop's
+/// or a reverse's repetitions run along the same one).
+pub fn moving_path_lines(o: &MovingObstacle) -> Vec<(Vec3, Vec3)> {
+    o.path
+        .windows(2)
+        .map(|w| (Vec3::from(w[0].position), Vec3::from(w[1].position)))
+        .collect()
+}
+
+/// Each moving obstacle where it is at plan time `t`, in
+/// [`Color::MOVING_OBSTACLE`] at the obstacles' opacity.
+fn draw_moving(moving: &[MovingObstacle], t: f64, style: &ViewStyle, canvas: &mut dyn Canvas) {
+    let mut color = Color::MOVING_OBSTACLE;
+    color.0[3] = style.obstacle_opacity.clamp(0.0, 1.0) as f32;
+    for o in moving {
+        canvas.triangles(&moving_triangles(o, t), color);
+    }
+}
+
 /// Ground grid (1 m spacing, at the bounds' floor), axes at the origin,
-/// obstacles, and the start and goal poses.
+/// obstacles (a moving one's path as a faint polyline), and the start and
+/// goal poses.
 fn draw_problem(p: &Problem, style: &ViewStyle, canvas: &mut dyn Canvas) {
     let b = &p.bounds;
     let z = b.min[2];
@@ -506,6 +596,11 @@ fn draw_problem(p: &Problem, style: &ViewStyle, canvas: &mut dyn Canvas) {
     obstacle.0[3] = style.obstacle_opacity.clamp(0.0, 1.0) as f32;
     for o in p.scene.obstacles() {
         draw_obstacle(o, obstacle, canvas);
+    }
+    for o in p.scene.moving() {
+        for (a, b) in moving_path_lines(o) {
+            canvas.line(a, b, Color::MOVING_PATH);
+        }
     }
     let shown = scaled_for_display(&p.quadrotor, style.quad_scale);
     let valid_or_red = |errors: Vec<String>, color| {
@@ -551,7 +646,8 @@ pub fn gaps(p: &Problem, plan: &Plan, segment_ends: &[State]) -> Vec<(Vec3, Vec3
     gaps
 }
 
-/// The plot view: the 12 state variables and the 4 actuators against time,
+/// The plot view: the 12 state variables, the 4 actuators and the
+/// clearance to the nearest obstacle ([`clearance_series`]) against time,
 /// with the playback cursor.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PlotView;
@@ -562,7 +658,7 @@ impl View for PlotView {
     }
 
     fn description(&self) -> &str {
-        "Plots of the plan being played: position, attitude, body velocity, body rates and the four actuators against time, with the playback cursor."
+        "Plots of the plan being played: position, attitude, body velocity, body rates, the four actuators and the clearance to the nearest obstacle (moving ones where they are at each time; up to 5 m) against time, with the playback cursor."
     }
 
     fn draw(&self, input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
@@ -590,9 +686,59 @@ impl View for PlotView {
                 canvas.series("actuators", &format!("d{}", k + 1), &points);
             }
             draw_limits(input, canvas);
+            draw_clearance(input, canvas);
         }
         canvas.layer(Layer::Moment);
         canvas.cursor(input.time_secs);
+    }
+}
+
+/// The plot view's panel of the clearance against time.
+pub const CLEARANCE_PANEL: &str = "clearance (m)";
+
+/// The clearance series' name in [`CLEARANCE_PANEL`].
+pub const CLEARANCE_SERIES: &str = "nearest obstacle";
+
+/// Clearances beyond this are plotted as this, m: the plot is about
+/// coming close, and a far cap would make each query look at every
+/// obstacle of a large map.
+pub const CLEARANCE_CAP: f64 = 5.0;
+
+/// The clearance of each sample, `(time, m)`: the signed distance from the
+/// collision body to the nearest obstacle, static or moving, each moving
+/// one where it is at the sample's time ([`Scene::clearance_at`](crate::Scene::clearance_at),
+/// negative where they overlap), at most [`CLEARANCE_CAP`]; a sample with
+/// a coordinate that is not finite is left out. Empty for a scene without
+/// obstacles.
+pub fn clearance_series(problem: &Problem, samples: &[PlanSample]) -> Vec<[f64; 2]> {
+    let scene = &problem.scene;
+    if scene.obstacles().is_empty() && scene.moving().is_empty() {
+        return Vec::new();
+    }
+    samples
+        .iter()
+        .filter(|s| s.time_secs.is_finite() && s.state.to_array().iter().all(|v| v.is_finite()))
+        .map(|s| {
+            let c = scene
+                .clearance_at(
+                    &problem.quadrotor,
+                    &s.state,
+                    0.0,
+                    CLEARANCE_CAP,
+                    s.time_secs,
+                )
+                .map_or(CLEARANCE_CAP, |c| c.distance.min(CLEARANCE_CAP));
+            [s.time_secs, c]
+        })
+        .collect()
+}
+
+/// The clearance against time in a panel of its own, when the scene has
+/// obstacles.
+fn draw_clearance(input: &ViewInput<'_>, canvas: &mut dyn Canvas) {
+    let points = clearance_series(input.problem, input.samples);
+    if !points.is_empty() {
+        canvas.series(CLEARANCE_PANEL, CLEARANCE_SERIES, &points);
     }
 }
 
@@ -861,6 +1007,194 @@ mod tests {
             opaque.meshes,
             vec![(0.0, Color::OBSTACLE)],
             "a box keeps its colour"
+        );
+    }
+
+    /// A sphere of radius 0.3 passing the hovering quadrotor 1 m to its
+    /// side at t = 2 s (x from -3 to 3 between t = 0 and 4), and samples
+    /// of that hover every 0.1 s for 4 s.
+    fn passing_sphere() -> (crate::Problem, Vec<PlanSample>) {
+        let text = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [0.0, 0.0, 1.0]\n\
+                    [[scene.moving]]\nsphere = 0.3\nrepeat = \"reverse\"\n\
+                    path = [ { t = 0.0, position = [-3.0, 1.0, 1.0] }, { t = 4.0, position = [3.0, 1.0, 1.0] } ]\n";
+        let problem = crate::Problem::from_toml_str(text, std::path::Path::new("m.toml")).unwrap();
+        let samples = (0..=40)
+            .map(|k| PlanSample {
+                time_secs: f64::from(k) * 0.1,
+                state: problem.start,
+                actuators: crate::Actuators([1.0; 4]),
+                segment: 0,
+            })
+            .collect();
+        (problem, samples)
+    }
+
+    fn input<'a>(problem: &'a crate::Problem, samples: &'a [PlanSample], t: f64) -> ViewInput<'a> {
+        ViewInput {
+            problem,
+            plan: None,
+            samples,
+            segment_ends: &[],
+            time_secs: t,
+            style: ViewStyle::default(),
+        }
+    }
+
+    #[test]
+    fn the_plot_clearance_dips_where_the_moving_obstacle_passes() {
+        let (problem, samples) = passing_sphere();
+        let mut canvas = Series::default();
+        PlotView.draw(&input(&problem, &samples, 0.0), &mut canvas);
+        let series: Vec<_> = canvas
+            .0
+            .iter()
+            .filter(|(panel, _, _)| panel == CLEARANCE_PANEL)
+            .collect();
+        assert_eq!(series.len(), 1, "one clearance series");
+        let (_, name, points) = series[0];
+        assert_eq!(name, CLEARANCE_SERIES);
+        assert_eq!(points.len(), samples.len());
+        let lowest = points.iter().min_by(|a, b| a[1].total_cmp(&b[1])).unwrap();
+        // Lowest while the ball passes the body's side (x within ±l of 0,
+        // t within 2 ± l/1.5 s), and at t = 2 s.
+        let l = problem.quadrotor.arm_length;
+        assert!(
+            (lowest[0] - 2.0).abs() <= l / 1.5 + 1e-9,
+            "lowest when it passes: {lowest:?}"
+        );
+        assert_eq!(points[20][1], lowest[1]);
+        // The body's side (y = l) to the sphere's surface (y = 1 - 0.3).
+        assert!((lowest[1] - (0.7 - l)).abs() < 1e-6, "{lowest:?}");
+        // At the start it is 3 m along x (2.85 from the body's face).
+        let far = (2.85f64.hypot(1.0 - l) - 0.3).min(CLEARANCE_CAP);
+        assert!(
+            (points[0][1] - far).abs() < 1e-6,
+            "{:?} vs {far}",
+            points[0]
+        );
+        assert!(
+            (points[40][1] - far).abs() < 1e-6,
+            "as far at the other end"
+        );
+        assert!(points[10][1] < points[0][1] && points[10][1] > lowest[1]);
+
+        // A static scene gets the series too; an empty one none.
+        let text = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n\
+                    [scene]\nboxes = [ { min = [0.0, 0.5, 0.0], max = [1.0, 1.0, 2.0] } ]\n";
+        let boxed = crate::Problem::from_toml_str(text, std::path::Path::new("b.toml")).unwrap();
+        let points = clearance_series(&boxed, &samples);
+        assert!(
+            points.iter().all(|p| (p[1] - (0.5 - l)).abs() < 1e-6),
+            "{points:?}"
+        );
+        let text = "[start]\nposition = [0.0, 0.0, 1.0]\n[goal]\nposition = [1.0, 0.0, 1.0]\n";
+        let empty = crate::Problem::from_toml_str(text, std::path::Path::new("e.toml")).unwrap();
+        let mut canvas = Series::default();
+        PlotView.draw(&input(&empty, &samples, 0.0), &mut canvas);
+        assert!(
+            canvas
+                .0
+                .iter()
+                .all(|(panel, _, _)| panel != CLEARANCE_PANEL)
+        );
+        let mut wild = samples.clone();
+        wild[3].state.pos_in_world.x = f64::NAN;
+        assert_eq!(clearance_series(&boxed, &wild).len(), samples.len() - 1);
+    }
+
+    /// A canvas that keeps, per layer, the triangles' and the lines'
+    /// colours and points.
+    #[derive(Default)]
+    struct Layers {
+        current: Option<Layer>,
+        triangles: Vec<(Layer, Color, Vec<[[f64; 3]; 3]>)>,
+        lines: Vec<(Layer, Color, Vec3, Vec3)>,
+    }
+
+    impl Canvas for Layers {
+        fn line(&mut self, a: Vec3, b: Vec3, color: Color) {
+            let layer = self.current.unwrap_or(Layer::Moment);
+            self.lines.push((layer, color, a, b));
+        }
+        fn triangles(&mut self, triangles: &[[[f64; 3]; 3]], color: Color) {
+            let layer = self.current.unwrap_or(Layer::Moment);
+            self.triangles.push((layer, color, triangles.to_vec()));
+        }
+        fn layer(&mut self, layer: Layer) -> bool {
+            self.current = Some(layer);
+            true
+        }
+    }
+
+    /// The centre of the vertices of the moving obstacles drawn, and in
+    /// which layers they were.
+    fn moving_drawn(input: &ViewInput<'_>) -> (Vec3, Vec<Layer>, Layers) {
+        let mut canvas = Layers::default();
+        Scene3dView.draw(input, &mut canvas);
+        let drawn: Vec<_> = canvas
+            .triangles
+            .iter()
+            .filter(|(_, c, _)| c.0[..3] == Color::MOVING_OBSTACLE.0[..3])
+            .collect();
+        let points: Vec<Vec3> = drawn
+            .iter()
+            .flat_map(|(_, _, t)| t.iter().flatten().map(|p| Vec3::from(*p)))
+            .collect();
+        let centre = points.iter().sum::<Vec3>() / points.len().max(1) as f64;
+        let layers = drawn.iter().map(|(l, _, _)| *l).collect();
+        (centre, layers, canvas)
+    }
+
+    #[test]
+    fn the_3d_view_draws_a_moving_obstacle_where_it_is_at_the_playback_time() {
+        let (problem, samples) = passing_sphere();
+        let o = &problem.scene.moving()[0];
+        for t in [0.0, 1.0, 2.5, 4.0] {
+            let (centre, layers, _) = moving_drawn(&input(&problem, &samples, t));
+            assert_eq!(
+                layers,
+                vec![Layer::Moment],
+                "drawn once, in the moment layer"
+            );
+            assert!(
+                (centre - o.position_at(t)).norm() < 1e-9,
+                "at {t} s: {centre:?} vs {:?}",
+                o.position_at(t)
+            );
+        }
+        // Without a plan's samples it stands where it is at 0.
+        let (centre, _, canvas) = moving_drawn(&input(&problem, &[], 3.0));
+        assert!((centre - o.position_at(0.0)).norm() < 1e-9, "{centre:?}");
+        // Its path, faint, with the problem.
+        let path: Vec<_> = canvas
+            .lines
+            .iter()
+            .filter(|(_, c, _, _)| *c == Color::MOVING_PATH)
+            .collect();
+        assert_eq!(path.len(), 1);
+        assert_eq!(path[0].0, Layer::Problem);
+        assert_eq!(
+            (path[0].2, path[0].3),
+            (Vec3::new(-3.0, 1.0, 1.0), Vec3::new(3.0, 1.0, 1.0))
+        );
+        // Every vertex of the sphere on it; a box's corners are its bounds.
+        for tri in moving_triangles(o, 1.0) {
+            for p in tri {
+                let r = (Vec3::from(p) - o.position_at(1.0)).norm();
+                assert!((r - 0.3).abs() < 1e-12, "{r}");
+            }
+        }
+        let mut boxed = o.clone();
+        boxed.shape = MovingShape::Box {
+            size: [0.4, 0.6, 2.0],
+        };
+        let b = boxed.bounds_at(1.0);
+        let tris = moving_triangles(&boxed, 1.0);
+        assert_eq!(tris.len(), 12);
+        assert!(
+            tris.iter()
+                .flatten()
+                .all(|p| (0..3).all(|k| p[k] == b.min[k] || p[k] == b.max[k]))
         );
     }
 
