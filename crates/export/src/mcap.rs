@@ -12,13 +12,21 @@
 //! * `/state` (`quadplan.State`): the 12 states and 4 actuators per sample,
 //!   for plots;
 //! * `/steps` (`quadplan.Step`, with `--log`): one message per line of a
-//!   `plan --log` step log, at the step's elapsed time.
+//!   `plan --log` step log, at the step's elapsed time;
+//! * `/moving` (`foxglove.SceneUpdate`, only for a scene with
+//!   `[[scene.moving]]`): at every time of `/pose`, one entity per moving
+//!   obstacle (its id the obstacle's name, a cube or a sphere where
+//!   [`MovingObstacle::position_at`] puts it then); its path is a line
+//!   strip of entity `moving_paths` in `/scene`.
+//!
+//! A scene without moving obstacles writes neither `/moving` nor
+//! `moving_paths`.
 
 use super::flight::{self, Tail};
 use crate::error::Result;
 use nalgebra::{Rotation3, UnitQuaternion};
 use quadplan_core::math::world_from_body;
-use quadplan_core::{ObstacleShape, Plan, Problem, Simulator};
+use quadplan_core::{MovingObstacle, MovingShape, ObstacleShape, Plan, Problem, Simulator};
 use serde_json::{Value, json};
 
 /// Samples per second of the pose, transform and state channels.
@@ -139,7 +147,10 @@ fn scene_update_schema() -> Value {
         "deletions": list(json!({})), "entities": list(entity)}})
 }
 
-fn channels(with_steps: bool) -> Vec<Channel> {
+/// The channels in order: `/scene`, `/pose`, `/tf`, `/state`, then
+/// `/steps` with a step log and `/moving` with moving obstacles (a
+/// message's `channel` indexes this list).
+fn channels(with_steps: bool, with_moving: bool) -> Vec<Channel> {
     let mut c = vec![
         Channel {
             topic: "/scene",
@@ -172,6 +183,13 @@ fn channels(with_steps: bool) -> Vec<Channel> {
             schema: "quadplan.Step",
             definition: json!({"title": "quadplan.Step", "type": "object",
                 "description": "one planner step, as a line of `plan --log`"}),
+        });
+    }
+    if with_moving {
+        c.push(Channel {
+            topic: "/moving",
+            schema: "foxglove.SceneUpdate",
+            definition: scene_update_schema(),
         });
     }
     c
@@ -295,6 +313,71 @@ fn scene_update(problem: &Problem, path: &[[f64; 3]]) -> Value {
     ]})
 }
 
+/// The moving obstacles' colour: purple, as the app draws them.
+fn moving_color() -> Value {
+    json!({"r": 0.55, "g": 0.25, "b": 0.75, "a": 0.9})
+}
+
+/// A `/scene` entity of the moving obstacles' paths, one line strip
+/// through each one's waypoints; `None` without moving obstacles.
+fn moving_paths(moving: &[MovingObstacle]) -> Option<Value> {
+    if moving.is_empty() {
+        return None;
+    }
+    let lines: Vec<Value> = moving
+        .iter()
+        .map(|o| {
+            let points: Vec<Value> = o
+                .path
+                .iter()
+                .map(|w| v3(w.position[0], w.position[1], w.position[2]))
+                .collect();
+            json!({"type": 0, "pose": identity_pose(), "thickness": 0.01, "scale_invariant": false,
+                "points": points, "color": {"r": 0.8, "g": 0.7, "b": 0.88, "a": 0.6},
+                "colors": [], "indices": []})
+        })
+        .collect();
+    Some(
+        json!({"timestamp": stamp(0.0), "frame_id": "world", "id": "moving_paths",
+        "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": false, "metadata": [],
+        "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "lines": lines,
+        "triangles": [], "texts": [], "models": []}),
+    )
+}
+
+/// A `/moving` message: each moving obstacle where it is at plan time
+/// `t`, one entity each (id its name), a cube or a sphere (Foxglove's
+/// `SpherePrimitive`: a pose and a size, the diameter on every axis).
+pub fn moving_update(moving: &[MovingObstacle], t: f64) -> Value {
+    let entities: Vec<Value> = moving
+        .iter()
+        .map(|o| {
+            let c = o.position_at(t);
+            let pose = json!({"position": v3(c.x, c.y, c.z),
+                "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}});
+            let (cubes, spheres) = match o.shape {
+                MovingShape::Box { size } => (
+                    vec![json!({"pose": pose, "size": v3(size[0], size[1], size[2]), "color": moving_color()})],
+                    vec![],
+                ),
+                MovingShape::Sphere { radius } => {
+                    let d = 2.0 * radius;
+                    (
+                        vec![],
+                        vec![json!({"pose": pose, "size": v3(d, d, d), "color": moving_color()})],
+                    )
+                }
+            };
+            json!({"timestamp": stamp(t), "frame_id": "world", "id": o.name,
+                "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": false,
+                "metadata": [{"key": "repeat", "value": o.repeat.name()}],
+                "arrows": [], "cubes": cubes, "spheres": spheres, "cylinders": [], "lines": [],
+                "triangles": [], "texts": [], "models": []})
+        })
+        .collect();
+    json!({"deletions": [], "entities": entities})
+}
+
 /// A message to write: channel index, time, JSON.
 struct Message {
     channel: usize,
@@ -318,11 +401,18 @@ pub fn export(
             [p.x, p.y, p.z]
         })
         .collect();
+    let moving = problem.scene.moving();
+    let mut scene = scene_update(problem, &path);
+    if let (Some(paths), Some(entities)) = (moving_paths(moving), scene["entities"].as_array_mut())
+    {
+        entities.push(paths);
+    }
     let mut messages = vec![Message {
         channel: 0,
         time_secs: 0.0,
-        data: scene_update(problem, &path),
+        data: scene,
     }];
+    let moving_channel = if steps.is_empty() { 4 } else { 5 };
     let mut segment = 0;
     let mut seg_end = plan.segments.first().map_or(0.0, |s| s.duration);
     for s in &samples {
@@ -362,6 +452,13 @@ pub fn export(
             time_secs: s.time_secs,
             data: Value::Object(state),
         });
+        if !moving.is_empty() {
+            messages.push(Message {
+                channel: moving_channel,
+                time_secs: s.time_secs,
+                data: moving_update(moving, s.time_secs),
+            });
+        }
     }
     for (t, step) in steps {
         messages.push(Message {
@@ -372,7 +469,8 @@ pub fn export(
     }
     messages.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
     let n = messages.len();
-    Ok((write(&channels(!steps.is_empty()), &messages), n))
+    let channels = channels(!steps.is_empty(), !moving.is_empty());
+    Ok((write(&channels, &messages), n))
 }
 
 fn ns(t: f64) -> u64 {

@@ -40,6 +40,10 @@
 //!   velocity and angular velocity; the model's world acceleration and
 //!   angular acceleration.
 //! * `/quadplan/obstacles` ([`markers`]), once at `start`.
+//! * `/quadplan/moving_obstacles` (`visualization_msgs/msg/MarkerArray`,
+//!   only for a scene with `[[scene.moving]]`), at every `/tf` time: each
+//!   moving obstacle where it is then ([`markers::moving`]; during the
+//!   lead-in where it is at the plan's time 0).
 //!
 //! The path, the trajectory and the obstacles are latched: their QoS is
 //! transient-local with depth 1, so `ros2 bag play` offers them so and a
@@ -84,8 +88,9 @@ struct Topic {
     depth: u32,
 }
 
-/// The channels in their order (a message's `channel` indexes it).
-fn topics() -> Vec<Topic> {
+/// The channels in their order (a message's `channel` indexes it); the
+/// moving obstacles' last, only `with_moving`.
+fn topics(with_moving: bool) -> Vec<Topic> {
     let px4 = |base: &str, ty: &'static str| Topic {
         name: definitions::px4_topic(base, ty),
         ty,
@@ -98,7 +103,7 @@ fn topics() -> Vec<Topic> {
         latched,
         depth,
     };
-    vec![
+    let mut topics = vec![
         px4(
             "/fmu/in/offboard_control_mode",
             "px4_msgs/msg/OffboardControlMode",
@@ -121,8 +126,20 @@ fn topics() -> Vec<Topic> {
             true,
             1,
         ),
-    ]
+    ];
+    if with_moving {
+        topics.push(ros(
+            MOVING_TOPIC,
+            "visualization_msgs/msg/MarkerArray",
+            false,
+            100,
+        ));
+    }
+    topics
 }
+
+/// The moving obstacles' topic.
+pub const MOVING_TOPIC: &str = "/quadplan/moving_obstacles";
 
 /// Channel indexes, as [`topics`] orders them.
 mod channel {
@@ -132,6 +149,7 @@ mod channel {
     pub const PATH: usize = 3;
     pub const TRAJECTORY: usize = 4;
     pub const OBSTACLES: usize = 5;
+    pub const MOVING: usize = 6;
 }
 
 /// `offered_qos_profiles` as rosbag2 writes it (one offer): reliable,
@@ -304,6 +322,37 @@ fn tf_messages(grid: &[FlightSample], start: u64, out: &mut Vec<Out>) -> Result<
     Ok(lead as usize + grid.len())
 }
 
+/// `/quadplan/moving_obstacles` at `/tf`'s times: during the lead-in
+/// where the obstacles are at plan time 0, then at each time of the grid.
+fn moving_messages(
+    problem: &Problem,
+    grid: &[FlightSample],
+    start: u64,
+    out: &mut Vec<Out>,
+) -> Result<usize> {
+    let moving = problem.scene.moving();
+    if moving.is_empty() {
+        return Ok(0);
+    }
+    let step = ns(1.0 / TF_RATE_HZ);
+    let lead = (LEAD_IN_SECS * TF_RATE_HZ).round() as u64;
+    let flight_start = start + ns(LEAD_IN_SECS);
+    let times = (0..lead).map(|k| (start + k * step, 0.0)).chain(
+        grid.iter()
+            .map(|s| (flight_start + ns(s.time_secs), s.time_secs)),
+    );
+    let mut n = 0;
+    for (at, t) in times {
+        out.push(Out {
+            ns: at,
+            channel: channel::MOVING,
+            data: cdr(&markers::moving(moving, t, &header(at)))?,
+        });
+        n += 1;
+    }
+    Ok(n)
+}
+
 /// The world-frame twist and acceleration of `s`: linear, then angular.
 fn motion(problem: &Problem, s: &FlightSample) -> (Twist, Twist) {
     let r = world_from_body(&s.state.rotation);
@@ -461,11 +510,12 @@ pub fn export(
     plan_messages(problem, &samples, start, &mut out)?;
     let n_setpoints = px4_messages(problem, &setpoints, start, &mut out)?;
     let n_tf = tf_messages(&tf_grid, start, &mut out)?;
+    let n_moving = moving_messages(problem, &tf_grid, start, &mut out)?;
     // Stable: at one time the order above (the heartbeat before its setpoint).
     out.sort_by_key(|m| m.ns);
-    let topics = topics();
+    let topics = topics(n_moving > 0);
     let bytes = write(&topics, &out)?;
-    let report = vec![
+    let mut report = vec![
         format!(
             "ros2: rosbag2 (MCAP, CDR) of {} messages on {} topics from {start_time_secs} s (ROS 2 {} and px4_msgs {} definitions)",
             out.len(),
@@ -492,5 +542,11 @@ pub fn export(
             }
         ),
     ];
+    if n_moving > 0 {
+        report.push(format!(
+            "{MOVING_TOPIC}: {n_moving} MarkerArrays at {TF_RATE_HZ} Hz, {} moving obstacles each",
+            problem.scene.moving().len()
+        ));
+    }
     Ok((bytes, report))
 }

@@ -4,13 +4,16 @@
 //! point as wide as its ball) and, for an OctoMap's leaves, a `CUBE_LIST`
 //! per leaf size posed by the map's transform. A cloud or a leaf list of
 //! more than [`MAX_MARKER_POINTS`] keeps every k-th, the fewest k that fit.
+//! Each moving obstacle's path is a `LINE_STRIP` there (namespace
+//! `moving_paths`); the obstacles themselves, where they are at a time, are
+//! [`moving`]'s `/quadplan/moving_obstacles` arrays.
 
 use super::messages::{
     ColorRgba, Header, Marker, MarkerArray, Point, Pose, Quaternion, Vector3, marker,
 };
 use super::quaternion;
 use quadplan_core::math::Vec3;
-use quadplan_core::{Bounds, ObstacleShape, Problem};
+use quadplan_core::{Bounds, MovingObstacle, MovingShape, ObstacleShape, Problem};
 
 /// Most points one `POINTS` or `CUBE_LIST` marker carries.
 pub const MAX_MARKER_POINTS: usize = 100_000;
@@ -162,10 +165,84 @@ pub fn obstacles(problem: &Problem, header: &Header) -> Obstacles {
     if boxes > 0 {
         report.insert(0, format!("{boxes} CUBEs"));
     }
+    let moving = problem.scene.moving();
+    if !moving.is_empty() {
+        markers.extend(moving_paths(moving, header));
+        report.push(format!(
+            "{} LINE_STRIPs (namespace moving_paths) of the moving obstacles' paths",
+            moving.len()
+        ));
+    }
     Obstacles {
         array: MarkerArray { markers },
         report,
     }
+}
+
+/// The moving obstacles' colour: purple, as the app draws them.
+const PURPLE: ColorRgba = ColorRgba {
+    r: 0.55,
+    g: 0.25,
+    b: 0.75,
+    a: 0.9,
+};
+
+/// A `LINE_STRIP` per moving obstacle through its waypoints, 1 cm wide,
+/// pale (namespace `moving_paths`, id its index).
+fn moving_paths(moving: &[MovingObstacle], header: &Header) -> Vec<Marker> {
+    moving
+        .iter()
+        .enumerate()
+        .map(|(i, o)| Marker {
+            header: header.clone(),
+            ns: "moving_paths".into(),
+            id: i as i32,
+            kind: marker::LINE_STRIP,
+            action: marker::ADD,
+            pose: Pose::default(),
+            scale: point([0.01, 0.0, 0.0]),
+            color: ColorRgba {
+                r: 0.8,
+                g: 0.7,
+                b: 0.88,
+                a: 0.6,
+            },
+            points: o.path.iter().map(|w| point(w.position)).collect(),
+            ..Default::default()
+        })
+        .collect()
+}
+
+/// The moving obstacles where they are at plan time `t`, stamped
+/// `header`: a `CUBE` or a `SPHERE` each (namespace `moving`, id its
+/// index, so each array replaces the one before in RViz).
+pub fn moving(moving: &[MovingObstacle], t: f64, header: &Header) -> MarkerArray {
+    let markers = moving
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let (kind, scale) = match o.shape {
+                MovingShape::Box { size } => (marker::CUBE, point(size)),
+                MovingShape::Sphere { radius } => (marker::SPHERE, point([2.0 * radius; 3])),
+            };
+            let c = o.position_at(t);
+            Marker {
+                header: header.clone(),
+                ns: "moving".into(),
+                id: i as i32,
+                kind,
+                action: marker::ADD,
+                pose: Pose {
+                    position: point([c.x, c.y, c.z]),
+                    orientation: Quaternion::default(),
+                },
+                scale,
+                color: PURPLE,
+                ..Default::default()
+            }
+        })
+        .collect();
+    MarkerArray { markers }
 }
 
 #[cfg(test)]

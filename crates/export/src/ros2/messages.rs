@@ -244,6 +244,10 @@ pub struct Marker {
 pub mod marker {
     /// One box.
     pub const CUBE: i32 = 1;
+    /// One sphere (an ellipsoid of diameters `scale`).
+    pub const SPHERE: i32 = 2;
+    /// A polyline through `points`, `scale.x` wide.
+    pub const LINE_STRIP: i32 = 4;
     /// Boxes of one size at `points`.
     pub const CUBE_LIST: i32 = 6;
     /// Points of `scale.x` by `scale.y`.
