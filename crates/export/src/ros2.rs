@@ -544,7 +544,7 @@ pub fn export(
     ];
     if n_moving > 0 {
         report.push(format!(
-            "{MOVING_TOPIC}: {n_moving} MarkerArrays at {TF_RATE_HZ} Hz, {} moving obstacles each",
+            "{MOVING_TOPIC}: {n_moving} MarkerArrays at {TF_RATE_HZ} Hz, a CUBE or SPHERE for each of the {} moving obstacle(s)",
             problem.scene.moving().len()
         ));
     }

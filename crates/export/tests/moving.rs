@@ -125,6 +125,26 @@ fn mcap_moving_poses_are_where_the_obstacles_are_at_their_times() {
         .collect();
     let waypoints: Vec<[f64; 3]> = door.path.iter().map(|w| w.position).collect();
     assert_eq!(first, waypoints);
+
+    // With a step log the /steps channel comes before /moving.
+    let options = Options {
+        steps: vec![(0.25, serde_json::json!({"kind": "progress"}))],
+        ..Options::default()
+    };
+    let sim = Rk45Simulator::default();
+    let data = export(Format::Mcap, &problem, &sim, &plan, &options)
+        .unwrap()
+        .bytes;
+    let mut count = std::collections::BTreeMap::<String, usize>::new();
+    for m in mcap::MessageStream::new(&data).unwrap() {
+        let m = m.unwrap();
+        let json: Value = serde_json::from_slice(&m.data).unwrap();
+        if m.channel.topic == "/moving" {
+            assert!(json["entities"].as_array().is_some_and(|e| e.len() == 2));
+        }
+        *count.entry(m.channel.topic.clone()).or_default() += 1;
+    }
+    assert_eq!((count["/steps"], count["/moving"]), (1, poses));
 }
 
 /// A little-endian CDR reader over a message's bytes (after the 4-byte

@@ -169,7 +169,7 @@ pub fn obstacles(problem: &Problem, header: &Header) -> Obstacles {
     if !moving.is_empty() {
         markers.extend(moving_paths(moving, header));
         report.push(format!(
-            "{} LINE_STRIPs (namespace moving_paths) of the moving obstacles' paths",
+            "the paths of {} moving obstacle(s) as LINE_STRIP markers (namespace moving_paths)",
             moving.len()
         ));
     }
