@@ -1102,12 +1102,15 @@ mod tests {
         assert_eq!(clearance_series(&boxed, &wild).len(), samples.len() - 1);
     }
 
+    /// Triangles in world coordinates.
+    type Triangles = Vec<[[f64; 3]; 3]>;
+
     /// A canvas that keeps, per layer, the triangles' and the lines'
     /// colours and points.
     #[derive(Default)]
     struct Layers {
         current: Option<Layer>,
-        triangles: Vec<(Layer, Color, Vec<[[f64; 3]; 3]>)>,
+        triangles: Vec<(Layer, Color, Triangles)>,
         lines: Vec<(Layer, Color, Vec3, Vec3)>,
     }
 
