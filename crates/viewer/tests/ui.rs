@@ -1305,3 +1305,148 @@ fn the_editor_draws_a_start_inside_a_box_red() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+// ---- issue 30: obstacles that move on known paths ----
+
+use quadplan_core::view::{CLEARANCE_PANEL, Layer};
+use quadplan_core::{Actuators, Color, Plan, Segment};
+use quadplan_viewer::canvas3d::{layer_index, rgba8};
+
+/// The sliding door (`tests/data/door.toml`: a panel closing the wall's
+/// door until t = 2 s, open by t = 3 s) opened in the app, with a plan that
+/// hovers at the start for 4 s opened beside it (from a file, as a user
+/// opens one); the folder holding the plan.
+fn door_with_a_plan(
+    mut h: Harness<'static, QuadplanApp>,
+) -> (Harness<'static, QuadplanApp>, std::path::PathBuf) {
+    let door = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/door.toml");
+    h.state_mut().load_problem_file(&door);
+    h.run_steps(3);
+    assert_eq!(
+        h.state().problem().scene.moving().len(),
+        1,
+        "the door opened"
+    );
+    let problem = h.state().problem().clone();
+    let plan = Plan {
+        segments: vec![Segment {
+            start: problem.start,
+            actuators: Actuators::uniform(problem.quadrotor.hover_actuator()),
+            duration: 4.0,
+        }],
+        ..Plan::default()
+    };
+    let dir = std::env::temp_dir().join(format!("quadplan-ui-door-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("hover.json");
+    std::fs::write(&file, plan.to_json()).unwrap();
+    (h, dir)
+}
+
+/// The centre of the moving obstacles' vertices the last frame drew (in
+/// the moment layer, in their purple), or `None` when none was drawn.
+fn drawn_moving_centre(app: &QuadplanApp) -> Option<Vec3> {
+    let purple = rgba8(Color::MOVING_OBSTACLE);
+    let moment = &app.drawn_layers().layers[layer_index(Layer::Moment)];
+    let points: Vec<Vec3> = moment
+        .triangles
+        .iter()
+        .filter(|v| v.color[..3] == purple[..3])
+        .map(|v| Vec3::new(v.pos[0].into(), v.pos[1].into(), v.pos[2].into()))
+        .collect();
+    (!points.is_empty()).then(|| points.iter().sum::<Vec3>() / points.len() as f64)
+}
+
+/// Drags the timeline's slider to `t` (an accessibility set-value, as a
+/// screen reader or a drag would) and steps two frames.
+fn scrub_to(h: &mut Harness<'_, QuadplanApp>, t: f64) {
+    h.get_by_role_and_label(Role::Slider, "time")
+        .set_value_accesskit(t);
+    h.run_steps(2);
+}
+
+/// The door is drawn at t = 0 until a plan is shown, then where it is at
+/// the timeline's time: scrubbing moves it with the quadrotor's clock, and
+/// Play animates it. The plot view has the clearance plot.
+#[test]
+fn a_moving_obstacle_is_drawn_where_the_timeline_says() {
+    let (mut h, dir) = door_with_a_plan(harness());
+    let door = h.state().problem().scene.moving()[0].clone();
+    let at = |h: &Harness<'_, QuadplanApp>| drawn_moving_centre(h.state()).expect("the door drawn");
+    let close = |a: Vec3, b: Vec3| (a - b).norm() < 1e-5;
+    assert!(close(at(&h), door.position_at(0.0)), "before a plan: at 0");
+    h.state_mut().open_plan_file(&dir.join("hover.json"));
+    h.run_steps(3);
+    assert!(h.state().shown().is_some(), "{:?}", h.state().message());
+    for t in [2.5, 4.0, 1.0, 3.0] {
+        scrub_to(&mut h, t);
+        let now = h.state().playback().time_secs;
+        assert!((now - t).abs() < 1e-9, "the clock at {now}, asked {t}");
+        assert!(
+            close(at(&h), door.position_at(t)),
+            "at {t} s: drawn {:?}, there {:?}",
+            at(&h),
+            door.position_at(t)
+        );
+    }
+    assert!((at(&h).y - 1.3).abs() < 1e-5, "open at 3 s");
+    scrub_to(&mut h, 0.0);
+    assert!(close(at(&h), door.position_at(0.0)), "closed again at 0");
+    h.get_by_label("Play plan").click();
+    h.run_steps(75);
+    let now = h.state().playback().time_secs;
+    assert!(now > 2.0, "playing: {now}");
+    assert!(
+        close(at(&h), door.position_at(now)),
+        "at {now} s while playing"
+    );
+    assert!(at(&h).y > 0.0, "it slid while the plan played");
+
+    assert!(h.state_mut().select_view("plot"));
+    h.run_steps(3);
+    let panels: Vec<String> = h
+        .state()
+        .drawn_plots()
+        .iter()
+        .map(|d| d.panel.clone())
+        .collect();
+    assert!(panels.iter().any(|p| p == CLEARANCE_PANEL), "{panels:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Pixels of the moving obstacles' purple, shaded (and not their paths'
+/// pale purple, the trajectory's magenta or the goal's blue).
+fn is_purple(r: i32, g: i32, b: i32) -> bool {
+    g < 110 && b > g + 40 && r > g + 20 && b > r + 10
+}
+
+/// On a renderer: the door's purple pixels move when the timeline is
+/// scrubbed from 1 s (closed) to 4 s (open). Writes the two frames, and
+/// the plot view after, to `CARGO_TARGET_TMPDIR/door-{closed,open,plot}.png`.
+#[test]
+fn a_moving_obstacle_is_seen_to_slide_when_the_timeline_is_scrubbed() {
+    let Some(h) = gpu_harness() else { return };
+    let (mut h, dir) = door_with_a_plan(h);
+    h.state_mut().open_plan_file(&dir.join("hover.json"));
+    h.run_steps(3);
+    let mut seen = Vec::new();
+    for (t, name) in [(1.0, "door-closed"), (4.0, "door-open")] {
+        scrub_to(&mut h, t);
+        let image = h.render().expect("render");
+        let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}.png"));
+        image.save(&path).unwrap();
+        let (w, ht) = image.dimensions();
+        let frame = Frame(w, ht, image.into_raw());
+        let n = count_pixels(&frame, view_rect(), is_purple);
+        assert!(n > 200, "{name}: the door drawn purple ({n} pixels)");
+        seen.push(centroid(&frame, view_rect(), is_purple).unwrap());
+    }
+    let moved = (seen[1] - seen[0]).length();
+    assert!(moved > 20.0, "the door slid on screen: {seen:?}");
+    // The plot view, its clearance plot among the state plots.
+    assert!(h.state_mut().select_view("plot"));
+    h.run_steps(3);
+    let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("door-plot.png");
+    h.render().expect("render").save(&path).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -288,7 +288,8 @@ fn save_name(doc: &ProblemDoc) -> String {
     }
 }
 
-/// What a scene holds, e.g. "2 obstacles: 1 box, 6,512 cloud points".
+/// What a scene holds, e.g. "2 obstacles: 1 box, 6,512 cloud points", and
+/// its moving obstacles ("; 1 moving on a known path").
 pub fn scene_summary(scene: &quadplan_core::scene::Scene) -> String {
     use quadplan_core::ObstacleShape;
     let mut counts = [0usize; 4];
@@ -314,10 +315,15 @@ pub fn scene_summary(scene: &quadplan_core::scene::Scene) -> String {
         .collect();
     let n = scene.obstacles().len();
     let obstacles = if n == 1 { "obstacle" } else { "obstacles" };
-    if parts.is_empty() {
+    let fixed = if parts.is_empty() {
         format!("{n} {obstacles}")
     } else {
         format!("{n} {obstacles}: {}", parts.join(", "))
+    };
+    match scene.moving().len() {
+        0 => fixed,
+        1 => format!("{fixed}; 1 moving on a known path"),
+        m => format!("{fixed}; {m} moving on known paths"),
     }
 }
 
@@ -382,6 +388,14 @@ mod tests {
         assert_eq!(
             scene_summary(&quadplan_core::scene::Scene::default()),
             "0 obstacles"
+        );
+        let door = quadplan_core::load_problem(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/door.toml"),
+        )
+        .unwrap();
+        assert_eq!(
+            scene_summary(&door.scene),
+            "2 obstacles: 2 boxes; 1 moving on a known path"
         );
         // A cloud from a ROS 2 bag: its line names the topic and the frame.
         let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/maps");

@@ -147,6 +147,13 @@ impl QuadplanApp {
         self.view.plot.tab
     }
 
+    /// What the view drew in the last frame, by layer: the 3D geometry
+    /// (the moving obstacles where they were then among the moment
+    /// layer's triangles) and the plots' series.
+    pub fn drawn_layers(&self) -> &crate::canvas3d::LayerCache {
+        &self.view.cache
+    }
+
     /// Where the last frame drew each state plot (its data area, legend
     /// entries and y ticks; a hidden plot has no area).
     pub fn drawn_plots(&self) -> &[crate::series_plots::DrawnPlot] {

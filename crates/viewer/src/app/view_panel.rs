@@ -186,6 +186,12 @@ impl ViewPanel {
             )
         }];
         notes.push("rotors white at hover, blue below, red above".into());
+        if !shared.doc.problem.scene.moving().is_empty() {
+            notes.push(
+                "moving obstacles (purple) where they are at the timeline's time, their paths faint"
+                    .into(),
+            );
+        }
         if self.style.collision_body {
             notes.push("collision body (yellow) at true size".into());
         }
