@@ -759,12 +759,16 @@ impl Problem {
     /// Every reason this problem cannot be planned: bad quadrotor
     /// properties, non-finite start or goal, start or goal outside the
     /// bounds or penetrating an obstacle (resting on a surface or standing
-    /// close to one is fine; see [`crate::validity`]).
+    /// close to one is fine; see [`crate::validity`]), a moving obstacle's
+    /// bad value or one in the start's way at t = 0.
     pub fn validate(&self) -> Vec<String> {
         let mut errors = self.quadrotor.validate().err().unwrap_or_default();
         errors.extend(self.quadrotor.planning_errors());
         errors.extend(bounds_error(&self.bounds));
         errors.extend(self.limits.validate());
+        for o in self.scene.moving() {
+            errors.extend(o.errors().into_iter().map(|e| format!("{}.{e}", o.name)));
+        }
         for (which, s) in [("start", &self.start), ("goal", &self.goal)] {
             errors.extend(self.check_state(which, s));
         }

@@ -229,12 +229,12 @@ impl MovingObstacle {
 
     /// The time of its first waypoint, s.
     fn t0(&self) -> f64 {
-        self.path[0].t
+        self.path.first().map_or(0.0, |w| w.t)
     }
 
     /// Length of its path in time, `T = t_n − t_0`, s.
     fn span(&self) -> f64 {
-        self.path[self.path.len() - 1].t - self.t0()
+        self.path.last().map_or(0.0, |w| w.t) - self.t0()
     }
 
     /// How long one repetition takes: `T` for `loop`, `2T` for `reverse`,
@@ -271,6 +271,10 @@ impl MovingObstacle {
     /// The centre at path time `s` in `[t_0, t_n]`.
     fn at_path_time(&self, s: f64) -> Vec3 {
         let i = self.path.partition_point(|w| w.t <= s);
+        if self.path.is_empty() {
+            // Only an obstacle built in code past `new` has no waypoint.
+            return Vec3::zeros();
+        }
         if i == 0 {
             return self.path[0].position.into();
         }
@@ -409,9 +413,10 @@ impl MovingObstacle {
     /// its half extents.
     pub fn swept_bounds(&self) -> Bounds {
         let h = self.half_extents();
+        let first = self.path.first().map_or([0.0; 3], |w| w.position);
         let mut b = Bounds {
-            min: self.path[0].position,
-            max: self.path[0].position,
+            min: first,
+            max: first,
         };
         for w in &self.path {
             b = b.union(&Bounds::point(&w.position.into()));
@@ -613,6 +618,21 @@ mod tests {
         assert!(o.errors()[0].starts_with("path has no waypoint"));
         o.shape = MovingShape::Sphere { radius: -1.0 };
         assert!(o.errors()[0].starts_with("sphere -1"));
+    }
+
+    #[test]
+    fn one_built_in_code_without_a_waypoint_answers_without_panicking() {
+        let o = MovingObstacle {
+            name: "bare".into(),
+            shape: MovingShape::Sphere { radius: 0.2 },
+            path: Vec::new(),
+            repeat: Repeat::Reverse,
+        };
+        assert_eq!(o.position_at(3.0), Vec3::zeros());
+        assert_eq!(o.max_speed_over(0.0, 10.0), 0.0);
+        assert_eq!(o.pieces(0.0, 1.0).len(), 1);
+        assert_eq!(o.swept_bounds().max, [0.2; 3]);
+        assert!(o.errors()[0].starts_with("path has no waypoint"));
     }
 
     #[test]
