@@ -739,7 +739,7 @@ impl Scene {
     }
 
     /// This scene with these obstacles moving through it (see
-    /// [`moving`](crate::scene::moving)).
+    /// [`moving`]).
     pub fn with_moving(mut self, moving: Vec<MovingObstacle>) -> Self {
         self.moving = moving;
         self

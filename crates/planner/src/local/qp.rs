@@ -128,7 +128,7 @@ pub(super) struct Qp<'a> {
     /// Per sample, its clearance row, then one row per limited quantity:
     /// (segment, the row's gradient in the segment's variables, its value:
     /// clearance less required, or the quantity's margin below its limit).
-    clear_rows: Vec<(usize, [f64; NV], f64)>,
+    clear_rows: Vec<SampleRow>,
     /// Per row of `clear_rows`: its gradient in the duration of each
     /// segment before its own (how fast its clearance changes with plan
     /// time, the moving obstacles' doing; 0 for limit rows and without
@@ -139,6 +139,10 @@ pub(super) struct Qp<'a> {
     /// The penalty `ρ` of every slack.
     rho: f64,
 }
+
+/// A sample row: its segment, its gradient in the segment's variables, its
+/// value.
+type SampleRow = (usize, [f64; NV], f64);
 
 /// The QP at the iterate `segs` (simulated as `evals`, with gaps `gaps`,
 /// sensitivities `sens` and their end Jacobians `jac`, from
@@ -241,7 +245,7 @@ fn sample_rows(
     sens: &[SegmentSensitivities],
     layout: QpLayout,
     cap: f64,
-) -> (Vec<(usize, [f64; NV], f64)>, Vec<f64>) {
+) -> (Vec<SampleRow>, Vec<f64>) {
     let mut rows = Vec::with_capacity(layout.clearance_rows());
     let mut rates = Vec::with_capacity(layout.clearance_rows());
     for i in 0..layout.segments {
