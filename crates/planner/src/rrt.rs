@@ -23,6 +23,18 @@
 //! when a sample along a new segment lies in the goal region (the segment is
 //! cut there).
 //!
+//! **Moving obstacles.** The tree plans in space and time: a node's plan
+//! time is the sum of the durations from the root ([`Node`](crate::tree)'s
+//! `cost`), every sample of a new segment is checked at its plan time with
+//! the moving obstacles where they are then, and a sample in the goal
+//! region ends the run only when the hover at the goal stays clear from
+//! then on (`goal_hover_conflict`). Waiting is a move: a random control is
+//! the hover actuators with probability [`SamplingSettings::wait_bias`];
+//! the nearest-node search weighs plan time by
+//! [`SamplingSettings::time_weight`] against a target at a random time up
+//! to the tree's horizon. Without moving obstacles the run is the untimed
+//! one, number for number (module `tree::space`).
+//!
 //! **Nearest nodes.** A k-d tree over the scaled states, rebuilt as the
 //! tree grows ([`kdtree`](crate::kdtree)), searched with at most
 //! [`SamplingSettings::nearest_checks`] distance evaluations. Measured on

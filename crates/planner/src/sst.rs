@@ -17,6 +17,13 @@
 //! * **Branch and bound.** Once a plan is found, nodes costing at least as
 //!   much as it are not added.
 //!
+//! * **Moving obstacles.** As in [`rrt`](crate::rrt): samples checked at
+//!   their plan time, the goal only where its hover stays clear, waits as
+//!   random controls; the points of the selection and of the witnesses
+//!   carry the plan time (weight `time_weight`), so a node reached later at
+//!   the same state, which a closing door may need, has a witness of its
+//!   own instead of being dominated by the earlier one (cost is time).
+//!
 //! The run keeps improving the plan's duration until the time limit (or
 //! `max_iterations`); each better plan is reported by a `Progress` event
 //! carrying it. Plans join exactly by construction, as in `rrt`.
@@ -34,7 +41,7 @@
 use crate::kdtree::{KdTree, Layout};
 use crate::rng::Rng;
 use crate::tree::SamplingSettings;
-use crate::tree::{Node, Space, path_to, start_in_goal_region, tree_lines};
+use crate::tree::{Node, Point, Space, path_to, start_in_goal_region, tree_lines};
 use quadplan_core::outcome::{Ending, Started, finished_plan};
 use quadplan_core::{
     Capabilities, EventSink, Plan, PlanStatus, PlannerError, Problem, Segment, Simulator,
@@ -76,20 +83,20 @@ pub struct Sst;
 /// The tree, its active set and the witnesses.
 struct Forest {
     nodes: Vec<Node>,
-    points: KdTree<12>,
+    points: KdTree<13>,
     /// Active: may be selected for extension.
     active: Vec<bool>,
     /// Still in the tree (inactive leaves are removed).
     alive: Vec<bool>,
     children: Vec<u32>,
-    witnesses: KdTree<12>,
+    witnesses: KdTree<13>,
     representative: Vec<Option<usize>>,
 }
 
 impl Forest {
     /// The root alone, at the start (scaled: `root_point`), its own
     /// witness's representative.
-    fn new(root: Node, root_point: [f64; 12]) -> Self {
+    fn new(root: Node, root_point: Point) -> Self {
         let mut f = Forest {
             nodes: vec![root],
             points: KdTree::new(Layout::Widest),
@@ -105,7 +112,7 @@ impl Forest {
     }
 
     /// Best-first selection (Algorithm 3 of the paper).
-    fn select(&self, target: &[f64; 12], radius2: f64, budget: usize) -> usize {
+    fn select(&self, target: &Point, radius2: f64, budget: usize) -> usize {
         let mut best_near: Option<(f64, usize)> = None;
         self.points.within(target, radius2, |i, _| {
             let c = self.nodes[i].cost;
@@ -127,7 +134,7 @@ impl Forest {
     /// The witness of `point`: the nearest one when it lies within squared
     /// distance `witness2`, else a new witness at `point` (with no
     /// representative yet).
-    fn witness_of(&mut self, point: [f64; 12], witness2: f64) -> usize {
+    fn witness_of(&mut self, point: Point, witness2: f64) -> usize {
         match self.witnesses.nearest(&point, |_| true) {
             Some((w, d)) if d <= witness2 => w,
             _ => {
@@ -139,7 +146,7 @@ impl Forest {
 
     /// Adds `node` (scaled: `point`) as a child of its parent, active, and
     /// returns its index.
-    fn add(&mut self, node: Node, point: [f64; 12]) -> usize {
+    fn add(&mut self, node: Node, point: Point) -> usize {
         let parent = node.parent.unwrap_or(0);
         self.nodes.push(node);
         self.points.push(point);
@@ -185,6 +192,8 @@ struct SstRun<'a> {
     best: Option<(f64, Vec<Segment>)>,
     /// The node nearest the goal, with its weighted distance.
     closest: (f64, usize),
+    /// The latest plan time of a node made.
+    latest: f64,
     improvements: usize,
     iterations: usize,
     /// Nodes before this one were sent as exploration lines (pruned nodes
@@ -197,7 +206,7 @@ impl<'a> SstRun<'a> {
     /// seed.
     fn new(space: Space<'a>, s: &'a SstSettings, t_start: Instant) -> Self {
         let problem = space.problem;
-        let f = Forest::new(Node::root(&space), space.scaled(&problem.start));
+        let f = Forest::new(Node::root(&space), space.point(&problem.start, 0.0));
         Self {
             closest: (space.goal_distance(&problem.start), 0),
             rng: Rng::for_item(s.sampling.seed, 4, 0),
@@ -208,6 +217,7 @@ impl<'a> SstRun<'a> {
             radius2: s.selection_radius.powi(2),
             witness2: s.witness_radius.powi(2),
             best: None,
+            latest: 0.0,
             improvements: 0,
             iterations: 0,
             sent: 1,
@@ -268,18 +278,19 @@ impl<'a> SstRun<'a> {
     fn extend(&mut self, events: &mut dyn EventSink) {
         let space = &self.space;
         let (sampled, controls) = space.sample_state(&mut self.rng);
-        let target = space.scaled(&sampled);
+        let horizon = self.latest + space.s.max_duration;
+        let target = space.target(&sampled, horizon, &mut self.rng);
         let budget = space.s.nearest_budget();
         let sel = self.f.select(&target, self.radius2, budget);
-        let from = self.f.nodes[sel].state;
-        let Some(ext) = space.extend(&from, &target, controls, &mut self.rng) else {
+        let (from, t0) = (self.f.nodes[sel].state, self.f.nodes[sel].cost);
+        let Some(ext) = space.extend(&from, t0, &target, controls, &mut self.rng) else {
             return;
         };
-        let cost = self.f.nodes[sel].cost + ext.segment.duration;
+        let cost = t0 + ext.segment.duration;
         if self.best.as_ref().is_some_and(|(c, _)| cost >= *c) {
             return;
         }
-        let point = space.scaled(&ext.end);
+        let point = space.point(&ext.end, cost);
         let witness = self.f.witness_of(point, self.witness2);
         let peer = self.f.representative[witness];
         if peer.is_some_and(|p| self.f.nodes[p].cost <= cost) {
@@ -292,6 +303,7 @@ impl<'a> SstRun<'a> {
             cost,
         };
         let i = self.f.add(node, point);
+        self.latest = self.latest.max(cost);
         if let Some(p) = peer {
             self.f.prune(p);
         }

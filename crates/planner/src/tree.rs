@@ -18,7 +18,7 @@ mod space;
 
 pub(crate) use end::start_in_goal_region;
 pub use settings::{GoalRegion, SamplingSettings};
-pub(crate) use space::Space;
+pub(crate) use space::{Point, Space};
 
 use crate::kdtree::{KdTree, Layout};
 use crate::rng::Rng;
@@ -36,7 +36,8 @@ pub(crate) struct Node {
     pub parent: Option<usize>,
     /// The segment from the parent's state to `state` (unused at the root).
     pub segment: Segment,
-    /// Time from the root, s.
+    /// Time from the root (the sum of the segments' durations): the plan
+    /// time at which the node's state is reached, s.
     pub cost: f64,
 }
 
@@ -104,8 +105,10 @@ pub(crate) fn grow_rrt(
     let mut rng = Rng::for_item(s.seed, 3, round);
     let root = Node::root(space);
     let mut nodes = vec![root];
-    let mut points = KdTree::new(Layout::Widest);
-    points.push(space.scaled(&problem.start));
+    let mut points: KdTree<13> = KdTree::new(Layout::Widest);
+    points.push(space.point(&problem.start, 0.0));
+    // The latest node's plan time.
+    let mut latest = 0.0f64;
     let mut closest = (space.goal_distance(&problem.start), 0usize);
     let mut nearest_secs = 0.0;
     let mut iterations = 0usize;
@@ -120,21 +123,23 @@ pub(crate) fn grow_rrt(
         }
         iterations += 1;
         let (sampled, controls) = space.sample_state(&mut rng);
-        let target = space.scaled(&sampled);
+        let target = space.target(&sampled, latest + s.max_duration, &mut rng);
         let t = Instant::now();
         let near = points
             .nearest_within_budget(&target, |_| true, s.nearest_budget())
             .map_or(0, |b| b.0);
         nearest_secs += t.elapsed().as_secs_f64();
-        if let Some(ext) = space.extend(&nodes[near].state, &target, controls, &mut rng) {
-            let cost = nodes[near].cost + ext.segment.duration;
+        let (from, t0) = (nodes[near].state, nodes[near].cost);
+        if let Some(ext) = space.extend(&from, t0, &target, controls, &mut rng) {
+            let cost = t0 + ext.segment.duration;
+            latest = latest.max(cost);
             nodes.push(Node {
                 state: ext.end,
                 parent: Some(near),
                 segment: ext.segment,
                 cost,
             });
-            points.push(space.scaled(&ext.end));
+            points.push(space.point(&ext.end, cost));
             let i = nodes.len() - 1;
             let dist = space.goal_distance(&ext.end);
             if dist < closest.0 {

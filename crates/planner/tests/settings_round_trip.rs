@@ -112,6 +112,8 @@ fn sampling_fields<T: 'static>(
         "attitude_weight" => |s, x| s.attitude_weight = x,
         "velocity_weight" => |s, x| s.velocity_weight = x,
         "rate_weight" => |s, x| s.rate_weight = x,
+        "wait_bias" => |s, x| s.wait_bias = x,
+        "time_weight" => |s, x| s.time_weight = x,
         "nearest_checks" => |s, x| s.nearest_checks = x as usize,
         "max_nodes" => |s, x| s.max_nodes = x as usize,
         "progress_every" => |s, x| s.progress_every = x as usize,

@@ -124,6 +124,24 @@ quadplan_core::settings_table! {
             default: 0.3, range: [0.0, 100.0], unit: "s/rad",
             about: "Weight of body rate in the state distance (position: 1 per m).",
         },
+        /// A level state at rest stays in place under the hover actuators: the
+        /// tree's way to wait for a moving obstacle to pass (elsewhere the
+        /// state coasts). Without moving obstacles the sampler never draws it,
+        /// so those runs are as before.
+        pub wait_bias: f64 {
+            default: 0.1, range: [0.0, 1.0],
+            about: "With moving obstacles: probability that a random control is the hover actuators (a wait), held for a random duration.",
+        },
+        /// The trees' points carry the plan time (`time_weight × t`) as a
+        /// 13th coordinate with moving obstacles, so that a node's later
+        /// copy (after a wait) is another node to extend and another
+        /// witness of `sst`; 0 without moving obstacles. On a sliding door
+        /// (4 seeds, 10 s) `rrt` reached the goal region on 4 seeds at 1.0,
+        /// 2–3 at 0.2, 0.5 and 2.0; `sst` on 2 at 1.0, none at 0.
+        pub time_weight: f64 {
+            default: 1.0, range: [0.0, 100.0], unit: "1/s",
+            about: "With moving obstacles: weight of plan time in the state distance (position: 1 per m).",
+        },
         /// See module `kdtree`.
         pub nearest_checks: usize {
             default: 256, range: [0, 100_000_000],
