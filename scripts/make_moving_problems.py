@@ -7,19 +7,19 @@ same command writes the same files:
 
     scripts/make_moving_problems.py [--count N] [--seed S] [--out DIR]
 
-* crossing-K: a corridor 8 m long, 2 m wide and 2.5 m high (its walls are
-  the workspace bounds), start at x = 1, goal at x = 7, crossed at x = 2..6
-  by 1 to 4 boxes (0.3..0.5 m square, floor to ceiling, at four stations
-  1.25 m apart), each going from
-  wall to wall and back at 0.5..2 m/s, from a random place on its way
+* crossing-K: a corridor 6 m long, 2 m wide and 2.5 m high (its walls are
+  the workspace bounds), start at x = 0.75, goal at x = 5.25, crossed by 1
+  to 4 boxes (0.3..0.4 m square, floor to ceiling) at four stations 1 m
+  apart (x = 1.5..4.5; 0.6 m or more between two boxes), each going from
+  wall to wall and back at 0.5..2 m/s from a random place on its way
   (`repeat = "loop"` through both walls and back to where it started).
-* door-K: a room 6 x 4 x 2.5 m crossed at x = 3 by a wall 0.1 m thick with
+* door-K: a room 4.5 x 3 x 2.5 m crossed at x = 2.25 by a wall 0.1 m thick with
   a door 1 m wide at a random place along it, closed by a panel in the
   wall's plane that starts to slide aside (into the wall, to either side)
   at a random time uniform in 1..4 s and is open 0.5 s later; start at
-  x = 1, goal at x = 5, both on the door's line.
-* room-K: a room 6 x 6 x 3 m with one sphere (radius 0.3..0.6 m) on a
-  random closed loop of 3 to 5 waypoints in the middle 4 x 4 m at
+  x = 0.75, goal at x = 3.75, both on the door's line.
+* room-K: a room 5 x 5 x 3 m with one sphere (radius 0.3..0.6 m) on a
+  random closed loop of 3 to 5 waypoints over the middle 3 x 3 m at
   0.5..2 m/s per leg (`repeat = "loop"`); start and goal in opposite
   corners, 1 m above the floor. A loop that comes within the sphere's
   radius + 0.6 m of the goal, or a first waypoint that near the start, is
@@ -36,9 +36,9 @@ import math
 import random
 from pathlib import Path
 
-CORRIDOR = (8.0, 2.0, 2.5)
-DOOR_ROOM = (6.0, 4.0, 2.5)
-ROOM = (6.0, 6.0, 3.0)
+CORRIDOR = (6.0, 2.0, 2.5)
+DOOR_ROOM = (4.5, 3.0, 2.5)
+ROOM = (5.0, 5.0, 3.0)
 
 
 def fmt(v):
@@ -68,12 +68,12 @@ def crossing(k, rng):
     """Crossing problem k: 1..4 boxes across the corridor, back and forth."""
     lx, ly, lz = CORRIDOR
     n = rng.randint(1, 4)
-    # Distinct stations along x, 1.25 m apart (0.75 m or more between boxes).
-    slots = rng.sample([2.0, 3.25, 4.5, 5.75], n)
+    # Distinct stations along x, 1 m apart (0.6 m or more between boxes).
+    slots = rng.sample([1.5, 2.5, 3.5, 4.5], n)
     lines = []
     about = []
     for x in sorted(slots):
-        side = rng.uniform(0.3, 0.5)
+        side = rng.uniform(0.3, 0.4)
         speed = rng.uniform(0.5, 2.0)
         lo, hi = side / 2, ly - side / 2
         y0 = rng.uniform(lo, hi)
@@ -91,7 +91,7 @@ def crossing(k, rng):
         about.append(f"a {side:.2f} m box at x = {x:.1f} m, {speed:.2f} m/s, from y = {y0:.2f} m")
     name = f"crossing problem {k}: a corridor crossed by {n} box{'es' if n > 1 else ''}"
     text = header("crossing", k, about, name)
-    text += start_goal((1.0, ly / 2, 1.25), (7.0, ly / 2, 1.25))
+    text += start_goal((0.75, ly / 2, 1.25), (5.25, ly / 2, 1.25))
     text += ["[scene]", f"bounds = {{ min = [0.0, 0.0, 0.0], max = {fmt(CORRIDOR)} }}", ""]
     return "\n".join(text + lines)
 
@@ -99,7 +99,7 @@ def crossing(k, rng):
 def door(k, rng):
     """Door problem k: a wall with a door whose panel slides aside at 1..4 s."""
     lx, ly, lz = DOOR_ROOM
-    width, thick, wall_x = 1.0, 0.1, 3.0
+    width, thick, wall_x = 1.0, 0.1, 2.25
     y0 = rng.uniform(0.3, ly - 0.3 - width)  # the door's lower edge
     opens = rng.uniform(1.0, 4.0)
     side = 1 if rng.random() < 0.5 else -1
@@ -118,7 +118,7 @@ def door(k, rng):
         f"slides {'up' if side > 0 else 'down'} y from t = {opens:.3f} s and is open at {opens + 0.5:.3f} s",
     ]
     text = header("door", k, about, f"door problem {k}: a sliding door opening at {opens:.2f} s")
-    text += start_goal((1.0, centre[1], 1.0), (5.0, centre[1], 1.0))
+    text += start_goal((0.75, centre[1], 1.0), (3.75, centre[1], 1.0))
     text += ["[scene]", "boxes = ["]
     text += [f"  {{ min = {fmt(a)}, max = {fmt(b)} }}," for a, b in boxes]
     text += ["]", f"bounds = {{ min = [0.0, 0.0, 0.0], max = {fmt(DOOR_ROOM)} }}", ""]
@@ -139,11 +139,11 @@ def segment_distance(p, a, b):
 def room(k, rng):
     """Room problem k: a sphere on a random loop between the corners."""
     lx, ly, lz = ROOM
-    start, goal = (1.0, 1.0, 1.0), (5.0, 5.0, 1.0)
+    start, goal = (1.0, 1.0, 1.0), (4.0, 4.0, 1.0)
     while True:
         radius = rng.uniform(0.3, 0.6)
         n = rng.randint(3, 5)
-        pts = [(rng.uniform(1.0, 5.0), rng.uniform(1.0, 5.0), rng.uniform(0.6, 2.4)) for _ in range(n)]
+        pts = [(rng.uniform(1.0, 4.0), rng.uniform(1.0, 4.0), rng.uniform(0.6, 2.4)) for _ in range(n)]
         ring = pts + [pts[0]]
         keep = radius + 0.6
         near_goal = min(segment_distance(goal, ring[i], ring[i + 1]) for i in range(n))

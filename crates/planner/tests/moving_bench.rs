@@ -65,7 +65,7 @@ fn doors_open_between_one_and_four_seconds() {
         // Closed until then: the door's line is blocked at the wall.
         let at_door = |t: f64| {
             let mut s = p.start;
-            s.pos_in_world.x = 3.0;
+            s.pos_in_world.x = panel.path[0].position[0];
             p.scene.penetrates_at(&p.quadrotor, &s, t)
         };
         assert!(at_door(0.0) && at_door(opens), "{name}: closed");
