@@ -3,11 +3,11 @@
 //! and OMPL benchmark logs (`ompl/PROBLEM.log`, see [`crate::bench_ompl`]).
 
 use crate::bad_input::bad;
-use crate::results::{RunResult, read_results, write_results};
+use crate::results::{RunResult, WAITING_SPEED, read_results, write_results};
 use crate::{bench_ompl, ompl_log, plot};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use quadplan_core::check::check_plan;
+use quadplan_core::check::{check_plan, sample_plan};
 use quadplan_core::plan::PlanSample;
 use quadplan_core::simulator::Sensitivities;
 use quadplan_core::{
@@ -355,6 +355,7 @@ fn run_one(
         sqp_iterations: Vec::new(),
         best_cost: Vec::new(),
         counts: String::new(),
+        waiting_secs: None,
     };
     let started = Instant::now();
     let received = solve_in_thread(job, planner, problem.clone(), sim, values, o.time_limit);
@@ -477,6 +478,9 @@ fn fill_check(
     tolerance: f64,
 ) {
     row.plan_duration_secs = Some(plan.duration_secs());
+    row.waiting_secs = sample_plan(problem, sim, plan)
+        .ok()
+        .map(|(samples, _)| waiting_secs(&samples));
     if let Ok(c) = check_plan(problem, sim, plan) {
         let v = &c.violations;
         row.goal_error = Some(v.goal);
@@ -500,6 +504,19 @@ fn fill_check(
             row.solved_secs = row.first_plan_secs;
         }
     }
+}
+
+/// How long the centre moves slower than [`WAITING_SPEED`] along a plan's
+/// samples (in time order): the intervals at both of whose ends it does, s.
+/// A plan ends at its arrival, so this is the waiting before it (a hover
+/// at the start before moving off counts; the hover at the goal does not).
+fn waiting_secs(samples: &[PlanSample]) -> f64 {
+    let slow = |s: &PlanSample| s.state.vel_in_body.norm() < WAITING_SPEED;
+    samples
+        .windows(2)
+        .filter(|w| slow(&w[0]) && slow(&w[1]))
+        .map(|w| (w[1].time_secs - w[0].time_secs).max(0.0))
+        .sum()
 }
 
 /// `bench merge DIR... --out DIR`.
@@ -731,4 +748,40 @@ fn write_reports(dir: &Path, results: &[RunResult], tolerance: f64) -> Result<()
     let path = dir.join("summary.md");
     std::fs::write(&path, md).with_context(|| format!("writing {}", path.display()))?;
     plot::write_plots(dir, results)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadplan_core::math::Vec3;
+
+    /// Samples every 0.1 s with these speeds along x, m/s.
+    fn samples(speeds: &[f64]) -> Vec<PlanSample> {
+        speeds
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| {
+                let mut state = State::at_rest(Vec3::zeros());
+                state.vel_in_body = Vec3::new(v, 0.0, 0.0);
+                PlanSample {
+                    time_secs: i as f64 * 0.1,
+                    segment: 0,
+                    state,
+                    actuators: quadplan_core::Actuators::uniform(1.0),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn waiting_is_the_time_between_samples_both_slower_than_the_threshold() {
+        assert_eq!(waiting_secs(&[]), 0.0);
+        assert_eq!(waiting_secs(&samples(&[0.0])), 0.0);
+        // Slow from 0 to 0.2 s, moving, slow again from 0.4 to 0.6 s.
+        let w = waiting_secs(&samples(&[0.0, 0.01, 0.04, 1.0, 0.02, 0.0, 0.0, 0.5]));
+        assert!((w - 0.4).abs() < 1e-12, "{w}");
+        assert_eq!(waiting_secs(&samples(&[0.3; 6])), 0.0);
+        let w = waiting_secs(&samples(&[WAITING_SPEED; 3]));
+        assert_eq!(w, 0.0, "at the threshold it moves");
+    }
 }

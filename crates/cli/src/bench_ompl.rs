@@ -287,6 +287,7 @@ mod tests {
             sqp_iterations: Vec::new(),
             best_cost: Vec::new(),
             counts: String::new(),
+            waiting_secs: None,
         }
     }
 

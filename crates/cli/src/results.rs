@@ -48,19 +48,27 @@ pub struct RunResult {
     /// (global-local and rrt+sqp: QPs by solver, `qp_active_set`,
     /// `qp_elastic`, `qp_interior`, `qp_clarabel`).
     pub counts: String,
+    /// The plan's waiting time: how long, before its arrival at the end, the
+    /// centre moves slower than [`WAITING_SPEED`] (the sample intervals of
+    /// `check_plan` at both of whose ends it does), s; `None` without a
+    /// plan, and in files from before this column.
+    pub waiting_secs: Option<f64>,
 }
+
+/// Below this speed, m/s, the centre counts as waiting.
+pub const WAITING_SPEED: f64 = 0.05;
 
 /// Writes `DIR/results.csv`, one row per run.
 pub fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
     let path = dir.join("results.csv");
     let mut csv = String::from(
-        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings,sqp_iterations,best_cost,counts\n",
+        "planner,simulator,problem,seed,status,success,wall_secs,first_plan_secs,solved_secs,plan_duration_secs,goal_error,max_gap,touching_samples,simulations,peak_memory_mib,timings,sqp_iterations,best_cost,counts,waiting_secs\n",
     );
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
     for r in results {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.planner,
             r.simulator,
             r.problem,
@@ -87,15 +95,16 @@ pub fn write_results(dir: &Path, results: &[RunResult]) -> Result<()> {
                 .map(|(t, c)| format!("{t}:{c}"))
                 .collect::<Vec<_>>()
                 .join(";"),
-            r.counts
+            r.counts,
+            opt(r.waiting_secs)
         );
     }
     std::fs::write(&path, csv).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Reads a `results.csv` written by [`write_results`] (or by a bench from
-/// before the `sqp_iterations`, `best_cost` and `counts` columns, which
-/// read as none).
+/// before the `sqp_iterations`, `best_cost`, `counts` and `waiting_secs`
+/// columns, which read as none).
 pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(format!("{}: cannot read: {e}", path.display())))?;
@@ -109,7 +118,7 @@ pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
                 i + 1
             ))
         };
-        if !(16..=19).contains(&f.len()) {
+        if !(16..=20).contains(&f.len()) {
             return Err(err());
         }
         let of = |s: &str| {
@@ -158,7 +167,66 @@ pub fn read_results(path: &Path) -> Result<Vec<RunResult>> {
                     .collect::<Result<_>>()?,
             },
             counts: f.get(18).map_or_else(String::new, |s| s.to_string()),
+            waiting_secs: match f.get(19) {
+                None => None,
+                Some(s) => of(s).map_err(|_| err())?,
+            },
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(waiting: Option<f64>) -> RunResult {
+        RunResult {
+            planner: "rrt".into(),
+            simulator: "rk45".into(),
+            problem: "door-0".into(),
+            seed: 3,
+            status: "GoalRegion".into(),
+            success: true,
+            wall_secs: 1.5,
+            first_plan_secs: Some(1.25),
+            solved_secs: Some(1.25),
+            plan_duration_secs: Some(6.5),
+            goal_error: Some(0.5),
+            max_gap: Some(0.0),
+            touching_samples: Some(0),
+            simulations: 99,
+            peak_memory_mib: None,
+            timings: "total=1.5".into(),
+            sqp_iterations: Vec::new(),
+            best_cost: Vec::new(),
+            counts: String::new(),
+            waiting_secs: waiting,
+        }
+    }
+
+    #[test]
+    fn the_waiting_column_reads_back_and_is_absent_from_older_files() {
+        let dir = std::env::temp_dir().join(format!("quadplan-results-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rows = vec![row(Some(2.25)), row(None)];
+        write_results(&dir, &rows).unwrap();
+        let path = dir.join("results.csv");
+        assert_eq!(read_results(&path).unwrap(), rows);
+        // A file from before the column: its rows end at `counts`.
+        let text = std::fs::read_to_string(&path).unwrap();
+        let old: String = text
+            .lines()
+            .map(|l| format!("{}\n", &l[..l.rfind(',').unwrap()]))
+            .collect();
+        std::fs::write(&path, old).unwrap();
+        let read = read_results(&path).unwrap();
+        assert_eq!(read[0].waiting_secs, None);
+        assert_eq!(read[0].counts, "");
+        assert_eq!(read[0].first_plan_secs, Some(1.25));
+        // A malformed figure is bad input, not a panic.
+        std::fs::write(&path, text.replace("2.25", "soon")).unwrap();
+        assert!(read_results(&path).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
