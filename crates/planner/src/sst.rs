@@ -279,7 +279,8 @@ impl<'a> SstRun<'a> {
         let space = &self.space;
         let (sampled, controls) = space.sample_state(&mut self.rng);
         let horizon = self.latest + space.s.max_duration;
-        let target = space.target(&sampled, horizon, &mut self.rng);
+        let goal_time = self.f.nodes[self.closest.1].cost;
+        let target = space.target(&sampled, horizon, goal_time, &mut self.rng);
         let budget = space.s.nearest_budget();
         let sel = self.f.select(&target, self.radius2, budget);
         let (from, t0) = (self.f.nodes[sel].state, self.f.nodes[sel].cost);

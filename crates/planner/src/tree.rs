@@ -123,7 +123,8 @@ pub(crate) fn grow_rrt(
         }
         iterations += 1;
         let (sampled, controls) = space.sample_state(&mut rng);
-        let target = space.target(&sampled, latest + s.max_duration, &mut rng);
+        let goal_time = nodes[closest.1].cost;
+        let target = space.target(&sampled, latest + s.max_duration, goal_time, &mut rng);
         let t = Instant::now();
         let near = points
             .nearest_within_budget(&target, |_| true, s.nearest_budget())

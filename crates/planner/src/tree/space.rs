@@ -98,14 +98,18 @@ impl<'a> Space<'a> {
         std::array::from_fn(|i| if i < 12 { a[i] } else { t * self.time_weight })
     }
 
-    /// The point of a sampled state: at a random plan time in
-    /// `[0, horizon]` with moving obstacles, else at 0 (no random number
-    /// drawn).
-    pub fn target(&self, x: &State, horizon: f64, rng: &mut Rng) -> Point {
-        let t = if self.timed {
-            rng.range(0.0, horizon.max(0.0))
-        } else {
+    /// The point of a sampled state: with moving obstacles, the goal at
+    /// `goal_time` (the plan time of the node nearest the goal, so that the
+    /// goal bias pulls on the nodes nearest it whatever their time), any
+    /// other state at a random plan time in `[0, horizon]`; without them at
+    /// 0 (no random number drawn).
+    pub fn target(&self, x: &State, horizon: f64, goal_time: f64, rng: &mut Rng) -> Point {
+        let t = if !self.timed {
             0.0
+        } else if *x == self.problem.goal {
+            goal_time
+        } else {
+            rng.range(0.0, horizon.max(0.0))
         };
         self.point(x, t)
     }
