@@ -25,6 +25,9 @@ their data (paths relative to the repository root):
     results    docs/evaluation/results.csv (quadplan-cli bench, merged)
     ompl       docs/evaluation/ompl-peer/results.csv (ours and bench_ompl.py)
     dynobench  docs/evaluation/dynobench/results.csv (quadplan-cli bench)
+    doors      docs/evaluation/doors/results.csv and the other passage
+               families' folders (quadplan-cli bench)
+    moving     docs/evaluation/moving/results.csv (quadplan-cli bench)
     limits     docs/evaluation/limits/limit-peaks.txt (scripts/limit-peaks.sh)
     overshoot  docs/evaluation/overshoot/overshoot.md (bench overshoot --out)
     maps       docs/evaluation/maps/seed-*.txt (quadplan-map-bench under
@@ -68,6 +71,7 @@ TABLES = {
     "dynobench": ("dynobench/results.csv", 10),
     "improve": ("improve/results.csv", 10),
     "doors": ("doors/results.csv", 10),
+    "moving": ("moving/results.csv", 3),
     "limits": ("limits/limit-peaks.txt", 10),
     "overshoot": ("overshoot/overshoot.md", 3),
     "maps": ("maps/seed-*.txt", 3),
@@ -206,6 +210,9 @@ def read_rows(path):
         r["simulations"] = float(r["simulations"])
         r["touching_samples"] = int(r["touching_samples"] or 0)
         r["sqp_iterations"] = [int(n) for n in (r.get("sqp_iterations") or "").split(";") if n]
+        # A column newer than the file reads as absent (as `counts` does).
+        waiting = r.get("waiting_secs")
+        r["waiting_secs"] = float(waiting) if waiting not in ("", None) else None
     return rows
 
 
@@ -654,6 +661,60 @@ def table_doors(data):
     return out + [""] + notes
 
 
+# The kinds of assets/bench/moving/ (scripts/make_moving_problems.py), by
+# the prefix of their problems' names.
+MOVING_KINDS = [
+    ("crossing", "corridor crossed by 1–4 boxes"),
+    ("door", "sliding door opening at 1–4 s"),
+    ("room", "room with a sphere on a loop"),
+]
+
+
+def triple(values):
+    """p10 / p50 / p90 of values (sorted), in seconds, or a dash."""
+    if not values:
+        return DASH
+    return " / ".join(secs(quantile(values, q)) for q in (0.1, 0.5, 0.9)) + " s"
+
+
+def table_moving(data):
+    """The moving-obstacle family, one row per kind and planner: success,
+    and over the successful runs the time to the first plan, the flight's
+    duration and its waiting time (the `waiting_secs` column: how long,
+    before arrival, the centre moves slower than 0.05 m/s)."""
+    rows = read_rows(data)
+    out = [
+        "| kind | planner | problems | runs | success | time to first plan, p10 / p50 / p90 "
+        "| flight duration, p10 / p50 / p90 | waiting in the plan, p10 / p50 / p90 |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
+    for kind, about in MOVING_KINDS:
+        for planner in planners:
+            mine = [r for r in rows if r["planner"] == planner and r["problem"].startswith(f"{kind}-")]
+            if not mine:
+                continue
+            ok = [r for r in mine if r["ok"]]
+            first = sorted(r["first_plan_secs"] for r in ok if r["first_plan_secs"] is not None)
+            flight = durations(mine)
+            waiting = sorted(r["waiting_secs"] for r in ok if r["waiting_secs"] is not None)
+            problems = len({r["problem"] for r in mine})
+            figure("moving", f"{kind}/{planner}/success", f"{len(ok)}/{len(mine)}")
+            out.append(
+                f"| {kind} ({about}) | {planner} | {problems} | {len(mine)} | {len(ok)}/{len(mine)} "
+                f"| {triple(first)} | {triple(flight)} | {triple(waiting)} |"
+            )
+    missing = sum(1 for r in rows if r["ok"] and r["waiting_secs"] is None)
+    notes = [
+        "- *Waiting*: the time, before the plan's arrival, during which the centre moves slower "
+        "than 0.05 m/s (the intervals between `check_plan`'s samples at both of whose ends it "
+        "does; the start at rest counts until it moves off, the hover after arrival does not).",
+    ]
+    if missing:
+        notes.append(f"- {missing} successful runs come from a file without the waiting column.")
+    return out + [""] + notes
+
+
 def timing(r, key):
     """One entry of a row's `timings` (s), or None."""
     for kv in (r.get("timings") or "").split(";"):
@@ -780,6 +841,7 @@ MAKERS = {
     "dynobench": table_dynobench,
     "improve": table_improve,
     "doors": table_doors,
+    "moving": table_moving,
     "limits": table_limits,
     "overshoot": table_overshoot,
     "maps": table_maps,

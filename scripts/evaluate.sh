@@ -20,6 +20,10 @@
 #              windows-box (scripts/make_door_problems.py) and bugtraps
 #              (scripts/make_bugtrap_problems.py), 10 seeds, 20 s,
 #              2 threads               -> docs/evaluation/FAMILY/
+#   moving     rrt and sst on assets/bench/moving/ (obstacles on known
+#              paths: crossings, sliding doors, rooms with a sphere on a
+#              loop; scripts/make_moving_problems.py), 3 seeds, 10 s
+#                                      -> docs/evaluation/moving/
 #   limits     scripts/limit-peaks.sh 10           -> docs/evaluation/limits/
 #   overshoot  quadplan-cli bench overshoot, 3 seeds -> docs/evaluation/overshoot/
 #   maps       quadplan-map-bench, seeds 0..2      -> docs/evaluation/maps/
@@ -38,8 +42,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-tables=(results ompl dynobench improve doors limits overshoot maps)
-declare -A full_seeds=([results]=10 [ompl]=5 [dynobench]=10 [improve]=10 [doors]=10 [limits]=10 [overshoot]=3 [maps]=3)
+tables=(results ompl dynobench improve doors moving limits overshoot maps)
+declare -A full_seeds=([results]=10 [ompl]=5 [dynobench]=10 [improve]=10 [doors]=10 [moving]=3 [limits]=10 [overshoot]=3 [maps]=3)
 
 usage() {
   cat <<'EOF'
@@ -51,7 +55,7 @@ Usage: scripts/evaluate.sh [--only NAME[,NAME]] [--skip NAME[,NAME]]
                  look, stamped as such in its table
   --tables-only  run no bench: re-make the tables from the data already
                  under docs/evaluation/
-The tables: results ompl dynobench improve doors limits overshoot maps.
+The tables: results ompl dynobench improve doors moving limits overshoot maps.
 EOF
 }
 die() {
@@ -230,6 +234,17 @@ bench_doors() {
       --threads 2 --time-limit 20 --out "$w/$family"
     keep_bench "$w/$family" "$family" without-plots
   done
+}
+
+# The moving-obstacle family: the sampling planners, which plan in space
+# and time (global-local joins the list once it does too). sst runs to its
+# time limit (it keeps shortening the flight); the table reads each run's
+# first plan.
+bench_moving() {
+  local w="$1" s="$2"
+  "$cli" bench assets/bench/moving/*.toml --planners rrt,sst --seeds "$s" \
+    --threads 1 --time-limit 10 --out "$w/bench"
+  keep_bench "$w/bench" moving without-plots
 }
 
 bench_limits() {
