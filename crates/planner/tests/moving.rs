@@ -145,10 +145,8 @@ fn sst_waits_for_the_sliding_door_then_passes() {
 #[test]
 fn rrt_crosses_the_corridor_between_the_passes_of_a_box() {
     let crossing = problem(CROSSING);
-    for seed in [2.0] {
-        let outcome = run(&Rrt, &crossing, &[("seed", seed)]);
-        assert_certified_region_plan(&crossing, &outcome, &format!("rrt seed {seed}"));
-    }
+    let outcome = run(&Rrt, &crossing, &[("seed", 2.0)]);
+    assert_certified_region_plan(&crossing, &outcome, "rrt seed 2");
 }
 
 #[test]
