@@ -24,7 +24,7 @@
 //! cut there).
 //!
 //! **Moving obstacles.** The tree plans in space and time: a node's plan
-//! time is the sum of the durations from the root ([`Node`](crate::tree)'s
+//! time is the sum of the durations from the root (the tree node's
 //! `cost`), every sample of a new segment is checked at its plan time with
 //! the moving obstacles where they are then, and a sample in the goal
 //! region ends the run only when the hover at the goal stays clear from
