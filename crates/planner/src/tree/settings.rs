@@ -136,8 +136,10 @@ quadplan_core::settings_table! {
         /// 13th coordinate with moving obstacles, so that a node's later
         /// copy (after a wait) is another node to extend and another
         /// witness of `sst`; 0 without moving obstacles. On a sliding door
-        /// (4 seeds, 10 s) `rrt` reached the goal region on 4 seeds at 1.0,
-        /// 2–3 at 0.2, 0.5 and 2.0; `sst` on 2 at 1.0, none at 0.
+        /// (4 seeds, 10 s, debug build on a loaded machine, before the goal
+        /// bias's target took the time of the node nearest the goal) `rrt`
+        /// reached the goal region on 4 seeds at 1.0, 2–3 at 0.2, 0.5 and
+        /// 2.0; `sst` on 2 at 1.0, none at 0.
         pub time_weight: f64 {
             default: 1.0, range: [0.0, 100.0], unit: "1/s",
             about: "With moving obstacles: weight of plan time in the state distance (position: 1 per m).",
