@@ -1,4 +1,4 @@
-//! `rrt` and `sst` among obstacles that move on known paths: a sliding
+//! `rrt`, `sst` and `rrt+sqp` among obstacles that move on known paths: a sliding
 //! door that opens late (the plan must wait and pass after it opens) and a
 //! corridor crossed by a box going back and forth. Every plan is
 //! re-simulated by `check_plan`: clear at every sample where the obstacles
@@ -9,7 +9,7 @@
 
 use quadplan_core::check::check_plan;
 use quadplan_core::{PlanOutcome, PlanStatus, Planner, Problem};
-use quadplan_planner::{Rrt, Sst};
+use quadplan_planner::{Rrt, RrtSqp, Sst};
 use std::path::Path;
 
 mod common;
@@ -158,4 +158,42 @@ fn sst_crosses_the_corridor_between_the_passes_of_a_box() {
         &[("seed", 3.0), ("max_iterations", 40_000.0)],
     );
     assert_certified_region_plan(&crossing, &outcome, "sst seed 3");
+}
+
+/// rrt+sqp: its tree (cut by `max_nodes`, not the clock) plans in space
+/// and time, its local search closes the plan exactly with the clearance
+/// at each sample's plan time; the door is passed after it opens.
+#[test]
+fn rrt_sqp_plans_exactly_through_the_sliding_door_and_the_crossing() {
+    let budget = [("max_nodes", 20_000.0), ("rrt_time_limit", 100.0)];
+    for (text, seed) in [(DOOR, 0.0), (CROSSING, 0.0)] {
+        let p = problem(text);
+        let mut pairs = vec![("seed", seed)];
+        pairs.extend(budget);
+        let outcome = run(&RrtSqp, &p, &pairs);
+        assert_eq!(
+            outcome.status,
+            PlanStatus::Solved,
+            "{}: {:?}",
+            p.name,
+            outcome.reason
+        );
+        let plan = outcome.plan.as_ref().expect("a plan");
+        let check = check_plan(&p, sim().as_ref(), plan).expect("simulates");
+        assert!(
+            check.passes(1e-6),
+            "{}: {:?}",
+            p.name,
+            check.certificate.listed
+        );
+        if text == DOOR {
+            let samples: Vec<(f64, f64)> = plan
+                .samples
+                .iter()
+                .map(|s| (s.time_secs, s.state.pos_in_world.x))
+                .collect();
+            let through = door_crossing(&samples);
+            assert!(through >= DOOR_OPENS, "through the door at {through} s");
+        }
+    }
 }
