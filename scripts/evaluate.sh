@@ -20,7 +20,7 @@
 #              windows-box (scripts/make_door_problems.py) and bugtraps
 #              (scripts/make_bugtrap_problems.py), 10 seeds, 20 s,
 #              2 threads               -> docs/evaluation/FAMILY/
-#   moving     rrt and sst on assets/bench/moving/ (obstacles on known
+#   moving     global-local, rrt+sqp, rrt and sst on assets/bench/moving/ (obstacles on known
 #              paths: crossings, sliding doors, rooms with a sphere on a
 #              loop; scripts/make_moving_problems.py), 3 seeds, 10 s
 #                                      -> docs/evaluation/moving/
@@ -236,13 +236,12 @@ bench_doors() {
   done
 }
 
-# The moving-obstacle family: the sampling planners, which plan in space
-# and time (global-local joins the list once it does too). sst runs to its
-# time limit (it keeps shortening the flight); the table reads each run's
-# first plan.
+# The moving-obstacle family: every planner plans in space and time. sst
+# runs to its time limit (it keeps shortening the flight); the table reads
+# each run's first plan.
 bench_moving() {
   local w="$1" s="$2"
-  "$cli" bench assets/bench/moving/*.toml --planners rrt,sst --seeds "$s" \
+  "$cli" bench assets/bench/moving/*.toml --planners global-local,rrt+sqp,rrt,sst --seeds "$s" \
     --threads 1 --time-limit 10 --out "$w/bench"
   keep_bench "$w/bench" moving without-plots
 }
