@@ -700,6 +700,9 @@ def table_moving(data):
             waiting = sorted(r["waiting_secs"] for r in ok if r["waiting_secs"] is not None)
             problems = len({r["problem"] for r in mine})
             figure("moving", f"{kind}/{planner}/success", f"{len(ok)}/{len(mine)}")
+            if first:
+                figure("moving", f"{kind}/{planner}/p50", secs(quantile(first, 0.5)) + " s")
+                figure("moving", f"{kind}/{planner}/worst", secs(first[-1]) + " s")
             out.append(
                 f"| {kind} ({about}) | {planner} | {problems} | {len(mine)} | {len(ok)}/{len(mine)} "
                 f"| {triple(first)} | {triple(flight)} | {triple(waiting)} |"
