@@ -3,7 +3,9 @@
 //! problem saves and reloads the same; `check` certifies plans against them
 //! in continuous time, naming an interval where one passes between two
 //! samples and the hover at the goal after arrival; global-local waits for
-//! a sliding door and slips between the sweeps of a crossing box.
+//! a sliding door and slips between the sweeps of a crossing box, and solves
+//! every problem of the moving bench family, its plans touching nothing when
+//! re-simulated at 10 kHz.
 
 use quadplan_core::check::check_plan;
 use quadplan_core::motion::Unproved;
@@ -289,4 +291,24 @@ fn global_local_waits_for_the_sliding_door_and_passes_between_the_sweeps() {
     );
     let crossing = load_problem(&root.join("crossing.toml")).unwrap();
     solve(&crossing, 0);
+}
+
+/// Every problem of the moving bench family (`assets/bench/moving/`,
+/// `scripts/make_moving_problems.py`) is solved by global-local, seed 0:
+/// exact, certified, and touching nothing when re-simulated at 10 kHz.
+#[test]
+fn global_local_solves_the_moving_family_and_no_plan_touches_at_10_khz() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/bench/moving");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 30, "{}", dir.display());
+    for f in files {
+        let p = load_problem(&f).unwrap_or_else(|e| panic!("{e}"));
+        // `solve` asserts Solved, the certified check and no contact at 10 kHz.
+        solve(&p, 0);
+    }
 }
