@@ -17,9 +17,7 @@ use quadplan_core::maps;
 use quadplan_core::maps::bag::{self, BagTopic, Messages};
 use quadplan_core::problem::MapSource;
 use quadplan_core::scene::body_shape;
-use quadplan_core::{
-    CancelToken, ObstacleShape, ParamValues, Plan, Problem, Termination, load_problem,
-};
+use quadplan_core::{ObstacleShape, ParamValues, Plan, Problem, load_problem};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -230,25 +228,7 @@ fn wall_problem(scene_keys: &str) -> Problem {
 }
 
 fn plan(problem: &Problem) -> Plan {
-    let registry = quadplan_builtin::builtin_registry();
-    let planner = registry.planner("global-local").unwrap();
-    let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
-    let mut params = ParamValues::default();
-    params.set("seed", 0.0);
-    let outcome = planner
-        .solve(
-            problem,
-            sim.as_ref(),
-            &params,
-            &Termination::with_time_limit(CancelToken::new(), 30.0),
-            &mut Vec::new(),
-        )
-        .unwrap();
-    assert!(outcome.status.is_solved(), "{:?}", outcome.status);
-    let plan = outcome.plan.unwrap();
-    let check = quadplan_core::check::check_plan(problem, sim.as_ref(), &plan).unwrap();
-    assert!(check.passes(1e-6), "{:?}", check.violations);
-    plan
+    quadplan_tests::solve_and_check(problem, 0, 30.0)
 }
 
 /// The smallest signed distance (up to 0.5 m) from the body, along the

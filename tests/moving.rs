@@ -10,10 +10,7 @@
 use quadplan_core::check::check_plan;
 use quadplan_core::motion::Unproved;
 use quadplan_core::validity::penetrates_at;
-use quadplan_core::{
-    Actuators, CancelToken, ParamValues, Plan, Problem, Segment, Simulator, Termination,
-    load_problem,
-};
+use quadplan_core::{Actuators, Plan, Problem, Segment, Simulator, load_problem};
 use quadplan_sim::Rk45Simulator;
 use std::path::{Path, PathBuf};
 
@@ -115,24 +112,13 @@ fn every_bad_moving_value_is_named_at_its_line_and_column() {
 
 #[test]
 fn a_problem_with_moving_obstacles_saves_and_reloads_the_same() {
-    for f in moving_demos() {
+    for f in quadplan_tests::moving_demo_problems() {
         let p = load_problem(&f).unwrap_or_else(|e| panic!("{e}"));
         assert!(!p.scene.moving().is_empty(), "{}", f.display());
         let q = Problem::from_toml_str(&p.to_toml(), &f).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(p.scene.moving(), q.scene.moving(), "{}", f.display());
         assert_eq!(p.source.moving, q.source.moving);
     }
-}
-
-fn moving_demos() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/problems/moving");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
-    files
 }
 
 /// A quadcopter hovering at (0, 0, 1) for 0.1 s (its body 0.3 × 0.3 ×
@@ -149,13 +135,7 @@ fn slab_over_a_hover(gap: f64) -> (Problem, Plan) {
          [[scene.moving]]\nbox = {{ size = [0.02, 0.4, 0.02] }}\n\
          path = [ {{ t = 0.0, position = [-5.25, 0.0, {z}] }}, {{ t = 0.1, position = [4.75, 0.0, {z}] }} ]\n"
     );
-    let problem = parse(&text).unwrap();
-    let plan = Plan::from_segments(vec![Segment {
-        start: problem.start,
-        actuators: Actuators::uniform(problem.quadrotor.hover_actuator()),
-        duration: 0.1,
-    }]);
-    (problem, plan)
+    hover_in_place(&text, 0.1)
 }
 
 #[test]
@@ -199,11 +179,17 @@ fn early_arrival(y: f64) -> (Problem, Plan) {
          [[scene.moving]]\nsphere = 0.2\n\
          path = [ {{ t = 2.0, position = [-2.0, {y}, 1.0] }}, {{ t = 4.0, position = [2.0, {y}, 1.0] }} ]\n"
     );
-    let problem = parse(&text).unwrap();
+    hover_in_place(&text, 0.5)
+}
+
+/// The problem `text` (its start its goal) and a plan hovering at its start
+/// for `duration` s.
+fn hover_in_place(text: &str, duration: f64) -> (Problem, Plan) {
+    let problem = parse(text).unwrap();
     let plan = Plan::from_segments(vec![Segment {
         start: problem.start,
         actuators: Actuators::uniform(problem.quadrotor.hover_actuator()),
-        duration: 0.5,
+        duration,
     }]);
     (problem, plan)
 }
@@ -231,24 +217,7 @@ fn a_plan_whose_hover_at_the_goal_is_later_hit_fails_the_check() {
 }
 
 fn solve(problem: &Problem, seed: u64) -> Plan {
-    let registry = quadplan_builtin::builtin_registry();
-    let planner = registry.planner("global-local").unwrap();
-    let sim = registry.simulator("rk45", &ParamValues::default()).unwrap();
-    let mut params = ParamValues::default();
-    params.set("seed", seed as f64);
-    let outcome = planner
-        .solve(
-            problem,
-            sim.as_ref(),
-            &params,
-            &Termination::with_time_limit(CancelToken::new(), 120.0),
-            &mut Vec::new(),
-        )
-        .unwrap();
-    assert!(outcome.status.is_solved(), "{:?}", outcome.status);
-    let plan = outcome.plan.unwrap();
-    let check = check_plan(problem, sim.as_ref(), &plan).unwrap();
-    assert!(check.passes(1e-6), "{:?}", check.certificate.listed);
+    let plan = quadplan_tests::solve_and_check(problem, seed, 120.0);
     assert_eq!(contacts_at_10_khz(problem, &plan), 0);
     plan
 }
@@ -298,14 +267,8 @@ fn global_local_waits_for_the_sliding_door_and_passes_between_the_sweeps() {
 /// exact, certified, and touching nothing when re-simulated at 10 kHz.
 #[test]
 fn global_local_solves_the_moving_family_and_no_plan_touches_at_10_khz() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/bench/moving");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
-    assert_eq!(files.len(), 30, "{}", dir.display());
+    let files = quadplan_tests::moving_bench_problems();
+    assert_eq!(files.len(), 30);
     for f in files {
         let p = load_problem(&f).unwrap_or_else(|e| panic!("{e}"));
         // `solve` asserts Solved, the certified check and no contact at 10 kHz.
