@@ -176,6 +176,7 @@ impl Target {
             Target::Problem => {
                 let mut files = read_dir_sorted(&a.join("problems"), "toml");
                 files.extend(read_dir_sorted(&a.join("problems/dynobench"), "toml"));
+                files.extend(read_dir_sorted(&a.join("problems/moving"), "toml"));
                 read_all(&files)
             }
             Target::Obj => {
@@ -246,6 +247,15 @@ impl Target {
                 "boxes = [ { min = [1.0, 0.0, 0.0], max = [0.0, 1.0, 1.0] } ]\n",
                 "bounds = { min = [-1e300, -1e300, -1e300], max = [1e300, 1e300, 1e300] }\n",
                 "bounds = { min = [0.0, 0.0, 0.0], max = [0.0, 0.0, 0.0] }\n",
+                "[[scene.moving]]\n",
+                "box = { size = [0.4, 0.4, 2.0] }\n",
+                "sphere = 1e-300\n",
+                "path = [ { t = 0.0, position = [1.0, 0.0, 1.0] }, { t = 1e-9, position = [1e6, 0.0, 1.0] } ]\n",
+                "path = [ { t = 1.0, position = [0.0, 0.0, 1.0] }, { t = 0.5, position = [0.0, 1.0, 1.0] } ]\n",
+                "path = []\n",
+                "repeat = \"loop\"\n",
+                "repeat = \"reverse\"\n",
+                "{ t = 1e300, position = [0.0, 0.0, 0.0] }",
                 "file = \"rooms.obj\"\n",
                 "file = \"missing.obj\"\n",
                 "file = \".\"\n",
@@ -716,6 +726,7 @@ fn check_problem(input: &[u8]) -> Result<String, String> {
                 || again.quadrotor != p.quadrotor
                 || again.bounds != p.bounds
                 || again.scene.obstacles().len() != p.scene.obstacles().len()
+                || again.scene.moving() != p.scene.moving()
             {
                 return Err(format!("saved and reloaded, it changed:\n{saved}"));
             }
