@@ -32,6 +32,14 @@ RUSTDOCFLAGS="-D warnings" cargo doc --locked --workspace --no-deps
 # profile settings are the workspace's, so the build reuses its compiled
 # dependencies.
 step "cargo package"
+# cargo verifies each crate against its workspace siblings through a local
+# registry whose sources it unpacks under $CARGO_HOME/registry/src/-<hash>/,
+# and it reuses an unpacked copy it finds there: with the version unchanged
+# at 0.1.0, a copy from an older checkout (a machine image made after an
+# earlier run) is built instead of this one, and fails on what is new.
+# Those copies are only ever cargo package's own; remove them first.
+rm -rf "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/quadplan-* \
+  "${CARGO_HOME:-$HOME/.cargo}"/registry/cache/-*/quadplan-*
 cargo package --locked --workspace --exclude quadplan-tests --allow-dirty \
   --config 'profile.dev.debug="line-tables-only"' \
   --config 'profile.dev.package."*".opt-level=2'
