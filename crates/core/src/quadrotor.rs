@@ -37,6 +37,15 @@ impl CollisionShape {
             CollisionShape::Box([x, y, z]) => 0.5 * (x * x + y * y + z * z).sqrt(),
         }
     }
+
+    /// Radius of the largest ball about the centre inside the body, turned
+    /// any way: the sphere's radius, or the box's smallest half side, m.
+    pub fn inscribed_radius(&self) -> f64 {
+        match *self {
+            CollisionShape::Sphere(r) => r,
+            CollisionShape::Box([x, y, z]) => 0.5 * x.min(y).min(z),
+        }
+    }
 }
 
 /// Physical properties of the quadrotor. The field names are the keys of the

@@ -102,9 +102,11 @@ impl<'p> Need<'p> {
     /// What `problem`'s body needs at clearance `margin` (the planner's
     /// `clearance_margin`).
     pub fn of(problem: &'p Problem, margin: f64) -> Self {
-        let (proof_radius, guide_radius) = match problem.quadrotor.collision_shape() {
-            CollisionShape::Sphere(r) => (r, r),
-            CollisionShape::Box(s) => (0.5 * s[0].min(s[1]).min(s[2]), 0.5 * s[0].max(s[1])),
+        let shape = problem.quadrotor.collision_shape();
+        let proof_radius = shape.inscribed_radius();
+        let guide_radius = match shape {
+            CollisionShape::Sphere(r) => r,
+            CollisionShape::Box(s) => 0.5 * s[0].max(s[1]),
         };
         Self {
             proof_radius,

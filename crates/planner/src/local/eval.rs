@@ -3,7 +3,8 @@
 //! sensitivities the QP is linearised with.
 
 use quadplan_core::event::Violations;
-use quadplan_core::validity::clearance_at;
+use quadplan_core::math::Vec3;
+use quadplan_core::validity::{Nearest, clearance_at};
 use quadplan_core::{
     Limits, Problem, Quadrotor, Segment, Sensitivities, Simulator, State, ValidityRule,
 };
@@ -13,20 +14,52 @@ use rayon::prelude::*;
 /// needs a clearance row (`None` for the others).
 pub(super) type SegmentSensitivities = (Sensitivities, Vec<Option<Sensitivities>>);
 
+/// How an iterate's segments are sampled for clearance.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Sampling {
+    /// Samples per segment at least.
+    pub(super) per_segment: usize,
+    /// Samples per segment at most.
+    pub(super) most: usize,
+    /// Farthest the body's centre may move between two samples of a
+    /// segment (and from the last to its end) before every segment gets
+    /// twice the samples, m.
+    pub(super) spacing: f64,
+    /// Clearance is capped at (and gets rows below) this, m.
+    pub(super) cap: f64,
+}
+
 /// [`evaluate`] for every segment, in parallel; `None` when any fails.
+/// Every segment gets the same number of samples: `per_segment`, doubled
+/// (up to `most`) while some segment's centre moves farther than
+/// `spacing` between two of its samples. With `spacing` at most the
+/// inscribed radius plus the margin, a centre between two clear samples
+/// stays at least half that from every obstacle, so a fast segment cannot
+/// fly through a wall that no sample sees (and leave the search in a
+/// minimum of the penalty on the wall's wrong side).
 pub(super) fn evaluate_all(
     problem: &Problem,
     rule: &ValidityRule,
     sim: &dyn Simulator,
     segs: &[Segment],
-    m: usize,
-    cap: f64,
+    sampling: Sampling,
 ) -> Option<Vec<Eval>> {
     let starts = start_times(segs);
-    segs.par_iter()
-        .zip(starts.par_iter())
-        .map(|(g, &t0)| evaluate(problem, rule, sim, g, t0, m, cap))
-        .collect()
+    let at = |m: usize| -> Option<Vec<Eval>> {
+        segs.par_iter()
+            .zip(starts.par_iter())
+            .map(|(g, &t0)| evaluate(problem, rule, sim, g, t0, m, sampling.cap))
+            .collect()
+    };
+    let m = sampling.per_segment;
+    let evals = at(m)?;
+    let widest = evals.iter().map(Eval::widest_step).fold(0.0f64, f64::max);
+    let mut n = m;
+    while n < sampling.most && widest * m as f64 > sampling.spacing * n as f64 {
+        n *= 2;
+    }
+    let n = n.min(sampling.most);
+    if n == m { Some(evals) } else { at(n) }
 }
 
 /// Each segment's start in plan time: the durations before it summed.
@@ -86,6 +119,98 @@ pub(super) struct Eval {
     /// Per sample: how fast its clearance changes with plan time where
     /// the body is (the moving obstacles' doing; 0 without them), m/s.
     pub(super) time_rates: Vec<f64>,
+    /// Per sample: [`WITNESSES`] more obstacles near it, beside the
+    /// nearest, each as the linear model of its clearance at the sample
+    /// (value, gradient in position and attitude); `(cap, 0)` where none.
+    pub(super) witnesses: Vec<[Witness; WITNESSES]>,
+}
+
+/// Obstacles besides the nearest that each sample's rows keep it from
+/// (a window's other sides: the nearest obstacle's row alone lets a step
+/// carry a sample in a window into the frame it does not see).
+pub(super) const WITNESSES: usize = 3;
+
+/// Samples nearer an obstacle than this look for witnesses, m.
+const WITNESS_BELOW: f64 = 0.5;
+
+/// A witness: the linear model of one obstacle's clearance at a sample,
+/// its value there and its gradient in position and attitude.
+pub(super) type Witness = (f64, [f64; 6]);
+
+/// Witnesses whose normal is within this cosine of one already taken are
+/// the same face and are dropped.
+const SAME_FACE: f64 = 0.7;
+
+/// The other obstacles near the body at `x` (plan time `t`), whose
+/// nearest is `near`: the clearance probed from six points around the
+/// centre, one along each axis each way, at nine tenths of the free ball's
+/// radius (the clearance plus the inscribed radius `inscribed`, so each
+/// probe lies in free space), linearised back to `x`; those facing
+/// another way than `near` and each other, least first, at most
+/// [`WITNESSES`]. Distance to a convex obstacle is convex, so the model is
+/// a lower bound of that obstacle's clearance: a row on it is
+/// conservative.
+fn witnesses(
+    problem: &Problem,
+    x: &State,
+    t: f64,
+    cap: f64,
+    near: &Nearest,
+    inscribed: f64,
+) -> [Witness; WITNESSES] {
+    let mut out = [(cap, [0.0; 6]); WITNESSES];
+    let reach = 0.9 * (near.distance.max(0.0) + inscribed);
+    let mut found: Vec<(f64, Vec3, [f64; 6])> = Vec::with_capacity(6);
+    for k in 0..6 {
+        let mut probe = *x;
+        probe.pos_in_world[k / 2] += if k % 2 == 0 { reach } else { -reach };
+        let c = clearance_at(problem, &probe, t, cap);
+        if c.normal == Vec3::zeros() {
+            continue;
+        }
+        let value = c.distance + c.normal.dot(&(x.pos_in_world - probe.pos_in_world));
+        if value >= cap {
+            continue;
+        }
+        let r = c.rotation_gradient(&probe.rotation);
+        found.push((
+            value,
+            c.normal,
+            [c.normal.x, c.normal.y, c.normal.z, r[0], r[1], r[2]],
+        ));
+    }
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut taken = vec![near.normal];
+    let mut n = 0;
+    for (value, normal, grad) in found {
+        if n == WITNESSES {
+            break;
+        }
+        if taken.iter().all(|t| t.dot(&normal) < SAME_FACE) {
+            taken.push(normal);
+            out[n] = (value, grad);
+            n += 1;
+        }
+    }
+    out
+}
+
+impl Eval {
+    /// The farthest the centre moves between two samples, or from the last
+    /// to the end, m.
+    fn widest_step(&self) -> f64 {
+        let p = |x: &State| x.pos_in_world;
+        let points: Vec<_> = self
+            .samples
+            .iter()
+            .map(|(_, x, ..)| p(x))
+            .chain(std::iter::once(p(&self.end)))
+            .collect();
+        points
+            .windows(2)
+            .map(|w| (w[1] - w[0]).norm())
+            .fold(0.0f64, f64::max)
+    }
 }
 
 /// The local search keeps each limited quantity this fraction below its
@@ -136,9 +261,16 @@ pub(super) fn evaluate(
     let mut out = Vec::with_capacity(m);
     let mut needs_rows = Vec::with_capacity(m);
     let mut time_rates = Vec::with_capacity(m);
+    let mut witnessed = Vec::with_capacity(m);
+    let inscribed = problem.quadrotor.collision_shape().inscribed_radius();
     for (j, s) in samples.iter().take(m).enumerate() {
         let t = t0 + seg.duration * j as f64 / m as f64;
         let c = clearance_at(problem, &s.state, t, cap);
+        witnessed.push(if c.distance < WITNESS_BELOW.min(cap) {
+            witnesses(problem, &s.state, t, cap, &c, inscribed)
+        } else {
+            [(cap, [0.0; 6]); WITNESSES]
+        });
         time_rates.push(if c.distance < cap {
             clearance_time_rate(problem, &s.state, t, cap)
         } else {
@@ -154,6 +286,7 @@ pub(super) fn evaluate(
         samples: out,
         needs_rows,
         time_rates,
+        witnesses: witnessed,
     })
 }
 

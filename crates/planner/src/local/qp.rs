@@ -3,7 +3,7 @@
 //! on its structure first, on Clarabel where that cannot).
 
 use super::dense::NV;
-use super::eval::{Eval, LIMIT_ACTIVATION, SegmentSensitivities, row_limit};
+use super::eval::{Eval, LIMIT_ACTIVATION, SegmentSensitivities, WITNESSES, row_limit};
 use super::hessian::Hessian;
 use super::ipm;
 use super::kkt;
@@ -54,7 +54,7 @@ impl QpLayout {
     /// Sample rows: per sample, one for clearance and one per limited
     /// quantity.
     pub(super) fn clearance_rows(&self) -> usize {
-        self.segments * self.samples * (1 + self.limits)
+        self.segments * self.samples * (1 + WITNESSES + self.limits)
     }
 
     /// All variables: steps, both elastic slacks, clearance slacks.
@@ -269,6 +269,20 @@ fn sample_rows(
             row[16] += frac * rate;
             rows.push((i, row, d.min(cap) - req));
             rates.push(rate);
+            for (value, wg) in &evals[i].witnesses[j] {
+                rates.push(0.0);
+                if *value >= cap || (frac > 0.0 && se.is_none()) {
+                    rows.push((i, [0.0; NV], cap - req));
+                } else {
+                    let g: [f64; 6] =
+                        std::array::from_fn(|r| wg[r] - if r < 3 { req_grad[r] } else { 0.0 });
+                    // Every obstacle is at least as far as the nearest,
+                    // and a witness is not the merit's: its row holds at
+                    // no step, and only keeps a step from it.
+                    let at = (value.max(d.min(cap)) - req).max(0.0);
+                    rows.push((i, in_segment_variables(&g, frac, se), at));
+                }
+            }
             for (q, l) in rule.limits.active() {
                 rates.push(0.0);
                 let (m, g) = q.row(&x, row_limit(l, i == 0 && j == 0));

@@ -2,7 +2,8 @@
 //! region), split; and the one way out that builds the result.
 
 use super::eval::{
-    Eval, Merit, SegmentSensitivities, all_sensitivities, evaluate_all, gaps, merit, violations_of,
+    Eval, Merit, Sampling, SegmentSensitivities, all_sensitivities, evaluate_all, gaps, merit,
+    violations_of,
 };
 use super::hessian::Hessian;
 use super::kkt::SegmentJacobian;
@@ -138,6 +139,9 @@ struct Search<'a> {
     stop: Termination,
     /// Clearance samples are capped at (and get rows below) this, m.
     cap: f64,
+    /// The farthest the centre moves between two samples before they are
+    /// doubled ([`Sampling::spacing`]), m.
+    spacing: f64,
     hover: f64,
     max_actuator: f64,
     tilt_limit: [f64; 2],
@@ -209,7 +213,14 @@ pub fn local_search_observed(
     }
     split_long(problem, sim, &mut segs, None, s);
     let rule = ValidityRule::new(problem, clearance_margin);
-    let Some(evals) = evaluate_all(problem, &rule, sim, &segs, m, cap) else {
+    let spacing = problem.quadrotor.collision_shape().inscribed_radius() + rule.margin;
+    let sampling = Sampling {
+        per_segment: m,
+        most: MAX_SAMPLES,
+        spacing,
+        cap,
+    };
+    let Some(evals) = evaluate_all(problem, &rule, sim, &segs, sampling) else {
         return result(
             problem,
             segs,
@@ -235,6 +246,7 @@ pub fn local_search_observed(
         qp: QpSolver::new(stop.clone()),
         stop,
         cap,
+        spacing,
         hover: quad.hover_actuator(),
         max_actuator: quad.actuator_limit(),
         tilt_limit: tilt_limits(problem, s.max_tilt),
@@ -258,14 +270,13 @@ pub fn local_search_observed(
 impl Search<'_> {
     /// `segs` evaluated at the search's samples and cap, under its rule.
     fn evaluate(&self, segs: &[Segment]) -> Option<Vec<Eval>> {
-        evaluate_all(
-            self.problem,
-            &self.rule,
-            self.sim,
-            segs,
-            self.samples,
-            self.cap,
-        )
+        let sampling = Sampling {
+            per_segment: self.samples,
+            most: MAX_SAMPLES.max(self.samples),
+            spacing: self.spacing,
+            cap: self.cap,
+        };
+        evaluate_all(self.problem, &self.rule, self.sim, segs, sampling)
     }
 
     /// The time term's weight at largest gap `theta`: `duration_weight`
@@ -423,7 +434,7 @@ impl Search<'_> {
     ) -> Result<Option<QpStep>, super::qp::SetupFailed> {
         let layout = QpLayout {
             segments: self.segs.len(),
-            samples: self.samples,
+            samples: self.evals[0].samples.len(),
             limits: self.rule.limits.count(),
             timed: !self.problem.scene.moving().is_empty(),
         };
