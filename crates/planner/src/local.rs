@@ -19,6 +19,22 @@
 //!      e⁺, e⁻, σ ≥ 0
 //! ```
 //!
+//! **Rows that see a passage.** A clearance row linearises the distance to
+//! the nearest obstacle only, so a step can carry a sample in a window
+//! into a side of its frame that the row does not see, and the search then
+//! sits in a minimum of the penalty inside the wall. So each sample nearer
+//! an obstacle than 0.5 m also gets up to three *witness* rows
+//! (`eval::WITNESSES`): the clearance probed from six points around the
+//! centre (along each axis, inside the free ball), linearised back to the
+//! sample, one per face that differs from the nearest's. Distance to a
+//! convex obstacle is convex, so each is a lower bound of that obstacle's
+//! clearance; a witness row holds at zero step (it is not the merit's) and
+//! only keeps the step from its obstacle. And every segment gets twice the
+//! samples while some segment's centre moves farther between two samples
+//! than the body's inscribed radius plus the margin: between two clear
+//! samples the centre then stays half that from every obstacle, so no
+//! step flies it through a wall between samples.
+//!
 //! The QP is solved on its structure first (`kkt`): each segment's
 //! variables enter only the gaps before and after it and its own rows, so
 //! with the gaps and a working set of active rows held as equalities the

@@ -54,6 +54,7 @@ use quadplan_core::math::Vec3;
 use quadplan_core::validity::CONTACT_TOLERANCE;
 use quadplan_core::{Bounds, CollisionShape, Problem, Termination, ValidityRule};
 use rayon::prelude::*;
+use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 
 /// Depth of the finest possible cell below a root (the integer units of a
@@ -478,7 +479,8 @@ impl<'a> Grid<'a> {
 
     /// The widest way from leaf `from` to leaf `to` along the steps `pass`
     /// accepts: the largest, over chains of touching leaves, of the least
-    /// `value` along the chain, and that chain.
+    /// `value` along the chain, and that chain (of the widest, one of the
+    /// fewest cells).
     fn widest(
         &self,
         from: u32,
@@ -486,19 +488,22 @@ impl<'a> Grid<'a> {
         pass: impl Fn(u32, u32) -> bool,
         value: impl Fn(&Cell) -> f64,
     ) -> Option<(f64, Vec<u32>)> {
-        let mut best = vec![f64::NEG_INFINITY; self.cells.len()];
+        // Labels are (narrowest value, −cells): of the widest chains, the
+        // one of fewest cells (else, the values being capped, ties in open
+        // space would be broken by the cells' order and the chain wander).
+        let mut best = vec![(f64::NEG_INFINITY, 0u32); self.cells.len()];
         let mut parent = vec![u32::MAX; self.cells.len()];
         let mut heap = BinaryHeap::new();
         let first = value(&self.cells[from as usize]);
-        best[from as usize] = first;
+        best[from as usize] = (first, 0);
         parent[from as usize] = from;
-        heap.push((OrdF64(first), from));
+        heap.push((OrdF64(first), Reverse(0u32), from));
         let (mut out, mut stack) = (Vec::new(), Vec::new());
-        while let Some((OrdF64(w), i)) = heap.pop() {
+        while let Some((OrdF64(w), Reverse(hops), i)) = heap.pop() {
             if i == to {
                 return Some((w, chain_back(&parent, from, to)));
             }
-            if w < best[i as usize] {
+            if (w, hops) != best[i as usize] {
                 continue;
             }
             self.touching(i, &mut out, &mut stack);
@@ -507,10 +512,11 @@ impl<'a> Grid<'a> {
                     continue;
                 }
                 let v = w.min(value(&self.cells[j as usize]));
-                if v > best[j as usize] {
-                    best[j as usize] = v;
+                let (bv, bh) = best[j as usize];
+                if v > bv || (v == bv && hops + 1 < bh) {
+                    best[j as usize] = (v, hops + 1);
                     parent[j as usize] = i;
-                    heap.push((OrdF64(v), j));
+                    heap.push((OrdF64(v), Reverse(hops + 1), j));
                 }
             }
         }
