@@ -480,16 +480,17 @@ impl<'a> Grid<'a> {
     /// The widest way from leaf `from` to leaf `to` along the steps `pass`
     /// accepts: the largest, over chains of touching leaves, of the least
     /// `value` along the chain, and that chain (of the widest, one of the
-    /// fewest cells).
+    /// least summed `cost`).
     fn widest(
         &self,
         from: u32,
         to: u32,
         pass: impl Fn(u32, u32) -> bool,
         value: impl Fn(&Cell) -> f64,
+        cost: impl Fn(&Cell) -> u32,
     ) -> Option<(f64, Vec<u32>)> {
-        // Labels are (narrowest value, −cells): of the widest chains, the
-        // one of fewest cells (else, the values being capped, ties in open
+        // Labels are (narrowest value, −cost): of the widest chains, the
+        // one of least cost (else, the values being capped, ties in open
         // space would be broken by the cells' order and the chain wander).
         let mut best = vec![(f64::NEG_INFINITY, 0u32); self.cells.len()];
         let mut parent = vec![u32::MAX; self.cells.len()];
@@ -513,10 +514,11 @@ impl<'a> Grid<'a> {
                 }
                 let v = w.min(value(&self.cells[j as usize]));
                 let (bv, bh) = best[j as usize];
-                if v > bv || (v == bv && hops + 1 < bh) {
-                    best[j as usize] = (v, hops + 1);
+                let h = hops.saturating_add(cost(&self.cells[j as usize]));
+                if v > bv || (v == bv && h < bh) {
+                    best[j as usize] = (v, h);
                     parent[j as usize] = i;
-                    heap.push((OrdF64(v), Reverse(hops + 1), j));
+                    heap.push((OrdF64(v), Reverse(h), j));
                 }
             }
         }
@@ -547,6 +549,14 @@ impl<'a> Grid<'a> {
         self.need.rule.endpoints.iter().any(|e| (p - e).norm() <= r)
     }
 
+    /// Whether refining `c` may decide something: it is open, or
+    /// (`strict`) good but too coarse to be sure to join its good
+    /// neighbours.
+    fn undecided(&self, c: &Cell, strict: bool) -> bool {
+        c.kind == Kind::Open
+            || strict && c.kind == Kind::Good && c.clear < 0.5 * self.side(c.depth) * 3f64.sqrt()
+    }
+
     fn evaluated(&self) -> usize {
         self.cells.len()
     }
@@ -567,13 +577,7 @@ impl<'a> Grid<'a> {
         near: &mut Vec<u32>,
     ) -> Vec<u32> {
         let splits = |c: &Cell| c.depth < self.max_depth && c.child == 0;
-        let can_split = |c: &Cell| {
-            (c.kind == Kind::Open
-                || strict
-                    && c.kind == Kind::Good
-                    && c.clear < 0.5 * self.side(c.depth) * 3f64.sqrt())
-                && splits(c)
-        };
+        let can_split = |c: &Cell| self.undecided(c, strict) && splits(c);
         let targets: Vec<u32> = match broken {
             Some(cells) => cells
                 .into_iter()
@@ -686,9 +690,13 @@ pub fn analyse<'p>(
             // The way through Good cells whose centres keep the most
             // clearance at its narrowest (a BFS chain hugs corners).
             let (_, chain) = grid
-                .widest(s, g, good, |c| {
-                    if near_end(c) { f64::INFINITY } else { c.clear }
-                })
+                .widest(
+                    s,
+                    g,
+                    good,
+                    |c| if near_end(c) { f64::INFINITY } else { c.clear },
+                    |_| 0,
+                )
                 .expect("the flood reached the goal");
             match corridor(&grid, &chain) {
                 Ok(points) => return Passage::Corridor(points),
@@ -705,7 +713,15 @@ pub fn analyse<'p>(
         // corridor. All of them at once, so the grid grows geometrically
         // (one place a round took thousands of rounds, each a search over
         // the whole grid).
-        let Some((_, way)) = grid.widest(s, g, open, |c| c.slack) else {
+        // Of the widest ways, the one through the fewest undecided cells:
+        // the rest of the way needs no refining.
+        let Some((_, way)) = grid.widest(
+            s,
+            g,
+            open,
+            |c| c.slack,
+            |c| u32::from(grid.undecided(c, strict)),
+        ) else {
             return unknown();
         };
         let was_broken = broken.is_some();
@@ -748,7 +764,7 @@ fn proof(grid: &Grid, s: u32, g: u32, region: &[u32]) -> Proof {
         needed: need.full(),
         widest: need.full()
             + grid
-                .widest(s, g, |_, _| true, |c| c.slack)
+                .widest(s, g, |_, _| true, |c| c.slack, |_| 0)
                 .map_or(f64::NEG_INFINITY, |w| w.0)
                 .min(0.0),
         finest: grid.side(grid.deepest),

@@ -419,3 +419,112 @@ pub(super) fn segment_sensitivities(
     }
     None
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadplan_core::Actuators;
+    use quadplan_sim::Rk45Simulator;
+    use std::path::Path;
+
+    fn problem(toml: &str) -> Problem {
+        Problem::from_toml_str(toml, Path::new("eval.toml")).expect("a valid problem")
+    }
+
+    /// A wall at x = 2.4..2.6 with a square window y = 1.7..2.3,
+    /// z = 0.7..1.3, and a collision sphere of 0.2 m.
+    const WINDOW: &str = "[quadrotor]\ncollision = { sphere = 0.2 }\n\
+        [start]\nposition = [1.0, 2.0, 1.0]\n[goal]\nposition = [4.0, 2.0, 1.0]\n\
+        [scene]\nboxes = [\n\
+          { min = [2.4, 0.0, 0.0], max = [2.6, 1.7, 3.0] },\n\
+          { min = [2.4, 2.3, 0.0], max = [2.6, 4.0, 3.0] },\n\
+          { min = [2.4, 1.7, 0.0], max = [2.6, 2.3, 0.7] },\n\
+          { min = [2.4, 1.7, 1.3], max = [2.6, 2.3, 3.0] },\n]\n\
+        bounds = { min = [0.0, 0.0, 0.0], max = [5.0, 4.0, 3.0] }\n";
+
+    #[test]
+    fn a_sample_in_a_window_is_kept_from_every_side_of_its_frame() {
+        // 5 cm from the window's side at y = 1.7 (its nearest), 10 cm from
+        // the top and the bottom, 15 cm from the other side.
+        let problem = problem(WINDOW);
+        let x = State::at_rest(Vec3::new(2.5, 1.95, 1.0));
+        let near = clearance_at(&problem, &x, 0.0, 1.0);
+        assert!((near.distance - 0.05).abs() < 1e-9, "{near:?}");
+        assert!((near.normal - Vec3::y()).norm() < 1e-9);
+        let mut found: Vec<(f64, [f64; 3])> = witnesses(&problem, &x, 0.0, 1.0, &near, 0.2)
+            .iter()
+            .map(|(v, g)| (*v, [g[0], g[1], g[2]]))
+            .collect();
+        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1[2].total_cmp(&b.1[2])));
+        let expected = [
+            (0.1, [0.0, 0.0, -1.0]),
+            (0.1, [0.0, 0.0, 1.0]),
+            (0.15, [0.0, -1.0, 0.0]),
+        ];
+        for ((v, n), (ev, en)) in found.iter().zip(expected) {
+            assert!((v - ev).abs() < 1e-9, "{found:?}");
+            assert!(
+                n.iter().zip(en).all(|(a, b)| (a - b).abs() < 1e-9),
+                "{found:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_sample_far_from_everything_but_one_face_has_no_witness() {
+        // Only the floor (the bounds' bottom face) is near: every probe
+        // finds it again.
+        let problem = problem(WINDOW);
+        let x = State::at_rest(Vec3::new(1.0, 2.0, 0.3));
+        let near = clearance_at(&problem, &x, 0.0, 1.0);
+        assert!((near.normal - Vec3::z()).norm() < 1e-9, "{near:?}");
+        let found = witnesses(&problem, &x, 0.0, 1.0, &near, 0.2);
+        assert!(
+            found.iter().all(|(v, g)| *v == 1.0 && *g == [0.0; 6]),
+            "{found:?}"
+        );
+    }
+
+    #[test]
+    fn a_fast_segment_is_sampled_densely_enough_to_see_a_thin_wall() {
+        // 20 m/s through a 2 cm wall at x = 0.8: six samples (every 0.33
+        // m) straddle it; with the spacing at the 0.1 m sphere's radius
+        // plus the 5 cm margin the samples are doubled until one sees it.
+        let problem = problem(
+            "[quadrotor]\ncollision = { sphere = 0.1 }\n\
+             [start]\nposition = [0.0, 1.0, 1.0]\n[goal]\nposition = [3.0, 1.0, 1.0]\n\
+             [scene]\nboxes = [ { min = [0.8, 0.0, 0.0], max = [0.82, 2.0, 2.0] } ]\n\
+             bounds = { min = [-1.0, 0.0, 0.0], max = [3.0, 2.0, 2.0] }\n",
+        );
+        let rule = ValidityRule::new(&problem, 0.05);
+        let sim = Rk45Simulator::default();
+        let mut start = State::at_rest(Vec3::new(0.0, 1.0, 1.0));
+        start.vel_in_body = Vec3::new(20.0, 0.0, 0.0);
+        let seg = Segment {
+            start,
+            actuators: Actuators::uniform(problem.quadrotor.hover_actuator()),
+            duration: 0.1,
+        };
+        let sampled = |spacing: f64| {
+            let sampling = Sampling {
+                per_segment: 6,
+                most: 48,
+                spacing,
+                cap: 1.0,
+            };
+            let e = evaluate_all(&problem, &rule, &sim, &[seg], sampling).expect("simulates");
+            let deepest = e[0]
+                .samples
+                .iter()
+                .map(|s| s.2)
+                .fold(f64::INFINITY, f64::min);
+            (e[0].samples.len(), deepest)
+        };
+        let (n, deepest) = sampled(f64::INFINITY);
+        assert_eq!(n, 6);
+        assert!(deepest > 0.0, "a sample of six sees the wall: {deepest}");
+        let (n, deepest) = sampled(0.15);
+        assert_eq!(n, 24, "2 m in 24 samples is 8 cm between two");
+        assert!(deepest < 0.0, "no sample in the wall: {deepest}");
+    }
+}
