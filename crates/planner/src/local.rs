@@ -28,8 +28,10 @@
 //! centre (along each axis, inside the free ball), linearised back to the
 //! sample, one per face that differs from the nearest's. Distance to a
 //! convex obstacle is convex, so each is a lower bound of that obstacle's
-//! clearance; a witness row holds at zero step (it is not the merit's) and
-//! only keeps the step from its obstacle. And every segment gets twice the
+//! clearance. A witness below the nearest's clearance or below what the
+//! sample needs is left out, so every witness row holds at zero step (the
+//! merit knows only the nearest) and only keeps the step from its
+//! obstacle. And every segment gets twice the
 //! samples while some segment's centre moves farther between two samples
 //! than the body's inscribed radius plus the margin: between two clear
 //! samples the centre then stays half that from every obstacle, so no

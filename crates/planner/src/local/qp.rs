@@ -271,16 +271,19 @@ fn sample_rows(
             rates.push(rate);
             for (value, wg) in &evals[i].witnesses[j] {
                 rates.push(0.0);
-                if *value >= cap || (frac > 0.0 && se.is_none()) {
+                // A witness's model is a lower bound of its obstacle's
+                // clearance, which is at least the nearest's: one below
+                // that, or below what the sample needs, is a poor model
+                // (an edge seen from the probe) and is left out, so that
+                // every witness row holds at no step, as the merit (which
+                // knows only the nearest) has it, and only keeps the step
+                // from its obstacle.
+                if *value >= cap || *value < d || *value < req || (frac > 0.0 && se.is_none()) {
                     rows.push((i, [0.0; NV], cap - req));
                 } else {
                     let g: [f64; 6] =
                         std::array::from_fn(|r| wg[r] - if r < 3 { req_grad[r] } else { 0.0 });
-                    // Every obstacle is at least as far as the nearest,
-                    // and a witness is not the merit's: its row holds at
-                    // no step, and only keeps a step from it.
-                    let at = (value.max(d.min(cap)) - req).max(0.0);
-                    rows.push((i, in_segment_variables(&g, frac, se), at));
+                    rows.push((i, in_segment_variables(&g, frac, se), value - req));
                 }
             }
             for (q, l) in rule.limits.active() {
