@@ -638,6 +638,10 @@ def table_doors(data):
             f"| {', '.join(goal)} | {len(slow) + len(failed)} "
             f"| {DASH if not its else f'{median(its):.0f}'} |"
         )
+        figure("doors", f"{folder}/success", f"{len(t)}/{len(rows)}")
+        if t:
+            figure("doors", f"{folder}/p50", secs(quantile(t, 0.5)) + " s")
+            figure("doors", f"{folder}/worst", secs(t[-1]) + " s")
         m = quantile(t, 0.5) if t else None
         met = not failed and not slow and (goal_median is None or (m is not None and m < goal_median))
         detail = f"{len(t)}/{len(rows)} solved"
