@@ -35,7 +35,10 @@
 //! samples while some segment's centre moves farther between two samples
 //! than the body's inscribed radius plus the margin: between two clear
 //! samples the centre then stays half that from every obstacle, so no
-//! step flies it through a wall between samples.
+//! step flies it through a wall between samples. Neither applies where the
+//! scene has moving obstacles: there the QPs couple the segments and go to
+//! Clarabel, whose cost grows with every row, and the waits, not the rows,
+//! get a plan past what moves.
 //!
 //! The QP is solved on its structure first (`kkt`): each segment's
 //! variables enter only the gaps before and after it and its own rows, so

@@ -266,11 +266,13 @@ pub(super) fn evaluate(
     for (j, s) in samples.iter().take(m).enumerate() {
         let t = t0 + seg.duration * j as f64 / m as f64;
         let c = clearance_at(problem, &s.state, t, cap);
-        witnessed.push(if c.distance < WITNESS_BELOW.min(cap) {
-            witnesses(problem, &s.state, t, cap, &c, inscribed)
-        } else {
-            [(cap, [0.0; 6]); WITNESSES]
-        });
+        witnessed.push(
+            if c.distance < WITNESS_BELOW.min(cap) && problem.scene.moving().is_empty() {
+                witnesses(problem, &s.state, t, cap, &c, inscribed)
+            } else {
+                [(cap, [0.0; 6]); WITNESSES]
+            },
+        );
         time_rates.push(if c.distance < cap {
             clearance_time_rate(problem, &s.state, t, cap)
         } else {

@@ -3,7 +3,7 @@
 //! on its structure first, on Clarabel where that cannot).
 
 use super::dense::NV;
-use super::eval::{Eval, LIMIT_ACTIVATION, SegmentSensitivities, WITNESSES, row_limit};
+use super::eval::{Eval, LIMIT_ACTIVATION, SegmentSensitivities, row_limit};
 use super::hessian::Hessian;
 use super::ipm;
 use super::kkt;
@@ -32,6 +32,10 @@ pub(super) struct QpLayout {
     pub(super) segments: usize,
     /// Clearance samples per segment.
     pub(super) samples: usize,
+    /// Witness rows per sample ([`WITNESSES`](super::eval::WITNESSES), or none where the rows
+    /// couple the segments: the general form holds every row, witnesses
+    /// or not, and grows with them).
+    pub(super) witnesses: usize,
     /// Limited quantities (rows per sample besides the clearance row).
     pub(super) limits: usize,
     /// Whether the scene has moving obstacles: then each clearance row
@@ -54,7 +58,7 @@ impl QpLayout {
     /// Sample rows: per sample, one for clearance and one per limited
     /// quantity.
     pub(super) fn clearance_rows(&self) -> usize {
-        self.segments * self.samples * (1 + WITNESSES + self.limits)
+        self.segments * self.samples * (1 + self.witnesses + self.limits)
     }
 
     /// All variables: steps, both elastic slacks, clearance slacks.
@@ -269,7 +273,7 @@ fn sample_rows(
             row[16] += frac * rate;
             rows.push((i, row, d.min(cap) - req));
             rates.push(rate);
-            for (value, wg) in &evals[i].witnesses[j] {
+            for (value, wg) in evals[i].witnesses[j].iter().take(layout.witnesses) {
                 rates.push(0.0);
                 // A witness's model is a lower bound of its obstacle's
                 // clearance, which is at least the nearest's: one below

@@ -2,8 +2,8 @@
 //! region), split; and the one way out that builds the result.
 
 use super::eval::{
-    Eval, Merit, Sampling, SegmentSensitivities, all_sensitivities, evaluate_all, gaps, merit,
-    violations_of,
+    Eval, Merit, Sampling, SegmentSensitivities, WITNESSES, all_sensitivities, evaluate_all, gaps,
+    merit, violations_of,
 };
 use super::hessian::Hessian;
 use super::kkt::SegmentJacobian;
@@ -213,7 +213,14 @@ pub fn local_search_observed(
     }
     split_long(problem, sim, &mut segs, None, s);
     let rule = ValidityRule::new(problem, clearance_margin);
-    let spacing = problem.quadrotor.collision_shape().inscribed_radius() + rule.margin;
+    // With moving obstacles the QPs couple the segments and go to Clarabel,
+    // whose cost grows with every row: neither denser samples nor witness
+    // rows there (the waits, not the rows, get a plan past what moves).
+    let spacing = if problem.scene.moving().is_empty() {
+        problem.quadrotor.collision_shape().inscribed_radius() + rule.margin
+    } else {
+        f64::INFINITY
+    };
     let sampling = Sampling {
         per_segment: m,
         most: MAX_SAMPLES,
@@ -435,6 +442,11 @@ impl Search<'_> {
         let layout = QpLayout {
             segments: self.segs.len(),
             samples: self.evals[0].samples.len(),
+            witnesses: if self.problem.scene.moving().is_empty() {
+                WITNESSES
+            } else {
+                0
+            },
             limits: self.rule.limits.count(),
             timed: !self.problem.scene.moving().is_empty(),
         };
