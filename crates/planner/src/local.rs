@@ -23,7 +23,7 @@
 //! the nearest obstacle only, so a step can carry a sample in a window
 //! into a side of its frame that the row does not see, and the search then
 //! sits in a minimum of the penalty inside the wall. So each sample nearer
-//! an obstacle than 0.5 m also gets up to three *witness* rows
+//! an obstacle than 0.3 m also gets up to three *witness* rows
 //! (`eval::WITNESSES`): the clearance probed from six points around the
 //! centre (along each axis, inside the free ball), linearised back to the
 //! sample, one per face that differs from the nearest's. Distance to a

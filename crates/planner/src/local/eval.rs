@@ -122,7 +122,40 @@ pub(super) struct Eval {
     /// Per sample: [`WITNESSES`] more obstacles near it, beside the
     /// nearest, each as the linear model of its clearance at the sample
     /// (value, gradient in position and attitude); `(cap, 0)` where none.
+    /// Empty until [`add_witnesses`]: only the iterates a QP is built at
+    /// need them, not the line search's trials.
     pub(super) witnesses: Vec<[Witness; WITNESSES]>,
+}
+
+/// Gives every sample of `evals` (of `segs`, clearance capped at `cap`)
+/// its witnesses, where it has none yet: those nearer an obstacle than
+/// [`WITNESS_BELOW`], in a scene without moving obstacles.
+pub(super) fn add_witnesses(problem: &Problem, segs: &[Segment], evals: &mut [Eval], cap: f64) {
+    let inscribed = problem.quadrotor.collision_shape().inscribed_radius();
+    let starts = start_times(segs);
+    let still = problem.scene.moving().is_empty();
+    evals
+        .par_iter_mut()
+        .zip(segs.par_iter().zip(starts.par_iter()))
+        .filter(|(e, _)| e.witnesses.is_empty())
+        .for_each(|(e, (g, &t0))| {
+            e.witnesses = e
+                .samples
+                .iter()
+                .map(|&(frac, x, d, grad)| {
+                    if still && d < WITNESS_BELOW.min(cap) {
+                        let near = Nearest {
+                            distance: d,
+                            normal: Vec3::new(grad[0], grad[1], grad[2]),
+                            lever: Vec3::zeros(),
+                        };
+                        witnesses(problem, &x, t0 + frac * g.duration, cap, &near, inscribed)
+                    } else {
+                        [(cap, [0.0; 6]); WITNESSES]
+                    }
+                })
+                .collect();
+        });
 }
 
 /// Obstacles besides the nearest that each sample's rows keep it from
@@ -130,8 +163,11 @@ pub(super) struct Eval {
 /// carry a sample in a window into the frame it does not see).
 pub(super) const WITNESSES: usize = 3;
 
-/// Samples nearer an obstacle than this look for witnesses, m.
-const WITNESS_BELOW: f64 = 0.5;
+/// Samples nearer an obstacle than this look for witnesses, m (each look
+/// is six more clearance queries; at 0.5 m the demo problems' medians were
+/// up to twice the build's before the witnesses, at 0.3 m up to 1.7×, and
+/// the windows families are solved as well).
+const WITNESS_BELOW: f64 = 0.3;
 
 /// A witness: the linear model of one obstacle's clearance at a sample,
 /// its value there and its gradient in position and attitude.
@@ -261,18 +297,9 @@ pub(super) fn evaluate(
     let mut out = Vec::with_capacity(m);
     let mut needs_rows = Vec::with_capacity(m);
     let mut time_rates = Vec::with_capacity(m);
-    let mut witnessed = Vec::with_capacity(m);
-    let inscribed = problem.quadrotor.collision_shape().inscribed_radius();
     for (j, s) in samples.iter().take(m).enumerate() {
         let t = t0 + seg.duration * j as f64 / m as f64;
         let c = clearance_at(problem, &s.state, t, cap);
-        witnessed.push(
-            if c.distance < WITNESS_BELOW.min(cap) && problem.scene.moving().is_empty() {
-                witnesses(problem, &s.state, t, cap, &c, inscribed)
-            } else {
-                [(cap, [0.0; 6]); WITNESSES]
-            },
-        );
         time_rates.push(if c.distance < cap {
             clearance_time_rate(problem, &s.state, t, cap)
         } else {
@@ -288,7 +315,7 @@ pub(super) fn evaluate(
         samples: out,
         needs_rows,
         time_rates,
-        witnesses: witnessed,
+        witnesses: Vec::new(),
     })
 }
 

@@ -273,7 +273,8 @@ fn sample_rows(
             row[16] += frac * rate;
             rows.push((i, row, d.min(cap) - req));
             rates.push(rate);
-            for (value, wg) in evals[i].witnesses[j].iter().take(layout.witnesses) {
+            for k in 0..layout.witnesses {
+                let (value, wg) = &evals[i].witnesses.get(j).map_or((cap, [0.0; 6]), |w| w[k]);
                 rates.push(0.0);
                 // A witness's model is a lower bound of its obstacle's
                 // clearance, which is at least the nearest's: one below

@@ -2,8 +2,8 @@
 //! region), split; and the one way out that builds the result.
 
 use super::eval::{
-    Eval, Merit, Sampling, SegmentSensitivities, WITNESSES, all_sensitivities, evaluate_all, gaps,
-    merit, violations_of,
+    Eval, Merit, Sampling, SegmentSensitivities, WITNESSES, add_witnesses, all_sensitivities,
+    evaluate_all, gaps, merit, violations_of,
 };
 use super::hessian::Hessian;
 use super::kkt::SegmentJacobian;
@@ -457,6 +457,9 @@ impl Search<'_> {
             tilt: self.tilt_limit,
             duration: (self.s.min_duration, self.s.max_duration),
         };
+        if layout.witnesses > 0 {
+            add_witnesses(self.problem, &self.segs, &mut self.evals, self.cap);
+        }
         let qp = build_qp(
             self.problem,
             &self.rule,
