@@ -37,7 +37,10 @@ step "cargo package"
 # and it reuses an unpacked copy it finds there: with the version unchanged
 # at 0.1.0, a copy from an older checkout (a machine image made after an
 # earlier run) is built instead of this one, and fails on what is new.
-# Those copies are only ever cargo package's own; remove them first.
+# Those copies are only ever cargo package's own; remove them first. (Run
+# twice in one target directory, the verify also reuses its build of the
+# older copy, which cargo does not fingerprint: `cargo clean -p
+# quadplan-core` first where that happens. CI's target is always new.)
 rm -rf "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/quadplan-* \
   "${CARGO_HOME:-$HOME/.cargo}"/registry/cache/-*/quadplan-*
 cargo package --locked --workspace --exclude quadplan-tests --allow-dirty \
