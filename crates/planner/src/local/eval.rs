@@ -129,11 +129,11 @@ pub(super) struct Eval {
 
 /// Gives every sample of `evals` (of `segs`, clearance capped at `cap`)
 /// its witnesses, where it has none yet: those nearer an obstacle than
-/// [`WITNESS_BELOW`], in a scene without moving obstacles.
+/// [`WITNESS_BELOW`]. The search asks for them only in a scene without
+/// moving obstacles.
 pub(super) fn add_witnesses(problem: &Problem, segs: &[Segment], evals: &mut [Eval], cap: f64) {
     let inscribed = problem.quadrotor.collision_shape().inscribed_radius();
     let starts = start_times(segs);
-    let still = problem.scene.moving().is_empty();
     evals
         .par_iter_mut()
         .zip(segs.par_iter().zip(starts.par_iter()))
@@ -143,7 +143,7 @@ pub(super) fn add_witnesses(problem: &Problem, segs: &[Segment], evals: &mut [Ev
                 .samples
                 .iter()
                 .map(|&(frac, x, d, grad)| {
-                    if still && d < WITNESS_BELOW.min(cap) {
+                    if d < WITNESS_BELOW.min(cap) {
                         let near = Nearest {
                             distance: d,
                             normal: Vec3::new(grad[0], grad[1], grad[2]),

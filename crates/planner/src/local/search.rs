@@ -439,16 +439,13 @@ impl Search<'_> {
         jacobians: &[SegmentJacobian],
         w: f64,
     ) -> Result<Option<QpStep>, super::qp::SetupFailed> {
+        let timed = !self.problem.scene.moving().is_empty();
         let layout = QpLayout {
             segments: self.segs.len(),
             samples: self.evals[0].samples.len(),
-            witnesses: if self.problem.scene.moving().is_empty() {
-                WITNESSES
-            } else {
-                0
-            },
+            witnesses: if timed { 0 } else { WITNESSES },
             limits: self.rule.limits.count(),
-            timed: !self.problem.scene.moving().is_empty(),
+            timed,
         };
         let limits = StepLimits {
             trust: self.trust,
