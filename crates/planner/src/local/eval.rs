@@ -164,9 +164,8 @@ pub(super) fn add_witnesses(problem: &Problem, segs: &[Segment], evals: &mut [Ev
 pub(super) const WITNESSES: usize = 3;
 
 /// Samples nearer an obstacle than this look for witnesses, m (each look
-/// is six more clearance queries; at 0.5 m the demo problems' medians were
-/// up to twice the build's before the witnesses, at 0.3 m up to 1.7×, and
-/// the windows families are solved as well).
+/// is six more clearance queries: 0.5 m slowed the demo problems more, and
+/// the windows families are solved at 0.3 m as well).
 const WITNESS_BELOW: f64 = 0.3;
 
 /// A witness: the linear model of one obstacle's clearance at a sample,
